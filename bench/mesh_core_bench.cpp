@@ -1,0 +1,124 @@
+// Import and connectivity throughput of the mesh core, at 100k and 1M faces (generated tori).
+// Prints figures; never fails. Targets: corner table of 1M faces in <= 0.3 s on 2 cores, core
+// arrays <= 100 bytes per face. Baseline in the same run: edge matching by sorting edge keys.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+#include <tuple>
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_sort.h>
+
+#include "mesh.h"
+#include "mesh_io.h"
+#include "mesh_validation.h"
+#include "procedural.h"
+
+using namespace genusmap;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+template <class F>
+double best_seconds(int repeats, F&& work) {
+  double best = 1e30;
+  for (int i = 0; i < repeats; ++i) {
+    const auto start = Clock::now();
+    work();
+    best = std::min(best, std::chrono::duration<double>(Clock::now() - start).count());
+  }
+  return best;
+}
+
+/// The textbook alternative: sort (min, max, corner) keys, pair neighbours.
+std::vector<Index> opposites_by_sorting(const Mesh& mesh) {
+  using Key = std::tuple<Index, Index, Index>;
+  std::vector<Key> keys(mesh.num_corners());
+  for (Index c = 0; c < mesh.num_corners(); ++c) {
+    const Index a = mesh.vertex(Mesh::next(c)), b = mesh.vertex(Mesh::prev(c));
+    keys[c] = {std::min(a, b), std::max(a, b), c};
+  }
+  tbb::parallel_sort(keys.begin(), keys.end());
+  std::vector<Index> opposite(mesh.num_corners(), kInvalid);
+  for (std::size_t i = 0; i + 1 < keys.size(); ++i)
+    if (std::get<0>(keys[i]) == std::get<0>(keys[i + 1]) && std::get<1>(keys[i]) == std::get<1>(keys[i + 1])) {
+      opposite[std::get<2>(keys[i])] = std::get<2>(keys[i + 1]);
+      opposite[std::get<2>(keys[i + 1])] = std::get<2>(keys[i]);
+      ++i;
+    }
+  return opposite;
+}
+
+double peak_rss_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;
+}
+
+void run_size(Index target_faces) {
+  // nu x nv quads, nu = 2 nv: 2 nu nv = target faces.
+  const Index nv = Index(std::lround(std::sqrt(target_faces / 4.0)));
+  const Mesh generated = make_torus(2.0, 0.7, 2 * nv, nv);
+  const Index faces = generated.num_faces();
+  const auto path = std::filesystem::temp_directory_path() / ("genusmap-bench-" + std::to_string(faces) + ".obj");
+  io::write_mesh(generated, path);
+  const double file_mib = std::filesystem::file_size(path) / 1048576.0;
+
+  Mesh mesh;
+  Index welded = 0;
+  const double import_s = best_seconds(1, [&] {
+    io::ImportedMesh in = io::read_mesh(path);
+    welded = in.welded_vertices;
+    mesh = std::move(in.mesh);
+  });
+  std::filesystem::remove(path);
+
+  const double build_2 = best_seconds(5, [&] { mesh.build_corner_table(); });
+  double build_1 = 0;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    build_1 = best_seconds(3, [&] { mesh.build_corner_table(); });
+  }
+  const double sort_s = best_seconds(3, [&] { opposites_by_sorting(mesh); });
+  const double validate_s = best_seconds(3, [&] { validate_mesh(mesh); });
+  const TopologyReport report = validate_mesh(mesh);
+
+  std::printf("faces %u (vertices %u, OBJ %.1f MiB, genus %d, welded %u)\n", faces, mesh.num_vertices(),
+              file_mib, report.genus.value_or(-1), welded);
+  std::printf("  import (Assimp + weld)      %8.3f s  %6.2f M faces/s\n", import_s, faces / import_s / 1e6);
+  std::printf("  corner table, 2 threads     %8.3f s  %6.2f M faces/s\n", build_2, faces / build_2 / 1e6);
+  std::printf("  corner table, 1 thread      %8.3f s  %6.2f M faces/s  (parallel speed-up %.2fx)\n", build_1,
+              faces / build_1 / 1e6, build_1 / build_2);
+  std::printf("  baseline: sorted edge keys  %8.3f s  (corner table is %.1fx faster)\n", sort_s, sort_s / build_2);
+  std::printf("  validation report           %8.3f s  %6.2f M faces/s\n", validate_s, faces / validate_s / 1e6);
+  std::printf("  core arrays                 %8.1f bytes/face (target <= 100)\n",
+              double(mesh.memory_bytes()) / faces);
+  std::printf("  peak memory of this run     %8.1f MiB\n", peak_rss_mib());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main() {
+  std::printf("genusmap mesh core bench (%u hardware threads)\n", std::max(1u, std::thread::hardware_concurrency()));
+  for (Index faces : {100000u, 1000000u}) {
+    std::fflush(stdout);
+    // One process per size, so the peak memory figure belongs to that size alone.
+    const pid_t child = fork();
+    if (child == 0) {
+      run_size(faces);
+      _exit(0);
+    }
+    int status = 0;
+    waitpid(child, &status, 0);
+  }
+}

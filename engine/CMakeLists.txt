@@ -1,0 +1,13 @@
+# The engine: mesh core and the paper's stages. Depends on Eigen and oneTBB only.
+add_library(genusmap_engine SHARED
+  mesh.cpp
+  mesh_validation.cpp
+  weld.cpp
+  geometry.cpp
+  procedural.cpp
+)
+add_library(genusmap::engine ALIAS genusmap_engine)
+target_include_directories(genusmap_engine PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/genusmap/engine>)
+target_link_libraries(genusmap_engine PUBLIC Eigen3::Eigen TBB::tbb)

@@ -1,0 +1,29 @@
+#pragma once
+/// Exceptions raised at genusmap's boundaries (files, user options, mesh validation).
+/// Programmer contracts inside the engine are assertions; these carry messages a user can act on:
+/// each names the file (when there is one) and the defect.
+#include <stdexcept>
+#include <string>
+
+namespace genusmap {
+
+/// The input is not something genusmap can work on: open, non-manifold, NaN, bad option value...
+class InvalidInput : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A topological operation cannot be carried out on this mesh (non-manifold edge, a cut path that
+/// is not a simple closed loop, a patch that does not fit its boundary...).
+class TopologyError : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A file cannot be read or written: missing, unreadable, corrupt, unknown format, disk full.
+class IoError : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace genusmap

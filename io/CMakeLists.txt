@@ -1,0 +1,17 @@
+# File-format plugins. A shared library, so that every plugin's self-registration runs at load
+# time (a static archive would let the linker drop plugin objects nothing refers to by name).
+add_library(genusmap_io SHARED
+  mesh_io.cpp
+  assimp_reader.cpp
+  obj_writer.cpp
+  off_writer.cpp
+  ply_writer.cpp
+  gltf_writer.cpp
+)
+add_library(genusmap::io ALIAS genusmap_io)
+target_include_directories(genusmap_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/genusmap/io>)
+target_link_libraries(genusmap_io
+  PUBLIC genusmap::engine
+  PRIVATE assimp::assimp TinyGLTF::TinyGLTF)

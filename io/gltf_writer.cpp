@@ -1,0 +1,115 @@
+// glTF 2.0 writer through tinygltf: GLB for .glb, one self-contained .gltf (embedded buffer) for
+// .gltf. A static mesh: float positions with exact min/max, unit normals, 32-bit indices.
+#include <cstring>
+#include <limits>
+
+#include <tiny_gltf.h>
+
+#include "geometry.h"
+#include "mesh_io.h"
+#include "text_output.h"
+
+namespace genusmap::io {
+
+namespace {
+
+/// Appends typed arrays to the model's single buffer (only buffers[0] goes into a GLB's BIN chunk)
+/// and returns accessor indices.
+class BufferBuilder {
+public:
+  explicit BufferBuilder(tinygltf::Model& model) : model_(model) {
+    if (model_.buffers.empty()) model_.buffers.emplace_back();
+  }
+
+  int add_vec3(const std::vector<float>& values, int target, bool with_bounds) {
+    const int accessor = add_accessor(values.data(), values.size() * sizeof(float), target,
+                                      TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, values.size() / 3);
+    if (with_bounds) {
+      std::vector<double> lo(3, std::numeric_limits<double>::infinity()), hi(3, -lo[0]);
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        lo[i % 3] = std::min(lo[i % 3], double(values[i]));
+        hi[i % 3] = std::max(hi[i % 3], double(values[i]));
+      }
+      model_.accessors[accessor].minValues = lo;
+      model_.accessors[accessor].maxValues = hi;
+    }
+    return accessor;
+  }
+
+  int add_indices(std::span<const Index> indices) {
+    return add_accessor(indices.data(), indices.size() * sizeof(Index), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER,
+                        TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size());
+  }
+
+private:
+  int add_accessor(const void* data, std::size_t bytes, int target, int component, int type, std::size_t count) {
+    auto& buffer = model_.buffers[0].data;
+    while (buffer.size() % 4) buffer.push_back(0);
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = buffer.size();
+    view.byteLength = bytes;
+    view.target = target;
+    buffer.resize(buffer.size() + bytes);
+    std::memcpy(buffer.data() + view.byteOffset, data, bytes);
+    model_.bufferViews.push_back(view);
+
+    tinygltf::Accessor accessor;
+    accessor.bufferView = int(model_.bufferViews.size()) - 1;
+    accessor.componentType = component;
+    accessor.type = type;
+    accessor.count = count;
+    model_.accessors.push_back(accessor);
+    return int(model_.accessors.size()) - 1;
+  }
+
+  tinygltf::Model& model_;
+};
+
+void write_gltf(const Mesh& mesh, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = "genusmap";
+  BufferBuilder builder(model);
+
+  std::vector<float> positions(3 * std::size_t(mesh.num_vertices()));
+  for (Index v = 0; v < mesh.num_vertices(); ++v) {
+    positions[3 * v] = float(mesh.x()[v]);
+    positions[3 * v + 1] = float(mesh.y()[v]);
+    positions[3 * v + 2] = float(mesh.z()[v]);
+  }
+  const std::vector<double> normals_d = vertex_normals(mesh);
+  std::vector<float> normals(normals_d.begin(), normals_d.end());
+
+  tinygltf::Primitive primitive;
+  primitive.mode = TINYGLTF_MODE_TRIANGLES;  // tinygltf's default (-1) is not valid glTF
+  primitive.attributes["POSITION"] = builder.add_vec3(positions, TINYGLTF_TARGET_ARRAY_BUFFER, true);
+  primitive.attributes["NORMAL"] = builder.add_vec3(normals, TINYGLTF_TARGET_ARRAY_BUFFER, false);
+  primitive.indices = builder.add_indices(mesh.triangles());
+
+  tinygltf::Mesh gltf_mesh;
+  gltf_mesh.name = "genusmap";
+  gltf_mesh.primitives.push_back(primitive);
+  model.meshes.push_back(gltf_mesh);
+  tinygltf::Node node;
+  node.mesh = 0;
+  node.name = gltf_mesh.name;
+  model.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes.push_back(0);
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+
+  const std::string ext = target.extension().string();
+  const bool binary = ext != ".gltf" && ext != ".GLTF";
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToFile(&model, temporary.string(), /*embedImages=*/true, /*embedBuffers=*/true,
+                                   /*prettyPrint=*/!binary, /*writeBinary=*/binary))
+    throw IoError(file_message(target, "cannot write glTF"));
+}
+
+const RegisterPlugin kGltfWriter{MeshWriter{"gltf", {"glb", "gltf"}, write_gltf}};
+
+}  // namespace
+
+}  // namespace genusmap::io

@@ -1,0 +1,20 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+add_executable(genusmap_tests
+  test_main.cpp
+  mesh_test.cpp
+  mesh_validation_test.cpp
+  mesh_io_test.cpp
+  cli_test.cpp
+)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/procedural_test.cpp)
+  target_sources(genusmap_tests PRIVATE procedural_test.cpp)
+endif()
+target_link_libraries(genusmap_tests PRIVATE genusmap::engine genusmap::io assimp::assimp Catch2::Catch2
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(genusmap_tests PRIVATE
+  GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
+  GENUSMAP_TOOL="$<TARGET_FILE:genusmap>")
+add_dependencies(genusmap_tests genusmap)
+catch_discover_tests(genusmap_tests)
