@@ -1,17 +1,32 @@
 #pragma once
 /// Procedural closed surfaces: the project's own default data and test fixtures.
+/// All three are deterministic: the same arguments give byte-identical arrays whatever the
+/// number of TBB threads.
 #include "mesh.h"
 
 namespace genusmap {
 
-/// Icosphere of radius 1: 20 * 4^subdivisions faces.
+/// Icosphere of radius 1 centred at the origin: the icosahedron with every edge halved and pushed
+/// onto the sphere, `subdivisions` times. Exactly 20 * 4^subdivisions faces and
+/// 10 * 4^subdivisions + 2 shared vertices; closed, genus 0, counter-clockwise seen from outside.
+/// \throw InvalidInput unless 0 <= subdivisions <= 10.
 Mesh make_sphere(int subdivisions);
 
 /// Torus around the z axis, major radius R, minor radius r, nu x nv quads split in two:
-/// exactly 2 * nu * nv faces. \pre nu >= 3, nv >= 3, R > r > 0.
+/// exactly 2 * nu * nv faces and nu * nv vertices (vertex i * nv + j at angle 2 pi i / nu about z
+/// and 2 pi j / nv about the tube), genus 1, counter-clockwise seen from outside.
+/// \throw InvalidInput unless nu >= 3, nv >= 3, R > r > 0 and 6 * nu * nv fits an Index.
 Mesh make_torus(double R, double r, Index nu, Index nv);
 
-/// A smooth closed orientable surface of the given genus (0..32) with about `faces` faces.
+/// A smooth closed orientable surface of the given genus with about `faces` faces (within 10% of
+/// the request; 6% in practice): a gently bent, rounded plate with `genus` round holes in a
+/// near-square grid. The plate lies across the x-y plane, longest along x, then y, so the holes
+/// face a viewer looking along -z; it is centred at the origin with a largest extent of 2. The
+/// surface is tangent-continuous (flat faces meeting half-round walls and rim) and the mesh is
+/// structured, with every vertex on the surface: no triangle angle below 15 degrees, no vertex
+/// valence above 8, one component, closed, manifold, consistently oriented outward. The holes are
+/// moved slightly off the grid so that no two holes of a row (column) share a height along y (x).
+/// \throw InvalidInput unless 0 <= genus <= 32 and 250 * (genus + 1) <= faces <= 100'000'000.
 Mesh make_genus_surface(int genus, Index faces);
 
 }  // namespace genusmap

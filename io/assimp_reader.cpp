@@ -1,5 +1,7 @@
 // Reader plugin for every format genusmap imports, through Assimp.
 #include <algorithm>
+#include <array>
+#include <iterator>
 #include <cmath>
 #include <fstream>
 #include <mutex>
@@ -64,33 +66,53 @@ float parse_like_assimp(const std::string& word) {
 }
 
 /// The `v` lines of an OBJ file, parsed with the very function Assimp's OBJ parser uses, so that
-/// positions compare bit for bit.
+/// positions compare bit for bit. Empty when a `v` line does not hold three numbers.
 std::vector<std::array<float, 3>> obj_file_vertices(const std::filesystem::path& path) {
-  std::vector<std::array<float, 3>> out;
   std::ifstream in(path, std::ios::binary);
-  for (std::string line; std::getline(in, line);) {
-    if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
-    std::istringstream tokens(line.substr(2));
-    std::array<std::string, 3> words;
-    if (!(tokens >> words[0] >> words[1] >> words[2])) return {};
-    try {
-      out.push_back({parse_like_assimp(words[0]), parse_like_assimp(words[1]), parse_like_assimp(words[2])});
-    } catch (const std::exception&) {
-      return {};
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::array<float, 3>> out;
+  std::string word;
+  for (std::size_t line = 0; line < text.size();) {
+    std::size_t end = text.find('\n', line);
+    if (end == std::string::npos) end = text.size();
+    if (end - line > 2 && text[line] == 'v' && (text[line + 1] == ' ' || text[line + 1] == '\t')) {
+      std::array<float, 3> p{};
+      std::size_t at = line + 2;
+      for (float& coordinate : p) {
+        while (at < end && (text[at] == ' ' || text[at] == '\t')) ++at;
+        const std::size_t start = at;
+        while (at < end && text[at] != ' ' && text[at] != '\t' && text[at] != '\r') ++at;
+        if (start == at) return {};
+        word.assign(text, start, at - start);
+        try {
+          coordinate = parse_like_assimp(word);
+        } catch (const std::exception&) {
+          return {};
+        }
+      }
+      out.push_back(p);
     }
+    line = end + 1;
   }
   return out;
 }
 
 /// Assimp's OBJ loader numbers vertices in order of first use by a face. Puts them back in the
 /// order of the file's `v` lines, so vertex indices mean what they mean in the file.
-void restore_obj_vertex_order(const std::filesystem::path& path, std::vector<double>& positions,
-                              std::vector<Index>& triangles) {
+/// Returns how many of the file's `v` lines repeat an earlier position, or kInvalid when the
+/// order could not be restored.
+Index restore_obj_vertex_order(const std::filesystem::path& path, std::vector<double>& positions,
+                               std::vector<Index>& triangles) {
   const auto file = obj_file_vertices(path);
   using Key = std::tuple<float, float, float, Index>;
   std::vector<Key> sorted;
   for (Index i = 0; i < file.size(); ++i) sorted.emplace_back(file[i][0], file[i][1], file[i][2], i);
   std::sort(sorted.begin(), sorted.end());
+  Index repeated = 0;
+  for (std::size_t i = 1; i < sorted.size(); ++i)
+    repeated += std::get<0>(sorted[i]) == std::get<0>(sorted[i - 1]) &&
+                std::get<1>(sorted[i]) == std::get<1>(sorted[i - 1]) &&
+                std::get<2>(sorted[i]) == std::get<2>(sorted[i - 1]);
   const Index n = static_cast<Index>(positions.size() / 3);
   std::vector<Index> file_index(n);
   for (Index v = 0; v < n; ++v) {
@@ -98,7 +120,7 @@ void restore_obj_vertex_order(const std::filesystem::path& path, std::vector<dou
     const auto it = std::lower_bound(sorted.begin(), sorted.end(), probe);
     if (it == sorted.end() || std::get<0>(*it) != std::get<0>(probe) || std::get<1>(*it) != std::get<1>(probe) ||
         std::get<2>(*it) != std::get<2>(probe))
-      return;  // not a plain OBJ vertex list: keep Assimp's order
+      return kInvalid;  // not a plain OBJ vertex list: keep Assimp's order
     file_index[v] = std::get<3>(*it);
   }
   std::vector<Index> order(n);
@@ -112,6 +134,7 @@ void restore_obj_vertex_order(const std::filesystem::path& path, std::vector<dou
   }
   positions = std::move(reordered);
   for (Index& v : triangles) v = new_index[v];
+  return repeated;
 }
 
 ImportedMesh read_with_assimp(const std::filesystem::path& path) {
@@ -134,15 +157,20 @@ ImportedMesh read_with_assimp(const std::filesystem::path& path) {
   if (!logged_error.empty()) throw IoError(file_message(path, "corrupt: " + strip_log_prefix(logged_error)));
 
   // Formats without a shared vertex list (OBJ as Assimp loads it, STL) come with one vertex per
-  // corner. Joining vertices equal in position and every attribute rebuilds the file's own list.
-  bool per_corner = true;
+  // corner; the exact-position weld below rebuilds the shared vertices.
+  bool per_corner = scene->mNumMeshes > 0;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m)
     per_corner = per_corner && scene->mMeshes[m]->mNumVertices == 3 * scene->mMeshes[m]->mNumFaces;
-  if (per_corner && scene->mNumMeshes > 0) scene = importer.ApplyPostProcessing(aiProcess_JoinIdenticalVertices);
-  if (!scene) throw IoError(file_message(path, std::string("cannot read: ") + importer.GetErrorString()));
 
   std::vector<double> positions;
   std::vector<Index> triangles;
+  std::size_t total_vertices = 0, total_faces = 0;
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    total_vertices += scene->mMeshes[m]->mNumVertices;
+    total_faces += scene->mMeshes[m]->mNumFaces;
+  }
+  positions.reserve(3 * total_vertices);
+  triangles.reserve(3 * total_faces);
   Index skipped_primitives = 0;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
@@ -174,12 +202,16 @@ ImportedMesh read_with_assimp(const std::filesystem::path& path) {
 
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  if (ext == ".obj") restore_obj_vertex_order(path, positions, triangles);
+  const Index repeated_obj_positions =
+      ext == ".obj" && per_corner ? restore_obj_vertex_order(path, positions, triangles) : kInvalid;
 
   ImportedMesh out;
   // A file with its own vertex list may keep coincident vertices apart on purpose (a pinch); one
   // that came per corner cannot say so, and every coincident vertex is one.
-  out.welded_vertices = weld_exact_duplicates(positions, triangles, /*keep_pinches=*/!per_corner);
+  const Index merged = weld_exact_duplicates(positions, triangles, /*keep_pinches=*/!per_corner);
+  // Per-corner loads merge every corner; what a user wants to know is how many of the file's own
+  // vertices were duplicates (for OBJ, its repeated `v` positions; for STL every corner counts).
+  out.welded_vertices = repeated_obj_positions != kInvalid ? repeated_obj_positions : merged;
   out.mesh = Mesh(positions, triangles);
   return out;
 }

@@ -5,5 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh build
 (cd build && ctest --output-on-failure -j "$(nproc)")
-scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGENUSMAP_SANITIZE=ON -DGENUSMAP_BUILD_BENCH=OFF
+scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON -DGENUSMAP_BUILD_BENCH=OFF
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$(nproc)")

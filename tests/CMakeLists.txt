@@ -17,4 +17,6 @@ target_compile_definitions(genusmap_tests PRIVATE
   GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
   GENUSMAP_TOOL="$<TARGET_FILE:genusmap>")
 add_dependencies(genusmap_tests genusmap)
+# Catch2's runner is compiled once and checks nothing of ours: keep it cheap to build.
+set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all")
 catch_discover_tests(genusmap_tests)

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -18,13 +19,19 @@ struct Run {
 };
 
 Run run_tool(const std::string& arguments) {
+  // CTest runs test cases in parallel processes: every run gets its own capture files.
+  static int counter = 0;
+  const std::string stem = "genusmap-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const auto folder = std::filesystem::temp_directory_path();
-  const auto out = folder / "genusmap-cli-stdout.txt", err = folder / "genusmap-cli-stderr.txt";
+  const auto out = folder / (stem + ".out"), err = folder / (stem + ".err");
   const std::string command =
       std::string(GENUSMAP_TOOL) + " " + arguments + " > " + out.string() + " 2> " + err.string() + " < /dev/null";
   const int status = std::system(command.c_str());
   REQUIRE(WIFEXITED(status));
-  return {WEXITSTATUS(status), read_text(out), read_text(err)};
+  Run run{WEXITSTATUS(status), read_text(out), read_text(err)};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return run;
 }
 
 std::size_t lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
@@ -51,7 +58,9 @@ TEST_CASE("generate then info --json reports the genus", "[cli]") {
   const auto folder = scratch_folder("cli-generate");
   for (int genus : {0, 1, 3}) {
     INFO("genus " << genus);
-    const auto path = folder / ("g" + std::to_string(genus) + ".glb");
+    char name[32];  // snprintf, not "g" + to_string(): GCC 12 warns falsely (-Wrestrict) on that
+    std::snprintf(name, sizeof name, "g%d.glb", genus);
+    const auto path = folder / name;
     const Run gen = run_tool("generate --genus " + std::to_string(genus) + " --faces 3000 -o " + path.string());
     INFO(gen.err);
     REQUIRE(gen.exit_code == 0);

@@ -2,7 +2,6 @@
 #include <catch2/catch.hpp>
 
 #include <limits>
-#include <regex>
 
 #include "mesh_io.h"
 #include "mesh_validation.h"
@@ -124,11 +123,23 @@ struct SuiteEntry {
 std::vector<SuiteEntry> suite_entries(const std::filesystem::path& folder) {
   std::vector<SuiteEntry> entries;
   std::istringstream readme(read_text(folder / "README.md"));
-  const std::regex row(R"(^\|\s*([\w.\-]+\.(?:obj|off))\s*\|\s*(\d+)\s*\|\s*(\d+)\s*\|\s*(\d+)\s*\|)");
   for (std::string line; std::getline(readme, line);) {
-    std::smatch m;
-    if (std::regex_search(line, m, row))
-      entries.push_back({m[1], Index(std::stoul(m[2])), Index(std::stoul(m[3])), std::stoi(m[4])});
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, '|');) {
+      cell.erase(0, cell.find_first_not_of(' '));
+      cell.erase(cell.find_last_not_of(' ') + 1);
+      cells.push_back(cell);
+    }
+    // cells[0] is the text before the first '|'.
+    if (cells.size() < 5 || cells[1].find('/') != std::string::npos) continue;
+    const std::string& file = cells[1];
+    const bool mesh_file = file.ends_with(".obj") || file.ends_with(".off");
+    const auto is_number = [](const std::string& s) {
+      return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
+    };
+    if (mesh_file && is_number(cells[2]) && is_number(cells[3]) && is_number(cells[4]))
+      entries.push_back({file, Index(std::stoul(cells[2])), Index(std::stoul(cells[3])), std::stoi(cells[4])});
   }
   return entries;
 }
