@@ -5,6 +5,9 @@ add_library(genusmap_engine SHARED
   weld.cpp
   geometry.cpp
   procedural.cpp
+  reeb_graph.cpp
+  saddle_pairing.cpp
+  jacobi_loops.cpp
 )
 add_library(genusmap::engine ALIAS genusmap_engine)
 target_include_directories(genusmap_engine PUBLIC

@@ -9,29 +9,14 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "disjoint_sets.h"
 #include "half_edge_buckets.h"
 
 namespace genusmap {
 
 namespace {
 
-/// Union-find with path halving; unions keep the smaller root so results are order-independent.
-class DisjointSets {
-public:
-  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), Index{0}); }
-  Index find(Index a) {
-    while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];
-    return a;
-  }
-  void unite(Index a, Index b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
-  }
-
-private:
-  std::vector<Index> parent_;
-};
+using detail::DisjointSets;
 
 /// Per corner: the undirected edge opposite it, classified.
 struct EdgeUse {

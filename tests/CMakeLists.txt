@@ -7,6 +7,9 @@ add_executable(genusmap_tests
   mesh_validation_test.cpp
   mesh_io_test.cpp
   cli_test.cpp
+  reeb_graph_test.cpp
+  saddle_pairing_test.cpp
+  jacobi_loops_test.cpp
 )
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/procedural_test.cpp)
   target_sources(genusmap_tests PRIVATE procedural_test.cpp)

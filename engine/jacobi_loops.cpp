@@ -1,0 +1,170 @@
+#include "jacobi_loops.h"
+
+#include <algorithm>
+#include <cassert>
+#include <numeric>
+#include <queue>
+#include <unordered_set>
+
+#include "errors.h"
+
+namespace genusmap {
+
+namespace {
+
+std::uint64_t edge_key(Index a, Index b) {
+  return a < b ? (std::uint64_t{a} << 32 | b) : (std::uint64_t{b} << 32 | a);
+}
+
+/// The mesh being refined, with what tracing needs to know about every face and edge.
+class LoopTracer {
+public:
+  LoopTracer(const Mesh& mesh, const ReebGraph& graph) : mesh_(mesh), graph_(graph) {
+    origin_.resize(mesh_.num_faces());
+    std::iota(origin_.begin(), origin_.end(), Index{0});
+  }
+
+  /// Vertex path split_vertex -> ... -> merge_vertex through one branch.
+  std::vector<Index> trace_branch(Index from, Index to, std::span<const Index> branch_arcs) {
+    std::vector<Index> arcs(branch_arcs.begin(), branch_arcs.end());
+    std::sort(arcs.begin(), arcs.end());
+    const Index first_arc = branch_arcs.front(), last_arc = branch_arcs.back();
+    auto labelled = [&](Index f, auto&& accept) {
+      for (Index arc : graph_.arcs_of_face(origin_[f]))
+        if (accept(arc)) return true;
+      return false;
+    };
+    auto in_branch = [&](Index f) {
+      return labelled(f, [&](Index arc) { return std::binary_search(arcs.begin(), arcs.end(), arc); });
+    };
+
+    const Index nf = mesh_.num_faces();
+    distance_.assign(nf, std::numeric_limits<double>::infinity());
+    entry_.assign(nf, kInvalid);  // corner of the previous face across which a face was reached
+    std::vector<char> target(nf, 0);
+    using Item = std::pair<double, Index>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for_each_face_around(from, [&](Index f) {
+      if (labelled(f, [&](Index arc) { return arc == first_arc; })) {
+        distance_[f] = 0;
+        queue.emplace(0.0, f);
+      }
+    });
+    for_each_face_around(to, [&](Index f) {
+      if (labelled(f, [&](Index arc) { return arc == last_arc; })) target[f] = 1;
+    });
+    Index reached = kInvalid;
+    while (!queue.empty()) {
+      const auto [d, f] = queue.top();
+      queue.pop();
+      if (d > distance_[f]) continue;
+      if (target[f]) {
+        reached = f;
+        break;
+      }
+      const Eigen::Vector3d cf = centroid(f);
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const Index o = mesh_.opposite(c);
+        const Index g = Mesh::face(o);
+        if (blocked(mesh_.vertex(Mesh::next(c)), mesh_.vertex(Mesh::prev(c))) || !in_branch(g)) continue;
+        const double nd = d + (centroid(g) - cf).norm();
+        if (nd < distance_[g]) {
+          distance_[g] = nd;
+          entry_[g] = c;
+          queue.emplace(nd, g);
+        }
+      }
+    }
+    if (reached == kInvalid)
+      throw TopologyError("no admissible face path between saddle vertices " + std::to_string(from) + " and " +
+                          std::to_string(to));
+
+    // The edges the face path crosses, as vertex pairs: splitting one never changes another's ends.
+    std::vector<std::pair<Index, Index>> crossed;
+    for (Index f = reached; entry_[f] != kInvalid; f = Mesh::face(entry_[f]))
+      crossed.emplace_back(mesh_.vertex(Mesh::next(entry_[f])), mesh_.vertex(Mesh::prev(entry_[f])));
+    std::reverse(crossed.begin(), crossed.end());
+
+    std::vector<Index> path{from};
+    if (crossed.empty()) {
+      // One face holds both ends (seed Figure 6c): split it and pass through its centre.
+      const Index faces = mesh_.num_faces();
+      path.push_back(mesh_.split_face(reached, 1.0 / 3, 1.0 / 3, 1.0 / 3));
+      for (Index f = faces; f < mesh_.num_faces(); ++f) origin_.push_back(origin_[reached]);
+    } else {
+      for (const auto& [u, w] : crossed) {
+        const Index corner = mesh_.find_half_edge(u, w) != kInvalid ? mesh_.find_half_edge(u, w)
+                                                                    : mesh_.find_half_edge(w, u);
+        assert(corner != kInvalid);
+        const Index opposite = mesh_.opposite(corner);
+        const Index left = origin_[Mesh::face(corner)], right = origin_[Mesh::face(opposite)];
+        path.push_back(mesh_.split_edge(corner, 0.5));
+        origin_.push_back(left);
+        origin_.push_back(right);
+      }
+    }
+    path.push_back(to);
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      if (mesh_.find_half_edge(path[i], path[i + 1]) == kInvalid &&
+          mesh_.find_half_edge(path[i + 1], path[i]) == kInvalid)
+        throw TopologyError("internal error: extracted loop path is not an edge path");
+      blocked_.insert(edge_key(path[i], path[i + 1]));
+    }
+    return path;
+  }
+
+  Mesh& mesh() { return mesh_; }
+  std::vector<Index>& origin() { return origin_; }
+
+private:
+  bool blocked(Index a, Index b) const { return blocked_.count(edge_key(a, b)) != 0; }
+
+  Eigen::Vector3d centroid(Index f) const {
+    return (mesh_.position(mesh_.vertex(3 * f)) + mesh_.position(mesh_.vertex(3 * f + 1)) +
+            mesh_.position(mesh_.vertex(3 * f + 2))) / 3.0;
+  }
+
+  template <class F>
+  void for_each_face_around(Index v, F&& visit) const {
+    const Index start = mesh_.vertex_corner(v);
+    Index c = start;
+    do {
+      visit(Mesh::face(c));
+      c = mesh_.swing_next(c);
+    } while (c != start && c != kInvalid);
+  }
+
+  Mesh mesh_;
+  const ReebGraph& graph_;
+  std::vector<Index> origin_;
+  std::unordered_set<std::uint64_t> blocked_;  // edges of loops traced so far
+  std::vector<double> distance_;
+  std::vector<Index> entry_;
+};
+
+}  // namespace
+
+JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs) {
+  assert(mesh.has_corner_table());
+  LoopTracer tracer(mesh, graph);
+  JacobiLoops result;
+  result.input_vertices = mesh.num_vertices();
+  for (const LoopPair& pair : pairs) {
+    JacobiLoop loop;
+    loop.split_saddle = graph.node_vertex[pair.split_node];
+    loop.merge_saddle = graph.node_vertex[pair.merge_node];
+    const auto up = tracer.trace_branch(loop.split_saddle, loop.merge_saddle, pair.branch[0]);
+    const auto back = tracer.trace_branch(loop.split_saddle, loop.merge_saddle, pair.branch[1]);
+    loop.vertices = up;  // split ... merge, then back down the other branch
+    loop.vertices.insert(loop.vertices.end(), back.rbegin() + 1, back.rend() - 1);
+    const Mesh& m = tracer.mesh();
+    for (std::size_t i = 0; i < loop.vertices.size(); ++i)
+      loop.length += (m.position(loop.vertices[i]) - m.position(loop.vertices[(i + 1) % loop.vertices.size()])).norm();
+    result.loops.push_back(std::move(loop));
+  }
+  result.mesh = std::move(tracer.mesh());
+  result.origin_face = std::move(tracer.origin());
+  return result;
+}
+
+}  // namespace genusmap

@@ -1,0 +1,35 @@
+#pragma once
+/// Jacobi loops (seed s.5, Figures 5 and 6): for each (split, merge) saddle pair, a shortest path
+/// through each of the loop's two branches, traced on the dual mesh (face to face) inside the faces
+/// labelled with that branch's arcs, from a face in the star of the split saddle to a face in the
+/// star of the merge saddle. The edge path is extracted by splitting the mesh edges the face path
+/// crosses (and the face itself when the path is a single face), so it works however coarse the
+/// mesh is. Later paths never cross earlier ones: the loops are simple and pairwise vertex-disjoint.
+#include <span>
+#include <vector>
+
+#include "mesh.h"
+#include "reeb_graph.h"
+#include "saddle_pairing.h"
+
+namespace genusmap {
+
+struct JacobiLoop {
+  std::vector<Index> vertices;  ///< closed edge path v0 -> v1 -> ... -> v0 in the refined mesh
+  Index split_saddle = kInvalid;  ///< mesh vertex (parent critical point)
+  Index merge_saddle = kInvalid;  ///< mesh vertex (child critical point)
+  double length = 0;
+};
+
+struct JacobiLoops {
+  Mesh mesh;                       ///< the input refined by the path extraction; corner table built
+  std::vector<JacobiLoop> loops;   ///< one per pair, in the pairs' order
+  std::vector<Index> origin_face;  ///< #F of mesh: the input face each face lies in
+  Index input_vertices = 0;        ///< vertices 0 .. input_vertices - 1 are the input's, unmoved
+};
+
+/// \pre mesh: corner table built, closed manifold; graph and pairs computed on it.
+/// \throw TopologyError when a branch has no admissible face path.
+JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs);
+
+}  // namespace genusmap

@@ -1,0 +1,75 @@
+// Jacobi loops: g simple, disjoint, non-separating loops, also on very coarse meshes.
+#include <catch2/catch.hpp>
+
+#include "jacobi_loops.h"
+#include "mesh_io.h"
+#include "procedural.h"
+#include "test_helpers.h"
+#include "topology_helpers.h"
+
+using namespace genusmap;
+using namespace genusmap::test;
+
+namespace {
+
+JacobiLoops loops_of(Mesh mesh, const Eigen::Vector3d& up = Eigen::Vector3d::UnitY()) {
+  mesh.build_corner_table();
+  const ReebGraph graph = build_reeb_graph(mesh, height_ranks(mesh, up));
+  const auto pairs = pair_saddles(graph);
+  return trace_jacobi_loops(mesh, graph, pairs);
+}
+
+void require_good_loops(const Mesh& input, const JacobiLoops& loops, int genus) {
+  const std::string defect = loop_defect(loops.mesh, loop_vertices(loops), genus);
+  INFO(defect);
+  REQUIRE(defect.empty());
+  REQUIRE(check_invariants(loops.mesh).empty());
+  REQUIRE(validate_mesh(loops.mesh).genus == genus);
+  // The input's vertices keep their positions.
+  for (Index v = 0; v < input.num_vertices(); ++v) REQUIRE(loops.mesh.position(v) == input.position(v));
+  REQUIRE(loops.origin_face.size() == loops.mesh.num_faces());
+}
+
+}  // namespace
+
+TEST_CASE("a torus gets one non-separating loop", "[loops]") {
+  const Mesh torus = grid_torus(16, 10);
+  require_good_loops(torus, loops_of(torus), 1);
+}
+
+TEST_CASE("generated surfaces get g loops, coarse and dense", "[loops]") {
+  for (int genus : {1, 2, 3, 5, 8, 13, 32}) {
+    for (Index faces : {Index(250 * (genus + 1)), Index(3000 + 500 * genus)}) {
+      INFO("genus " << genus << ", faces " << faces);
+      const Mesh mesh = make_genus_surface(genus, faces);
+      for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.3, 0.2).normalized()})
+        require_good_loops(mesh, loops_of(mesh, up), genus);
+    }
+  }
+}
+
+TEST_CASE("the coarsest tori still get their loop", "[loops]") {
+  for (auto [nu, nv] : {std::pair<Index, Index>{3, 3}, {4, 3}, {5, 3}, {6, 4}}) {
+    INFO(nu << " x " << nv);
+    const Mesh torus = grid_torus(nu, nv);
+    for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(),
+                                      Eigen::Vector3d(0.3, 0.8, 0.5).normalized()})
+      require_good_loops(torus, loops_of(torus, up), 1);
+  }
+}
+
+TEST_CASE("shared meshes of genus > 0 get g loops", "[loops][suite]") {
+  const auto folder = shared_meshes();
+  if (folder.empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  for (const char* name : {"torus-25v.obj", "torus-100v.obj", "torus-1600v.obj", "torus-2304v.obj",
+                           "kitten-750v.obj", "skull-5k.obj", "3holes.off", "fertility.off"}) {
+    INFO(name);
+    const Mesh mesh = io::read_mesh(folder / name).mesh;
+    const int genus = *validate_mesh(mesh).genus;
+    for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()})
+      require_good_loops(mesh, loops_of(mesh, up), genus);
+  }
+}
