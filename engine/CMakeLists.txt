@@ -5,9 +5,12 @@ add_library(genusmap_engine SHARED
   weld.cpp
   geometry.cpp
   procedural.cpp
+  orientation.cpp
+  morse_function.cpp
   reeb_graph.cpp
   saddle_pairing.cpp
   jacobi_loops.cpp
+  genus_reduction.cpp
 )
 add_library(genusmap::engine ALIAS genusmap_engine)
 target_include_directories(genusmap_engine PUBLIC

@@ -16,10 +16,13 @@ public:
     while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];
     return a;
   }
-  void unite(Index a, Index b) {
+  /// Returns true when a and b were in different sets.
+  bool unite(Index a, Index b) {
     a = find(a);
     b = find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+    if (a == b) return false;
+    parent_[std::max(a, b)] = std::min(a, b);
+    return true;
   }
 
 private:

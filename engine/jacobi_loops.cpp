@@ -1,12 +1,14 @@
 #include "jacobi_loops.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cassert>
 #include <numeric>
 #include <queue>
 #include <unordered_set>
 
 #include "errors.h"
+#include "mesh_validation.h"
 
 namespace genusmap {
 
@@ -22,6 +24,15 @@ public:
   LoopTracer(const Mesh& mesh, const ReebGraph& graph) : mesh_(mesh), graph_(graph) {
     origin_.resize(mesh_.num_faces());
     std::iota(origin_.begin(), origin_.end(), Index{0});
+  }
+
+  /// Continues on a mesh refined by earlier tracing, whose faces map to the graph's faces through
+  /// `origin`, with the given loops' edges already blocked.
+  LoopTracer(const Mesh& refined, std::span<const Index> origin, const ReebGraph& graph,
+             std::span<const std::vector<Index>> kept_loops)
+      : mesh_(refined), graph_(graph), origin_(origin.begin(), origin.end()) {
+    for (const auto& loop : kept_loops)
+      for (std::size_t i = 0; i < loop.size(); ++i) blocked_.insert(edge_key(loop[i], loop[(i + 1) % loop.size()]));
   }
 
   /// Vertex path split_vertex -> ... -> merge_vertex through one branch.
@@ -144,27 +155,98 @@ private:
 
 }  // namespace
 
+namespace {
+
+JacobiLoop trace_loop(LoopTracer& tracer, const ReebGraph& graph, const LoopPair& pair) {
+  JacobiLoop loop;
+  loop.split_saddle = graph.node_vertex[pair.split_node];
+  loop.merge_saddle = graph.node_vertex[pair.merge_node];
+  const auto up = tracer.trace_branch(loop.split_saddle, loop.merge_saddle, pair.branch[0]);
+  const auto back = tracer.trace_branch(loop.split_saddle, loop.merge_saddle, pair.branch[1]);
+  loop.vertices = up;  // split ... merge, then back down the other branch
+  loop.vertices.insert(loop.vertices.end(), back.rbegin() + 1, back.rend() - 1);
+  const Mesh& m = tracer.mesh();
+  for (std::size_t i = 0; i < loop.vertices.size(); ++i)
+    loop.length += (m.position(loop.vertices[i]) - m.position(loop.vertices[(i + 1) % loop.vertices.size()])).norm();
+  return loop;
+}
+
+}  // namespace
+
 JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs) {
   assert(mesh.has_corner_table());
   LoopTracer tracer(mesh, graph);
   JacobiLoops result;
   result.input_vertices = mesh.num_vertices();
-  for (const LoopPair& pair : pairs) {
-    JacobiLoop loop;
-    loop.split_saddle = graph.node_vertex[pair.split_node];
-    loop.merge_saddle = graph.node_vertex[pair.merge_node];
-    const auto up = tracer.trace_branch(loop.split_saddle, loop.merge_saddle, pair.branch[0]);
-    const auto back = tracer.trace_branch(loop.split_saddle, loop.merge_saddle, pair.branch[1]);
-    loop.vertices = up;  // split ... merge, then back down the other branch
-    loop.vertices.insert(loop.vertices.end(), back.rbegin() + 1, back.rend() - 1);
-    const Mesh& m = tracer.mesh();
-    for (std::size_t i = 0; i < loop.vertices.size(); ++i)
-      loop.length += (m.position(loop.vertices[i]) - m.position(loop.vertices[(i + 1) % loop.vertices.size()])).norm();
-    result.loops.push_back(std::move(loop));
-  }
+  for (const LoopPair& pair : pairs) result.loops.push_back(trace_loop(tracer, graph, pair));
   result.mesh = std::move(tracer.mesh());
   result.origin_face = std::move(tracer.origin());
   return result;
+}
+
+JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGraph& graph, const LoopPair& pair) {
+  if (k >= current.loops.size()) throw TopologyError("there is no loop " + std::to_string(k) + " to retrace");
+  std::vector<std::vector<Index>> kept;
+  std::vector<char> on_kept(current.mesh.num_vertices(), 0);
+  for (std::size_t i = 0; i < current.loops.size(); ++i) {
+    if (i == k) continue;
+    kept.push_back(current.loops[i].vertices);
+    for (Index v : current.loops[i].vertices) on_kept[v] = 1;
+  }
+  const Index split = graph.node_vertex[pair.split_node], merge = graph.node_vertex[pair.merge_node];
+  if (on_kept[split] || on_kept[merge])
+    throw TopologyError("the new loop for tunnel " + std::to_string(k) + " would touch another loop at a saddle");
+  LoopTracer tracer(current.mesh, current.origin_face, graph, kept);
+  JacobiLoops result;
+  result.input_vertices = current.input_vertices;
+  result.loops = current.loops;
+  result.loops[k] = trace_loop(tracer, graph, pair);
+  result.mesh = std::move(tracer.mesh());
+  result.origin_face = std::move(tracer.origin());
+  return result;
+}
+
+std::string independent_loops_defect(const Mesh& mesh, std::span<const JacobiLoop> loops) {
+  std::vector<char> used(mesh.num_vertices(), 0);
+  Mesh cut = mesh;
+  for (std::size_t l = 0; l < loops.size(); ++l) {
+    for (Index v : loops[l].vertices) {
+      if (v >= mesh.num_vertices()) return "loop " + std::to_string(l) + " has a vertex out of range";
+      if (used[v]) return "loop " + std::to_string(l) + " touches another loop or itself at vertex " + std::to_string(v);
+      used[v] = 1;
+    }
+    try {
+      cut.cut_along_loop(loops[l].vertices);
+    } catch (const TopologyError& e) {
+      return "loop " + std::to_string(l) + ": " + e.what();
+    }
+  }
+  const TopologyReport r = validate_mesh(cut);
+  if (r.components != 1) return "the loops separate the surface";
+  if (r.genus != 0) return "the loops leave genus " + std::to_string(r.genus.value_or(-1)) + " uncut";
+  return {};
+}
+
+TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation) {
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  TunnelLoops out;
+  auto start = Clock::now();
+  out.function = fair_morse_function(mesh, orientation);
+  out.solve_seconds = seconds_since(start);
+  start = Clock::now();
+  out.critical = classify_critical_points(mesh, out.function.rank);
+  out.classify_seconds = seconds_since(start);
+  start = Clock::now();
+  out.graph = build_reeb_graph(mesh, out.function.rank);
+  out.reeb_seconds = seconds_since(start);
+  start = Clock::now();
+  out.pairs = pair_saddles(out.graph);
+  out.pairing_seconds = seconds_since(start);
+  start = Clock::now();
+  out.loops = trace_jacobi_loops(mesh, out.graph, out.pairs);
+  out.trace_seconds = seconds_since(start);
+  return out;
 }
 
 }  // namespace genusmap

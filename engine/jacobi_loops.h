@@ -6,9 +6,12 @@
 /// crosses (and the face itself when the path is a single face), so it works however coarse the
 /// mesh is. Later paths never cross earlier ones: the loops are simple and pairwise vertex-disjoint.
 #include <span>
+#include <string>
 #include <vector>
 
 #include "mesh.h"
+#include "morse_function.h"
+#include "orientation.h"
 #include "reeb_graph.h"
 #include "saddle_pairing.h"
 
@@ -31,5 +34,31 @@ struct JacobiLoops {
 /// \pre mesh: corner table built, closed manifold; graph and pairs computed on it.
 /// \throw TopologyError when a branch has no admissible face path.
 JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs);
+
+/// Homotopy choice (seed Figure 7): a loop goes around a tunnel or around its handle depending on
+/// the function. Replaces loop k of `current` by the loop of `pair`, traced with another function
+/// (graph and pair computed on the input mesh under another orientation), on the refined mesh and
+/// without crossing the other loops. \throw TopologyError when no such path exists or the new
+/// loop's saddles lie on another loop. The caller checks that the combination is still a set of g
+/// independent loops.
+JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGraph& graph, const LoopPair& pair);
+
+/// Empty when `loops` are simple closed edge paths of `mesh`, pairwise vertex-disjoint, and cutting
+/// along all of them leaves one connected surface of genus 0; otherwise the first defect found.
+std::string independent_loops_defect(const Mesh& mesh, std::span<const JacobiLoop> loops);
+
+/// Everything the loop search computes, stage by stage, with each stage's wall time in seconds.
+struct TunnelLoops {
+  MorseFunction function;
+  CriticalPoints critical;
+  ReebGraph graph;
+  std::vector<LoopPair> pairs;
+  JacobiLoops loops;
+  double solve_seconds = 0, classify_seconds = 0, reeb_seconds = 0, pairing_seconds = 0, trace_seconds = 0;
+};
+
+/// The seed's loop search: fair Morse function of screen height, critical points, Reeb graph,
+/// extended-persistence pairs, Jacobi loops. \pre corner table built, closed manifold, one component.
+TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation = Orientation::standard());
 
 }  // namespace genusmap

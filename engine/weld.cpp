@@ -106,4 +106,20 @@ Index weld_exact_duplicates(std::vector<double>& positions, std::vector<Index>& 
   return n - kept;
 }
 
+Index remove_unreferenced_vertices(std::vector<double>& positions, std::vector<Index>& triangles) {
+  const Index n = static_cast<Index>(positions.size() / 3);
+  std::vector<Index> new_index(n, kInvalid);
+  for (Index v : triangles) new_index[v] = 0;
+  Index kept = 0;
+  for (Index v = 0; v < n; ++v) {
+    if (new_index[v] == kInvalid) continue;
+    new_index[v] = kept;
+    for (int c = 0; c < 3; ++c) positions[3 * kept + c] = positions[3 * v + c];
+    ++kept;
+  }
+  positions.resize(3 * std::size_t(kept));
+  for (Index& v : triangles) v = new_index[v];
+  return n - kept;
+}
+
 }  // namespace genusmap

@@ -16,4 +16,8 @@ namespace genusmap {
 Index weld_exact_duplicates(std::vector<double>& positions, std::vector<Index>& triangles,
                             bool keep_pinches = true);
 
+/// Drops vertices no triangle uses, keeping the others' order, and renumbers the triangles.
+/// Returns the number removed.
+Index remove_unreferenced_vertices(std::vector<double>& positions, std::vector<Index>& triangles);
+
 }  // namespace genusmap

@@ -1,5 +1,6 @@
 // glTF 2.0 writer through tinygltf: GLB for .glb, one self-contained .gltf (embedded buffer) for
-// .gltf. A static mesh: float positions with exact min/max, unit normals, 32-bit indices.
+// .gltf. A static mesh: float positions with exact min/max, unit normals, 32-bit indices; closed
+// polylines as LINE_STRIP primitives sharing the positions.
 #include <cstring>
 #include <limits>
 
@@ -66,7 +67,7 @@ private:
   tinygltf::Model& model_;
 };
 
-void write_gltf(const Mesh& mesh, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_gltf(const Mesh& mesh, Polylines polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "genusmap";
@@ -90,6 +91,15 @@ void write_gltf(const Mesh& mesh, const std::filesystem::path& temporary, const 
   tinygltf::Mesh gltf_mesh;
   gltf_mesh.name = "genusmap";
   gltf_mesh.primitives.push_back(primitive);
+  for (const auto& line : polylines) {
+    std::vector<Index> strip(line.begin(), line.end());
+    strip.push_back(line.front());  // closed
+    tinygltf::Primitive lines;
+    lines.mode = TINYGLTF_MODE_LINE_STRIP;
+    lines.attributes["POSITION"] = primitive.attributes["POSITION"];
+    lines.indices = builder.add_indices(strip);
+    gltf_mesh.primitives.push_back(lines);
+  }
   model.meshes.push_back(gltf_mesh);
   tinygltf::Node node;
   node.mesh = 0;
@@ -108,7 +118,7 @@ void write_gltf(const Mesh& mesh, const std::filesystem::path& temporary, const 
     throw IoError(file_message(target, "cannot write glTF"));
 }
 
-const RegisterPlugin kGltfWriter{MeshWriter{"gltf", {"glb", "gltf"}, write_gltf}};
+const RegisterPlugin kGltfWriter{MeshWriter{"gltf", {"glb", "gltf"}, true, write_gltf}};
 
 }  // namespace
 

@@ -115,12 +115,14 @@ void write_atomically(const std::filesystem::path& target,
   }
 }
 
-void write_mesh(const Mesh& mesh, const std::filesystem::path& path) {
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path, Polylines polylines) {
   const MeshWriter* writer = plugins().writer_for(path.extension().string());
   if (!writer)
     throw IoError(file_message(path, "unknown output format '" + path.extension().string() +
                                          "' (writable: " + joined(plugins().writer_extensions()) + ")"));
-  write_atomically(path, [&](const std::filesystem::path& temporary) { writer->write(mesh, temporary, path); });
+  if (!polylines.empty() && !writer->stores_polylines)
+    throw IoError(file_message(path, "the " + writer->name + " format cannot store loops (use obj, gltf or glb)"));
+  write_atomically(path, [&](const std::filesystem::path& temporary) { writer->write(mesh, polylines, temporary, path); });
 }
 
 }  // namespace genusmap::io

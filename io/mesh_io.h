@@ -23,11 +23,15 @@ struct MeshReader {
   std::function<ImportedMesh(const std::filesystem::path&)> read;
 };
 
+/// Closed polylines to store beside a mesh (Jacobi loops, silhouettes): vertex indices into it.
+using Polylines = std::span<const std::vector<Index>>;
+
 struct MeshWriter {
   std::string name;
   std::vector<std::string> extensions;
+  bool stores_polylines = false;
   /// Writes to `temporary`; write_mesh() renames it onto the target when this returns.
-  std::function<void(const Mesh&, const std::filesystem::path& temporary,
+  std::function<void(const Mesh&, Polylines, const std::filesystem::path& temporary,
                      const std::filesystem::path& target)>
       write;
 };
@@ -64,8 +68,10 @@ ImportedMesh read_mesh(const std::filesystem::path& path);
 
 /// Writes with the plugin for the path's extension, through a temporary file in the same folder
 /// renamed onto the target, so an interrupted or failed write leaves no partial file.
-/// \throw IoError on an unknown extension or a failed write.
-void write_mesh(const Mesh& mesh, const std::filesystem::path& path);
+/// Closed polylines, if any, are stored as OBJ `l` lines (first index repeated at the end) or glTF
+/// LINE_STRIP primitives. \throw IoError on an unknown extension, polylines for a format that
+/// cannot store them, or a failed write.
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path, Polylines polylines = {});
 
 /// Runs write(temporary) and renames the temporary onto target; on any exception the temporary is
 /// removed and the target left as it was.

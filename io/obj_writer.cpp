@@ -1,4 +1,4 @@
-// Wavefront OBJ writer: positions and faces, 1-based indices.
+// Wavefront OBJ writer: positions, faces, and closed polylines as `l` lines; 1-based indices.
 #include "mesh_io.h"
 #include "text_output.h"
 
@@ -6,7 +6,7 @@ namespace genusmap::io {
 
 namespace {
 
-void write_obj(const Mesh& mesh, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_obj(const Mesh& mesh, Polylines polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
   std::string out = "# genusmap\n";
   out.reserve(std::size_t(mesh.num_vertices()) * 40 + std::size_t(mesh.num_faces()) * 24);
   for (Index v = 0; v < mesh.num_vertices(); ++v) {
@@ -27,10 +27,18 @@ void write_obj(const Mesh& mesh, const std::filesystem::path& temporary, const s
     }
     out += '\n';
   }
+  for (const auto& line : polylines) {
+    out += 'l';
+    for (std::size_t i = 0; i <= line.size(); ++i) {
+      out += ' ';
+      detail::append_number(out, line[i % line.size()] + 1);
+    }
+    out += '\n';
+  }
   detail::write_bytes(temporary, target, out);
 }
 
-const RegisterPlugin kObjWriter{MeshWriter{"obj", {"obj"}, write_obj}};
+const RegisterPlugin kObjWriter{MeshWriter{"obj", {"obj"}, true, write_obj}};
 
 }  // namespace
 

@@ -6,7 +6,7 @@ namespace genusmap::io {
 
 namespace {
 
-void write_off(const Mesh& mesh, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_off(const Mesh& mesh, Polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
   std::string out = "OFF\n";
   detail::append_number(out, mesh.num_vertices());
   out += ' ';
@@ -32,7 +32,7 @@ void write_off(const Mesh& mesh, const std::filesystem::path& temporary, const s
   detail::write_bytes(temporary, target, out);
 }
 
-const RegisterPlugin kOffWriter{MeshWriter{"off", {"off"}, write_off}};
+const RegisterPlugin kOffWriter{MeshWriter{"off", {"off"}, false, write_off}};
 
 }  // namespace
 

@@ -18,7 +18,7 @@ void append_raw(std::string& out, T value) {
   out.append(bytes, sizeof(T));
 }
 
-void write_ply(const Mesh& mesh, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_ply(const Mesh& mesh, Polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
   std::string out =
       "ply\nformat binary_little_endian 1.0\ncomment genusmap\nelement vertex ";
   detail::append_number(out, mesh.num_vertices());
@@ -39,7 +39,7 @@ void write_ply(const Mesh& mesh, const std::filesystem::path& temporary, const s
   detail::write_bytes(temporary, target, out);
 }
 
-const RegisterPlugin kPlyWriter{MeshWriter{"ply", {"ply"}, write_ply}};
+const RegisterPlugin kPlyWriter{MeshWriter{"ply", {"ply"}, false, write_ply}};
 
 }  // namespace
 

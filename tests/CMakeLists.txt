@@ -10,6 +10,8 @@ add_executable(genusmap_tests
   reeb_graph_test.cpp
   saddle_pairing_test.cpp
   jacobi_loops_test.cpp
+  loops_cli_test.cpp
+  genus_reduction_test.cpp
 )
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/procedural_test.cpp)
   target_sources(genusmap_tests PRIVATE procedural_test.cpp)

@@ -2,9 +2,6 @@
 // output file on failure.
 #include <catch2/catch.hpp>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
 #include "test_helpers.h"
@@ -13,26 +10,7 @@ using namespace genusmap::test;
 
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string out, err;
-};
-
-Run run_tool(const std::string& arguments) {
-  // CTest runs test cases in parallel processes: every run gets its own capture files.
-  static int counter = 0;
-  const std::string stem = "genusmap-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  const auto folder = std::filesystem::temp_directory_path();
-  const auto out = folder / (stem + ".out"), err = folder / (stem + ".err");
-  const std::string command =
-      std::string(GENUSMAP_TOOL) + " " + arguments + " > " + out.string() + " 2> " + err.string() + " < /dev/null";
-  const int status = std::system(command.c_str());
-  REQUIRE(WIFEXITED(status));
-  Run run{WEXITSTATUS(status), read_text(out), read_text(err)};
-  std::filesystem::remove(out);
-  std::filesystem::remove(err);
-  return run;
-}
+using Run = ToolRun;
 
 std::size_t lines(const std::string& text) { return std::count(text.begin(), text.end(), '\n'); }
 

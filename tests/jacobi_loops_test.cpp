@@ -1,6 +1,7 @@
 // Jacobi loops: g simple, disjoint, non-separating loops, also on very coarse meshes.
 #include <catch2/catch.hpp>
 
+#include "genus_reduction.h"
 #include "jacobi_loops.h"
 #include "mesh_io.h"
 #include "procedural.h"
@@ -71,5 +72,27 @@ TEST_CASE("shared meshes of genus > 0 get g loops", "[loops][suite]") {
     const int genus = *validate_mesh(mesh).genus;
     for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()})
       require_good_loops(mesh, loops_of(mesh, up), genus);
+  }
+}
+
+TEST_CASE("genus reduction along the Jacobi loops leaves a closed genus-0 surface", "[loops][genus_reduction]") {
+  std::vector<std::pair<std::string, Mesh>> cases;
+  for (int genus : {1, 2, 3, 8, 32}) cases.emplace_back("plate " + std::to_string(genus), make_genus_surface(genus, 250 * (genus + 1)));
+  cases.emplace_back("torus 3x3", grid_torus(3, 3));
+  if (const auto folder = shared_meshes(); !folder.empty())
+    for (const char* name : {"torus-25v.obj", "kitten-750v.obj", "3holes.off", "fertility.off"})
+      cases.emplace_back(name, io::read_mesh(folder / name).mesh);
+  for (auto& [name, input] : cases) {
+    INFO(name);
+    const JacobiLoops loops = loops_of(input);
+    const GenusReduction reduced = reduce_genus(loops.mesh, loop_vertices(loops));
+    const TopologyReport r = validate_mesh(reduced.mesh);
+    REQUIRE(r.closed());
+    REQUIRE(r.manifold());
+    REQUIRE(r.components == 1);
+    REQUIRE(r.genus == 0);
+    REQUIRE(r.zero_area_faces == 0);
+    REQUIRE(reduced.patches.size() == 2 * loops.loops.size());
+    for (Index v = 0; v < input.num_vertices(); ++v) REQUIRE(reduced.mesh.position(v) == input.position(v));
   }
 }

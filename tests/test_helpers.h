@@ -1,7 +1,11 @@
 #pragma once
 // Fixtures shared by the tests: small hand-made meshes with known index layouts, scratch folders,
 // and access to the public mesh suite in ../shared/meshes.
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -79,6 +83,28 @@ inline void write_text(const std::filesystem::path& path, const std::string& tex
 inline std::filesystem::path shared_meshes() {
   const std::filesystem::path folder = GENUSMAP_SHARED_MESHES;
   return std::filesystem::is_directory(folder) ? folder : std::filesystem::path();
+}
+
+/// What one run of the genusmap binary printed and returned.
+struct ToolRun {
+  int exit_code;
+  std::string out, err;
+};
+
+/// Runs the genusmap binary with `arguments` (a shell word list), no standard input.
+inline ToolRun run_tool(const std::string& arguments) {
+  // CTest runs test cases in parallel processes: every run gets its own capture files.
+  static int counter = 0;
+  const std::string stem = "genusmap-run-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const auto folder = std::filesystem::temp_directory_path();
+  const auto out = folder / (stem + ".out"), err = folder / (stem + ".err");
+  const std::string command =
+      std::string(GENUSMAP_TOOL) + " " + arguments + " > " + out.string() + " 2> " + err.string() + " < /dev/null";
+  const int status = std::system(command.c_str());
+  ToolRun run{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(out), read_text(err)};
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return run;
 }
 
 }  // namespace genusmap::test

@@ -3,15 +3,19 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
 #include "errors.h"
+#include "jacobi_loops.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "orientation.h"
 #include "procedural.h"
+#include "weld.h"
 
 namespace gm = genusmap;
 
@@ -34,6 +38,57 @@ gm::io::ImportedMesh load_input(const std::string& path) {
   } catch (const gm::IoError& e) {
     throw CommandError{kExitInvalidInput, e.what()};
   }
+}
+
+/// A closed, manifold, single-component surface ready for the pipeline: faces consistently
+/// oriented, unreferenced vertices dropped, corner table built. Anything else is refused with one
+/// line naming the file and the defect.
+gm::Mesh load_closed_surface(const std::string& path) {
+  gm::Mesh mesh = load_input(path).mesh;
+  gm::TopologyReport report = gm::validate_mesh(mesh);
+  if (report.orientable && report.inconsistent_edges && report.manifold() && report.closed()) {
+    gm::orient_consistently(mesh);
+    report = gm::validate_mesh(mesh);
+  }
+  if (const std::string defect = gm::closed_surface_defect(report); !defect.empty())
+    throw CommandError{kExitInvalidInput, gm::io::file_message(path, defect)};
+  if (report.unreferenced_vertices) {
+    std::vector<double> positions;
+    for (gm::Index v = 0; v < mesh.num_vertices(); ++v)
+      positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+    std::vector<gm::Index> triangles(mesh.triangles().begin(), mesh.triangles().end());
+    gm::remove_unreferenced_vertices(positions, triangles);
+    mesh = gm::Mesh(positions, triangles);
+  }
+  mesh.build_corner_table();
+  return mesh;
+}
+
+/// --up / --view values: "X,Y,Z". Empty for the default.
+Eigen::Vector3d parse_direction(const std::string& option, const std::string& text, const Eigen::Vector3d& fallback) {
+  if (text.empty()) return fallback;
+  Eigen::Vector3d d;
+  std::istringstream in(text);
+  char comma1 = 0, comma2 = 0;
+  std::string rest;
+  if (!(in >> d[0] >> comma1 >> d[1] >> comma2 >> d[2]) || comma1 != ',' || comma2 != ',' || (in >> rest))
+    throw CommandError{kExitUsage, option + ": expected three numbers X,Y,Z, got '" + text + "'"};
+  return d;
+}
+
+gm::Orientation orientation_from(const std::string& up, const std::string& view) {
+  const Eigen::Vector3d u = parse_direction("--up", up, Eigen::Vector3d::UnitY());
+  const Eigen::Vector3d w = parse_direction("--view", view, -Eigen::Vector3d::UnitZ());
+  try {
+    return gm::Orientation::from_up_view(u, w);
+  } catch (const gm::InvalidInput& e) {
+    throw CommandError{kExitUsage, std::string("--up/--view: ") + e.what()};
+  }
+}
+
+void add_orientation_options(CLI::App* command, std::string& up, std::string& view) {
+  command->add_option("--up", up, "Screen up direction X,Y,Z (default 0,1,0)");
+  command->add_option("--view", view, "Viewing direction X,Y,Z (default 0,0,-1)");
 }
 
 void check_output_extension(const std::string& path) {
@@ -117,6 +172,23 @@ int main(int argc, char** argv) {
   generate->add_option("-o,--output", generate_out, "Output file (obj, ply, off, gltf, glb)")->required();
   generate->footer("Example:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb");
 
+  std::string loops_path, loops_out;
+  bool loops_as_json = false;
+  std::string loops_up, loops_view;
+  auto* loops = app.add_subcommand("loops", "Find one Jacobi loop per tunnel of a closed surface");
+  loops->add_option("FILE", loops_path, "Closed manifold mesh")->required();
+  add_orientation_options(loops, loops_up, loops_view);
+  loops->add_flag("--json", loops_as_json, "Print one JSON object instead of text");
+  std::vector<std::string> tunnel_orientations;
+  loops->add_option("--tunnel-orientation", tunnel_orientations,
+                    "K:UX,UY,UZ:VX,VY,VZ  replace loop K by loop K found under that up/view orientation "
+                    "(a loop can go around the tunnel or around its handle); repeatable");
+  loops->add_option("-o,--output", loops_out,
+                    "Write the refined mesh with the loops: OBJ (loops as l lines) or glTF/GLB (LINE_STRIP)");
+  loops->footer(
+      "Example:\n  genusmap loops fertility.off --up 0,1,0 --view 0,0,-1 -o fertility-loops.glb\n"
+      "The loops are simple, pairwise disjoint, and cutting along all of them leaves a genus-0 surface.");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -134,6 +206,58 @@ int main(int argc, char** argv) {
         std::cout << info_json(report).dump(2) << '\n';
       else
         print_info_text(info_path, in, report);
+    } else if (*loops) {
+      const gm::Orientation orientation = orientation_from(loops_up, loops_view);
+      if (!loops_out.empty()) check_output_extension(loops_out);
+      const gm::Mesh mesh = load_closed_surface(loops_path);
+      const int genus = *gm::validate_mesh(mesh).genus;
+      gm::TunnelLoops found = gm::find_tunnel_loops(mesh, orientation);
+      for (const std::string& choice : tunnel_orientations) {
+        const auto first = choice.find(':'), second = choice.find(':', first + 1);
+        std::size_t k = 0;
+        try {
+          if (first == std::string::npos || second == std::string::npos) throw std::invalid_argument(choice);
+          k = std::stoul(choice.substr(0, first));
+        } catch (const std::exception&) {
+          throw CommandError{kExitUsage, "--tunnel-orientation: expected K:UX,UY,UZ:VX,VY,VZ, got '" + choice + "'"};
+        }
+        const gm::Orientation other = orientation_from(choice.substr(first + 1, second - first - 1), choice.substr(second + 1));
+        const gm::MorseFunction f = gm::fair_morse_function(mesh, other);
+        const gm::ReebGraph graph = gm::build_reeb_graph(mesh, f.rank);
+        const auto pairs = gm::pair_saddles(graph);
+        if (k >= pairs.size() || k >= found.loops.loops.size())
+          throw CommandError{kExitUsage, "--tunnel-orientation: there is no loop " + std::to_string(k)};
+        found.loops = gm::retrace_loop(found.loops, k, graph, pairs[k]);
+      }
+      if (!tunnel_orientations.empty())
+        if (const std::string defect = gm::independent_loops_defect(found.loops.mesh, found.loops.loops); !defect.empty())
+          throw CommandError{kExitFailed, "--tunnel-orientation: the chosen loops are not independent: " + defect};
+      std::vector<std::vector<gm::Index>> polylines;
+      for (const auto& loop : found.loops.loops) polylines.push_back(loop.vertices);
+      if (!loops_out.empty()) gm::io::write_mesh(found.loops.mesh, loops_out, polylines);
+      if (loops_as_json) {
+        nlohmann::json j;
+        j["genus"] = genus;
+        j["minima"] = found.critical.minima;
+        j["maxima"] = found.critical.maxima;
+        j["saddles"] = found.critical.saddles;
+        j["loops"] = nlohmann::json::array();
+        for (const auto& loop : found.loops.loops)
+          j["loops"].push_back({{"vertices", loop.vertices.size()},
+                                {"length", loop.length},
+                                {"split_saddle", loop.split_saddle},
+                                {"merge_saddle", loop.merge_saddle}});
+        std::cout << j.dump(2) << '\n';
+      } else {
+        std::printf("genus     %d\n", genus);
+        std::printf("critical  %u minima, %u maxima, %u saddles\n", found.critical.minima, found.critical.maxima,
+                    found.critical.saddles);
+        for (std::size_t i = 0; i < found.loops.loops.size(); ++i) {
+          const auto& loop = found.loops.loops[i];
+          std::printf("loop %-4zu %zu vertices, length %g, saddles %u -> %u\n", i, loop.vertices.size(), loop.length,
+                      loop.split_saddle, loop.merge_saddle);
+        }
+      }
     } else if (*generate) {
       check_output_extension(generate_out);
       gm::Mesh mesh;
