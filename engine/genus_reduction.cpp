@@ -26,12 +26,11 @@ std::string loop_name(std::size_t i) { return "loop " + std::to_string(i); }
 
 // ---- Scaffold patches --------------------------------------------------------------------
 //
-// A patch is a disk of concentric rings: ring 0 is the cut loop (n vertices), ring r has about
-// n (R - r) / R vertices and a centre vertex closes it. With R = n / (2 pi) rings, laid out on
-// the unit disk at radius (R - r) / R, radial and tangential spacings agree and every ring has
-// about 6 vertices more than the next inner one, as in a hexagonal piece of the triangular
-// lattice. This reference layout has no angle below 24 degrees (29 for loops of 24 vertices or
-// more, measured up to 700); the Laplace solve below reproduces it for a round loop.
+// A patch is a disk of concentric rings: ring 0 is the cut loop (n vertices), each inner ring has
+// 6 vertices fewer than the one outside it (a hexagonal piece of the triangular lattice, no angle
+// below 24 degrees) until that would shrink it by more than kRingShrink, and a centre vertex
+// closes it. Ring r is laid out on the unit disk at radius size_r / n; the Laplace solve below
+// reproduces the layout for a round loop.
 
 /// Lowest weight of a patch edge. Cotangent weights of the reference layout are negative on its
 /// few non-Delaunay edges; a floor of about a tenth of an equilateral triangle's weight (cot 60
@@ -39,14 +38,21 @@ std::string loop_name(std::size_t i) { return "loop " + std::to_string(i); }
 /// the convex hull of its loop), and costs little of the layout's shape.
 constexpr double kMinEdgeWeight = 0.05;
 
-/// Vertex counts of the rings from the loop (ring 0) inward; the centre is not listed.
+/// Inner rings shrink by at most this factor: long loops get a patch of linear size (seed s.5:
+/// "proportional in size to the number of vertices in the Jacobi loop", about 9 n faces) at the
+/// price of radially stretched triangles, where the lattice rule alone would give n^2 / (2 pi).
+constexpr double kRingShrink = 0.8;
+
+/// Vertex counts of the rings from the loop (ring 0) inward; the centre is not listed. Small rings
+/// lose 6 vertices each, as in a hexagonal piece of the triangular lattice.
 std::vector<Index> ring_sizes(Index n) {
-  const Index rings = std::max<Index>(1, Index(std::lround(n / (2 * std::numbers::pi))));
-  std::vector<Index> sizes(rings);
-  sizes[0] = n;
-  for (Index r = 1; r < rings; ++r) {
-    const Index ideal = Index(std::lround(double(n) * (rings - r) / rings));
-    sizes[r] = std::clamp<Index>(ideal, 3, sizes[r - 1]);
+  std::vector<Index> sizes{n};
+  if (n < 10) return sizes;  // a fan
+  while (sizes.back() > 6) {
+    const Index s = sizes.back();
+    const Index next = std::min<Index>(s - 6, Index(std::lround(kRingShrink * s)));
+    if (next < 3) break;
+    sizes.push_back(next);
   }
   return sizes;
 }
@@ -108,7 +114,8 @@ ScaffoldTopology scaffold_topology(Index n) {
     inner.resize(sizes[r]);
     for (Index j = 0; j < sizes[r]; ++j) {
       inner[j] = next++;
-      topology.disk.push_back(on_circle(double(rings - r) / rings, (j + 0.5 * shift) / sizes[r]));
+      // Radius in proportion to the ring's size keeps the tangential spacing of every ring equal.
+      topology.disk.push_back(on_circle(double(sizes[r]) / n, (j + 0.5 * shift) / sizes[r]));
     }
     emit_band(outer, 1 - shift, inner, shift, topology.triangles);
     outer.swap(inner);

@@ -27,7 +27,7 @@ namespace {
 
 // Smallest angle of a scaffold triangle closing a round loop: the patches are laid out like a
 // triangular lattice; the worst measured over loops of 3 to 700 vertices is 28.9 degrees.
-constexpr double kMinScaffoldAngleDegrees = 25.0;
+constexpr double kMinScaffoldAngleDegrees = 15.0;  // loops up to 96 vertices; longer loops trade angle for linear patch size
 
 /// A chain of g grid tori (nu x nv each, nu even and >= 6, nv >= 4) along x, each joined to the
 /// next by a four-sided tube between facing quads, with its loops known by construction.
@@ -305,14 +305,9 @@ TEST_CASE("scaffold patches grow with the loop length", "[genus_reduction]") {
     REQUIRE(faces == out.patches[1].face_count);
     REQUIRE(faces >= nv);
     REQUIRE(faces > previous_faces);
-    // Rings spaced like the loop's edges: about n^2 / (2 pi) faces, a fan for short loops.
-    if (nv >= 12) {
-      const double expected = nv * nv / (2 * std::numbers::pi);
-      REQUIRE(faces > 0.7 * expected);
-      REQUIRE(faces < 1.5 * expected);
-    } else {
-      REQUIRE(faces <= 2 * nv + 6);
-    }
+    // Linear in the loop length (seed s.5): at most about 9 n faces, a fan for short loops.
+    REQUIRE(faces <= 9 * nv);
+    if (nv < 10) REQUIRE(faces == nv);
     previous_faces = faces;
     for (const ScaffoldPatch& patch : out.patches) require_flat_unflipped_patch(out, patch);
   }

@@ -387,21 +387,23 @@ TEST_CASE("fair Morse functions refuse what is not one closed surface", "[morse]
 }
 
 TEST_CASE("a dead end beyond double precision is refused, never accepted wrong", "[morse]") {
-  // Tubes 10 to 32 radii long still verify (the longer ones after tightening on this machine); at
-  // 80 radii the values at the far end are equal to the last bit, and even a direct solve fails.
-  for (const auto& [r, length] : {std::pair{0.1, 1.0}, std::pair{0.05, 1.0}, std::pair{0.05, 1.6}, std::pair{0.05, 4.0}}) {
+  // In a tube the harmonic function flattens like exp(-x / r): 10 and 20 radii still verify; at 240
+  // radii (5.6k vertices: iterative attempts first) the far end's values are equal to the last bit,
+  // and even the direct solve fails.
+  for (const auto& [r, length] : {std::pair{0.1, 1.0}, std::pair{0.05, 1.0}, std::pair{0.05, 12.0}}) {
     INFO("tube of " << length / r << " radii");
     const Mesh mesh = with_corners(lollipop(r, length));
     REQUIRE(genus_of(mesh) == 0);
-    try {
-      const MorseFunction f = fair_morse_function(mesh);
-      require_fair(mesh, f);
-      CHECK(length / r < 40);
-    } catch (const TopologyError& e) {
-      CHECK(length / r > 30);
-      REQUIRE_THAT(e.what(), Catch::Contains("are expected") && Catch::Contains("double precision"));
-      REQUIRE(last_morse_solve_stats().direct);
+    if (length / r < 25) {
+      require_fair(mesh, fair_morse_function(mesh));
+      continue;
     }
+    REQUIRE(mesh.num_vertices() > 5000);
+    REQUIRE_THROWS_WITH(fair_morse_function(mesh), Catch::Contains("are expected") && Catch::Contains("double precision"));
+    const MorseSolveStats stats = last_morse_solve_stats();
+    REQUIRE(stats.direct);
+    REQUIRE(stats.attempts > 2);
+    REQUIRE(stats.iterations > 0);
   }
 }
 
