@@ -27,7 +27,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
 
 template <class F>
 double best_seconds(int repeats, F&& work) {
@@ -95,7 +97,8 @@ Baseline ldlt_baseline(const Mesh& mesh, Index minimum, Index maximum) {
 std::vector<Index> ranks_of(const std::vector<double>& value) {
   std::vector<Index> order(value.size());
   for (Index v = 0; v < order.size(); ++v) order[v] = v;
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) { return value[a] < value[b] || (value[a] == value[b] && a < b); });
+  std::sort(order.begin(), order.end(),
+            [&](Index a, Index b) { return value[a] < value[b] || (value[a] == value[b] && a < b); });
   std::vector<Index> rank(value.size());
   for (Index i = 0; i < order.size(); ++i) rank[order[i]] = i;
   return rank;
@@ -136,12 +139,13 @@ Figures run_generated(Index target_faces, int repeats, bool with_single_thread) 
   std::printf("  fair_morse_function   cold %.3f s, best of %d %.3f s\n", fig.cold, repeats, fig.best);
   std::printf("    assembly            %.3f s\n", best_stats.assembly_seconds);
   std::printf("    multigrid setup     %.3f s\n", best_stats.setup_seconds);
-  std::printf("    solve (with setup)  %.3f s, %d CG iterations, residual %.1e, %d attempt(s)%s\n", best_stats.solve_seconds,
-              best_stats.iterations, best_stats.residual, best_stats.attempts, best_stats.direct ? ", direct" : "");
+  std::printf("    solve (with setup)  %.3f s, %d CG iterations, residual %.1e, %d attempt(s)%s\n",
+              best_stats.solve_seconds, best_stats.iterations, best_stats.residual, best_stats.attempts,
+              best_stats.direct ? ", direct" : "");
   std::printf("    verification, sort  %.3f s (the rest)\n",
               fig.best - best_stats.assembly_seconds - best_stats.solve_seconds);
-  std::printf("  classify_critical_points %.4f s: %u minima, %u maxima, %u saddles\n", classify, cp.minima, cp.maxima,
-              cp.saddles);
+  std::printf("  classify_critical_points %.4f s: %u minima, %u maxima, %u saddles\n", classify, cp.minima,
+              cp.maxima, cp.saddles);
   if (with_single_thread) {
     tbb::task_arena one(1);
     const double t1 = best_seconds(1, [&] { one.execute([&] { fair_morse_function(mesh); }); });
@@ -156,11 +160,13 @@ Figures run_generated(Index target_faces, int repeats, bool with_single_thread) 
   }
   fig.ldlt = base.solve_seconds;
   double largest = 0;
-  for (Index v = 0; v < mesh.num_vertices(); ++v) largest = std::max(largest, std::abs(base.value[v] - f.value[v]));
+  for (Index v = 0; v < mesh.num_vertices(); ++v)
+    largest = std::max(largest, std::abs(base.value[v] - f.value[v]));
   const CriticalPoints base_cp = classify_critical_points(mesh, ranks_of(base.value));
   std::printf("  baseline: triplet assembly %.3f s, SimplicialLDLT %.3f s (%u minima, %u maxima)\n",
               base.assembly_seconds, base.solve_seconds, base_cp.minima, base_cp.maxima);
-  std::printf("  solve / LDLT          %.3f (target <= 0.5); max |f - f_LDLT| = %.1e\n", fig.solve / fig.ldlt, largest);
+  std::printf("  solve / LDLT          %.3f (target <= 0.5); max |f - f_LDLT| = %.1e\n", fig.solve / fig.ldlt,
+              largest);
   return fig;
 }
 
@@ -179,8 +185,8 @@ void run_suite() {
     if (entry.is_regular_file() && entry.path().extension() != ".md") files.push_back(entry.path());
   std::sort(files.begin(), files.end());
   std::printf("\npublic suite (closed meshes)\n");
-  std::printf("  %-20s %7s %3s %9s %6s %5s %9s %9s %7s\n", "mesh", "verts", "g", "solve s", "iters", "tries", "LDLT s",
-              "ratio", "crit");
+  std::printf("  %-20s %7s %3s %9s %6s %5s %9s %9s %7s\n", "mesh", "verts", "g", "solve s", "iters", "tries",
+              "LDLT s", "ratio", "crit");
   for (const auto& file : files) {
     try {
       Mesh mesh = io::read_mesh(file).mesh;
@@ -196,10 +202,12 @@ void run_suite() {
       });
       const CriticalPoints cp = classify_critical_points(mesh, f.rank);
       double ldlt = 1e30;
-      for (int i = 0; i < 3; ++i) ldlt = std::min(ldlt, ldlt_baseline(mesh, f.minimum, f.maximum).solve_seconds);
+      for (int i = 0; i < 3; ++i)
+        ldlt = std::min(ldlt, ldlt_baseline(mesh, f.minimum, f.maximum).solve_seconds);
       std::printf("  %-20s %7u %3d %9.4f %6d %5d %9.4f %9.2f %2u/%u/%u%s\n", file.filename().string().c_str(),
-                  mesh.num_vertices(), report.genus.value_or(-1), stats.solve_seconds, stats.iterations, stats.attempts,
-                  ldlt, stats.solve_seconds / ldlt, cp.minima, cp.maxima, cp.saddles, stats.direct ? " direct" : "");
+                  mesh.num_vertices(), report.genus.value_or(-1), stats.solve_seconds, stats.iterations,
+                  stats.attempts, ldlt, stats.solve_seconds / ldlt, cp.minima, cp.maxima, cp.saddles,
+                  stats.direct ? " direct" : "");
     } catch (const std::exception& e) {
       std::printf("  %-20s failed: %s\n", file.filename().string().c_str(), e.what());
     }

@@ -50,9 +50,10 @@ constexpr double kMinWeight = 1e-6;
 constexpr double kMinSine = 1e-10;
 
 // Relative residuals |b - A x| / |b| of the iterative solve, one verified attempt each, every one
-// continuing from the last. Measured: every procedural and shared mesh but cow.off verifies at
-// 1e-5 already, cow.off at 1e-12 (topology.md: 1e-6 gave it spurious critical points).
-constexpr double kTolerances[] = {1e-8, 1e-10, 1e-12, 1e-14};
+// continuing from the last. Measured with this solver (from zero): every procedural and shared mesh,
+// cow.off included, verifies at 1e-3 already; topology.md saw spurious critical points on cow.off at
+// 1e-6 with other preconditioners. 1e-6 leaves values within about 1e-7 of the direct solution.
+constexpr double kTolerances[] = {1e-6, 1e-8, 1e-10, 1e-12, 1e-14};
 constexpr int kMaxIterationsPerAttempt = 300;
 // Systems this small are solved directly: as fast (measured on the public suite: 3-8 ms at 3-7k
 // vertices either way), and exact.
@@ -62,8 +63,8 @@ constexpr int kDirectRows = 5000;
 
 // Large scratch arrays ask for transparent huge pages (Linux's "madvise" mode, Debian's default) and
 // are not zero-filled on resize. Measured on the project's 2-core VMs: the first touch of fresh 4 KiB
-// pages costs about 3 ms per MB, 30x more than with huge pages, which made page faults a third of
-// the time of a 1M-face solve.
+// pages costs about 3 ms per MB, 30x more than with huge pages; a first 1M-face call took 0.61 s
+// without them, 0.44 s with.
 template <class T>
 struct ScratchAllocator {
   using value_type = T;
@@ -127,9 +128,10 @@ void for_blocks(std::size_t n, const Body& body) {
 
 template <class Body>
 void for_rows(std::size_t n, const Body& body) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
-  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
+                    });
 }
 
 /// Sum over i < n of term(i), in a fixed association order.
@@ -144,6 +146,26 @@ double deterministic_sum(std::size_t n, const Term& term) {
   double s = 0;
   for (double p : partial) s += p;
   return s;
+}
+
+/// Two sums at once: term(i) returns a pair.
+template <class Term>
+void deterministic_sums(std::size_t n, const Term& term, double& first, double& second) {
+  std::vector<std::pair<double, double>> partial(num_blocks(n));
+  for_blocks(n, [&](std::size_t begin, std::size_t end) {
+    double s = 0, t = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const auto [a, b] = term(i);
+      s += a;
+      t += b;
+    }
+    partial[begin / kBlock] = {s, t};
+  });
+  first = second = 0;
+  for (const auto& [a, b] : partial) {
+    first += a;
+    second += b;
+  }
 }
 
 /// Maximum over i < n of term(i) (order-independent, but blocked like the sums).
@@ -228,55 +250,58 @@ Csr multiply(const Csr& a, const Csr& b, bool sorted) {
     std::vector<int> mark;  // mark[j] == tag while the row of that tag is being formed
     std::vector<double> sum;
   };
-  tbb::enumerable_thread_specific<Scratch> scratch(
-      [&] { return Scratch{std::vector<int>(b.cols, -1), std::vector<double>(b.cols)}; });
+  tbb::enumerable_thread_specific<Scratch> scratch([&] {
+    return Scratch{std::vector<int>(b.cols, -1), std::vector<double>(b.cols)};
+  });
+  const std::size_t n = std::size_t(a.rows);
   Csr c;
   c.rows = a.rows;
   c.cols = b.cols;
-  c.offset.resize(std::size_t(a.rows) + 1);
+  c.offset.resize(n + 1);
   c.offset[0] = 0;
-  const std::size_t n = std::size_t(a.rows);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    std::vector<int>& mark = scratch.local().mark;
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      const int tag = int(i);
-      int count = 0;
-      for (int k = a.offset[i]; k < a.offset[i + 1]; ++k)
-        for (int m = b.offset[a.column[k]]; m < b.offset[a.column[k] + 1]; ++m)
-          if (mark[b.column[m]] != tag) {
-            mark[b.column[m]] = tag;
-            ++count;
-          }
-      c.offset[i + 1] = count;
-    }
-  });
+  // Symbolic pass: the size of every row. Tags are the row indices.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      std::vector<int>& mark = scratch.local().mark;
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        int count = 0;
+                        for (int k = a.offset[i]; k < a.offset[i + 1]; ++k)
+                          for (int m = b.offset[a.column[k]]; m < b.offset[a.column[k] + 1]; ++m)
+                            if (mark[b.column[m]] != int(i)) {
+                              mark[b.column[m]] = int(i);
+                              ++count;
+                            }
+                        c.offset[i + 1] = count;
+                      }
+                    });
   prefix_sum(c.offset);
   c.column.resize(c.nonzeros());
   c.value.resize(c.nonzeros());
-  // Tags of this pass, -(i + 2), differ from the first pass's (>= 0) and from the initial -1.
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
-    Scratch& s = scratch.local();
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      const int tag = -int(i) - 2;
-      int* cols = c.column.data() + c.offset[i];
-      int count = 0;
-      for (int k = a.offset[i]; k < a.offset[i + 1]; ++k) {
-        const double aik = a.value[k];
-        for (int m = b.offset[a.column[k]]; m < b.offset[a.column[k] + 1]; ++m) {
-          const int j = b.column[m];
-          if (s.mark[j] != tag) {
-            s.mark[j] = tag;
-            s.sum[j] = aik * b.value[m];
-            cols[count++] = j;
-          } else {
-            s.sum[j] += aik * b.value[m];
-          }
-        }
-      }
-      if (sorted) std::sort(cols, cols + count);
-      for (int k = 0; k < count; ++k) c.value[c.offset[i] + k] = s.sum[cols[k]];
-    }
-  });
+  // Numeric pass. Its tags, -(i + 2), differ from the first pass's (>= 0) and from the initial -1.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      Scratch& s = scratch.local();
+                      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                        const int tag = -int(i) - 2;
+                        int* cols = c.column.data() + c.offset[i];
+                        int count = 0;
+                        for (int k = a.offset[i]; k < a.offset[i + 1]; ++k) {
+                          const double aik = a.value[k];
+                          for (int m = b.offset[a.column[k]]; m < b.offset[a.column[k] + 1]; ++m) {
+                            const int j = b.column[m];
+                            if (s.mark[j] != tag) {
+                              s.mark[j] = tag;
+                              s.sum[j] = aik * b.value[m];
+                              cols[count++] = j;
+                            } else {
+                              s.sum[j] += aik * b.value[m];
+                            }
+                          }
+                        }
+                        if (sorted) std::sort(cols, cols + count);
+                        for (int k = 0; k < count; ++k) c.value[c.offset[i] + k] = s.sum[cols[k]];
+                      }
+                    });
   return c;
 }
 
@@ -294,8 +319,8 @@ Array<double> diagonal_of(const Csr& a) {
 //
 // Gauss-Seidel within the fixed blocks of rows, Jacobi between them (values of other blocks are
 // read as they were before the sweep, with the l1 diagonal below): parallel over blocks, and the
-// same bits for any number of threads. A forward sweep before the coarse correction and a backward one after keep the V-cycle
-// symmetric, as conjugate gradients want of a preconditioner.
+// same bits for any number of threads. A forward sweep before the coarse correction and a backward one after
+// keep the V-cycle symmetric, as conjugate gradients want of a preconditioner.
 
 /// 1 / (a_ii + sum of |a_ij| over the columns j outside row i's block): the l1 variant of hybrid
 /// Gauss-Seidel (Baker, Falgout, Kolev, Yang, "Multigrid smoothers for ultraparallel computing",
@@ -320,29 +345,40 @@ Array<double> l1_inverse_diagonal(const Csr& a) {
 }
 
 /// x = one forward sweep from x = 0.
-void forward_sweep_from_zero(const Csr& a, std::span<const double> inverse_diagonal, std::span<const double> b,
-                             std::span<double> x) {
+void forward_sweep_from_zero(const Csr& a, std::span<const double> inverse_diagonal,
+                             std::span<const double> b, std::span<double> x) {
+  const int* column = a.column.data();
+  const double* value = a.value.data();
   for_blocks(std::size_t(a.rows), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) {
+    const int lo = int(begin);
+    for (int i = lo; i < int(end); ++i) {
+      // Columns are sorted, and only this block's rows before i are non-zero yet.
+      int k = a.offset[i];
+      const int stop = a.offset[i + 1];
+      while (k < stop && column[k] < lo) ++k;
       double s = b[i];
-      // Columns are sorted: only this block's rows before i are non-zero yet.
-      for (int k = a.offset[i]; k < a.offset[i + 1] && std::size_t(a.column[k]) < i; ++k)
-        if (std::size_t(a.column[k]) >= begin) s -= a.value[k] * x[a.column[k]];
+      for (; k < stop && column[k] < i; ++k) s -= value[k] * x[column[k]];
       x[i] = s * inverse_diagonal[i];
     }
   });
 }
 
+/// x += one backward sweep; `before` receives a copy of x.
 void backward_sweep(const Csr& a, std::span<const double> inverse_diagonal, std::span<const double> b,
                     std::span<double> x, std::span<double> before) {
   for_rows(x.size(), [&](std::size_t i) { before[i] = x[i]; });
+  const int* column = a.column.data();
+  const double* value = a.value.data();
   for_blocks(std::size_t(a.rows), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = end; i-- > begin;) {
+    const int lo = int(begin), hi = int(end);
+    for (int i = hi; i-- > lo;) {
+      // Sorted columns: other blocks', this block's, other blocks' again.
+      int k = a.offset[i];
+      const int stop = a.offset[i + 1];
       double s = b[i];
-      for (int k = a.offset[i]; k < a.offset[i + 1]; ++k) {
-        const std::size_t j = std::size_t(a.column[k]);
-        s -= a.value[k] * (j >= begin && j < end ? x[j] : before[j]);
-      }
+      for (; k < stop && column[k] < lo; ++k) s -= value[k] * before[column[k]];
+      for (; k < stop && column[k] < hi; ++k) s -= value[k] * x[column[k]];
+      for (; k < stop; ++k) s -= value[k] * before[column[k]];
       x[i] += s * inverse_diagonal[i];
     }
   });
@@ -381,19 +417,17 @@ Array<int> aggregate(const Csr& a, const Array<char>& strong, int& count) {
       if (strong[k]) agg[a.column[k]] = count;
     ++count;
   }
-  // 2: the others join the aggregate of their strongest neighbour from pass 1.
-  const int first_pass = count;
+  // 2: the others join the aggregate of their strongest neighbour from pass 1 (read from `agg`,
+  // written to `joined`: no chains).
   Array<int> joined(n, -1);
   for (int i = 0; i < n; ++i) {
     if (agg[i] != -1) continue;
     double best = 0;
-    for (int k = a.offset[i]; k < a.offset[i + 1]; ++k) {
-      const int j = a.column[k];
-      if (strong[k] && agg[j] != -1 && agg[j] < first_pass && joined[j] == -1 && std::abs(a.value[k]) > best) {
+    for (int k = a.offset[i]; k < a.offset[i + 1]; ++k)
+      if (strong[k] && agg[a.column[k]] != -1 && std::abs(a.value[k]) > best) {
         best = std::abs(a.value[k]);
-        joined[i] = agg[j];
+        joined[i] = agg[a.column[k]];
       }
-    }
   }
   for (int i = 0; i < n; ++i)
     if (joined[i] != -1) agg[i] = joined[i];
@@ -482,14 +516,14 @@ Csr smoothed_prolongation(const Csr& a, double theta) {
 }
 
 struct Level {
-  Csr a;                        // empty on the finest level, whose matrix belongs to the caller
+  Csr a;  // empty on the finest level, whose matrix belongs to the caller
   Array<double> inverse_diagonal;
   Csr p, r;                     // prolongation from and restriction to the next coarser level
   Array<double> x, b, scratch;  // cycle storage
 };
 
 class SmoothedAggregation {
-public:
+ public:
   /// \pre fine is symmetric positive definite and outlives this object.
   explicit SmoothedAggregation(const Csr& fine) : fine_(fine) {
     levels_.emplace_back();
@@ -519,22 +553,22 @@ public:
     const Eigen::SparseMatrix<double> coarsest = matrix(levels_.size() - 1).eigen();
     coarsest_.compute(coarsest);
   }
-  /// False when the coarsest level cannot be factorised (a singular system: a disconnected mesh).
-  bool usable() const { return coarsest_.info() == Eigen::Success; }
   SmoothedAggregation(const SmoothedAggregation&) = delete;
   SmoothedAggregation& operator=(const SmoothedAggregation&) = delete;
 
+  /// False when the coarsest level cannot be factorised (a singular system: a disconnected mesh).
+  bool usable() const { return coarsest_.info() == Eigen::Success; }
   const Csr& matrix(std::size_t level = 0) const { return level == 0 ? fine_ : levels_[level].a; }
-  int num_levels() const { return int(levels_.size()); }
 
   /// z = M^-1 r: one V-cycle from a zero guess.
   void apply(std::span<const double> r, std::span<double> z) { cycle(0, r, z); }
 
-private:
+ private:
   void cycle(std::size_t l, std::span<const double> b, std::span<double> x) {
     if (l + 1 == levels_.size()) {
       const Eigen::Index n = Eigen::Index(b.size());
-      Eigen::Map<Eigen::VectorXd>(x.data(), n) = coarsest_.solve(Eigen::Map<const Eigen::VectorXd>(b.data(), n));
+      Eigen::Map<Eigen::VectorXd>(x.data(), n) =
+          coarsest_.solve(Eigen::Map<const Eigen::VectorXd>(b.data(), n));
       return;
     }
     Level& level = levels_[l];
@@ -581,17 +615,20 @@ IterationResult conjugate_gradients(SmoothedAggregation& mg, std::span<const dou
     double best = r_norm;
     int since_best = 0;
     while (result.iterations < max_iterations && rz > 0) {
-      multiply(a, p, q);
-      const double pq = dot(p, q);
+      // q = A p with p.q in the same pass; then x, r and r.r in one pass.
+      const double pq = deterministic_sum(n, [&](std::size_t i) {
+        q[i] = a.row_dot(i, p);
+        return p[i] * q[i];
+      });
       if (!(pq > 0)) break;
       const double alpha = rz / pq;
-      for_rows(n, [&](std::size_t i) {
+      r_norm = std::sqrt(deterministic_sum(n, [&](std::size_t i) {
         x[i] += alpha * p[i];
         r_old[i] = r[i];
         r[i] -= alpha * q[i];
-      });
+        return r[i] * r[i];
+      }));
       ++result.iterations;
-      r_norm = std::sqrt(dot(r, r));
       if (r_norm <= tol * b_norm) break;
       if (r_norm < 0.5 * best) {
         best = r_norm;
@@ -600,8 +637,14 @@ IterationResult conjugate_gradients(SmoothedAggregation& mg, std::span<const dou
         break;
       }
       mg.apply(r, z);
-      const double rz_new = dot(r, z);
-      const double beta = (rz_new - dot(r_old, z)) / rz;
+      double rz_new = 0, r_old_z = 0;
+      deterministic_sums(
+          n,
+          [&](std::size_t i) {
+            return std::pair{r[i] * z[i], r_old[i] * z[i]};
+          },
+          rz_new, r_old_z);
+      const double beta = (rz_new - r_old_z) / rz;
       rz = rz_new;
       for_rows(n, [&](std::size_t i) { p[i] = z[i] + beta * p[i]; });
     }
@@ -634,14 +677,15 @@ void atomic_min(std::atomic<Index>& target, Index value) {
 /// \throw InvalidInput unless every vertex has a closed fan of faces around it.
 void require_closed(const Mesh& mesh) {
   std::atomic<Index> unused{kInvalid}, open{kInvalid};
-  tbb::parallel_for(tbb::blocked_range<Index>(0, mesh.num_vertices(), 4096), [&](const tbb::blocked_range<Index>& r) {
-    for (Index v = r.begin(); v != r.end(); ++v) {
-      if (mesh.vertex_corner(v) == kInvalid)
-        atomic_min(unused, v);
-      else if (mesh.is_boundary_vertex(v))
-        atomic_min(open, v);
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<Index>(0, mesh.num_vertices(), 4096),
+                    [&](const tbb::blocked_range<Index>& r) {
+                      for (Index v = r.begin(); v != r.end(); ++v) {
+                        if (mesh.vertex_corner(v) == kInvalid)
+                          atomic_min(unused, v);
+                        else if (mesh.is_boundary_vertex(v))
+                          atomic_min(open, v);
+                      }
+                    });
   if (open != kInvalid)
     throw InvalidInput("vertex " + std::to_string(open.load()) +
                        " is on a boundary: a fair Morse function needs a closed surface");
@@ -687,7 +731,6 @@ double corner_cotangent(const Mesh& mesh, Index c) {
   return e1.dot(e2) / std::max(sine, floor);
 }
 
-
 DirichletSystem assemble(const Mesh& mesh, Index minimum, Index maximum) {
   DirichletSystem s;
   s.numbering = {std::min(minimum, maximum), std::max(minimum, maximum)};
@@ -712,9 +755,10 @@ DirichletSystem assemble(const Mesh& mesh, Index minimum, Index maximum) {
   a.column.resize(a.nonzeros());
   a.value.resize(a.nonzeros());
   Array<double> cot(mesh.num_corners());
-  tbb::parallel_for(tbb::blocked_range<Index>(0, mesh.num_corners(), 4096), [&](const tbb::blocked_range<Index>& r) {
-    for (Index c = r.begin(); c != r.end(); ++c) cot[c] = corner_cotangent(mesh, c);
-  });
+  tbb::parallel_for(tbb::blocked_range<Index>(0, mesh.num_corners(), 4096),
+                    [&](const tbb::blocked_range<Index>& r) {
+                      for (Index c = r.begin(); c != r.end(); ++c) cot[c] = corner_cotangent(mesh, c);
+                    });
   // Weight of the edge vertex(c) -> vertex(next(c)): half the cotangents at its two opposite
   // corners, clamped. Both ends add the same two numbers, so the matrix is exactly symmetric.
   auto edge_weight = [&](Index c) {
@@ -793,7 +837,8 @@ CriticalPoints classify(const Mesh& mesh, const Below& below) {
   });
   std::vector<Found> all;
   for (const auto& block : found) all.insert(all.end(), block.begin(), block.end());
-  std::sort(all.begin(), all.end(), [&](const Found& l, const Found& r) { return below(l.vertex, r.vertex); });
+  std::sort(all.begin(), all.end(),
+            [&](const Found& l, const Found& r) { return below(l.vertex, r.vertex); });
   CriticalPoints cp;
   cp.vertices.reserve(all.size());
   for (const Found& f : all) {
@@ -838,8 +883,9 @@ MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientati
   // Closed and orientable (it has a corner table), so chi = 2 (components - genus).
   const long long chi = (long long)nv - mesh.num_corners() / 2 + mesh.num_faces();
   if (nv < 4 || chi > 2)
-    throw InvalidInput("a fair Morse function needs one connected surface; this mesh has Euler characteristic " +
-                       std::to_string(chi) + ", so several components");
+    throw InvalidInput(
+        "a fair Morse function needs one connected surface; this mesh has Euler characteristic " +
+        std::to_string(chi) + ", so several components");
   if (3ull * mesh.num_corners() + nv > std::uint64_t(std::numeric_limits<int>::max()))
     throw InvalidInput("a mesh of " + std::to_string(mesh.num_faces()) +
                        " faces is too large for the Morse function solver's 32-bit sparse indices");
@@ -852,6 +898,9 @@ MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientati
     const auto x = mesh.x(), y = mesh.y(), z = mesh.z();
     for_rows(nv, [&](std::size_t v) { height[v] = up.x() * x[v] + up.y() * y[v] + up.z() * z[v]; });
   }
+  // NaN or infinite coordinates make some height non-finite (0 * inf is NaN too).
+  if (parallel_max(nv, [&](std::size_t v) { return std::isfinite(height[v]) ? 0.0 : 1.0; }) > 0)
+    throw InvalidInput("the mesh has non-finite vertex coordinates");
   const SosBelow height_below{height};
   using Extremes = std::pair<Index, Index>;
   const auto [minimum, maximum] = tbb::parallel_reduce(
@@ -888,7 +937,9 @@ MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientati
     finite = parallel_max(nv, [&](std::size_t v) { return std::isfinite(result.value[v]) ? 0.0 : 1.0; }) == 0;
     if (!finite) return false;
     cp = classify(mesh, SosBelow{result.value});
-    return cp.minima == 1 && cp.maxima == 1 && cp.vertices.front() == minimum && cp.vertices.back() == maximum;
+    // minima - saddles + maxima = chi holds for any order; the saddles are counted all the same.
+    return cp.minima == 1 && cp.maxima == 1 && cp.saddles == 2 * genus && cp.vertices.front() == minimum &&
+           cp.vertices.back() == maximum;
   };
 
   const auto solve_start = Clock::now();
@@ -938,15 +989,16 @@ MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientati
                           " components: a fair Morse function needs one connected surface");
   }
   if (!factorised || (!ok && !finite))
-    throw TopologyError("the Morse function system of this mesh is singular or gives non-finite values even "
-                        "when solved directly: its geometry is degenerate");
+    throw TopologyError(
+        "the Morse function system of this mesh is singular or gives non-finite values even "
+        "when solved directly: its geometry is degenerate");
   if (!ok)
-    throw TopologyError("the fair Morse function of this mesh has " + std::to_string(cp.minima) + " minima, " +
-                        std::to_string(cp.maxima) + " maxima and " + std::to_string(cp.saddles) +
-                        " saddles even after a direct solve, where 1, 1 and 2g = " + std::to_string(2 * genus) +
-                        " are expected: its geometry is beyond a harmonic height function in double precision "
-                        "(a long thin dead end, or degenerate triangles)");
-  assert(cp.saddles == 2 * genus);
+    throw TopologyError(
+        "the fair Morse function of this mesh has " + std::to_string(cp.minima) + " minima, " +
+        std::to_string(cp.maxima) + " maxima and " + std::to_string(cp.saddles) +
+        " saddles even after a direct solve, where 1, 1 and 2g = " + std::to_string(2 * genus) +
+        " are expected: its geometry is beyond a harmonic height function in double precision "
+        "(a long thin dead end, or degenerate triangles)");
 
   // A single minimum and maximum at the fixed vertices put every value in [0, 1].
   struct Key {

@@ -22,7 +22,8 @@ std::string vector_text(const Eigen::Vector3d& v) {
 // The unit vector along v; scaling by the largest component first keeps tiny and huge finite
 // vectors from underflowing or overflowing the norm.
 Eigen::Vector3d checked_direction(const Eigen::Vector3d& v, const char* name) {
-  if (!v.allFinite()) throw InvalidInput(std::string(name) + " direction " + vector_text(v) + " is not finite");
+  if (!v.allFinite())
+    throw InvalidInput(std::string(name) + " direction " + vector_text(v) + " is not finite");
   const double scale = v.cwiseAbs().maxCoeff();
   if (scale == 0) throw InvalidInput(std::string(name) + " direction is the zero vector");
   return (v / scale).normalized();
@@ -35,7 +36,8 @@ Orientation Orientation::from_up_view(const Eigen::Vector3d& up, const Eigen::Ve
   const Eigen::Vector3d u = checked_direction(up, "up");
   const Eigen::Vector3d up_across = u - u.dot(v) * v;
   if (up_across.norm() <= kRotationTolerance)
-    throw InvalidInput("up direction " + vector_text(up) + " is parallel to the view direction " + vector_text(view));
+    throw InvalidInput("up direction " + vector_text(up) + " is parallel to the view direction " +
+                       vector_text(view));
   const Eigen::Vector3d screen_y = up_across.normalized();
   const Eigen::Vector3d depth = -v;  // toward the viewer
   Orientation o;
@@ -47,7 +49,8 @@ Orientation Orientation::from_up_view(const Eigen::Vector3d& up, const Eigen::Ve
 
 Orientation Orientation::from_rotation(const Eigen::Matrix3d& rotation) {
   if (!rotation.allFinite()) throw InvalidInput("the rotation matrix has a non-finite entry");
-  const double orthogonality = (rotation * rotation.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double orthogonality =
+      (rotation * rotation.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (orthogonality > kRotationTolerance)
     throw InvalidInput("the rotation matrix's rows are not orthonormal (R R^T differs from I by " +
                        std::to_string(orthogonality) + ")");

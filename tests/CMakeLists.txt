@@ -12,6 +12,8 @@ add_executable(genusmap_tests
   jacobi_loops_test.cpp
   loops_cli_test.cpp
   genus_reduction_test.cpp
+  orientation_test.cpp
+  morse_function_test.cpp
 )
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/procedural_test.cpp)
   target_sources(genusmap_tests PRIVATE procedural_test.cpp)

@@ -80,7 +80,8 @@ TEST_CASE("from_up_view refuses degenerate directions", "[orientation]") {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   REQUIRE_THROWS_AS(Orientation::from_up_view({0, 0, 0}, {0, 0, -1}), InvalidInput);
-  REQUIRE_THROWS_WITH(Orientation::from_up_view({0, 1, 0}, {0, 0, 0}), Catch::Contains("view direction is the zero vector"));
+  REQUIRE_THROWS_WITH(Orientation::from_up_view({0, 1, 0}, {0, 0, 0}),
+                      Catch::Contains("view direction is the zero vector"));
   REQUIRE_THROWS_WITH(Orientation::from_up_view({0, nan, 0}, {0, 0, -1}), Catch::Contains("not finite"));
   REQUIRE_THROWS_AS(Orientation::from_up_view({0, 1, 0}, {inf, 0, -1}), InvalidInput);
   REQUIRE_THROWS_WITH(Orientation::from_up_view({0, 0, 2}, {0, 0, -1}), Catch::Contains("parallel"));
