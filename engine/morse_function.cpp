@@ -5,7 +5,7 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
+#include <cstdint>
 #include <limits>
 #include <new>
 #include <numeric>
@@ -13,8 +13,10 @@
 #include <utility>
 #include <vector>
 
-#if defined(__linux__)
+// Huge pages for scratch arrays on Linux; not under AddressSanitizer, which checks only the heap.
+#if defined(__linux__) && !defined(__SANITIZE_ADDRESS__)
 #include <sys/mman.h>
+#define GENUSMAP_HUGE_PAGES 1
 #endif
 
 #include <Eigen/SparseCholesky>
@@ -61,39 +63,49 @@ constexpr int kDirectRows = 5000;
 
 // ---- Scratch memory ----------------------------------------------------------------------------
 
-// Large scratch arrays ask for transparent huge pages (Linux's "madvise" mode, Debian's default) and
-// are not zero-filled on resize. Measured on the project's 2-core VMs: the first touch of fresh 4 KiB
-// pages costs about 3 ms per MB, 30x more than with huge pages; a first 1M-face call took 0.61 s
-// without them, 0.44 s with.
+// Large scratch arrays (from 1 MB) are whole, aligned transparent huge pages (Linux's "madvise"
+// mode, Debian's default) and are not zero-filled on resize. Measured on the project's 2-core VMs:
+// the first touch of fresh 4 KiB pages costs about 3 ms per MB, 30x more than with huge pages; a
+// first 1M-face call took 0.61 s with ordinary pages, 0.38-0.49 s with huge ones.
 template <class T>
 struct ScratchAllocator {
   using value_type = T;
-  static constexpr std::size_t kHugeBytes = std::size_t{2} << 20;
+  static constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  static constexpr std::size_t kLarge = kHugePage / 2;  // from here on, whole aligned huge pages
 
   ScratchAllocator() = default;
   template <class U>
   ScratchAllocator(const ScratchAllocator<U>&) noexcept {}
 
   T* allocate(std::size_t n) {
-    const std::size_t bytes = n * sizeof(T);
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    if (bytes >= kHugeBytes) {
-      void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+#if defined(GENUSMAP_HUGE_PAGES) && defined(MADV_HUGEPAGE)
+    if (n * sizeof(T) >= kLarge) {
+      // Map one huge page more than needed and trim to a huge-page-aligned run of whole pages.
+      const std::size_t bytes = mapped_bytes(n);
+      void* p = mmap(nullptr, bytes + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
       if (p == MAP_FAILED) throw std::bad_alloc();
-      madvise(p, bytes, MADV_HUGEPAGE);  // advice only: failure leaves ordinary pages
-      return static_cast<T*>(p);
+      char* const base = static_cast<char*>(p);
+      char* const aligned =
+          base + (kHugePage - reinterpret_cast<std::uintptr_t>(base) % kHugePage) % kHugePage;
+      if (aligned > base) munmap(base, std::size_t(aligned - base));
+      if (base + kHugePage > aligned) munmap(aligned + bytes, std::size_t(base + kHugePage - aligned));
+      madvise(aligned, bytes, MADV_HUGEPAGE);  // advice only: failure leaves ordinary pages
+      return reinterpret_cast<T*>(aligned);
     }
 #endif
     return std::allocator<T>().allocate(n);
   }
   void deallocate(T* p, std::size_t n) noexcept {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    if (n * sizeof(T) >= kHugeBytes) {
-      munmap(p, n * sizeof(T));
+#if defined(GENUSMAP_HUGE_PAGES) && defined(MADV_HUGEPAGE)
+    if (n * sizeof(T) >= kLarge) {
+      munmap(p, mapped_bytes(n));
       return;
     }
 #endif
     std::allocator<T>().deallocate(p, n);
+  }
+  static std::size_t mapped_bytes(std::size_t n) {
+    return (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage;
   }
   // Default-initialise: every element is written before it is read.
   template <class U>

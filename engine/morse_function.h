@@ -51,15 +51,16 @@ CriticalPoints classify_critical_points(const Mesh& mesh, std::span<const Index>
 ///        function in double precision (a dead end many times longer than wide flattens it to ties).
 MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientation = Orientation::standard());
 
-/// Solver statistics of the last fair_morse_function() call in this thread, for benches and reports.
+/// Solver statistics of the last fair_morse_function() call in this thread that reached the solve
+/// (also when it then raised TopologyError), for benches and reports.
 struct MorseSolveStats {
   double assembly_seconds = 0;  ///< weights, Dirichlet system
   double setup_seconds = 0;     ///< multigrid hierarchy (part of solve_seconds)
   double solve_seconds = 0;     ///< everything from the assembled system to verified values
-  int iterations = 0;           ///< conjugate-gradient iterations over all attempts; 0 for a direct solve
+  int iterations = 0;           ///< conjugate-gradient iterations, all attempts; 0 if only solved directly
   double residual = 0;          ///< relative residual |b - A x| / |b| of the accepted values
   int attempts = 1;             ///< solves checked until the critical-point count was right
-  bool direct = false;          ///< the accepted values come from a sparse Cholesky factorisation
+  bool direct = false;          ///< the last solve was a sparse Cholesky factorisation
 };
 MorseSolveStats last_morse_solve_stats();
 
