@@ -9,6 +9,7 @@ target_compile_definitions(topology_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJ
 
 add_executable(genus_reduction_bench genus_reduction_bench.cpp)
 target_link_libraries(genus_reduction_bench PRIVATE genusmap::engine TBB::tbb)
+target_include_directories(genus_reduction_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(morse_function_bench morse_function_bench.cpp)
 target_link_libraries(morse_function_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)

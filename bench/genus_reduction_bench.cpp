@@ -18,31 +18,17 @@
 
 #include <tbb/global_control.h>
 
+#include "bench_timing.h"
+#include "fixtures.h"
 #include "genus_reduction.h"
 #include "mesh.h"
 #include "procedural.h"
 
 using namespace genusmap;
-using Clock = std::chrono::steady_clock;
+using bench::best_seconds;
+using bench::peak_rss_mib;
 
 namespace {
-
-template <class F>
-double best_seconds(int repeats, F&& work) {
-  double best = 1e30;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = Clock::now();
-    work();
-    best = std::min(best, std::chrono::duration<double>(Clock::now() - start).count());
-  }
-  return best;
-}
-
-double peak_rss_mib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
-}
 
 struct Fixture {
   std::string name;
@@ -50,41 +36,9 @@ struct Fixture {
   std::vector<std::vector<Index>> loops;
 };
 
-/// g tori of nu x nv quads (make_torus layout) along x, each joined to the next by a four-sided
-/// tube between facing quads; one meridian per torus, away from the tubes.
 Fixture torus_chain(Index genus, Index nu, Index nv) {
-  const double R = 2.0, r = 0.7, gap = 1.0;
-  const Mesh torus = make_torus(R, r, nu, nv);
-  const Index per = nu * nv, half = nu / 2;
-  const auto id = [&](Index t, Index i, Index j) { return t * per + (i % nu) * nv + (j % nv); };
-  std::vector<double> p;
-  std::vector<Index> tri;
-  Fixture chain;
-  for (Index t = 0; t < genus; ++t) {
-    for (Index v = 0; v < per; ++v)
-      p.insert(p.end(), {torus.x()[v] + t * (2 * (R + r) + gap), torus.y()[v], torus.z()[v]});
-    for (Index f = 0; f < torus.num_faces(); ++f) {
-      const Index quad = f / 2;
-      if ((t + 1 < genus && quad == 0) || (t > 0 && quad == (half - 1) * nv)) continue;
-      for (Index k = 0; k < 3; ++k) tri.push_back(t * per + torus.vertex(3 * f + k));
-    }
-    std::vector<Index> meridian;
-    for (Index j = 0; j < nv; ++j) meridian.push_back(id(t, 3 * nu / 4, j));
-    chain.loops.push_back(meridian);
-  }
-  for (Index t = 0; t + 1 < genus; ++t) {
-    const std::array<Index, 4> a = {id(t, 0, 0), id(t, 1, 0), id(t, 1, 1), id(t, 0, 1)};
-    const std::array<Index, 4> b = {id(t + 1, half, 0), id(t + 1, half - 1, 0), id(t + 1, half - 1, 1),
-                                    id(t + 1, half, 1)};
-    for (Index k = 0; k < 4; ++k) {
-      const Index k1 = (k + 1) % 4;
-      tri.insert(tri.end(), {a[k], a[k1], b[k1], a[k], b[k1], b[k]});
-    }
-  }
-  chain.mesh = Mesh(p, tri);
-  chain.mesh.build_corner_table();
-  chain.name = "chain of " + std::to_string(genus) + " tori";
-  return chain;
+  test::TorusChain chain = test::torus_chain(genus, nu, nv);
+  return {"chain of " + std::to_string(genus) + " tori", std::move(chain.mesh), std::move(chain.meridians)};
 }
 
 Fixture torus(Index target_faces) {

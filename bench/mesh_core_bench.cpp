@@ -18,26 +18,19 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_sort.h>
 
+#include "bench_timing.h"
 #include "mesh.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
 #include "procedural.h"
 
 using namespace genusmap;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::best_seconds;
+using bench::peak_rss_mib;
+using bench::seconds_since;
 
 namespace {
-
-template <class F>
-double best_seconds(int repeats, F&& work) {
-  double best = 1e30;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = Clock::now();
-    work();
-    best = std::min(best, std::chrono::duration<double>(Clock::now() - start).count());
-  }
-  return best;
-}
 
 /// The textbook alternative: sort (min, max, corner) keys, pair neighbours.
 std::vector<Index> opposites_by_sorting(const Mesh& mesh) {
@@ -56,12 +49,6 @@ std::vector<Index> opposites_by_sorting(const Mesh& mesh) {
       ++i;
     }
   return opposite;
-}
-
-double peak_rss_mib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return usage.ru_maxrss / 1024.0;
 }
 
 void run_size(Index target_faces) {

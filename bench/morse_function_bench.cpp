@@ -16,6 +16,7 @@
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
+#include "bench_timing.h"
 #include "mesh.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
@@ -23,24 +24,12 @@
 #include "procedural.h"
 
 using namespace genusmap;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::best_seconds;
+using bench::peak_rss_mib;
+using bench::seconds_since;
 
 namespace {
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-template <class F>
-double best_seconds(int repeats, F&& work) {
-  double best = 1e30;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = Clock::now();
-    work();
-    best = std::min(best, seconds_since(start));
-  }
-  return best;
-}
 
 struct Baseline {
   double assembly_seconds = 0, solve_seconds = 0;  // solve: factorisation and substitution

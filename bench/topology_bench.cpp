@@ -12,6 +12,7 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
+#include "bench_timing.h"
 #include "genus_reduction.h"
 #include "jacobi_loops.h"
 #include "mesh_io.h"
@@ -19,11 +20,12 @@
 #include "procedural.h"
 
 using namespace genusmap;
-using Clock = std::chrono::steady_clock;
+using bench::Clock;
+using bench::best_seconds;
+using bench::peak_rss_mib;
+using bench::seconds_since;
 
 namespace {
-
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 /// Baseline: the Dirichlet problem of the fair Morse function (f = 0 at the lowest vertex, 1 at the
 /// highest, cotangent weights clamped to 1e-6) solved by a sparse direct factorisation.

@@ -22,6 +22,8 @@
 
 using namespace genusmap;
 using genusmap::test::grid_torus;
+using genusmap::test::torus_chain;
+using genusmap::test::TorusChain;
 
 namespace {
 
@@ -29,55 +31,6 @@ namespace {
 // triangular lattice; the worst measured over loops of 3 to 700 vertices is 28.9 degrees.
 constexpr double kMinScaffoldAngleDegrees = 15.0;  // loops up to 96 vertices; longer loops trade angle for linear patch size
 
-/// A chain of g grid tori (nu x nv each, nu even and >= 6, nv >= 4) along x, each joined to the
-/// next by a four-sided tube between facing quads, with its loops known by construction.
-struct TorusChain {
-  Mesh mesh;
-  std::vector<std::vector<Index>> meridians;   ///< one per torus, around its tube
-  std::vector<std::vector<Index>> longitudes;  ///< one per torus, its inner equator
-  std::vector<std::vector<Index>> necks;       ///< the g - 1 tube ends: separating loops
-};
-
-TorusChain torus_chain(Index genus, Index nu, Index nv) {
-  const double R = 2.0, r = 0.7, gap = 1.0;
-  const Mesh torus = grid_torus(nu, nv, R, r);
-  const Index per = nu * nv, half = nu / 2;
-  const auto id = [&](Index t, Index i, Index j) { return t * per + (i % nu) * nv + (j % nv); };
-  std::vector<double> p;
-  std::vector<Index> tri;
-  TorusChain chain;
-  for (Index t = 0; t < genus; ++t) {
-    for (Index v = 0; v < per; ++v)
-      p.insert(p.end(), {torus.x()[v] + t * (2 * (R + r) + gap), torus.y()[v], torus.z()[v]});
-    // Quad (0, 0) faces +x and quad (nu/2 - 1, 0) faces -x: the two ends of a tube, mirror images
-    // of each other across the plane between neighbouring tori.
-    for (Index f = 0; f < torus.num_faces(); ++f) {
-      const Index quad = f / 2;
-      if ((t + 1 < genus && quad == 0) || (t > 0 && quad == (half - 1) * nv)) continue;
-      for (Index k = 0; k < 3; ++k) tri.push_back(t * per + torus.vertex(3 * f + k));
-    }
-    std::vector<Index> meridian, longitude;
-    for (Index j = 0; j < nv; ++j) meridian.push_back(id(t, 3 * nu / 4, j));
-    for (Index i = 0; i < nu; ++i) longitude.push_back(id(t, i, nv / 2));
-    chain.meridians.push_back(meridian);
-    chain.longitudes.push_back(longitude);
-  }
-  for (Index t = 0; t + 1 < genus; ++t) {
-    // The removed quad a b c d of torus t (counter-clockwise seen from outside) and its mirror
-    // image in torus t + 1; the tube holds a -> b -> c -> d and the mirror's reverse.
-    const std::array<Index, 4> a = {id(t, 0, 0), id(t, 1, 0), id(t, 1, 1), id(t, 0, 1)};
-    const std::array<Index, 4> b = {id(t + 1, half, 0), id(t + 1, half - 1, 0), id(t + 1, half - 1, 1),
-                                    id(t + 1, half, 1)};
-    for (Index k = 0; k < 4; ++k) {
-      const Index k1 = (k + 1) % 4;
-      tri.insert(tri.end(), {a[k], a[k1], b[k1], a[k], b[k1], b[k]});
-    }
-    chain.necks.push_back({a[0], a[1], a[2], a[3]});
-  }
-  chain.mesh = Mesh(p, tri);
-  chain.mesh.build_corner_table();
-  return chain;
-}
 
 Eigen::Vector3d area_vector(const Mesh& mesh, Index f) {
   const Eigen::Vector3d a = mesh.position(mesh.vertex(3 * f)), b = mesh.position(mesh.vertex(3 * f + 1)),

@@ -13,52 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "fixtures.h"
 #include "mesh.h"
 
 namespace genusmap::test {
-
-inline Mesh tetrahedron() {
-  const std::vector<double> p = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
-  const std::vector<Index> t = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};  // outward
-  return Mesh(p, t);
-}
-
-/// Octahedron; vertices 0..3 are its equator (a loop of edges), 4 the top, 5 the bottom.
-inline Mesh octahedron() {
-  const std::vector<double> p = {1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
-  const std::vector<Index> t = {0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 1, 0, 5, 2, 1, 5, 3, 2, 5, 0, 3, 5};
-  return Mesh(p, t);
-}
-
-/// Torus with vertex (i, j) at index i * nv + j: i around the hole, j around the tube. For a fixed
-/// i, the vertices i * nv + 0 .. i * nv + nv - 1 form a closed edge loop (a meridian).
-inline Mesh grid_torus(Index nu, Index nv, double R = 2.0, double r = 0.7) {
-  std::vector<double> p;
-  std::vector<Index> t;
-  for (Index i = 0; i < nu; ++i)
-    for (Index j = 0; j < nv; ++j) {
-      const double u = 2 * std::numbers::pi * i / nu, v = 2 * std::numbers::pi * j / nv;
-      p.insert(p.end(), {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
-    }
-  auto id = [&](Index i, Index j) { return (i % nu) * nv + (j % nv); };
-  for (Index i = 0; i < nu; ++i)
-    for (Index j = 0; j < nv; ++j)
-      t.insert(t.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-  return Mesh(p, t);
-}
-
-/// A flat n x n grid of squares split in two: an open disk with one boundary loop.
-inline Mesh grid_disk(Index n) {
-  std::vector<double> p;
-  std::vector<Index> t;
-  for (Index i = 0; i <= n; ++i)
-    for (Index j = 0; j <= n; ++j) p.insert(p.end(), {double(i), double(j), 0.0});
-  auto id = [&](Index i, Index j) { return i * (n + 1) + j; };
-  for (Index i = 0; i < n; ++i)
-    for (Index j = 0; j < n; ++j)
-      t.insert(t.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-  return Mesh(p, t);
-}
 
 /// A fresh empty folder under the system temporary folder, named after the test.
 inline std::filesystem::path scratch_folder(const std::string& name) {
