@@ -1,6 +1,8 @@
 // Jacobi loops: g simple, disjoint, non-separating loops, also on very coarse meshes.
 #include <catch2/catch.hpp>
 
+#include <random>
+
 #include "genus_reduction.h"
 #include "jacobi_loops.h"
 #include "mesh_io.h"
@@ -94,5 +96,32 @@ TEST_CASE("genus reduction along the Jacobi loops leaves a closed genus-0 surfac
     REQUIRE(r.zero_area_faces == 0);
     REQUIRE(reduced.patches.size() == 2 * loops.loops.size());
     for (Index v = 0; v < input.num_vertices(); ++v) REQUIRE(reduced.mesh.position(v) == input.position(v));
+  }
+}
+
+TEST_CASE("fair-function loops hold under arbitrary orientations", "[loops]") {
+  // Fixed seed: the same orientations every run.
+  std::mt19937 rng(20261214);
+  std::normal_distribution<double> normal(0, 1);
+  std::vector<std::pair<std::string, Mesh>> cases;
+  for (int genus : {1, 3, 9, 32}) cases.emplace_back("plate " + std::to_string(genus), make_genus_surface(genus, 250 * (genus + 1)));
+  cases.emplace_back("torus 3x3", grid_torus(3, 3));
+  if (const auto folder = shared_meshes(); !folder.empty())
+    for (const char* name : {"torus-25v.obj", "kitten-750v.obj", "skull-5k.obj", "fertility.off"})
+      cases.emplace_back(name, io::read_mesh(folder / name).mesh);
+  for (auto& [name, mesh] : cases) {
+    mesh.build_corner_table();
+    const int genus = *validate_mesh(mesh).genus;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d up(normal(rng), normal(rng), normal(rng)), view(normal(rng), normal(rng), normal(rng));
+      INFO(name << ", up " << up.transpose() << ", view " << view.transpose());
+      const TunnelLoops found = find_tunnel_loops(mesh, Orientation::from_up_view(up, view));
+      REQUIRE(found.critical.minima == 1);
+      REQUIRE(found.critical.maxima == 1);
+      REQUIRE(found.critical.saddles == Index(2 * genus));
+      const std::string defect = loop_defect(found.loops.mesh, loop_vertices(found.loops), genus);
+      INFO(defect);
+      REQUIRE(defect.empty());
+    }
   }
 }
