@@ -14,3 +14,8 @@ target_include_directories(genus_reduction_bench PRIVATE ${PROJECT_SOURCE_DIR}/t
 add_executable(morse_function_bench morse_function_bench.cpp)
 target_link_libraries(morse_function_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)
 target_compile_definitions(morse_function_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
+
+if(EXISTS ${PROJECT_SOURCE_DIR}/engine/cross_parameterization.cpp)
+  add_executable(map_bench map_bench.cpp)
+  target_link_libraries(map_bench PRIVATE genusmap::engine TBB::tbb)
+endif()

@@ -12,6 +12,12 @@ add_library(genusmap_engine SHARED
   jacobi_loops.cpp
   genus_reduction.cpp
 )
+# Cross-parameterization stages (each added as its file lands).
+foreach(stage silhouette base_partition patch_embedding spatial_index metamesh cross_parameterization)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}.cpp)
+    target_sources(genusmap_engine PRIVATE ${stage}.cpp)
+  endif()
+endforeach()
 add_library(genusmap::engine ALIAS genusmap_engine)
 target_include_directories(genusmap_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>

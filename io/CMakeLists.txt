@@ -7,6 +7,7 @@ add_library(genusmap_io SHARED
   off_writer.cpp
   ply_writer.cpp
   gltf_writer.cpp
+  gltf_morph_writer.cpp
 )
 add_library(genusmap::io ALIAS genusmap_io)
 target_include_directories(genusmap_io PUBLIC

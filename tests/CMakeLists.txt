@@ -15,9 +15,11 @@ add_executable(genusmap_tests
   orientation_test.cpp
   morse_function_test.cpp
 )
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/procedural_test.cpp)
-  target_sources(genusmap_tests PRIVATE procedural_test.cpp)
-endif()
+foreach(test procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}_test.cpp)
+    target_sources(genusmap_tests PRIVATE ${test}_test.cpp)
+  endif()
+endforeach()
 target_link_libraries(genusmap_tests PRIVATE genusmap::engine genusmap::io assimp::assimp Catch2::Catch2
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(genusmap_tests PRIVATE

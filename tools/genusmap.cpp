@@ -9,10 +9,12 @@
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include "cross_parameterization.h"
 #include "errors.h"
 #include "jacobi_loops.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "morph_export.h"
 #include "orientation.h"
 #include "procedural.h"
 #include "weld.h"
@@ -76,13 +78,17 @@ Eigen::Vector3d parse_direction(const std::string& option, const std::string& te
   return d;
 }
 
-gm::Orientation orientation_from(const std::string& up, const std::string& view) {
-  const Eigen::Vector3d u = parse_direction("--up", up, Eigen::Vector3d::UnitY());
-  const Eigen::Vector3d w = parse_direction("--view", view, -Eigen::Vector3d::UnitZ());
+gm::Orientation orientation_from(const std::string& up, const std::string& view, const std::string& prefix = "") {
+  const Eigen::Vector3d u = parse_direction("--" + prefix + "up", up, Eigen::Vector3d::UnitY());
+  const Eigen::Vector3d w = parse_direction("--" + prefix + "view", view, -Eigen::Vector3d::UnitZ());
   try {
     return gm::Orientation::from_up_view(u, w);
   } catch (const gm::InvalidInput& e) {
-    throw CommandError{kExitUsage, std::string("--up/--view: ") + e.what()};
+    std::string message = "--" + prefix;
+    message += "up/--" + prefix;
+    message += "view: ";
+    message += e.what();
+    throw CommandError{kExitUsage, message};
   }
 }
 
@@ -145,6 +151,89 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
               r.bbox_max[0], r.bbox_max[1], r.bbox_max[2]);
 }
 
+nlohmann::json map_report(const std::string& source_path, const std::string& target_path,
+                          const gm::CrossParameterization& map, const gm::MetameshQuality& quality) {
+  nlohmann::json j;
+  auto input = [](const std::string& path, const gm::ParameterizedMesh& m, int genus, std::size_t loops) {
+    return nlohmann::json{{"file", path},
+                          {"genus", genus},
+                          {"vertices", m.input_vertices},
+                          {"loops", loops},
+                          {"prepared_vertices", m.mesh().num_vertices()},
+                          {"prepared_faces", m.mesh().num_faces()},
+                          {"silhouette_restricted_paths",
+                           std::count(m.silhouette.restricted.begin(), m.silhouette.restricted.end(), true)}};
+  };
+  j["source"] = input(source_path, map.source, map.source_genus, map.source_loops.size());
+  j["target"] = input(target_path, map.target, map.target_genus, map.target_loops.size());
+  const gm::Metamesh& meta = map.metamesh;
+  j["metamesh"] = {{"vertices", meta.mesh.num_vertices()},
+                   {"faces", meta.mesh.num_faces()},
+                   {"refinement_passes", meta.refinement_passes},
+                   {"converged", meta.converged},
+                   {"max_correspondence_error", meta.max_error}};
+  j["embeddings"] = nlohmann::json::array();
+  std::size_t flipped = 0;
+  for (const auto* m : {&map.source, &map.target})
+    for (std::size_t p = 0; p < m->embedding.patches.size(); ++p) {
+      const auto& e = m->embedding.patches[p];
+      flipped += e.flipped;
+      j["embeddings"].push_back({{"mesh", m == &map.source ? "source" : "target"},
+                                 {"patch", p},
+                                 {"faces", e.corner_uv.size() / 3},
+                                 {"flipped", e.flipped},
+                                 {"min_area", e.min_area}});
+    }
+  j["flipped"] = flipped;
+  j["distortion"] = nlohmann::json::array();
+  for (std::size_t p = 0; p < quality.patches.size(); ++p)
+    j["distortion"].push_back({{"patch", p},
+                               {"symmetric_dirichlet_mean", quality.patches[p].dirichlet_mean},
+                               {"symmetric_dirichlet_max", quality.patches[p].dirichlet_max},
+                               {"degenerate_faces", quality.patches[p].degenerate}});
+  j["hausdorff"] = {{"target_to_metamesh", quality.target_to_metamesh},
+                    {"metamesh_to_target", quality.metamesh_to_target},
+                    {"max", std::max(quality.target_to_metamesh, quality.metamesh_to_target)},
+                    {"source_distance", quality.source_distance}};
+  const auto& t = map.seconds;
+  j["seconds"] = {{"source_loops", t.source_loops},       {"source_reduction", t.source_reduction},
+                  {"source_silhouette", t.source_silhouette}, {"target_loops", t.target_loops},
+                  {"target_reduction", t.target_reduction}, {"target_silhouette", t.target_silhouette},
+                  {"prepare", t.prepare},                 {"align", t.align},
+                  {"embedding", t.embedding},             {"metamesh", t.metamesh},
+                  {"map", t.map},                         {"total", t.total}};
+  return j;
+}
+
+void print_map_text(const nlohmann::json& j) {
+  for (const char* role : {"source", "target"}) {
+    const auto& m = j[role];
+    std::printf("%-9s %s: genus %d, %u vertices, %zu loops; prepared %u vertices, %u faces\n", role,
+                m["file"].get<std::string>().c_str(), m["genus"].get<int>(), m["vertices"].get<unsigned>(),
+                m["loops"].get<std::size_t>(), m["prepared_vertices"].get<unsigned>(), m["prepared_faces"].get<unsigned>());
+  }
+  const auto& meta = j["metamesh"];
+  std::printf("metamesh  %u vertices, %u faces, %d refinement passes%s\n", meta["vertices"].get<unsigned>(),
+              meta["faces"].get<unsigned>(), meta["refinement_passes"].get<int>(),
+              meta["converged"].get<bool>() ? "" : " (tolerance not reached)");
+  for (const auto& e : j["embeddings"])
+    std::printf("embedding %s patch %zu: %zu faces, %zu flipped\n", e["mesh"].get<std::string>().c_str(),
+                e["patch"].get<std::size_t>(), e["faces"].get<std::size_t>(), e["flipped"].get<std::size_t>());
+  for (const auto& d : j["distortion"])
+    std::printf("distortion patch %zu: symmetric Dirichlet mean %.3f, max %.3g, %zu degenerate\n",
+                d["patch"].get<std::size_t>(), d["symmetric_dirichlet_mean"].get<double>(),
+                d["symmetric_dirichlet_max"].get<double>(), d["degenerate_faces"].get<std::size_t>());
+  const auto& h = j["hausdorff"];
+  std::printf("hausdorff at t=1: %.4f%% of the target's diagonal (target->metamesh %.4f%%, metamesh->target %.4f%%)\n",
+              100 * h["max"].get<double>(), 100 * h["target_to_metamesh"].get<double>(),
+              100 * h["metamesh_to_target"].get<double>());
+  std::printf("at t=0: %.2e of the source's diagonal from the source\n", h["source_distance"].get<double>());
+  std::printf("seconds   %.3f total (prepare %.3f, embedding %.3f, metamesh %.3f, map %.3f)\n",
+              j["seconds"]["total"].get<double>(), j["seconds"]["prepare"].get<double>(),
+              j["seconds"]["embedding"].get<double>(), j["seconds"]["metamesh"].get<double>(),
+              j["seconds"]["map"].get<double>());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -188,6 +277,32 @@ int main(int argc, char** argv) {
   loops->footer(
       "Example:\n  genusmap loops fertility.off --up 0,1,0 --view 0,0,-1 -o fertility-loops.glb\n"
       "The loops are simple, pairwise disjoint, and cutting along all of them leaves a genus-0 surface.");
+
+  std::string map_source, map_target, map_out;
+  bool map_as_json = false;
+  std::string src_up, src_view, dst_up, dst_view;
+  int refine_passes = gm::MetameshOptions{}.max_passes;
+  double tolerance = gm::MetameshOptions{}.tolerance;
+  auto* map = app.add_subcommand("map", "Build the bijective map between two closed meshes and its metamesh");
+  map->add_option("SRC", map_source, "Source mesh (closed, manifold, any genus)")->required();
+  map->add_option("DST", map_target, "Target mesh (closed, manifold, any genus)")->required();
+  map->add_option("-o,--output", map_out, "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
+  map->add_flag("--json", map_as_json, "Print the report as one JSON object");
+  map->add_option("--src-up", src_up, "Source screen up X,Y,Z (default 0,1,0)");
+  map->add_option("--src-view", src_view, "Source viewing direction X,Y,Z (default 0,0,-1)");
+  map->add_option("--dst-up", dst_up, "Target screen up X,Y,Z (default 0,1,0)");
+  map->add_option("--dst-view", dst_view, "Target viewing direction X,Y,Z (default 0,0,-1)");
+  map->add_option("--refine", refine_passes, "Refinement passes at most (default 48; 0 keeps the source connectivity)")
+      ->check(CLI::Range(0, 1000));
+  map->add_option("--tolerance", tolerance,
+                  "Refine until the metamesh at t=1 is this close to DST, as a fraction of its diagonal (default 0.0025)")
+      ->check(CLI::Range(1e-6, 1.0));
+  map->footer(
+      "Example:\n  genusmap map kitten.off torus.off -o kitten-torus.glb --json\n"
+      "Both meshes are cut along their tunnel loops to genus 0, split by their silhouettes into a front and a\n"
+      "back patch, and each patch is embedded bijectively in the unit disk; the metamesh is SRC refined until\n"
+      "DST is resolved. The report lists flipped triangles per embedding (always 0), distortion per patch and\n"
+      "the Hausdorff distance of the metamesh at t=1 to DST.");
 
   try {
     app.parse(argc, argv);
@@ -258,6 +373,28 @@ int main(int argc, char** argv) {
                       loop.split_saddle, loop.merge_saddle);
         }
       }
+    } else if (*map) {
+      gm::CrossParameterizationOptions options;
+      options.source_orientation = orientation_from(src_up, src_view, "src-");
+      options.target_orientation = orientation_from(dst_up, dst_view, "dst-");
+      options.metamesh.max_passes = refine_passes;
+      options.metamesh.tolerance = tolerance;
+      if (!map_out.empty()) {
+        const std::string ext = std::filesystem::path(map_out).extension().string();
+        if (ext != ".glb" && ext != ".gltf")
+          throw CommandError{kExitUsage, map_out + ": the metamesh is written as glTF: use .glb or .gltf"};
+      }
+      const gm::Mesh source = load_closed_surface(map_source);
+      const gm::Mesh target = load_closed_surface(map_target);
+      const gm::CrossParameterization result = gm::cross_parameterize(source, target, options);
+      const gm::MetameshQuality quality = gm::measure_metamesh(result.metamesh, result.source, result.target);
+      if (!map_out.empty())
+        gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, map_out, "target");
+      const nlohmann::json report = map_report(map_source, map_target, result, quality);
+      if (map_as_json)
+        std::cout << report.dump(2) << '\n';
+      else
+        print_map_text(report);
     } else if (*generate) {
       check_output_extension(generate_out);
       gm::Mesh mesh;

@@ -1,0 +1,163 @@
+#include "cross_parameterization.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+
+#include "errors.h"
+
+namespace genusmap {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+struct Prepared {
+  ParameterizedMesh mesh;
+  std::vector<JacobiLoop> loops;
+  double loops_seconds = 0, reduction_seconds = 0, silhouette_seconds = 0;
+};
+
+/// Loops, genus reduction, silhouette and the two-patch layout of one input.
+Prepared prepare(const Mesh& input, const Orientation& orientation, const char* role) {
+  try {
+    Prepared out;
+    auto start = std::chrono::steady_clock::now();
+    TunnelLoops found = find_tunnel_loops(input, orientation);
+    out.loops = found.loops.loops;
+    out.loops_seconds = seconds_since(start);
+
+    start = std::chrono::steady_clock::now();
+    std::vector<std::vector<Index>> cuts;
+    for (const auto& loop : out.loops) cuts.push_back(loop.vertices);
+    out.mesh.reduction = reduce_genus(found.loops.mesh, cuts);
+    out.mesh.input_vertices = input.num_vertices();
+    out.reduction_seconds = seconds_since(start);
+
+    start = std::chrono::steady_clock::now();
+    out.mesh.silhouette = trace_constrained_silhouette(out.mesh.reduction, orientation);
+    out.mesh.partition = silhouette_partition(out.mesh.reduction.mesh, out.mesh.silhouette);
+    out.silhouette_seconds = seconds_since(start);
+    return out;
+  } catch (const TopologyError& e) {
+    std::string message = role;
+    message += ": ";
+    message += e.what();
+    throw TopologyError(message);
+  }
+}
+
+/// Splits the side edge of `m` holding parameter `param` of side `s` so that a vertex sits there.
+void insert_side_vertex(ParameterizedMesh& m, Index s, double param) {
+  Mesh& mesh = m.reduction.mesh;
+  const BaseSide& side = m.partition.sides[s];
+  const std::size_t i = std::upper_bound(side.param.begin(), side.param.end(), param) - side.param.begin() - 1;
+  const Index a = side.vertices[i], b = side.vertices[i + 1];
+  const double t = (param - side.param[i]) / (side.param[i + 1] - side.param[i]);
+  Index c = mesh.find_half_edge(a, b);
+  double along = t;
+  if (c == kInvalid) {
+    c = mesh.find_half_edge(b, a);
+    along = 1 - t;
+  }
+  const Index fa = Mesh::face(c), fb = Mesh::face(mesh.opposite(c));
+  split_edge_in_partition(mesh, m.partition, c, along, param);
+  GenusReduction& r = m.reduction;
+  r.scaffold_face.push_back(r.scaffold_face[fa]);
+  r.scaffold_face.push_back(r.scaffold_face[fb]);
+  r.scaffold_vertex.push_back(0);
+  r.original_vertex.push_back(kInvalid);
+  m.silhouette.front_face.push_back(m.silhouette.front_face[fa]);
+  m.silhouette.front_face.push_back(m.silhouette.front_face[fb]);
+}
+
+/// After this, every side has the same parameter list on both meshes, bit for bit: each mesh gets a
+/// vertex at every side parameter of the other (parameters closer than 1e-12 are taken as one), so
+/// the two embeddings of a patch have the same boundary polygon.
+void align_sides(ParameterizedMesh& a, ParameterizedMesh& b) {
+  constexpr double kSame = 1e-12;
+  for (Index s = 0; s < a.partition.sides.size(); ++s) {
+    // Snap near-equal parameters of b onto a's.
+    {
+      auto& pb = b.partition.sides[s].param;
+      const auto& pa = a.partition.sides[s].param;
+      for (std::size_t j = 1; j + 1 < pb.size(); ++j) {
+        const auto it = std::lower_bound(pa.begin(), pa.end(), pb[j] - kSame);
+        if (it != pa.end() && std::abs(*it - pb[j]) <= kSame && *it > pb[j - 1] && *it < pb[j + 1]) {
+          pb[j] = *it;
+          b.partition.vertex_param[b.partition.sides[s].vertices[j]] = *it;
+        }
+      }
+    }
+    const std::vector<double> pa = a.partition.sides[s].param, pb = b.partition.sides[s].param;
+    for (double p : pb)
+      if (!std::binary_search(pa.begin(), pa.end(), p)) insert_side_vertex(a, s, p);
+    for (double p : pa)
+      if (!std::binary_search(pb.begin(), pb.end(), p)) insert_side_vertex(b, s, p);
+  }
+}
+
+}  // namespace
+
+CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target, const CrossParameterizationOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  CrossParameterization out;
+  Prepared ps, pt;
+  tbb::parallel_invoke([&] { ps = prepare(source, options.source_orientation, "source"); },
+                       [&] { pt = prepare(target, options.target_orientation, "target"); });
+  out.seconds.prepare = seconds_since(start);
+  out.seconds.source_loops = ps.loops_seconds;
+  out.seconds.source_reduction = ps.reduction_seconds;
+  out.seconds.source_silhouette = ps.silhouette_seconds;
+  out.seconds.target_loops = pt.loops_seconds;
+  out.seconds.target_reduction = pt.reduction_seconds;
+  out.seconds.target_silhouette = pt.silhouette_seconds;
+  out.source = std::move(ps.mesh);
+  out.target = std::move(pt.mesh);
+  out.source_loops = std::move(ps.loops);
+  out.target_loops = std::move(pt.loops);
+  out.source_genus = int(out.source_loops.size());
+  out.target_genus = int(out.target_loops.size());
+
+  const std::string mismatch = layout_mismatch(out.source.partition, out.target.partition);
+  if (!mismatch.empty()) throw TopologyError("internal error: the two base partitions differ: " + mismatch);
+
+  auto stage = std::chrono::steady_clock::now();
+  align_sides(out.source, out.target);
+  out.seconds.align = seconds_since(stage);
+
+  stage = std::chrono::steady_clock::now();
+  tbb::parallel_invoke(
+      [&] {
+        out.source.embedding = embed_patches(out.source.mesh(), out.source.partition);
+        build_locators(out.source);
+      },
+      [&] {
+        out.target.embedding = embed_patches(out.target.mesh(), out.target.partition);
+        build_locators(out.target);
+      });
+  out.seconds.embedding = seconds_since(stage);
+
+  stage = std::chrono::steady_clock::now();
+  out.metamesh = build_metamesh(out.source, out.target, options.metamesh);
+  out.seconds.metamesh = seconds_since(stage);
+
+  stage = std::chrono::steady_clock::now();
+  out.source_to_target.assign(out.metamesh.on_target.begin(),
+                              out.metamesh.on_target.begin() + out.metamesh.source_vertices);
+  out.target_to_source.resize(out.target.mesh().num_vertices());
+  tbb::parallel_for(tbb::blocked_range<Index>(0, out.target.mesh().num_vertices(), 512), [&](const auto& r) {
+    for (Index q = r.begin(); q != r.end(); ++q) out.target_to_source[q] = locate(out.source, domain_point(out.target, q));
+  });
+  out.seconds.map = seconds_since(stage);
+  out.seconds.total = seconds_since(start);
+  return out;
+}
+
+}  // namespace genusmap

@@ -1,0 +1,42 @@
+#pragma once
+/// The cross-parameterization of two closed meshes of any genus (seed s.5): tunnel loops and genus
+/// reduction on both, constrained silhouettes, the common base partition, aligned patch sides,
+/// bijective patch embeddings, the metamesh and the map in both directions.
+#include <string>
+#include <vector>
+
+#include "jacobi_loops.h"
+#include "metamesh.h"
+#include "orientation.h"
+
+namespace genusmap {
+
+struct CrossParameterizationOptions {
+  Orientation source_orientation = Orientation::standard();
+  Orientation target_orientation = Orientation::standard();
+  MetameshOptions metamesh;
+};
+
+struct CrossParameterization {
+  ParameterizedMesh source, target;
+  std::vector<JacobiLoop> source_loops, target_loops;  ///< as traced (vertex ids of the loop stage's mesh)
+  int source_genus = 0, target_genus = 0;
+  Metamesh metamesh;
+  /// The map in both directions: per vertex of source.mesh(), its image on target.mesh(), and the
+  /// reverse. Input vertex v is vertex v of the prepared mesh.
+  std::vector<SurfacePoint> source_to_target, target_to_source;
+  /// Wall times: per input (loops, reduction, silhouette + partition; the two inputs run in
+  /// parallel), then the joint stages.
+  struct Seconds {
+    double source_loops = 0, source_reduction = 0, source_silhouette = 0;
+    double target_loops = 0, target_reduction = 0, target_silhouette = 0;
+    double prepare = 0, align = 0, embedding = 0, metamesh = 0, map = 0, total = 0;
+  } seconds;
+};
+
+/// \pre both meshes closed, manifold, one component, corner tables built.
+/// \throw TopologyError when a stage fails (the message names the mesh: "source: ..." / "target: ...").
+CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
+                                         const CrossParameterizationOptions& options = {});
+
+}  // namespace genusmap

@@ -1,0 +1,527 @@
+#include "metamesh.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include "geometry.h"
+
+namespace genusmap {
+
+namespace {
+
+/// A face around v, preferably one in `patch`; the point with weight 1 at v's corner.
+SurfacePoint vertex_point(const Mesh& mesh, const BasePartition& partition, Index v, Index patch) {
+  const Index start = mesh.vertex_corner(v);
+  Index c = start, chosen = start;
+  do {
+    if (partition.face_patch[Mesh::face(c)] == patch) {
+      chosen = c;
+      break;
+    }
+    c = mesh.swing_next(c);
+  } while (c != start && c != kInvalid);
+  SurfacePoint point;
+  point.face = Mesh::face(chosen);
+  point.bary = {0, 0, 0};
+  point.bary[chosen % 3] = 1;
+  return point;
+}
+
+/// The face holding edge a-b, preferably in `patch`, with the corner positions of a and b in it.
+SurfacePoint edge_point(const Mesh& mesh, const BasePartition& partition, Index a, Index b, double t, Index patch) {
+  Index c = mesh.find_half_edge(a, b);
+  bool reversed = false;
+  if (c == kInvalid || partition.face_patch[Mesh::face(c)] != patch) {
+    const Index other = mesh.find_half_edge(b, a);
+    if (other != kInvalid && (c == kInvalid || partition.face_patch[Mesh::face(other)] == patch)) {
+      c = other;
+      reversed = true;
+    }
+  }
+  assert(c != kInvalid);
+  SurfacePoint point;
+  point.face = Mesh::face(c);
+  point.bary = {0, 0, 0};
+  // The half-edge runs vertex(next(c)) -> vertex(prev(c)).
+  point.bary[Mesh::next(c) % 3] = reversed ? t : 1 - t;
+  point.bary[Mesh::prev(c) % 3] = reversed ? 1 - t : t;
+  return point;
+}
+
+/// The side holding the edge a-b of a side, from the per-vertex tables.
+Index side_of_edge(const BasePartition& partition, Index a, Index b) {
+  if (partition.vertex_side[a] != kInvalid) return partition.vertex_side[a];
+  if (partition.vertex_side[b] != kInvalid) return partition.vertex_side[b];
+  // Both ends are corners: a side of a single edge.
+  for (Index s = 0; s < partition.sides.size(); ++s) {
+    const auto& side = partition.sides[s];
+    if (side.vertices.size() == 2 &&
+        ((side.vertices[0] == a && side.vertices[1] == b) || (side.vertices[0] == b && side.vertices[1] == a)))
+      return s;
+  }
+  return kInvalid;
+}
+
+double side_param(const BasePartition& partition, Index side, Index v) {
+  if (partition.vertex_side[v] == side) return partition.vertex_param[v];
+  return partition.corner_vertex[partition.sides[side].from] == v ? 0.0 : 1.0;
+}
+
+bool is_side_edge(const Mesh& mesh, const BasePartition& partition, Index c) {
+  const Index o = mesh.opposite(c);
+  return o != kInvalid && partition.face_patch[Mesh::face(c)] != partition.face_patch[Mesh::face(o)];
+}
+
+/// Point location on a mesh with a layout: the shared part of ParameterizedMesh and Metamesh.
+struct DomainView {
+  const Mesh& mesh;
+  const BasePartition& partition;
+  std::span<const Index> vertex_patch;
+  std::span<const Eigen::Vector2d> vertex_uv;
+  std::span<const TriangleLocator2> locators;
+
+  Eigen::Vector2d uv(Index v, Index patch) const {
+    if (partition.vertex_corner[v] == kInvalid && partition.vertex_side[v] == kInvalid) {
+      assert(vertex_patch[v] == patch);
+      return vertex_uv[v];
+    }
+    return boundary_uv(v, patch);
+  }
+
+  Eigen::Vector2d boundary_uv(Index v, Index patch) const {
+    const BasePatch& p = partition.patches[patch];
+    const std::size_t n = p.corners.size();
+    if (partition.vertex_corner[v] != kInvalid) {
+      for (std::size_t k = 0; k < n; ++k)
+        if (p.corners[k] == partition.vertex_corner[v]) return patch_boundary_point(n, k, 0);
+    } else {
+      for (std::size_t k = 0; k < n; ++k)
+        if (p.sides[k] == partition.vertex_side[v]) {
+          const double t = partition.vertex_param[v];
+          return patch_boundary_point(n, k, p.side_forward[k] ? t : 1 - t);
+        }
+    }
+    assert(false && "vertex not on the patch");
+    return vertex_uv[v];
+  }
+
+  DomainPoint vertex_domain(Index v) const {
+    DomainPoint d;
+    d.patch = vertex_patch[v];
+    d.uv = vertex_uv[v];
+    d.corner = partition.vertex_corner[v];
+    d.side = partition.vertex_side[v];
+    if (d.side != kInvalid) d.param = partition.vertex_param[v];
+    return d;
+  }
+
+  DomainPoint surface_domain(const SurfacePoint& point) const {
+    const Index f = point.face;
+    const Index patch = partition.face_patch[f];
+    int nonzero = 0;
+    for (double b : point.bary) nonzero += b != 0;
+    if (nonzero == 1) {
+      const int k = point.bary[0] != 0 ? 0 : point.bary[1] != 0 ? 1 : 2;
+      DomainPoint d = vertex_domain(mesh.vertex(3 * f + k));
+      if (d.patch != patch) {
+        d.patch = patch;
+        d.uv = uv(mesh.vertex(3 * f + k), patch);
+      }
+      return d;
+    }
+    DomainPoint d;
+    d.patch = patch;
+    for (int k = 0; k < 3; ++k)
+      if (point.bary[k] != 0) d.uv += point.bary[k] * uv(mesh.vertex(3 * f + k), patch);
+    if (nonzero == 2) {
+      const int zero = point.bary[0] == 0 ? 0 : point.bary[1] == 0 ? 1 : 2;
+      const Index c = 3 * f + zero;  // the edge opposite the zero corner
+      if (is_side_edge(mesh, partition, c)) {
+        const Index a = mesh.vertex(Mesh::next(c)), b = mesh.vertex(Mesh::prev(c));
+        const Index s = side_of_edge(partition, a, b);
+        if (s != kInvalid) {
+          d.side = s;
+          d.param = point.bary[Mesh::next(c) % 3] * side_param(partition, s, a) +
+                    point.bary[Mesh::prev(c) % 3] * side_param(partition, s, b);
+        }
+      }
+    }
+    return d;
+  }
+
+  SurfacePoint locate(const DomainPoint& d) const {
+    if (d.corner != kInvalid) return vertex_point(mesh, partition, partition.corner_vertex[d.corner], d.patch);
+    if (d.side != kInvalid) {
+      const BaseSide& side = partition.sides[d.side];
+      const auto& param = side.param;
+      std::size_t i = std::upper_bound(param.begin(), param.end(), d.param) - param.begin();
+      i = std::clamp<std::size_t>(i, 1, param.size() - 1) - 1;
+      const double t = (d.param - param[i]) / (param[i + 1] - param[i]);
+      if (t <= 0) return vertex_point(mesh, partition, side.vertices[i], d.patch);
+      if (t >= 1) return vertex_point(mesh, partition, side.vertices[i + 1], d.patch);
+      return edge_point(mesh, partition, side.vertices[i], side.vertices[i + 1], t, d.patch);
+    }
+    const TriangleLocator2::Hit hit = locators[d.patch].locate(d.uv);
+    SurfacePoint point;
+    point.face = partition.patches[d.patch].faces[hit.triangle];
+    point.bary = {hit.bary[0], hit.bary[1], hit.bary[2]};
+    return point;
+  }
+};
+
+DomainView view_of(const ParameterizedMesh& m) {
+  return {m.mesh(), m.partition, m.embedding.vertex_patch, m.embedding.vertex_uv, m.locators};
+}
+
+Eigen::Vector3d interpolate(std::span<const double> positions, const Mesh& mesh, const SurfacePoint& point) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const Index v = mesh.vertex(3 * point.face + k);
+    p += point.bary[k] * Eigen::Vector3d(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]);
+  }
+  return p;
+}
+
+std::uint64_t edge_key(Index a, Index b) {
+  return a < b ? (std::uint64_t{a} << 32 | b) : (std::uint64_t{b} << 32 | a);
+}
+
+class MetameshBuilder {
+public:
+  MetameshBuilder(const ParameterizedMesh& source, const ParameterizedMesh& target, const MetameshOptions& options)
+      : source_(source), target_(target), options_(options) {}
+
+  Metamesh run() {
+    Metamesh& m = result_;
+    m.mesh = source_.mesh();
+    m.source_vertices = m.mesh.num_vertices();
+    m.partition = source_.partition;
+    m.vertex_patch = source_.embedding.vertex_patch;
+    m.vertex_uv = source_.embedding.vertex_uv;
+    m.source_scaffold_face = source_.reduction.scaffold_face;
+    m.on_source.resize(m.mesh.num_vertices());
+    m.on_target.resize(m.mesh.num_vertices());
+    m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
+    const DomainView src = view_of(source_);
+    for (Index v = 0; v < m.source_vertices; ++v)
+      m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
+    locate_on_target(0);
+
+    tolerance_ = options_.tolerance * bounding_box_diagonal(target_.mesh());
+    dirty_.assign(m.mesh.num_vertices(), 1);
+    for (int pass = 0;; ++pass) {
+      const std::vector<std::uint64_t> marked = check();
+      m.converged = marked.empty();
+      if (marked.empty() || pass >= options_.max_passes) break;
+      const Index first_new = m.mesh.num_vertices();
+      dirty_.assign(m.mesh.num_vertices(), 0);
+      split(marked);
+      if (m.mesh.num_vertices() == first_new) break;  // nothing splittable left
+      ++m.refinement_passes;
+      dirty_.resize(m.mesh.num_vertices(), 1);
+      m.on_source.resize(m.mesh.num_vertices());
+      m.on_target.resize(m.mesh.num_vertices());
+      m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
+      tbb::parallel_for(tbb::blocked_range<Index>(first_new, m.mesh.num_vertices(), 512), [&](const auto& r) {
+        for (Index v = r.begin(); v != r.end(); ++v) m.on_source[v] = src.locate(metamesh_view().vertex_domain(v));
+      });
+      locate_on_target(first_new);
+    }
+    m.target_scaffold_vertex.resize(m.mesh.num_vertices());
+    for (Index v = 0; v < m.mesh.num_vertices(); ++v)
+      m.target_scaffold_vertex[v] = target_.reduction.scaffold_face[m.on_target[v].face];
+    return std::move(result_);
+  }
+
+private:
+  DomainView metamesh_view() const {
+    return {result_.mesh, result_.partition, result_.vertex_patch, result_.vertex_uv, locators_};
+  }
+
+  void locate_on_target(Index first) {
+    Metamesh& m = result_;
+    const DomainView meta = metamesh_view(), dst = view_of(target_);
+    tbb::parallel_for(tbb::blocked_range<Index>(first, m.mesh.num_vertices(), 512), [&](const auto& r) {
+      for (Index v = r.begin(); v != r.end(); ++v) {
+        m.on_target[v] = dst.locate(meta.vertex_domain(v));
+        const Eigen::Vector3d p = surface_position(target_.mesh(), m.on_target[v]);
+        for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(v) + k] = p[k];
+      }
+    });
+  }
+
+  void build_metamesh_locators() {
+    const Metamesh& m = result_;
+    const DomainView meta = metamesh_view();
+    locators_.clear();
+    std::vector<std::vector<Eigen::Vector2d>> uv(m.partition.patches.size());
+    tbb::parallel_for(std::size_t(0), uv.size(), [&](std::size_t p) {
+      const auto& faces = m.partition.patches[p].faces;
+      uv[p].resize(3 * faces.size());
+      for (std::size_t i = 0; i < faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) uv[p][3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[i] + k), Index(p));
+    });
+    for (const auto& corners : uv) locators_.emplace_back(corners);
+  }
+
+  /// Edges to split: where a target vertex or an edge midpoint is farther than the tolerance
+  /// from the metamesh at t = 1. Sorted, unique.
+  std::vector<std::uint64_t> check() {
+    Metamesh& m = result_;
+    build_metamesh_locators();
+    const DomainView meta = metamesh_view(), dst = view_of(target_);
+    const Mesh& tm = target_.mesh();
+    const std::span<const double> t1 = m.target;
+    // The edge to split for a point with too large an error: the edge it lies on, or else the
+    // face's longest edge in the domain (longest-edge bisection shrinks the faces around the point
+    // without degenerating them; by length at t = 1 it could stall on an edge whose ends map close
+    // together while the target between them does not). ~0 for a point at a vertex.
+    auto edge_to_split = [&](const SurfacePoint& p) {
+      const Index f = p.face;
+      const Index patch = m.partition.face_patch[f];
+      Index best = 3 * f;
+      double longest = -1;
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        if (p.bary[c % 3] != 0 && p.bary[(c + 1) % 3] == 0 && p.bary[(c + 2) % 3] == 0) return std::uint64_t(~0ull);
+        const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+        if (p.bary[c % 3] == 0 && p.bary[(c + 1) % 3] != 0 && p.bary[(c + 2) % 3] != 0) return edge_key(a, b);
+        const double l = (meta.uv(a, patch) - meta.uv(b, patch)).squaredNorm();
+        if (l > longest) longest = l, best = c;
+      }
+      return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
+    };
+
+    // Target vertices off the target's scaffold.
+    const Index nq = tm.num_vertices();
+    std::vector<std::uint64_t> marks(nq, ~0ull);
+    std::vector<double> error(nq, 0);
+    tbb::parallel_for(tbb::blocked_range<Index>(0, nq, 512), [&](const auto& r) {
+      for (Index q = r.begin(); q != r.end(); ++q) {
+        if (target_.reduction.scaffold_vertex[q]) continue;
+        const DomainPoint d = dst.vertex_domain(q);
+        if (d.corner != kInvalid) continue;
+        const SurfacePoint p = meta.locate(d);
+        const double e = (interpolate(t1, m.mesh, p) - tm.position(q)).norm();
+        error[q] = e;
+        if (e > tolerance_) marks[q] = edge_to_split(p);
+      }
+    });
+    // Midpoints of the edges at dirty vertices. A bad edge is not split itself but through the
+    // longest domain edge of each of its two faces (longest-edge bisection): splitting a short
+    // edge of a sliver would only make thinner slivers.
+    auto longest_edge = [&](Index f) {
+      const Index patch = m.partition.face_patch[f];
+      Index best = 3 * f;
+      double longest = -1;
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const double l = (meta.uv(m.mesh.vertex(Mesh::next(c)), patch) - meta.uv(m.mesh.vertex(Mesh::prev(c)), patch)).squaredNorm();
+        if (l > longest) longest = l, best = c;
+      }
+      return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
+    };
+    const Index nc = m.mesh.num_corners();
+    std::vector<std::uint64_t> edge_marks(2 * std::size_t(nc), ~0ull);
+    std::vector<double> edge_error(nc, 0);
+    tbb::parallel_for(tbb::blocked_range<Index>(0, nc, 1024), [&](const auto& r) {
+      for (Index c = r.begin(); c != r.end(); ++c) {
+        const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+        if (a > b || !(dirty_[a] || dirty_[b])) continue;
+        SurfacePoint mid;
+        mid.face = Mesh::face(c);
+        mid.bary = {0, 0, 0};
+        mid.bary[Mesh::next(c) % 3] = mid.bary[Mesh::prev(c) % 3] = 0.5;
+        const SurfacePoint p = dst.locate(meta.surface_domain(mid));
+        const Eigen::Vector3d expected = 0.5 * (Eigen::Vector3d(&t1[3 * std::size_t(a)]) + Eigen::Vector3d(&t1[3 * std::size_t(b)]));
+        const double e = (surface_position(tm, p) - expected).norm();
+        edge_error[c] = e;
+        if (e > tolerance_) {
+          edge_marks[2 * std::size_t(c)] = longest_edge(Mesh::face(c));
+          edge_marks[2 * std::size_t(c) + 1] = longest_edge(Mesh::face(m.mesh.opposite(c)));
+        }
+      }
+    });
+    // Centroids of the faces at dirty vertices: where the face at t = 1 cuts across a fold of the
+    // target that no target vertex or edge midpoint shows.
+    const Index nf = m.mesh.num_faces();
+    std::vector<std::uint64_t> face_marks(nf, ~0ull);
+    std::vector<double> face_error(nf, 0);
+    tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 1024), [&](const auto& r) {
+      for (Index f = r.begin(); f != r.end(); ++f) {
+        const Index a = m.mesh.vertex(3 * f), b = m.mesh.vertex(3 * f + 1), c = m.mesh.vertex(3 * f + 2);
+        if (!(dirty_[a] || dirty_[b] || dirty_[c])) continue;
+        SurfacePoint centre;
+        centre.face = f;
+        centre.bary = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+        const SurfacePoint p = dst.locate(meta.surface_domain(centre));
+        const double e = (surface_position(tm, p) - interpolate(t1, m.mesh, centre)).norm();
+        face_error[f] = e;
+        if (e > tolerance_) face_marks[f] = longest_edge(f);
+      }
+    });
+    double worst = 0;
+    for (double e : face_error) worst = std::max(worst, e);
+    for (double e : error) worst = std::max(worst, e);
+    for (double e : edge_error) worst = std::max(worst, e);
+    m.max_error = worst / bounding_box_diagonal(tm);
+    std::vector<std::uint64_t> marked;
+    for (auto k : marks)
+      if (k != ~0ull) marked.push_back(k);
+    for (auto k : edge_marks)
+      if (k != ~0ull) marked.push_back(k);
+    for (auto k : face_marks)
+      if (k != ~0ull) marked.push_back(k);
+    std::sort(marked.begin(), marked.end());
+    marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
+    return marked;
+  }
+
+  void split(std::span<const std::uint64_t> marked) {
+    Metamesh& m = result_;
+    const double min_length = 1e-12 * bounding_box_diagonal(source_.mesh());
+    for (const std::uint64_t key : marked) {
+      const Index a = Index(key >> 32), b = Index(key & 0xffffffffu);
+      Index c = m.mesh.find_half_edge(a, b);
+      if (c == kInvalid) c = m.mesh.find_half_edge(b, a);
+      if (c == kInvalid) continue;
+      if ((m.mesh.position(a) - m.mesh.position(b)).norm() < min_length) continue;
+      const Index fa = Mesh::face(c), fb = Mesh::face(m.mesh.opposite(c));
+      const Index pa = m.partition.face_patch[fa], pb = m.partition.face_patch[fb];
+      const DomainView meta = metamesh_view();
+      const Eigen::Vector2d uv_mid = 0.5 * (meta.uv(a, pa) + meta.uv(b, pa));
+      const Index v = split_edge_in_partition(m.mesh, m.partition, c, 0.5);
+      m.source_scaffold_face.push_back(m.source_scaffold_face[fa]);
+      m.source_scaffold_face.push_back(m.source_scaffold_face[fb]);
+      const bool on_side = m.partition.vertex_side[v] != kInvalid;
+      m.vertex_patch.push_back(on_side ? std::min(pa, pb) : pa);
+      m.vertex_uv.push_back(uv_mid);
+      if (on_side) m.vertex_uv.back() = metamesh_view().boundary_uv(v, m.vertex_patch.back());
+    }
+  }
+
+  const ParameterizedMesh& source_;
+  const ParameterizedMesh& target_;
+  MetameshOptions options_;
+  Metamesh result_;
+  std::vector<TriangleLocator2> locators_;
+  std::vector<char> dirty_;
+  double tolerance_ = 0;
+};
+
+}  // namespace
+
+Eigen::Vector3d surface_position(const Mesh& mesh, const SurfacePoint& point) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (int k = 0; k < 3; ++k) p += point.bary[k] * mesh.position(mesh.vertex(3 * point.face + k));
+  return p;
+}
+
+void build_locators(ParameterizedMesh& m) {
+  m.locators.clear();
+  m.locators.reserve(m.embedding.patches.size());
+  for (const auto& patch : m.embedding.patches) m.locators.emplace_back(patch.corner_uv);
+}
+
+DomainPoint domain_point(const ParameterizedMesh& m, Index v) { return view_of(m).vertex_domain(v); }
+DomainPoint domain_point(const ParameterizedMesh& m, const SurfacePoint& p) { return view_of(m).surface_domain(p); }
+SurfacePoint locate(const ParameterizedMesh& m, const DomainPoint& d) { return view_of(m).locate(d); }
+
+Metamesh build_metamesh(const ParameterizedMesh& source, const ParameterizedMesh& target, const MetameshOptions& options) {
+  return MetameshBuilder(source, target, options).run();
+}
+
+namespace {
+
+Mesh with_positions(const Mesh& mesh, std::span<const double> positions) {
+  Mesh out = mesh;
+  for (Index v = 0; v < mesh.num_vertices(); ++v)
+    out.set_position(v, {positions[3 * std::size_t(v)], positions[3 * std::size_t(v) + 1], positions[3 * std::size_t(v) + 2]});
+  return out;
+}
+
+std::vector<Index> faces_where(Index count, auto&& keep) {
+  std::vector<Index> faces;
+  for (Index f = 0; f < count; ++f)
+    if (keep(f)) faces.push_back(f);
+  return faces;
+}
+
+}  // namespace
+
+MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMesh& source, const ParameterizedMesh& target) {
+  MetameshQuality q;
+  const Mesh& meta0 = metamesh.mesh;
+  const Mesh meta1 = with_positions(meta0, metamesh.target);
+  const Mesh& sm = source.mesh();
+  const Mesh& tm = target.mesh();
+  const auto source_surface = faces_where(sm.num_faces(), [&](Index f) { return !source.reduction.scaffold_face[f]; });
+  const auto target_surface = faces_where(tm.num_faces(), [&](Index f) { return !target.reduction.scaffold_face[f]; });
+  const auto meta_source_surface =
+      faces_where(meta0.num_faces(), [&](Index f) { return !metamesh.source_scaffold_face[f]; });
+  auto off_target_scaffold = [&](Index f) {
+    for (int k = 0; k < 3; ++k)
+      if (metamesh.target_scaffold_vertex[meta0.vertex(3 * f + k)]) return false;
+    return true;
+  };
+  const auto meta_target_surface = faces_where(meta0.num_faces(), off_target_scaffold);
+
+  const double source_diagonal = bounding_box_diagonal(sm), target_diagonal = bounding_box_diagonal(tm);
+  {
+    const TriangleTree3 source_tree(sm, source_surface), meta_tree(meta0, meta_source_surface);
+    q.source_distance = std::max(max_distance(surface_samples(meta0, meta_source_surface), source_tree),
+                                 max_distance(surface_samples(sm, source_surface), meta_tree)) /
+                        source_diagonal;
+  }
+  {
+    const TriangleTree3 target_tree(tm, target_surface), meta_tree(meta1);
+    q.target_to_metamesh = max_distance(surface_samples(tm, target_surface), meta_tree) / target_diagonal;
+    q.metamesh_to_target = max_distance(surface_samples(meta1, meta_target_surface), target_tree) / target_diagonal;
+  }
+
+  // Symmetric Dirichlet energy per patch, on faces off both scaffolds, target scaled to the
+  // source's area so that the energy measures shape, not size.
+  auto area = [](const Mesh& mesh, Index f) {
+    const Eigen::Vector3d a = mesh.position(mesh.vertex(3 * f)), b = mesh.position(mesh.vertex(3 * f + 1)),
+                          c = mesh.position(mesh.vertex(3 * f + 2));
+    return 0.5 * (b - a).cross(c - a).norm();
+  };
+  std::vector<Index> measured;
+  double area0 = 0, area1 = 0;
+  for (Index f : meta_target_surface)
+    if (!metamesh.source_scaffold_face[f]) {
+      measured.push_back(f);
+      area0 += area(meta0, f);
+      area1 += area(meta1, f);
+    }
+  const double scale = area1 > 0 ? std::sqrt(area0 / area1) : 1.0;
+  q.patches.resize(metamesh.partition.patches.size());
+  std::vector<double> weight(q.patches.size(), 0);
+  for (Index f : measured) {
+    auto& patch = q.patches[metamesh.partition.face_patch[f]];
+    std::array<Eigen::Vector3d, 3> p0, p1;
+    for (int k = 0; k < 3; ++k) {
+      p0[k] = meta0.position(meta0.vertex(3 * f + k));
+      p1[k] = scale * meta1.position(meta0.vertex(3 * f + k));
+    }
+    const double e = symmetric_dirichlet(p0[0], p0[1], p0[2], p1[0], p1[1], p1[2]);
+    if (!std::isfinite(e)) {
+      ++patch.degenerate;
+      continue;
+    }
+    const double w = area(meta0, f);
+    patch.dirichlet_mean += w * e;
+    weight[metamesh.partition.face_patch[f]] += w;
+    patch.dirichlet_max = std::max(patch.dirichlet_max, e);
+  }
+  for (std::size_t p = 0; p < q.patches.size(); ++p)
+    if (weight[p] > 0) q.patches[p].dirichlet_mean /= weight[p];
+  return q;
+}
+
+}  // namespace genusmap

@@ -1,0 +1,79 @@
+#pragma once
+// Internal to the glTF plugins: packs typed arrays into the single buffer of a tinygltf model.
+#include <cstring>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include <tiny_gltf.h>
+
+#include "mesh.h"
+
+namespace genusmap::io {
+
+/// Appends typed arrays to the model's single buffer (only buffers[0] goes into a GLB's BIN chunk)
+/// and returns accessor indices.
+class BufferBuilder {
+public:
+  explicit BufferBuilder(tinygltf::Model& model) : model_(model) {
+    if (model_.buffers.empty()) model_.buffers.emplace_back();
+  }
+
+  int add_vec3(const std::vector<float>& values, int target, bool with_bounds) {
+    const int accessor = add_accessor(values.data(), values.size() * sizeof(float), target,
+                                      TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, values.size() / 3);
+    if (with_bounds) {
+      std::vector<double> lo(3, std::numeric_limits<double>::infinity()), hi(3, -lo[0]);
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        lo[i % 3] = std::min(lo[i % 3], double(values[i]));
+        hi[i % 3] = std::max(hi[i % 3], double(values[i]));
+      }
+      model_.accessors[accessor].minValues = lo;
+      model_.accessors[accessor].maxValues = hi;
+    }
+    return accessor;
+  }
+
+  int add_scalars(const std::vector<float>& values, bool with_bounds) {
+    const int accessor = add_accessor(values.data(), values.size() * sizeof(float), 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                      TINYGLTF_TYPE_SCALAR, values.size());
+    if (with_bounds && !values.empty()) {
+      double lo = values[0], hi = values[0];
+      for (float x : values) lo = std::min(lo, double(x)), hi = std::max(hi, double(x));
+      model_.accessors[accessor].minValues = {lo};
+      model_.accessors[accessor].maxValues = {hi};
+    }
+    return accessor;
+  }
+
+  int add_indices(std::span<const Index> indices) {
+    return add_accessor(indices.data(), indices.size() * sizeof(Index), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER,
+                        TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size());
+  }
+
+private:
+  int add_accessor(const void* data, std::size_t bytes, int target, int component, int type, std::size_t count) {
+    auto& buffer = model_.buffers[0].data;
+    while (buffer.size() % 4) buffer.push_back(0);
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = buffer.size();
+    view.byteLength = bytes;
+    view.target = target;
+    buffer.resize(buffer.size() + bytes);
+    std::memcpy(buffer.data() + view.byteOffset, data, bytes);
+    model_.bufferViews.push_back(view);
+
+    tinygltf::Accessor accessor;
+    accessor.bufferView = int(model_.bufferViews.size()) - 1;
+    accessor.componentType = component;
+    accessor.type = type;
+    accessor.count = count;
+    model_.accessors.push_back(accessor);
+    return int(model_.accessors.size()) - 1;
+  }
+
+  tinygltf::Model& model_;
+};
+
+}  // namespace genusmap::io

@@ -1,0 +1,85 @@
+// glTF writer for a mesh with one morph target (see morph_export.h).
+#include <algorithm>
+#include <cmath>
+
+#include <tiny_gltf.h>
+
+#include "errors.h"
+#include "geometry.h"
+#include "gltf_buffer.h"
+#include "mesh_io.h"
+#include "morph_export.h"
+
+namespace genusmap::io {
+
+namespace {
+
+std::vector<float> as_floats(std::span<const double> values) { return {values.begin(), values.end()}; }
+
+}  // namespace
+
+void write_morph_target_gltf(const Mesh& base, std::span<const double> target_positions,
+                             const std::filesystem::path& path, const std::string& target_name, double weight) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext != ".glb" && ext != ".gltf")
+    throw IoError(file_message(path, "a mesh with a morph target is written as glTF: use .glb or .gltf"));
+  const std::size_t n = base.num_vertices();
+  if (target_positions.size() != 3 * n)
+    throw IoError(file_message(path, "internal error: morph target size does not match the mesh"));
+
+  Mesh target_shape = base;
+  for (Index v = 0; v < base.num_vertices(); ++v)
+    target_shape.set_position(v, {target_positions[3 * v], target_positions[3 * v + 1], target_positions[3 * v + 2]});
+  const std::vector<double> normals = vertex_normals(base), target_normals = vertex_normals(target_shape);
+
+  // Float positions are rounded once; deltas are taken between the rounded values so that base +
+  // delta reproduces the rounded target exactly, and min/max are of what is stored.
+  std::vector<float> positions(3 * n), delta(3 * n), normal_delta(3 * n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const double p[3] = {base.x()[v], base.y()[v], base.z()[v]};
+    for (int k = 0; k < 3; ++k) {
+      positions[3 * v + k] = float(p[k]);
+      delta[3 * v + k] = float(target_positions[3 * v + k]) - positions[3 * v + k];
+      normal_delta[3 * v + k] = float(target_normals[3 * v + k]) - float(normals[3 * v + k]);
+    }
+  }
+
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = "genusmap";
+  BufferBuilder builder(model);
+  tinygltf::Primitive primitive;
+  primitive.mode = TINYGLTF_MODE_TRIANGLES;
+  primitive.attributes["POSITION"] = builder.add_vec3(positions, TINYGLTF_TARGET_ARRAY_BUFFER, true);
+  primitive.attributes["NORMAL"] = builder.add_vec3(as_floats(normals), TINYGLTF_TARGET_ARRAY_BUFFER, false);
+  primitive.indices = builder.add_indices(base.triangles());
+  primitive.targets.push_back({{"POSITION", builder.add_vec3(delta, TINYGLTF_TARGET_ARRAY_BUFFER, true)},
+                               {"NORMAL", builder.add_vec3(normal_delta, TINYGLTF_TARGET_ARRAY_BUFFER, false)}});
+
+  tinygltf::Mesh mesh;
+  mesh.name = "genusmap metamesh";
+  mesh.primitives.push_back(primitive);
+  mesh.weights = {weight};
+  tinygltf::Value::Array names{tinygltf::Value(target_name)};
+  tinygltf::Value::Object extras{{"targetNames", tinygltf::Value(names)}};
+  mesh.extras = tinygltf::Value(extras);
+  model.meshes.push_back(mesh);
+  tinygltf::Node node;
+  node.mesh = 0;
+  node.name = mesh.name;
+  model.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes.push_back(0);
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+
+  const bool binary = ext == ".glb";
+  write_atomically(path, [&](const std::filesystem::path& temporary) {
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToFile(&model, temporary.string(), true, true, !binary, binary))
+      throw IoError(file_message(path, "cannot write glTF"));
+  });
+}
+
+}  // namespace genusmap::io

@@ -1,0 +1,121 @@
+// The cross-parameterization end to end (seed s.5): bijective embeddings, the metamesh at both ends
+// and the map in both directions, on pairs of different genus.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "cross_parameterization.h"
+#include "geometry.h"
+#include "mesh_io.h"
+#include "mesh_validation.h"
+#include "procedural.h"
+#include "test_helpers.h"
+
+using namespace genusmap;
+using namespace genusmap::test;
+
+namespace {
+
+Mesh load(const std::string& name) {
+  Mesh mesh = io::read_mesh(shared_meshes() / name).mesh;
+  mesh.build_corner_table();
+  return mesh;
+}
+
+/// Composes the map with its inverse at every vertex of `from` and returns the largest distance
+/// from a vertex to its round trip, relative to `from`'s diagonal.
+double round_trip_error(const ParameterizedMesh& from, const ParameterizedMesh& to, std::span<const SurfacePoint> map) {
+  double worst = 0;
+  for (Index v = 0; v < from.mesh().num_vertices(); ++v) {
+    const SurfacePoint back = locate(from, domain_point(to, map[v]));
+    worst = std::max(worst, (surface_position(from.mesh(), back) - from.mesh().position(v)).norm());
+  }
+  return worst / bounding_box_diagonal(from.mesh());
+}
+
+void require_good_map(const Mesh& source, const Mesh& target, const MetameshOptions& options = {}) {
+  CrossParameterizationOptions o;
+  o.metamesh = options;
+  const CrossParameterization map = cross_parameterize(source, target, o);
+  REQUIRE(map.source_genus == *validate_mesh(source).genus);
+  REQUIRE(map.target_genus == *validate_mesh(target).genus);
+
+  // Bijective embeddings: no flipped or zero-area face in any patch domain of either mesh.
+  for (const ParameterizedMesh* m : {&map.source, &map.target}) {
+    REQUIRE(m->embedding.patches.size() == 2);
+    for (const PatchEmbedding& e : m->embedding.patches) {
+      CHECK(e.flipped == 0);
+      CHECK(e.min_area > 0);
+    }
+  }
+
+  const Metamesh& meta = map.metamesh;
+  CHECK(meta.converged);
+  // Every metamesh vertex inside the domain triangle it was located in, and in no other.
+  for (Index v = 0; v < meta.mesh.num_vertices(); ++v) {
+    const SurfacePoint& p = meta.on_target[v];
+    for (double b : p.bary) REQUIRE((b >= 0 && b <= 1));
+    if (meta.partition.vertex_side[v] == kInvalid && meta.partition.vertex_corner[v] == kInvalid) {
+      const Index patch = meta.vertex_patch[v];
+      const auto hit = map.target.locators[patch].locate(meta.vertex_uv[v]);
+      REQUIRE(hit.distance <= 1e-12);
+      REQUIRE(map.target.locators[patch].count_strictly_containing(meta.vertex_uv[v], 1e-9) <= 1);
+    }
+  }
+  // Corners map exactly onto their partners.
+  for (std::size_t k = 0; k < map.source.partition.corner_vertex.size(); ++k) {
+    const Index v = map.source.partition.corner_vertex[k];
+    const Index partner = map.target.partition.corner_vertex[k];
+    REQUIRE(surface_position(map.target.mesh(), map.source_to_target[v]) == map.target.mesh().position(partner));
+    REQUIRE(surface_position(map.source.mesh(), map.target_to_source[partner]) == map.source.mesh().position(v));
+  }
+  // Composing the two maps returns every vertex of either mesh to itself.
+  CHECK(round_trip_error(map.source, map.target, map.source_to_target) <= 1e-6);
+  CHECK(round_trip_error(map.target, map.source, map.target_to_source) <= 1e-6);
+
+  // t = 0 is the source exactly; t = 1 lies on the target within 1% both ways.
+  for (Index v = 0; v < source.num_vertices(); ++v) REQUIRE(meta.mesh.position(v) == source.position(v));
+  const MetameshQuality q = measure_metamesh(meta, map.source, map.target);
+  CHECK(q.source_distance <= 1e-6);
+  CHECK(q.target_to_metamesh <= 0.01);
+  CHECK(q.metamesh_to_target <= 0.01);
+  for (const auto& patch : q.patches) CHECK(patch.dirichlet_mean >= 4.0 - 1e-9);
+}
+
+}  // namespace
+
+TEST_CASE("generated pairs of genus 0 to 8 map bijectively", "[metamesh][map]") {
+  for (int g = 0; g <= 8; ++g) {
+    const int h = (g + 3) % 9;
+    INFO("genus " << g << " -> genus " << h);
+    Mesh source = make_genus_surface(g, 400 * (g + 1)), target = make_genus_surface(h, 300 * (h + 1));
+    source.build_corner_table();
+    target.build_corner_table();
+    require_good_map(source, target);
+  }
+}
+
+TEST_CASE("a genus-0 pair maps without loops", "[metamesh][map]") {
+  Mesh sphere = make_sphere(3), plate = make_genus_surface(0, 2000);
+  sphere.build_corner_table();
+  plate.build_corner_table();
+  require_good_map(sphere, plate);
+  require_good_map(plate, sphere);
+}
+
+TEST_CASE("shared mesh pairs of different genus map bijectively", "[metamesh][map][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const std::pair<const char*, const char*> pairs[] = {
+      {"torus-25v.obj", "sphere-382v.obj"},   {"kitten-750v.obj", "spot.obj"},     {"fertility.off", "3holes.off"},
+      {"skull-5k.obj", "bunny-3k.off"},       {"cube-26v.obj", "torus-1600v.obj"}, {"fandisk.off", "torus-2304v.obj"},
+      {"armadillo-14k.obj", "fertility.off"}, {"torus-25v.obj", "bunny-30k.obj"},
+  };
+  for (const auto& [from, to] : pairs) {
+    INFO(from << " -> " << to);
+    require_good_map(load(from), load(to));
+  }
+}
