@@ -275,7 +275,10 @@ private:
   /// from the metamesh at t = 1. Sorted, unique.
   std::vector<std::uint64_t> check() {
     Metamesh& m = result_;
-    build_metamesh_locators();
+    if (m.refinement_passes == 0)
+      locators_ = source_.locators;  // unrefined: the source's own domain triangulation
+    else
+      build_metamesh_locators();
     const DomainView meta = metamesh_view(), dst = view_of(target_);
     const Mesh& tm = target_.mesh();
     const std::span<const double> t1 = m.target;

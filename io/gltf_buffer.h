@@ -1,13 +1,16 @@
 #pragma once
 // Internal to the glTF plugins: packs typed arrays into the single buffer of a tinygltf model.
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <span>
 #include <vector>
 
 #include <tiny_gltf.h>
 
+#include "errors.h"
 #include "mesh.h"
+#include "mesh_io.h"
 
 namespace genusmap::io {
 
@@ -75,5 +78,27 @@ private:
 
   tinygltf::Model& model_;
 };
+
+/// Adds `mesh` to the model with one node showing it, in the default scene.
+inline void add_mesh_scene(tinygltf::Model& model, tinygltf::Mesh mesh) {
+  tinygltf::Node node;
+  node.mesh = int(model.meshes.size());
+  node.name = mesh.name;
+  model.meshes.push_back(std::move(mesh));
+  model.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes.push_back(int(model.nodes.size()) - 1);
+  model.scenes.push_back(scene);
+  model.defaultScene = int(model.scenes.size()) - 1;
+}
+
+/// Writes the model as GLB (binary) or as one .gltf with the buffer embedded (pretty JSON).
+inline void write_gltf_model(tinygltf::Model& model, const std::filesystem::path& temporary,
+                             const std::filesystem::path& target, bool binary) {
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToFile(&model, temporary.string(), /*embedImages=*/true, /*embedBuffers=*/true,
+                                   /*prettyPrint=*/!binary, /*writeBinary=*/binary))
+    throw IoError(file_message(target, "cannot write glTF"));
+}
 
 }  // namespace genusmap::io

@@ -64,22 +64,8 @@ void write_morph_target_gltf(const Mesh& base, std::span<const double> target_po
   tinygltf::Value::Array names{tinygltf::Value(target_name)};
   tinygltf::Value::Object extras{{"targetNames", tinygltf::Value(names)}};
   mesh.extras = tinygltf::Value(extras);
-  model.meshes.push_back(mesh);
-  tinygltf::Node node;
-  node.mesh = 0;
-  node.name = mesh.name;
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes.push_back(0);
-  model.scenes.push_back(scene);
-  model.defaultScene = 0;
-
-  const bool binary = ext == ".glb";
-  write_atomically(path, [&](const std::filesystem::path& temporary) {
-    tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToFile(&model, temporary.string(), true, true, !binary, binary))
-      throw IoError(file_message(path, "cannot write glTF"));
-  });
+  add_mesh_scene(model, std::move(mesh));
+  write_atomically(path, [&](const std::filesystem::path& temporary) { write_gltf_model(model, temporary, path, ext == ".glb"); });
 }
 
 }  // namespace genusmap::io

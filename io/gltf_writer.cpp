@@ -48,22 +48,9 @@ void write_gltf(const Mesh& mesh, Polylines polylines, const std::filesystem::pa
     lines.indices = builder.add_indices(strip);
     gltf_mesh.primitives.push_back(lines);
   }
-  model.meshes.push_back(gltf_mesh);
-  tinygltf::Node node;
-  node.mesh = 0;
-  node.name = gltf_mesh.name;
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes.push_back(0);
-  model.scenes.push_back(scene);
-  model.defaultScene = 0;
-
+  add_mesh_scene(model, std::move(gltf_mesh));
   const std::string ext = target.extension().string();
-  const bool binary = ext != ".gltf" && ext != ".GLTF";
-  tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToFile(&model, temporary.string(), /*embedImages=*/true, /*embedBuffers=*/true,
-                                   /*prettyPrint=*/!binary, /*writeBinary=*/binary))
-    throw IoError(file_message(target, "cannot write glTF"));
+  write_gltf_model(model, temporary, target, ext != ".gltf" && ext != ".GLTF");
 }
 
 const RegisterPlugin kGltfWriter{MeshWriter{"gltf", {"glb", "gltf"}, true, write_gltf}};
