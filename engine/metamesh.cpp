@@ -218,7 +218,7 @@ public:
     dirty_.assign(m.mesh.num_vertices(), 1);
     for (int pass = 0;; ++pass) {
       const std::vector<std::uint64_t> marked = check();
-      m.converged = marked.empty();
+      m.converged = m.max_error <= options_.tolerance;
       if (marked.empty() || pass >= options_.max_passes) break;
       const Index first_new = m.mesh.num_vertices();
       dirty_.assign(m.mesh.num_vertices(), 0);
@@ -301,17 +301,27 @@ private:
       return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
     };
 
-    // Target vertices off the target's scaffold.
+    // Target vertices off the target's scaffold. One whose metamesh face has no new vertex since
+    // it was last located keeps that face and its error (a face with a new vertex was changed or
+    // is new, so everything else is as it was).
     const Index nq = tm.num_vertices();
     std::vector<std::uint64_t> marks(nq, ~0ull);
-    std::vector<double> error(nq, 0);
+    std::vector<double>& error = target_error_;
+    if (target_face_.empty()) {
+      target_face_.assign(nq, kInvalid);
+      error.assign(nq, 0);
+    }
     tbb::parallel_for(tbb::blocked_range<Index>(0, nq, 512), [&](const auto& r) {
       for (Index q = r.begin(); q != r.end(); ++q) {
         if (target_.reduction.scaffold_vertex[q]) continue;
+        if (const Index f = target_face_[q]; f != kInvalid && !dirty_[m.mesh.vertex(3 * f)] &&
+                                             !dirty_[m.mesh.vertex(3 * f + 1)] && !dirty_[m.mesh.vertex(3 * f + 2)])
+          continue;
         const DomainPoint d = dst.vertex_domain(q);
         if (d.corner != kInvalid) continue;
         const SurfacePoint p = meta.locate(d);
         const double e = (interpolate(t1, m.mesh, p) - tm.position(q)).norm();
+        target_face_[q] = p.face;
         error[q] = e;
         if (e > tolerance_) marks[q] = edge_to_split(p);
       }
@@ -414,6 +424,8 @@ private:
   Metamesh result_;
   std::vector<TriangleLocator2> locators_;
   std::vector<char> dirty_;
+  std::vector<Index> target_face_;    // per target vertex: the metamesh face it was located in
+  std::vector<double> target_error_;  // and its error there
   double tolerance_ = 0;
 };
 
@@ -505,6 +517,12 @@ MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMe
   const double scale = area1 > 0 ? std::sqrt(area0 / area1) : 1.0;
   q.patches.resize(metamesh.partition.patches.size());
   std::vector<double> weight(q.patches.size(), 0);
+  // A face whose area is below 1e-10 of its longest edge squared (a needle, angle ~1e-10 rad) has an
+  // energy that only says it collapsed; it is counted apart so the mean stays readable.
+  auto collapsed = [](const std::array<Eigen::Vector3d, 3>& p) {
+    const double l2 = std::max({(p[1] - p[0]).squaredNorm(), (p[2] - p[1]).squaredNorm(), (p[0] - p[2]).squaredNorm()});
+    return (p[1] - p[0]).cross(p[2] - p[0]).norm() <= 1e-10 * l2;
+  };
   for (Index f : measured) {
     auto& patch = q.patches[metamesh.partition.face_patch[f]];
     std::array<Eigen::Vector3d, 3> p0, p1;
@@ -513,7 +531,7 @@ MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMe
       p1[k] = scale * meta1.position(meta0.vertex(3 * f + k));
     }
     const double e = symmetric_dirichlet(p0[0], p0[1], p0[2], p1[0], p1[1], p1[2]);
-    if (!std::isfinite(e)) {
+    if (!std::isfinite(e) || collapsed(p0) || collapsed(p1)) {
       ++patch.degenerate;
       continue;
     }

@@ -96,7 +96,8 @@ struct MetameshQuality {
   double metamesh_to_target = 0;  ///< sampled points of the metamesh at t = 1 off the target's scaffold, to the target
   struct Patch {
     double dirichlet_mean = 0, dirichlet_max = 0;  ///< symmetric Dirichlet energy, area-weighted mean and max
-    std::size_t degenerate = 0;   ///< faces collapsed at t = 1 (infinite energy, not in mean or max)
+    std::size_t degenerate = 0;   ///< needle faces at t = 0 or t = 1 (area <= 1e-10 x longest edge^2),
+                                  ///< not in mean or max: their energy only says they collapsed
   };
   std::vector<Patch> patches;     ///< per patch, faces off both scaffolds, target scaled to the source's area
 };
