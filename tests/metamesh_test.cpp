@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <random>
 #include <string>
 
 #include "cross_parameterization.h"
@@ -34,9 +35,7 @@ double round_trip_error(const ParameterizedMesh& from, const ParameterizedMesh& 
   return worst / bounding_box_diagonal(from.mesh());
 }
 
-void require_good_map(const Mesh& source, const Mesh& target, const MetameshOptions& options = {}) {
-  CrossParameterizationOptions o;
-  o.metamesh = options;
+void require_good_map(const Mesh& source, const Mesh& target, CrossParameterizationOptions o = {}) {
   const CrossParameterization map = cross_parameterize(source, target, o);
   REQUIRE(map.source_genus == *validate_mesh(source).genus);
   REQUIRE(map.target_genus == *validate_mesh(target).genus);
@@ -93,6 +92,22 @@ TEST_CASE("generated pairs of genus 0 to 8 map bijectively", "[metamesh][map]") 
     source.build_corner_table();
     target.build_corner_table();
     require_good_map(source, target);
+  }
+}
+
+TEST_CASE("pairs map under per-mesh orientations", "[metamesh][map]") {
+  Mesh source = make_genus_surface(2, 2400), target = make_genus_surface(1, 1600);
+  source.build_corner_table();
+  target.build_corner_table();
+  std::mt19937 rng(20261214);  // fixed: the same orientations every run
+  std::normal_distribution<double> normal(0, 1);
+  auto random_direction = [&] { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized(); };
+  for (int i = 0; i < 4; ++i) {
+    CrossParameterizationOptions o;
+    o.source_orientation = Orientation::from_up_view(random_direction(), random_direction());
+    o.target_orientation = Orientation::from_up_view(random_direction(), random_direction());
+    INFO("orientation " << i);
+    require_good_map(source, target, o);
   }
 }
 
