@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "errors.h"
+#include "face_paths.h"
 #include "mesh_validation.h"
 
 namespace genusmap {
@@ -49,72 +50,28 @@ public:
       return labelled(f, [&](Index arc) { return std::binary_search(arcs.begin(), arcs.end(), arc); });
     };
 
-    const Index nf = mesh_.num_faces();
-    distance_.assign(nf, std::numeric_limits<double>::infinity());
-    entry_.assign(nf, kInvalid);  // corner of the previous face across which a face was reached
-    std::vector<char> target(nf, 0);
-    using Item = std::pair<double, Index>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    std::vector<Index> starts;
     for_each_face_around(from, [&](Index f) {
-      if (labelled(f, [&](Index arc) { return arc == first_arc; })) {
-        distance_[f] = 0;
-        queue.emplace(0.0, f);
-      }
+      if (labelled(f, [&](Index arc) { return arc == first_arc; })) starts.push_back(f);
     });
+    std::vector<char> target(mesh_.num_faces(), 0);
     for_each_face_around(to, [&](Index f) {
       if (labelled(f, [&](Index arc) { return arc == last_arc; })) target[f] = 1;
     });
-    Index reached = kInvalid;
-    while (!queue.empty()) {
-      const auto [d, f] = queue.top();
-      queue.pop();
-      if (d > distance_[f]) continue;
-      if (target[f]) {
-        reached = f;
-        break;
-      }
-      const Eigen::Vector3d cf = centroid(f);
-      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
-        const Index o = mesh_.opposite(c);
-        const Index g = Mesh::face(o);
-        if (blocked(mesh_.vertex(Mesh::next(c)), mesh_.vertex(Mesh::prev(c))) || !in_branch(g)) continue;
-        const double nd = d + (centroid(g) - cf).norm();
-        if (nd < distance_[g]) {
-          distance_[g] = nd;
-          entry_[g] = c;
-          queue.emplace(nd, g);
-        }
-      }
-    }
-    if (reached == kInvalid)
+    const detail::FacePath face_path = detail::shortest_face_path(mesh_, starts, target, [&](Index c) {
+      return !blocked(mesh_.vertex(Mesh::next(c)), mesh_.vertex(Mesh::prev(c))) &&
+             in_branch(Mesh::face(mesh_.opposite(c)));
+    });
+    if (face_path.reached == kInvalid)
       throw TopologyError("no admissible face path between saddle vertices " + std::to_string(from) + " and " +
                           std::to_string(to));
-
-    // The edges the face path crosses, as vertex pairs: splitting one never changes another's ends.
-    std::vector<std::pair<Index, Index>> crossed;
-    for (Index f = reached; entry_[f] != kInvalid; f = Mesh::face(entry_[f]))
-      crossed.emplace_back(mesh_.vertex(Mesh::next(entry_[f])), mesh_.vertex(Mesh::prev(entry_[f])));
-    std::reverse(crossed.begin(), crossed.end());
-
-    std::vector<Index> path{from};
-    if (crossed.empty()) {
-      // One face holds both ends (seed Figure 6c): split it and pass through its centre.
-      const Index faces = mesh_.num_faces();
-      path.push_back(mesh_.split_face(reached, 1.0 / 3, 1.0 / 3, 1.0 / 3));
-      for (Index f = faces; f < mesh_.num_faces(); ++f) origin_.push_back(origin_[reached]);
-    } else {
-      for (const auto& [u, w] : crossed) {
-        const Index corner = mesh_.find_half_edge(u, w) != kInvalid ? mesh_.find_half_edge(u, w)
-                                                                    : mesh_.find_half_edge(w, u);
-        assert(corner != kInvalid);
-        const Index opposite = mesh_.opposite(corner);
-        const Index left = origin_[Mesh::face(corner)], right = origin_[Mesh::face(opposite)];
-        path.push_back(mesh_.split_edge(corner, 0.5));
-        origin_.push_back(left);
-        origin_.push_back(right);
+    // New faces inherit the Reeb labels of the face they were cut from.
+    const std::vector<Index> path = detail::extract_edge_path(mesh_, from, to, face_path, [&](const detail::Refinement& step) {
+      for (const auto& [face, parent] : step.faces) {
+        assert(face == origin_.size());
+        origin_.push_back(origin_[parent]);
       }
-    }
-    path.push_back(to);
+    });
     for (std::size_t i = 0; i + 1 < path.size(); ++i) {
       if (mesh_.find_half_edge(path[i], path[i + 1]) == kInvalid &&
           mesh_.find_half_edge(path[i + 1], path[i]) == kInvalid)
@@ -130,11 +87,6 @@ public:
 private:
   bool blocked(Index a, Index b) const { return blocked_.count(edge_key(a, b)) != 0; }
 
-  Eigen::Vector3d centroid(Index f) const {
-    return (mesh_.position(mesh_.vertex(3 * f)) + mesh_.position(mesh_.vertex(3 * f + 1)) +
-            mesh_.position(mesh_.vertex(3 * f + 2))) / 3.0;
-  }
-
   template <class F>
   void for_each_face_around(Index v, F&& visit) const {
     const Index start = mesh_.vertex_corner(v);
@@ -149,8 +101,6 @@ private:
   const ReebGraph& graph_;
   std::vector<Index> origin_;
   std::unordered_set<std::uint64_t> blocked_;  // edges of loops traced so far
-  std::vector<double> distance_;
-  std::vector<Index> entry_;
 };
 
 }  // namespace

@@ -152,6 +152,36 @@ double box_distance_squared(const Node& node, const Point& p) {
   return d2;
 }
 
+/// Depth-first nearest search, nearer child first, pruned by the best squared distance so far;
+/// equal distances are still visited so that the leaf visitor can break ties by index whatever the
+/// tree's shape. leaf(node, best) scans a leaf and lowers `best` for what it finds.
+template <int Dim, class Node, class Point, class Leaf>
+double nearest_search(const std::vector<Node>& nodes, const Point& p, Leaf&& leaf) {
+  struct Entry {
+    Index node;
+    double d2;
+  };
+  Entry queue[kStackSize];
+  int top = 0;
+  queue[top++] = {0, box_distance_squared<Dim>(nodes[0], p)};
+  double best = kInfinity;
+  while (top > 0) {
+    const Entry entry = queue[--top];
+    if (entry.d2 > best) continue;
+    const Node& node = nodes[entry.node];
+    if (node.count == 0) {
+      Entry near{entry.node + 1, box_distance_squared<Dim>(nodes[entry.node + 1], p)};
+      Entry far{node.index, box_distance_squared<Dim>(nodes[node.index], p)};
+      if (far.d2 < near.d2) std::swap(near, far);
+      if (far.d2 <= best) queue[top++] = far;
+      if (near.d2 <= best) queue[top++] = near;
+      continue;
+    }
+    leaf(node, best);
+  }
+  return best;
+}
+
 // ---- Planar triangles ---------------------------------------------------------------------------
 
 /// Twice the signed area of (a, b, p).
@@ -207,6 +237,25 @@ bool in_padded_box(const std::array<double, 2>& lo, const std::array<double, 2>&
     if (p[k] < lo[k] - grow || p[k] > hi[k] + grow) return false;
   }
   return true;
+}
+
+/// Every leaf whose box, padded by `pad`, holds p (a stack of node indices; children of node i are
+/// i + 1 and node.index).
+template <class Node, class Point, class Leaf>
+void for_each_leaf_containing(const std::vector<Node>& nodes, const Point& p, double pad, Leaf&& leaf) {
+  Index stack[kStackSize];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes[stack[--top]];
+    if (!in_padded_box(node.lo, node.hi, p, pad)) continue;
+    if (node.count == 0) {
+      stack[top++] = node.index;
+      stack[top++] = static_cast<Index>(&node - nodes.data()) + 1;
+      continue;
+    }
+    leaf(node);
+  }
 }
 
 /// Box padding for a barycentric bound of -tolerance, with a little slack for rounding.
@@ -302,49 +351,20 @@ TriangleLocator2::Hit TriangleLocator2::locate(const Eigen::Vector2d& p, double 
   }
   // Every triangle containing p must be seen for the lowest-index rule, so no early exit.
   const double pad = box_pad(tolerance);
-  Index stack[kStackSize];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    if (!in_padded_box(node.lo, node.hi, p, pad)) continue;
-    if (node.count == 0) {
-      stack[top++] = node.index;
-      stack[top++] = static_cast<Index>(&node - nodes_.data()) + 1;
-      continue;
-    }
-    for (Index slot = node.index; slot < node.index + node.count; ++slot) {
-      if (order_[slot] >= hit.triangle) continue;
-      const PlanarBarycentrics b = planar_barycentrics(&uv_[3 * std::size_t(slot)], p);
-      if (!contains(b, tolerance)) continue;
-      hit.triangle = order_[slot];
-      hit.bary = clamped_barycentrics(b);
-    }
+  for_each_leaf_containing(nodes_, p, pad, [&](const Node& node) {
+  for (Index slot = node.index; slot < node.index + node.count; ++slot) {
+    if (order_[slot] >= hit.triangle) continue;
+    const PlanarBarycentrics b = planar_barycentrics(&uv_[3 * std::size_t(slot)], p);
+    if (!contains(b, tolerance)) continue;
+    hit.triangle = order_[slot];
+    hit.bary = clamped_barycentrics(b);
   }
+  });
   if (hit.triangle != kInvalid) return hit;
 
   // Outside every triangle: the nearest one, depth-first with the nearer child first, pruned by the
   // best squared distance so far (equal distances are still visited: ties go to the lower index).
-  struct Entry {
-    Index node;
-    double d2;
-  };
-  Entry queue[kStackSize];
-  top = 0;
-  queue[top++] = {0, box_distance_squared<2>(nodes_[0], p)};
-  double best = kInfinity;
-  while (top > 0) {
-    const Entry entry = queue[--top];
-    if (entry.d2 > best) continue;
-    const Node& node = nodes_[entry.node];
-    if (node.count == 0) {
-      Entry near{entry.node + 1, box_distance_squared<2>(nodes_[entry.node + 1], p)};
-      Entry far{node.index, box_distance_squared<2>(nodes_[node.index], p)};
-      if (far.d2 < near.d2) std::swap(near, far);
-      if (far.d2 <= best) queue[top++] = far;
-      if (near.d2 <= best) queue[top++] = near;
-      continue;
-    }
+  const double best = nearest_search<2>(nodes_, p, [&](const Node& node, double& best) {
     for (Index slot = node.index; slot < node.index + node.count; ++slot) {
       const Vector2* t = &uv_[3 * std::size_t(slot)];
       for (int k = 0; k < 3; ++k) {
@@ -359,7 +379,7 @@ TriangleLocator2::Hit TriangleLocator2::locate(const Eigen::Vector2d& p, double 
         }
       }
     }
-  }
+  });
   hit.distance = std::sqrt(best);
   return hit;
 }
@@ -368,23 +388,13 @@ std::size_t TriangleLocator2::count_strictly_containing(const Eigen::Vector2d& p
   if (nodes_.empty()) return 0;
   const double pad = box_pad(-margin);
   std::size_t count = 0;
-  Index stack[kStackSize];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& node = nodes_[stack[--top]];
-    if (!in_padded_box(node.lo, node.hi, p, pad)) continue;
-    if (node.count == 0) {
-      stack[top++] = node.index;
-      stack[top++] = static_cast<Index>(&node - nodes_.data()) + 1;
-      continue;
-    }
-    for (Index slot = node.index; slot < node.index + node.count; ++slot) {
-      const PlanarBarycentrics b = planar_barycentrics(&uv_[3 * std::size_t(slot)], p);
-      const double bound = margin * b.area;
-      if (b.area > 0 && b.o[0] > bound && b.o[1] > bound && b.o[2] > bound) ++count;
-    }
+  for_each_leaf_containing(nodes_, p, pad, [&](const Node& node) {
+  for (Index slot = node.index; slot < node.index + node.count; ++slot) {
+    const PlanarBarycentrics b = planar_barycentrics(&uv_[3 * std::size_t(slot)], p);
+    const double bound = margin * b.area;
+    if (b.area > 0 && b.o[0] > bound && b.o[1] > bound && b.o[2] > bound) ++count;
   }
+  });
   return count;
 }
 
@@ -431,26 +441,7 @@ TriangleTree3::Hit TriangleTree3::closest(const Eigen::Vector3d& p) const {
   }
   // Depth-first, nearer child first, pruned by the best squared distance so far; equal distances
   // are still visited so that ties go to the lowest mesh face index whatever the tree's shape.
-  struct Entry {
-    Index node;
-    double d2;
-  };
-  Entry queue[kStackSize];
-  int top = 0;
-  queue[top++] = {0, box_distance_squared<3>(nodes_[0], p)};
-  double best = kInfinity;
-  while (top > 0) {
-    const Entry entry = queue[--top];
-    if (entry.d2 > best) continue;
-    const Node& node = nodes_[entry.node];
-    if (node.count == 0) {
-      Entry near{entry.node + 1, box_distance_squared<3>(nodes_[entry.node + 1], p)};
-      Entry far{node.index, box_distance_squared<3>(nodes_[node.index], p)};
-      if (far.d2 < near.d2) std::swap(near, far);
-      if (far.d2 <= best) queue[top++] = far;
-      if (near.d2 <= best) queue[top++] = near;
-      continue;
-    }
+  const double best = nearest_search<3>(nodes_, p, [&](const Node& node, double& best) {
     for (Index slot = node.index; slot < node.index + node.count; ++slot) {
       const Vector3* t = &corners_[3 * std::size_t(slot)];
       const Vector3 q = closest_on_triangle(p, t[0], t[1], t[2]);
@@ -461,7 +452,7 @@ TriangleTree3::Hit TriangleTree3::closest(const Eigen::Vector3d& p) const {
         hit.point = q;
       }
     }
-  }
+  });
   hit.distance = std::sqrt(best);
   return hit;
 }
