@@ -15,7 +15,7 @@ add_executable(genusmap_tests
   orientation_test.cpp
   morse_function_test.cpp
 )
-foreach(test procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli)
+foreach(test procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli gltf_validator)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}_test.cpp)
     target_sources(genusmap_tests PRIVATE ${test}_test.cpp)
   endif()
@@ -24,7 +24,8 @@ target_link_libraries(genusmap_tests PRIVATE genusmap::engine genusmap::io assim
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(genusmap_tests PRIVATE
   GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
-  GENUSMAP_TOOL="$<TARGET_FILE:genusmap>")
+  GENUSMAP_TOOL="$<TARGET_FILE:genusmap>"
+  GENUSMAP_CLIENTS="${CMAKE_CURRENT_SOURCE_DIR}/clients")
 add_dependencies(genusmap_tests genusmap)
 # Catch2's runner is compiled once and checks nothing of ours: keep it cheap to build.
 set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all")
