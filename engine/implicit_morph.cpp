@@ -1,0 +1,119 @@
+#include "implicit_morph.h"
+
+#include <cmath>
+#include <string>
+
+#include <Eigen/LU>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "errors.h"
+
+namespace genusmap {
+
+namespace {
+
+/// One scaffold disk seen in its patch's domain.
+struct DomainLoop {
+  Index patch = kInvalid;
+  Eigen::Vector2d centre{0, 0};
+  double radius = 0;
+  std::vector<Eigen::Vector2d> boundary;
+};
+
+std::vector<DomainLoop> domain_loops(const ParameterizedMesh& m) {
+  std::vector<DomainLoop> loops;
+  for (const ScaffoldPatch& disk : m.reduction.patches) {
+    DomainLoop loop;
+    loop.patch = m.partition.face_patch[disk.first_face];
+    loop.centre = domain_uv(m.partition, m.embedding, disk.centre, loop.patch);
+    for (Index v : disk.boundary) {
+      loop.boundary.push_back(domain_uv(m.partition, m.embedding, v, loop.patch));
+      loop.radius = std::max(loop.radius, (loop.boundary.back() - loop.centre).norm());
+    }
+    loops.push_back(std::move(loop));
+  }
+  return loops;
+}
+
+Eigen::Vector3d at(const Eigen::Vector2d& uv, double t) { return {uv.x(), uv.y(), t}; }
+
+}  // namespace
+
+double PatchImplicit::operator()(const Eigen::Vector2d& uv, double s) const {
+  const Eigen::Vector3d x = at(uv, s * time_scale);
+  double psi = affine[0] + affine[1] * x.x() + affine[2] * x.y() + affine[3] * x.z();
+  for (std::size_t j = 0; j < constraints.size(); ++j) psi += weights[Eigen::Index(j)] * (x - constraints[j].point).norm();
+  return psi;
+}
+
+std::vector<PatchImplicit> solve_patch_implicits(const ParameterizedMesh& source, const ParameterizedMesh& target) {
+  const std::vector<DomainLoop> loops[2] = {domain_loops(source), domain_loops(target)};
+  std::vector<PatchImplicit> out;
+  for (Index p = 0; p < source.partition.patches.size(); ++p) {
+    PatchImplicit f;
+    f.patch = p;
+    for (const auto& mesh_loops : loops)
+      for (const DomainLoop& loop : mesh_loops)
+        if (loop.patch == p) f.time_scale = std::max(f.time_scale, loop.radius);
+    if (f.time_scale == 0) continue;  // no loop of either mesh in this patch
+    const double plane[2] = {0.0, f.time_scale};
+    auto add = [&](const Eigen::Vector2d& uv, double t, double value) {
+      const Eigen::Vector3d x = at(uv, t);
+      for (const auto& c : f.constraints)
+        if ((c.point - x).norm() < 1e-12) return;  // coincident: keep the first
+      f.constraints.push_back({x, value});
+    };
+    const std::size_t corners = source.partition.patches[p].corners.size();
+    for (double t : plane)
+      for (std::size_t k = 0; k < corners; ++k) add(patch_boundary_point(corners, k, 0), t, 1.0);
+    for (int mesh = 0; mesh < 2; ++mesh)
+      for (const DomainLoop& loop : loops[mesh]) {
+        if (loop.patch != p) continue;
+        for (const auto& b : loop.boundary) add(b, plane[mesh], 0.0);
+        add(loop.centre, plane[mesh], -1.0);
+        for (const Eigen::Vector2d& offset : {Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0), Eigen::Vector2d(0, 1),
+                                              Eigen::Vector2d(0, -1)}) {
+          const Eigen::Vector2d q = loop.centre + 1.5 * loop.radius * offset;
+          bool conflict = q.norm() >= 1.0;
+          for (const DomainLoop& other : loops[mesh])
+            if (&other != &loop && other.patch == p && (q - other.centre).norm() < 1.5 * other.radius) conflict = true;
+          if (!conflict) add(q, plane[mesh], 1.0);
+        }
+      }
+
+    const Eigen::Index n = Eigen::Index(f.constraints.size());
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + 4, n + 4);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + 4);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Vector3d& ci = f.constraints[std::size_t(i)].point;
+      for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (ci - f.constraints[std::size_t(j)].point).norm();
+      const Eigen::Vector4d row(1, ci.x(), ci.y(), ci.z());
+      a.block<1, 4>(i, n) = row.transpose();
+      a.block<4, 1>(n, i) = row;
+      rhs[i] = f.constraints[std::size_t(i)].value;
+    }
+    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(a);
+    const Eigen::VectorXd x = lu.solve(rhs);
+    if (!x.allFinite() || (a * x - rhs).norm() > 1e-8 * std::max(1.0, rhs.norm()))
+      throw TopologyError("the implicit function of patch " + std::to_string(p) + " has a singular constraint system");
+    f.weights = x.head(n);
+    f.affine = x.tail<4>();
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
+std::vector<double> evaluate_implicits(std::span<const PatchImplicit> implicits, std::size_t patch_count,
+                                       std::span<const Index> patch, std::span<const Eigen::Vector2d> uv, double s) {
+  std::vector<const PatchImplicit*> of_patch(patch_count, nullptr);
+  for (const auto& f : implicits) of_patch[f.patch] = &f;
+  std::vector<double> psi(patch.size(), 1.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, patch.size(), 1024), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      if (const PatchImplicit* f = of_patch[patch[i]]) psi[i] = (*f)(uv[i], s);
+  });
+  return psi;
+}
+
+}  // namespace genusmap
