@@ -10,7 +10,9 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "errors.h"
 #include "geometry.h"
+#include "silhouette.h"
 
 namespace genusmap {
 
@@ -206,13 +208,25 @@ public:
     m.vertex_patch = source_.embedding.vertex_patch;
     m.vertex_uv = source_.embedding.vertex_uv;
     m.source_scaffold_face = source_.reduction.scaffold_face;
+    m.target_scaffold_face.assign(m.mesh.num_faces(), 0);
+    m.source_twin.assign(m.mesh.num_vertices(), kInvalid);
+    m.target_twin.assign(m.mesh.num_vertices(), kInvalid);
+    for (const ScaffoldPatch& copy : source_.reduction.patches)
+      if (copy.side == 1)
+        for (Index v : copy.boundary) {
+          const Index original = source_.reduction.original_vertex[v];
+          m.source_twin[v] = original;
+          m.source_twin[original] = v;
+        }
     m.on_source.resize(m.mesh.num_vertices());
     m.on_target.resize(m.mesh.num_vertices());
     m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
-    const DomainView src = view_of(source_);
     for (Index v = 0; v < m.source_vertices; ++v)
       m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
     locate_on_target(0);
+    insert_target_loops();
+    if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
+      locate_new(before);
 
     tolerance_ = options_.tolerance * bounding_box_diagonal(target_.mesh());
     dirty_.assign(m.mesh.num_vertices(), 1);
@@ -224,19 +238,11 @@ public:
       dirty_.assign(m.mesh.num_vertices(), 0);
       split(marked);
       if (m.mesh.num_vertices() == first_new) break;  // nothing splittable left
+      split_twin_chords();
       ++m.refinement_passes;
       dirty_.resize(m.mesh.num_vertices(), 1);
-      m.on_source.resize(m.mesh.num_vertices());
-      m.on_target.resize(m.mesh.num_vertices());
-      m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
-      tbb::parallel_for(tbb::blocked_range<Index>(first_new, m.mesh.num_vertices(), 512), [&](const auto& r) {
-        for (Index v = r.begin(); v != r.end(); ++v) m.on_source[v] = src.locate(metamesh_view().vertex_domain(v));
-      });
-      locate_on_target(first_new);
+      locate_new(first_new);
     }
-    m.target_scaffold_vertex.resize(m.mesh.num_vertices());
-    for (Index v = 0; v < m.mesh.num_vertices(); ++v)
-      m.target_scaffold_vertex[v] = target_.reduction.scaffold_face[m.on_target[v].face];
     return std::move(result_);
   }
 
@@ -275,7 +281,7 @@ private:
   /// from the metamesh at t = 1. Sorted, unique.
   std::vector<std::uint64_t> check() {
     Metamesh& m = result_;
-    if (m.refinement_passes == 0)
+    if (m.refinement_passes == 0 && m.mesh.num_vertices() == m.source_vertices)
       locators_ = source_.locators;  // unrefined: the source's own domain triangulation
     else
       build_metamesh_locators();
@@ -404,17 +410,425 @@ private:
       if (c == kInvalid) c = m.mesh.find_half_edge(b, a);
       if (c == kInvalid) continue;
       if ((m.mesh.position(a) - m.mesh.position(b)).norm() < min_length) continue;
-      const Index fa = Mesh::face(c), fb = Mesh::face(m.mesh.opposite(c));
-      const Index pa = m.partition.face_patch[fa], pb = m.partition.face_patch[fb];
+      split_edge_at(c, 0.5);
+    }
+  }
+
+  // ---- Seam-aware editing -----------------------------------------------------------------
+
+  /// The half-edge of the other copy of seam edge c (kInvalid when c is no seam), and whether it
+  /// runs the same way (vertex(next(c)) -> vertex(prev(c)) maps to its next -> prev).
+  struct TwinEdge {
+    Index corner = kInvalid;
+    bool same_direction = true;
+    bool target = false;  ///< a target seam (else a source seam)
+  };
+  TwinEdge twin_edge(Index c) const {
+    const Metamesh& m = result_;
+    const Index o = m.mesh.opposite(c);
+    const Index f = Mesh::face(c), g = Mesh::face(o);
+    const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+    for (const bool target : {false, true}) {
+      const auto& flag = target ? m.target_scaffold_face : m.source_scaffold_face;
+      const auto& twin = target ? m.target_twin : m.source_twin;
+      if (flag[f] == flag[g] || twin[a] == kInvalid || twin[b] == kInvalid) continue;
+      Index t = m.mesh.find_half_edge(twin[a], twin[b]);
+      if (t == kInvalid) t = m.mesh.find_half_edge(twin[b], twin[a]);
+      if (t == kInvalid) continue;
+      return {t, m.mesh.vertex(Mesh::next(t)) == twin[a], target};
+    }
+    return {};
+  }
+
+  /// Splits the edge opposite corner c at t (from vertex(next(c))) and keeps every table; a seam
+  /// edge's other copy is split at the same point (mirror), so both copies keep the same points.
+  /// Locations on the inputs of the new vertices are left to locate_new().
+  Index split_edge_at(Index c, double t, bool mirror = true) {
+    Metamesh& m = result_;
+    const TwinEdge twin = mirror ? twin_edge(c) : TwinEdge{};
+    const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+    const Index v = split_one(c, t);
+    if (twin.corner == kInvalid) return v;
+    if (twin.target) seam_midpoints_.push_back({v, a, b, t});
+    const Index w = split_one(twin.corner, twin.same_direction ? t : 1 - t);
+    auto& twins = twin.target ? m.target_twin : m.source_twin;
+    twins[v] = w;
+    twins[w] = v;
+    if (!twin.target) m.mesh.set_position(w, m.mesh.position(v));  // bit-identical at t = 0
+    return v;
+  }
+
+  Index split_one(Index c, double t) {
+    Metamesh& m = result_;
+    const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+    const Index fa = Mesh::face(c), fb = Mesh::face(m.mesh.opposite(c));
+    const Index pa = m.partition.face_patch[fa], pb = m.partition.face_patch[fb];
+    const DomainView meta = metamesh_view();
+    const Eigen::Vector2d uv = (1 - t) * meta.uv(a, pa) + t * meta.uv(b, pa);
+    const Index v = split_edge_in_partition(m.mesh, m.partition, c, t);
+    for (const Index f : {fa, fb}) {
+      m.source_scaffold_face.push_back(m.source_scaffold_face[f]);
+      m.target_scaffold_face.push_back(m.target_scaffold_face[f]);
+    }
+    const bool on_side = m.partition.vertex_side[v] != kInvalid;
+    m.vertex_patch.push_back(on_side ? std::min(pa, pb) : pa);
+    m.vertex_uv.push_back(uv);
+    if (on_side) m.vertex_uv.back() = metamesh_view().boundary_uv(v, m.vertex_patch.back());
+    m.source_twin.push_back(kInvalid);
+    m.target_twin.push_back(kInvalid);
+    return v;
+  }
+
+  /// Splits face f (inside a patch) at barycentric coordinates b.
+  Index split_face_at(Index f, const Eigen::Vector3d& b) {
+    Metamesh& m = result_;
+    const Index patch = m.partition.face_patch[f];
+    const DomainView meta = metamesh_view();
+    Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+    for (int k = 0; k < 3; ++k) uv += b[k] * meta.uv(m.mesh.vertex(3 * f + k), patch);
+    const Index faces = m.mesh.num_faces();
+    const Index v = m.mesh.split_face(f, b[0], b[1], b[2]);
+    for (Index g = faces; g < m.mesh.num_faces(); ++g) {
+      m.partition.face_patch.push_back(patch);
+      m.partition.patches[patch].faces.push_back(g);
+      m.source_scaffold_face.push_back(m.source_scaffold_face[f]);
+      m.target_scaffold_face.push_back(m.target_scaffold_face[f]);
+    }
+    m.partition.vertex_corner.push_back(kInvalid);
+    m.partition.vertex_side.push_back(kInvalid);
+    m.partition.vertex_param.push_back(0.0);
+    m.vertex_patch.push_back(patch);
+    m.vertex_uv.push_back(uv);
+    m.source_twin.push_back(kInvalid);
+    m.target_twin.push_back(kInvalid);
+    return v;
+  }
+
+  /// Locations on both inputs of vertices first.. (and their positions at t = 1).
+  void locate_new(Index first) {
+    Metamesh& m = result_;
+    m.on_source.resize(m.mesh.num_vertices());
+    m.on_target.resize(m.mesh.num_vertices());
+    m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
+    const DomainView src = view_of(source_);
+    tbb::parallel_for(tbb::blocked_range<Index>(first, m.mesh.num_vertices(), 512), [&](const auto& r) {
+      for (Index v = r.begin(); v != r.end(); ++v) m.on_source[v] = src.locate(metamesh_view().vertex_domain(v));
+    });
+    locate_on_target(first);
+    // Target seam points lie on a target edge, whose image is linear: their position at t = 1 is
+    // the same mix of its ends on both copies (the ends are bit-identical on both copies).
+    for (const auto& [v, a, b, t] : seam_midpoints_) {
+      for (int k = 0; k < 3; ++k)
+        m.target[3 * std::size_t(v) + k] = (1 - t) * m.target[3 * std::size_t(a) + k] + t * m.target[3 * std::size_t(b) + k];
+    }
+    for (const auto& [v, a, b, t] : seam_midpoints_)
+      if (const Index w = m.target_twin[v]; w != kInvalid && w > v)
+        for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(w) + k] = m.target[3 * std::size_t(v) + k];
+    seam_midpoints_.clear();
+  }
+
+  // ---- Target loops as edge chains ----------------------------------------------------------
+
+  /// One point of a target loop copy inserted into the metamesh: the metamesh vertex and its
+  /// parameter along the loop edge (0 at the edge's first loop vertex, 1 at its second).
+  struct ChainPoint {
+    double lambda = 0;
+    Index vertex = kInvalid;
+  };
+
+  /// Where point x of patch p lies in the current metamesh: a vertex, or a new vertex made by
+  /// splitting the edge or face holding it. locator: over the patch's faces as they are now.
+  Index insert_point(Index p, const Eigen::Vector2d& x, const TriangleLocator2& locator) {
+    Metamesh& m = result_;
+    const TriangleLocator2::Hit hit = locator.locate(x);
+    if (hit.triangle == kInvalid || hit.distance > 0)
+      throw TopologyError("a target loop vertex lies outside its patch of the metamesh");
+    const Index f = m.partition.patches[p].faces[hit.triangle];
+    const DomainView meta = metamesh_view();
+    std::array<Eigen::Vector2d, 3> corner;
+    for (int k = 0; k < 3; ++k) corner[k] = meta.uv(m.mesh.vertex(3 * f + k), p);
+    std::array<int, 3> side;  // side[k]: orientation of x against the edge opposite corner k
+    for (int k = 0; k < 3; ++k) side[k] = orient2d_exact(corner[(k + 1) % 3].data(), corner[(k + 2) % 3].data(), x.data());
+    Eigen::Vector3d b = hit.bary;
+    for (int k = 0; k < 3; ++k)
+      if (side[k] == 0 || b[k] < 1e-9) b[k] = 0;
+    const int zeros = (b[0] == 0) + (b[1] == 0) + (b[2] == 0);
+    if (zeros >= 2) {
+      const int k = b[0] != 0 ? 0 : b[1] != 0 ? 1 : 2;
+      return m.mesh.vertex(3 * f + k);
+    }
+    b /= b.sum();
+    if (zeros == 1) {
+      const int k = b[0] == 0 ? 0 : b[1] == 0 ? 1 : 2;  // on the edge opposite corner k
+      const Index c = 3 * f + k;
+      return split_edge_at(c, b[Mesh::prev(c) % 3]);
+    }
+    return split_face_at(f, b);
+  }
+
+  /// Walks the straight domain segment from vertex `from` to point `to` (vertex `to_vertex` when
+  /// it is one already) in patch p, splitting every edge it crosses; returns the vertex at `to`
+  /// and appends the vertices passed on the way (with their parameter between `start` and `to`).
+  Index walk_segment(Index p, Index from, const Eigen::Vector2d& start, Eigen::Vector2d to, Index to_vertex,
+                     std::vector<ChainPoint>& passed) {
+    Metamesh& m = result_;
+    if (to_vertex != kInvalid) to = metamesh_view().uv(to_vertex, p);  // where it was inserted
+    const Eigen::Vector2d dir = to - start;
+    const double length2 = dir.squaredNorm();
+    auto lambda = [&](const Eigen::Vector2d& x) { return std::clamp((x - start).dot(dir) / length2, 0.0, 1.0); };
+    Index c = from;
+    for (std::size_t steps = 0;; ++steps) {
+      if (c == to_vertex) return c;
+      if (steps > 4 * std::size_t(m.mesh.num_faces()))
+        throw TopologyError("a target loop edge could not be traced through the metamesh");
       const DomainView meta = metamesh_view();
-      const Eigen::Vector2d uv_mid = 0.5 * (meta.uv(a, pa) + meta.uv(b, pa));
-      const Index v = split_edge_in_partition(m.mesh, m.partition, c, 0.5);
-      m.source_scaffold_face.push_back(m.source_scaffold_face[fa]);
-      m.source_scaffold_face.push_back(m.source_scaffold_face[fb]);
-      const bool on_side = m.partition.vertex_side[v] != kInvalid;
-      m.vertex_patch.push_back(on_side ? std::min(pa, pb) : pa);
-      m.vertex_uv.push_back(uv_mid);
-      if (on_side) m.vertex_uv.back() = metamesh_view().boundary_uv(v, m.vertex_patch.back());
+      const Eigen::Vector2d pc = meta.uv(c, p);
+      if (to_vertex == kInvalid && pc == to) return c;
+      const Index first = m.mesh.vertex_corner(c);
+      Index k = first, next_vertex = kInvalid;
+      do {
+        if (m.partition.face_patch[Mesh::face(k)] == p) {
+          const Index u = m.mesh.vertex(Mesh::next(k)), w = m.mesh.vertex(Mesh::prev(k));
+          const Eigen::Vector2d pu = meta.uv(u, p), pw = meta.uv(w, p);
+          const int ou = orient2d_exact(pc.data(), pu.data(), to.data());
+          const int ow = orient2d_exact(pc.data(), pw.data(), to.data());
+          if (ou == 0 && (pu - pc).dot(to - pc) > 0) {  // along edge c-u
+            if (u == to_vertex || pu == to) return u;
+            if ((to - pc).squaredNorm() < (pu - pc).squaredNorm()) {
+              if (to_vertex != kInvalid) throw TopologyError("a target loop edge runs into a metamesh edge");
+              return split_edge_at(Mesh::prev(k), ((to - pc).norm() / (pu - pc).norm()));
+            }
+            next_vertex = u;
+            break;
+          }
+          if (ou > 0 && ow < 0) {  // the segment leaves c into this face
+            const int ox = orient2d_exact(pu.data(), pw.data(), to.data());
+            if (ox >= 0) {
+              if (to_vertex != kInvalid) throw TopologyError("a target loop edge misses its end vertex");
+              if (ox == 0) {
+                const double t = (to - pu).norm() / (pw - pu).norm();
+                return split_edge_at(k, t);
+              }
+              const Index f = Mesh::face(k);
+              Eigen::Vector3d b;
+              for (int i = 0; i < 3; ++i) {
+                const Eigen::Vector2d e1 = meta.uv(m.mesh.vertex(3 * f + (i + 1) % 3), p) - to;
+                const Eigen::Vector2d e2 = meta.uv(m.mesh.vertex(3 * f + (i + 2) % 3), p) - to;
+                b[i] = std::max(0.0, e1.x() * e2.y() - e1.y() * e2.x());
+              }
+              return split_face_at(f, b / b.sum());
+            }
+            // It crosses edge u-w: split it there (or pass through an end the crossing all but hits).
+            const Eigen::Vector2d d = to - pc;
+            const double du = d.x() * (pu - pc).y() - d.y() * (pu - pc).x();
+            const double dw = d.x() * (pw - pc).y() - d.y() * (pw - pc).x();
+            // Exact predicates decided that it crosses strictly inside the edge; a crossing so close
+            // to an end that it rounds onto it passes through that end instead.
+            const double t = du / (du - dw);
+            const Eigen::Vector2d x = (1 - t) * pu + t * pw;
+            if (!(t > 0) || x == pu) {
+              next_vertex = u;
+            } else if (!(t < 1) || x == pw) {
+              next_vertex = w;
+            } else {
+              next_vertex = split_edge_at(k, t);
+            }
+            break;
+          }
+        }
+        k = m.mesh.swing_next(k);
+      } while (k != first && k != kInvalid);
+      if (next_vertex == kInvalid) throw TopologyError("a target loop edge leaves its patch of the metamesh");
+      passed.push_back({lambda(metamesh_view().uv(next_vertex, p)), next_vertex});
+      c = next_vertex;
+    }
+  }
+
+  void insert_target_loops() {
+    Metamesh& m = result_;
+    const GenusReduction& reduction = target_.reduction;
+    if (reduction.patches.empty()) return;
+    const Index first_new = m.mesh.num_vertices();
+    const DomainView dst = view_of(target_);
+    std::vector<std::uint64_t> chain_edges;
+    struct Fix {
+      Index vertex;
+      Index a, b;  // target loop vertices (side 0) of the loop edge
+      double lambda;
+    };
+    std::vector<Fix> fixes;
+    for (std::size_t i = 0; i + 1 < reduction.patches.size(); i += 2) {
+      const auto& b0 = reduction.patches[i].boundary;
+      const auto& b1 = reduction.patches[i + 1].boundary;
+      const std::size_t n = b0.size();
+      std::array<std::vector<Index>, 2> loop;  // per side: target vertex at loop position j
+      loop[0] = b0;
+      loop[1].resize(n);
+      for (std::size_t j = 0; j < n; ++j) loop[1][j] = b1[(n - j) % n];
+      std::array<std::vector<Index>, 2> at;                   // per side: metamesh vertex at loop vertex j
+      std::array<std::vector<std::vector<ChainPoint>>, 2> chain;  // per side, per loop edge: inner points
+      for (int side = 0; side < 2; ++side) {
+        const Index p = target_.partition.face_patch[reduction.patches[i + side].first_face];
+        std::vector<Eigen::Vector2d> uv(n);
+        for (std::size_t j = 0; j < n; ++j) uv[j] = dst.uv(loop[side][j], p);
+        const auto& faces = m.partition.patches[p].faces;
+        std::vector<Eigen::Vector2d> corners(3 * faces.size());
+        const DomainView meta = metamesh_view();
+        for (std::size_t f = 0; f < faces.size(); ++f)
+          for (int k = 0; k < 3; ++k) corners[3 * f + k] = meta.uv(m.mesh.vertex(3 * faces[f] + k), p);
+        const TriangleLocator2 locator(corners);
+        at[side].assign(n, kInvalid);
+        chain[side].assign(n, {});
+        at[side][0] = insert_point(p, uv[0], locator);
+        for (std::size_t j = 0; j < n; ++j) {
+          const std::size_t j1 = (j + 1) % n;
+          at[side][j1] = walk_segment(p, at[side][j], uv[j], uv[j1], j1 == 0 ? at[side][0] : kInvalid, chain[side][j]);
+          auto& points = chain[side][j];
+          if (!points.empty() && points.back().vertex == at[side][j1]) points.pop_back();
+        }
+      }
+      // Both copies get the same points: each copy's crossings are split into the other.
+      for (std::size_t j = 0; j < n; ++j) {
+        std::array<std::vector<ChainPoint>, 2> pts = {chain[0][j], chain[1][j]};
+        std::vector<std::pair<ChainPoint, ChainPoint>> pairs;
+        for (int side = 0; side < 2; ++side) {
+          const int other = 1 - side;
+          for (const ChainPoint& q : pts[side]) {
+            // Already paired (from the other side's pass, or equal parameters)?
+            bool paired = false;
+            for (const auto& pr : pairs)
+              if ((side == 0 ? pr.first : pr.second).vertex == q.vertex) paired = true;
+            if (paired) continue;
+            // The other copy's chain as it is now: its ends and inner points by parameter.
+            std::vector<ChainPoint> line = {{0.0, at[other][j]}};
+            for (const ChainPoint& r : pts[other]) line.push_back(r);
+            line.push_back({1.0, at[other][(j + 1) % n]});
+            std::sort(line.begin(), line.end(), [](const ChainPoint& x, const ChainPoint& y) { return x.lambda < y.lambda; });
+            std::size_t s = 0;
+            while (s + 2 < line.size() && line[s + 1].lambda <= q.lambda) ++s;
+            ChainPoint match{q.lambda, kInvalid};
+            for (const std::size_t e : {s, s + 1})
+              if (std::abs(line[e].lambda - q.lambda) < 1e-12 && line[e].lambda > 0 && line[e].lambda < 1) match = line[e];
+            if (match.vertex == kInvalid) {
+              const Index x = line[s].vertex, y = line[s + 1].vertex;
+              Index c = m.mesh.find_half_edge(x, y);
+              double t = (q.lambda - line[s].lambda) / (line[s + 1].lambda - line[s].lambda);
+              if (c == kInvalid) {
+                c = m.mesh.find_half_edge(y, x);
+                t = 1 - t;
+              }
+              if (c == kInvalid) throw TopologyError("a target loop chain of the metamesh is broken");
+              match.vertex = split_edge_at(c, t);
+              pts[other].push_back(match);
+            }
+            pairs.push_back(side == 0 ? std::pair{q, match} : std::pair{match, q});
+          }
+        }
+        for (const auto& [q0, q1] : pairs) {
+          m.target_twin[q0.vertex] = q1.vertex;
+          m.target_twin[q1.vertex] = q0.vertex;
+          fixes.push_back({q0.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
+          fixes.push_back({q1.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
+        }
+        for (int side = 0; side < 2; ++side) {
+          std::vector<ChainPoint> line = {{0.0, at[side][j]}};
+          for (const ChainPoint& r : pts[side]) line.push_back(r);
+          line.push_back({1.0, at[side][(j + 1) % n]});
+          std::sort(line.begin(), line.end(), [](const ChainPoint& x, const ChainPoint& y) { return x.lambda < y.lambda; });
+          for (std::size_t e = 0; e + 1 < line.size(); ++e) chain_edges.push_back(edge_key(line[e].vertex, line[e + 1].vertex));
+        }
+      }
+      for (std::size_t j = 0; j < n; ++j) {
+        m.target_twin[at[0][j]] = at[1][j];
+        m.target_twin[at[1][j]] = at[0][j];
+        fixes.push_back({at[0][j], loop[0][j], loop[0][j], 0.0});
+        fixes.push_back({at[1][j], loop[0][j], loop[0][j], 0.0});
+      }
+    }
+    classify_target_scaffold(chain_edges);
+    locate_new(first_new);
+    // Seam points at their exact target positions (the same bits on both copies).
+    for (const Fix& fix : fixes) {
+      const Eigen::Vector3d p = (1 - fix.lambda) * target_.mesh().position(fix.a) + fix.lambda * target_.mesh().position(fix.b);
+      for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(fix.vertex) + k] = p[k];
+    }
+  }
+
+  /// A chord is an edge off the seams between two seam vertices whose twins are joined by an edge
+  /// off the seams too: both copies would weld into one edge with four faces. One of the two is
+  /// split at its midpoint (off the seams).
+  void split_twin_chords() {
+    Metamesh& m = result_;
+    std::vector<Index> chords;
+    for (const bool target : {false, true}) {
+      const auto& twin = target ? m.target_twin : m.source_twin;
+      const auto& flag = target ? m.target_scaffold_face : m.source_scaffold_face;
+      auto seam = [&](Index c) { return flag[Mesh::face(c)] != flag[Mesh::face(m.mesh.opposite(c))]; };
+      for (Index v = 0; v < m.mesh.num_vertices(); ++v) {
+        if (twin[v] == kInvalid) continue;
+        const Index first = m.mesh.vertex_corner(v);
+        Index k = first;
+        do {
+          const Index u = m.mesh.vertex(Mesh::next(k));  // edge v -> u is opposite corner prev(k)
+          const Index c = Mesh::prev(k);
+          if (u > v && twin[u] != kInvalid && twin[u] != v && !seam(c)) {
+            Index t = m.mesh.find_half_edge(twin[v], twin[u]);
+            if (t == kInvalid) t = m.mesh.find_half_edge(twin[u], twin[v]);
+            if (t != kInvalid && !seam(t)) chords.push_back(c);
+          }
+          k = m.mesh.swing_next(k);
+        } while (k != first && k != kInvalid);
+      }
+    }
+    std::vector<std::uint64_t> keys;
+    for (Index c : chords) keys.push_back(edge_key(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c))));
+    for (const std::uint64_t key : keys) {
+      const Index a = Index(key >> 32), b = Index(key & 0xffffffffu);
+      Index c = m.mesh.find_half_edge(a, b);
+      if (c == kInvalid) c = m.mesh.find_half_edge(b, a);
+      if (c != kInvalid) split_edge_at(c, 0.5);
+    }
+  }
+
+  /// target_scaffold_face from the regions the target chains bound: each region (faces connected
+  /// across non-chain edges) votes by where the centroids of its first faces lie on the target.
+  void classify_target_scaffold(std::vector<std::uint64_t> chain_edges) {
+    Metamesh& m = result_;
+    std::sort(chain_edges.begin(), chain_edges.end());
+    const Index nf = m.mesh.num_faces();
+    std::vector<Index> region(nf, kInvalid);
+    const DomainView meta = metamesh_view(), dst = view_of(target_);
+    std::vector<Index> stack, members;
+    for (Index seed = 0; seed < nf; ++seed) {
+      if (region[seed] != kInvalid) continue;
+      members.clear();
+      stack = {seed};
+      region[seed] = seed;
+      while (!stack.empty()) {
+        const Index f = stack.back();
+        stack.pop_back();
+        members.push_back(f);
+        for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+          const Index g = Mesh::face(m.mesh.opposite(c));
+          if (region[g] != kInvalid) continue;
+          const std::uint64_t key = edge_key(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
+          if (std::binary_search(chain_edges.begin(), chain_edges.end(), key)) continue;
+          region[g] = seed;
+          stack.push_back(g);
+        }
+      }
+      std::sort(members.begin(), members.end());
+      int votes = 0, scaffold = 0;
+      for (const Index f : members) {
+        SurfacePoint centre;
+        centre.face = f;
+        centre.bary = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+        const SurfacePoint on = dst.locate(meta.surface_domain(centre));
+        scaffold += target_.reduction.scaffold_face[on.face];
+        if (++votes == 64) break;
+      }
+      const char flag = 2 * scaffold > votes;
+      for (const Index f : members) m.target_scaffold_face[f] = flag;
     }
   }
 
@@ -424,6 +838,11 @@ private:
   Metamesh result_;
   std::vector<TriangleLocator2> locators_;
   std::vector<char> dirty_;
+  struct SeamMidpoint {
+    Index vertex, a, b;
+    double t;
+  };
+  std::vector<SeamMidpoint> seam_midpoints_;  // target seam points split since the last locate_new()
   std::vector<Index> target_face_;    // per target vertex: the metamesh face it was located in
   std::vector<double> target_error_;  // and its error there
   double tolerance_ = 0;
@@ -479,11 +898,7 @@ MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMe
   const auto target_surface = faces_where(tm.num_faces(), [&](Index f) { return !target.reduction.scaffold_face[f]; });
   const auto meta_source_surface =
       faces_where(meta0.num_faces(), [&](Index f) { return !metamesh.source_scaffold_face[f]; });
-  auto off_target_scaffold = [&](Index f) {
-    for (int k = 0; k < 3; ++k)
-      if (metamesh.target_scaffold_vertex[meta0.vertex(3 * f + k)]) return false;
-    return true;
-  };
+  auto off_target_scaffold = [&](Index f) { return !metamesh.target_scaffold_face[f]; };
   const auto meta_target_surface = faces_where(meta0.num_faces(), off_target_scaffold);
 
   const double source_diagonal = bounding_box_diagonal(sm), target_diagonal = bounding_box_diagonal(tm);

@@ -1,7 +1,9 @@
 #pragma once
 /// Metamesh (seed s.5, "Metamesh"): one connectivity that carries both inputs. It starts as the
 /// source mesh (reduced to genus 0, cut by the silhouette, aligned with the target along the patch
-/// sides) and is refined by edge splits until the target is resolved: every target vertex and
+/// sides); the target's cut loops are inserted as edge chains (walking each loop edge through the
+/// domain triangulation and splitting what it crosses), and it is refined by edge splits until the
+/// target is resolved: every target vertex and
 /// every midpoint of a metamesh edge is checked against the target, and where the metamesh at
 /// t = 1 misses the target by more than the tolerance the offending edge is split. Splits keep
 /// every source vertex and edge, so at t = 0 the metamesh is exactly the source.
@@ -79,7 +81,16 @@ struct Metamesh {
   std::vector<Index> vertex_patch;  ///< per vertex: home patch of its domain point
   std::vector<Eigen::Vector2d> vertex_uv;
   std::vector<char> source_scaffold_face;    ///< per face: inside a source scaffold patch
-  std::vector<char> target_scaffold_vertex;  ///< per vertex: its target point is on a target scaffold face
+  std::vector<char> target_scaffold_face;    ///< per face: inside a target scaffold patch (the target's cut
+                                             ///< loops are edge chains of the metamesh, so every face is
+                                             ///< wholly inside or outside)
+  /// Seams. An edge between a scaffold face and a surface face of the same input is a seam: a piece of
+  /// one of that input's cut loops. Each cut loop has two copies, and the metamesh keeps the same
+  /// points on both: source_twin[v] is the vertex at the same point of the other copy of v's source
+  /// loop (same position at t = 0, bit for bit), target_twin[v] likewise for the target loops at
+  /// t = 1; kInvalid off the seams. Welding by position at t = 0 (t = 1) closes the source's
+  /// (target's) tunnels again.
+  std::vector<Index> source_twin, target_twin;
   int refinement_passes = 0;        ///< passes that split something
   double max_error = 0;             ///< largest correspondence error at the checked points after the
                                     ///< last pass, relative to the target's diagonal

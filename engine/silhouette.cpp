@@ -81,6 +81,16 @@ int compare(double u, double v) { return u < v ? -1 : (u > v ? 1 : 0); }
 
 }  // namespace
 
+int orient2d_exact(const double* a, const double* b, const double* c) {
+  const double detleft = (a[0] - c[0]) * (b[1] - c[1]);
+  const double detright = (a[1] - c[1]) * (b[0] - c[0]);
+  const double det = detleft - detright;
+  const double bound = kOrientErrorBound * (std::abs(detleft) + std::abs(detright));
+  if (det > bound) return 1;
+  if (-det > bound) return -1;
+  return exact_orient2d_sign(a, b, c);
+}
+
 int orient2d_sos(const double* a, Index ia, const double* b, Index ib, const double* c, Index ic) {
   assert(ia != ib && ib != ic && ia != ic);
   const double detleft = (a[0] - c[0]) * (b[1] - c[1]);

@@ -13,6 +13,10 @@
 
 namespace genusmap {
 
+/// Sign of the orientation of points (a, b, c): +1 counter-clockwise, -1 clockwise, 0 exactly
+/// collinear. Exact under the same conditions as orient2d_sos.
+int orient2d_exact(const double* a, const double* b, const double* c);
+
 /// Sign of the orientation of screen points (a, b, c): +1 counter-clockwise, -1 clockwise, never 0.
 /// Exact for any doubles (the determinant is evaluated with error-free transformations) whose
 /// pairwise products neither overflow nor underflow (magnitudes within 2^+-480, or zero); an exactly

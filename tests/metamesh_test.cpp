@@ -12,6 +12,7 @@
 #include "mesh_validation.h"
 #include "procedural.h"
 #include "test_helpers.h"
+#include "weld.h"
 
 using namespace genusmap;
 using namespace genusmap::test;
@@ -35,6 +36,48 @@ double round_trip_error(const ParameterizedMesh& from, const ParameterizedMesh& 
   return worst / bounding_box_diagonal(from.mesh());
 }
 
+/// The metamesh's faces off one input's scaffold at that input's end (t = 0: positions, t = 1:
+/// target positions), welded by position.
+TopologyReport welded_end(const Metamesh& meta, bool at_target) {
+  std::vector<double> positions = meta.target;
+  if (!at_target) {
+    positions.resize(3 * std::size_t(meta.mesh.num_vertices()));
+    for (Index v = 0; v < meta.mesh.num_vertices(); ++v)
+      for (int k = 0; k < 3; ++k) positions[3 * std::size_t(v) + k] = meta.mesh.position(v)[k];
+  }
+  const auto& scaffold = at_target ? meta.target_scaffold_face : meta.source_scaffold_face;
+  std::vector<Index> triangles;
+  for (Index f = 0; f < meta.mesh.num_faces(); ++f)
+    if (!scaffold[f])
+      for (int k = 0; k < 3; ++k) triangles.push_back(meta.mesh.vertex(3 * f + k));
+  weld_exact_duplicates(positions, triangles, false);
+  remove_unreferenced_vertices(positions, triangles);
+  return validate_mesh(Mesh(positions, triangles));
+}
+
+/// Both inputs' cut loops are seams of the metamesh with the same points on both copies: welding
+/// the surface off each input's scaffold at its own end closes that input's tunnels again.
+void require_seams(const Metamesh& meta, int source_genus, int target_genus) {
+  for (const auto* twins : {&meta.source_twin, &meta.target_twin})
+    for (Index v = 0; v < meta.mesh.num_vertices(); ++v)
+      if ((*twins)[v] != kInvalid) REQUIRE((*twins)[(*twins)[v]] == v);
+  for (Index v = 0; v < meta.mesh.num_vertices(); ++v) {
+    if (const Index w = meta.source_twin[v]; w != kInvalid) REQUIRE(meta.mesh.position(v) == meta.mesh.position(w));
+    if (const Index w = meta.target_twin[v]; w != kInvalid)
+      for (int k = 0; k < 3; ++k) REQUIRE(meta.target[3 * std::size_t(v) + k] == meta.target[3 * std::size_t(w) + k]);
+  }
+  for (const bool at_target : {false, true}) {
+    INFO((at_target ? "t = 1" : "t = 0"));
+    const TopologyReport r = welded_end(meta, at_target);
+    CAPTURE(r.nonmanifold_edges, r.nonmanifold_vertices, r.boundary_edges, r.components, r.euler_characteristic);
+    CHECK(r.boundary_edges == 0);
+    CHECK(r.manifold());
+    CHECK(r.components == 1);
+    REQUIRE(r.genus.has_value());
+    CHECK(*r.genus == (at_target ? target_genus : source_genus));
+  }
+}
+
 void require_good_map(const Mesh& source, const Mesh& target, CrossParameterizationOptions o = {}) {
   const CrossParameterization map = cross_parameterize(source, target, o);
   REQUIRE(map.source_genus == *validate_mesh(source).genus);
@@ -51,6 +94,7 @@ void require_good_map(const Mesh& source, const Mesh& target, CrossParameterizat
 
   const Metamesh& meta = map.metamesh;
   CHECK(meta.converged);
+  require_seams(meta, map.source_genus, map.target_genus);
   // Every metamesh vertex inside the domain triangle it was located in, and in no other.
   for (Index v = 0; v < meta.mesh.num_vertices(); ++v) {
     const SurfacePoint& p = meta.on_target[v];
