@@ -40,6 +40,25 @@ Eigen::Vector3d at(const Eigen::Vector2d& uv, double t) { return {uv.x(), uv.y()
 
 }  // namespace
 
+bool PatchImplicit::add(const Eigen::Vector2d& uv, double t, double value) {
+  const Eigen::Vector3d x = at(uv, t);
+  for (const auto& c : constraints)
+    if ((c.point - x).norm() < 1e-12) return false;  // coincident: keep the first
+  constraints.push_back({x, value});
+  return true;
+}
+
+double PatchImplicit::drift_bound(const Eigen::Vector2d& uv) const {
+  // d/ds |x(s) - c| = T (sT - c_t) / |x(s) - c|, at most T min(1, T / r) for a constraint at
+  // planar distance r (c_t is 0 or T, so |sT - c_t| <= T).
+  double slope = std::abs(affine[3]);
+  for (std::size_t j = 0; j < constraints.size(); ++j) {
+    const double r = (uv - constraints[j].point.head<2>()).norm();
+    slope += std::abs(weights[Eigen::Index(j)]) * (r > time_scale ? time_scale / r : 1.0);
+  }
+  return slope * time_scale;
+}
+
 double PatchImplicit::operator()(const Eigen::Vector2d& uv, double s) const {
   const Eigen::Vector3d x = at(uv, s * time_scale);
   double psi = affine[0] + affine[1] * x.x() + affine[2] * x.y() + affine[3] * x.z();
@@ -47,7 +66,8 @@ double PatchImplicit::operator()(const Eigen::Vector2d& uv, double s) const {
   return psi;
 }
 
-std::vector<PatchImplicit> solve_patch_implicits(const ParameterizedMesh& source, const ParameterizedMesh& target) {
+std::vector<PatchImplicit> seed_patch_implicits(const ParameterizedMesh& source, const ParameterizedMesh& target,
+                                                const ImplicitOptions& options) {
   const std::vector<DomainLoop> loops[2] = {domain_loops(source), domain_loops(target)};
   std::vector<PatchImplicit> out;
   for (Index p = 0; p < source.partition.patches.size(); ++p) {
@@ -57,51 +77,60 @@ std::vector<PatchImplicit> solve_patch_implicits(const ParameterizedMesh& source
       for (const DomainLoop& loop : mesh_loops)
         if (loop.patch == p) f.time_scale = std::max(f.time_scale, loop.radius);
     if (f.time_scale == 0) continue;  // no loop of either mesh in this patch
+    f.time_scale *= options.time_scale;
     const double plane[2] = {0.0, f.time_scale};
-    auto add = [&](const Eigen::Vector2d& uv, double t, double value) {
-      const Eigen::Vector3d x = at(uv, t);
-      for (const auto& c : f.constraints)
-        if ((c.point - x).norm() < 1e-12) return;  // coincident: keep the first
-      f.constraints.push_back({x, value});
-    };
     const std::size_t corners = source.partition.patches[p].corners.size();
     for (double t : plane)
-      for (std::size_t k = 0; k < corners; ++k) add(patch_boundary_point(corners, k, 0), t, 1.0);
+      for (std::size_t k = 0; k < corners; ++k) f.add(patch_boundary_point(corners, k, 0), t, 1.0);
     for (int mesh = 0; mesh < 2; ++mesh)
       for (const DomainLoop& loop : loops[mesh]) {
         if (loop.patch != p) continue;
-        for (const auto& b : loop.boundary) add(b, plane[mesh], 0.0);
-        add(loop.centre, plane[mesh], -1.0);
+        const std::size_t n = loop.boundary.size();
+        const std::size_t stride = std::max<std::size_t>(1, (n + options.loop_samples - 1) / options.loop_samples);
+        for (std::size_t j = 0; j < n; j += stride) f.add(loop.boundary[j], plane[mesh], 0.0);
+        f.add(loop.centre, plane[mesh], -1.0);
         for (const Eigen::Vector2d& offset : {Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0), Eigen::Vector2d(0, 1),
                                               Eigen::Vector2d(0, -1)}) {
           const Eigen::Vector2d q = loop.centre + 1.5 * loop.radius * offset;
           bool conflict = q.norm() >= 1.0;
           for (const DomainLoop& other : loops[mesh])
             if (&other != &loop && other.patch == p && (q - other.centre).norm() < 1.5 * other.radius) conflict = true;
-          if (!conflict) add(q, plane[mesh], 1.0);
+          if (!conflict) f.add(q, plane[mesh], 1.0);
         }
       }
-
-    const Eigen::Index n = Eigen::Index(f.constraints.size());
-    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + 4, n + 4);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + 4);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Vector3d& ci = f.constraints[std::size_t(i)].point;
-      for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (ci - f.constraints[std::size_t(j)].point).norm();
-      const Eigen::Vector4d row(1, ci.x(), ci.y(), ci.z());
-      a.block<1, 4>(i, n) = row.transpose();
-      a.block<4, 1>(n, i) = row;
-      rhs[i] = f.constraints[std::size_t(i)].value;
-    }
-    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(a);
-    const Eigen::VectorXd x = lu.solve(rhs);
-    if (!x.allFinite() || (a * x - rhs).norm() > 1e-8 * std::max(1.0, rhs.norm()))
-      throw TopologyError("the implicit function of patch " + std::to_string(p) + " has a singular constraint system");
-    f.weights = x.head(n);
-    f.affine = x.tail<4>();
     out.push_back(std::move(f));
   }
   return out;
+}
+
+void solve_implicit(PatchImplicit& f) {
+  const Eigen::Index n = Eigen::Index(f.constraints.size());
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + 4, n + 4);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + 4);
+  tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index i) {
+    const Eigen::Vector3d& ci = f.constraints[std::size_t(i)].point;
+    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (ci - f.constraints[std::size_t(j)].point).norm();
+  });
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d& ci = f.constraints[std::size_t(i)].point;
+    const Eigen::Vector4d row(1, ci.x(), ci.y(), ci.z());
+    a.block<1, 4>(i, n) = row.transpose();
+    a.block<4, 1>(n, i) = row;
+    rhs[i] = f.constraints[std::size_t(i)].value;
+  }
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(a);
+  const Eigen::VectorXd x = lu.solve(rhs);
+  if (!x.allFinite() || (a * x - rhs).norm() > 1e-8 * std::max(1.0, rhs.norm()))
+    throw TopologyError("the implicit function of patch " + std::to_string(f.patch) + " has a singular constraint system");
+  f.weights = x.head(n);
+  f.affine = x.tail<4>();
+}
+
+std::vector<PatchImplicit> solve_patch_implicits(const ParameterizedMesh& source, const ParameterizedMesh& target,
+                                                 const ImplicitOptions& options) {
+  std::vector<PatchImplicit> implicits = seed_patch_implicits(source, target, options);
+  for (PatchImplicit& f : implicits) solve_implicit(f);
+  return implicits;
 }
 
 std::vector<double> evaluate_implicits(std::span<const PatchImplicit> implicits, std::size_t patch_count,

@@ -866,6 +866,11 @@ DomainPoint domain_point(const ParameterizedMesh& m, Index v) { return view_of(m
 DomainPoint domain_point(const ParameterizedMesh& m, const SurfacePoint& p) { return view_of(m).surface_domain(p); }
 SurfacePoint locate(const ParameterizedMesh& m, const DomainPoint& d) { return view_of(m).locate(d); }
 
+Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch) {
+  const DomainView view{metamesh.mesh, metamesh.partition, metamesh.vertex_patch, metamesh.vertex_uv, {}};
+  return view.uv(v, patch);
+}
+
 Metamesh build_metamesh(const ParameterizedMesh& source, const ParameterizedMesh& target, const MetameshOptions& options) {
   return MetameshBuilder(source, target, options).run();
 }

@@ -97,6 +97,10 @@ struct Metamesh {
   bool converged = false;           ///< no checked point above the tolerance
 };
 
+/// Domain point of metamesh vertex v in patch `patch` (one of the patches around it: a vertex on a
+/// side or at a corner has a point in each).
+Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch);
+
 /// \pre both inputs share one layout (layout_mismatch empty) and aligned sides.
 Metamesh build_metamesh(const ParameterizedMesh& source, const ParameterizedMesh& target, const MetameshOptions& options);
 

@@ -1,5 +1,7 @@
 // genusmap: command-line tool. Exit codes: 0 ok, 1 failed, 2 usage error, 3 invalid input.
+#include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -14,7 +16,10 @@
 #include "jacobi_loops.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "morph.h"
+#include "morph_animation.h"
 #include "morph_export.h"
+#include "morph_scene.h"
 #include "orientation.h"
 #include "procedural.h"
 #include "weld.h"
@@ -234,6 +239,78 @@ void print_map_text(const nlohmann::json& j) {
               j["seconds"]["map"].get<double>());
 }
 
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+nlohmann::json morph_report(const std::string& source_path, const std::string& target_path,
+                            const gm::CrossParameterization& map, const gm::Morph& morph, const gm::MorphChecks& checks,
+                            const std::string& out, std::uintmax_t bytes, double duration, double export_seconds,
+                            double check_seconds) {
+  nlohmann::json j;
+  auto input = [](const std::string& path, const gm::ParameterizedMesh& m, int genus, std::size_t loops) {
+    return nlohmann::json{{"file", path}, {"genus", genus}, {"vertices", m.input_vertices}, {"loops", loops}};
+  };
+  j["source"] = input(source_path, map.source, map.source_genus, map.source_loops.size());
+  j["target"] = input(target_path, map.target, map.target_genus, map.target_loops.size());
+  const gm::Metamesh& meta = map.metamesh;
+  std::size_t flipped = 0;
+  for (const auto* m : {&map.source, &map.target})
+    for (const auto& e : m->embedding.patches) flipped += e.flipped;
+  j["metamesh"] = {{"vertices", meta.mesh.num_vertices()}, {"faces", meta.mesh.num_faces()},
+                   {"refinement_passes", meta.refinement_passes}, {"converged", meta.converged},
+                   {"flipped", flipped}};
+  std::size_t part_triangles = 0;
+  for (const auto& part : morph.parts) part_triangles += part.triangles.size() / 3;
+  j["implicit"] = {{"patches", morph.implicits.size()},
+                   {"seed_constraints", morph.seed_constraints},
+                   {"fitted_constraints", morph.fitted_constraints},
+                   {"fit_rounds", morph.fit_rounds},
+                   {"sign_mismatches", morph.sign_mismatches}};
+  j["animation"] = {{"keyframes", morph.parts.size()}, {"duration", duration},
+                    {"fixed_faces", morph.fixed_faces.size()}, {"keyframe_triangles", part_triangles}};
+  j["checks"] = {{"start_genus", checks.start_genus},
+                 {"end_genus", checks.end_genus},
+                 {"start_hausdorff", checks.start_distance},
+                 {"end_hausdorff", checks.end_distance},
+                 {"nonmanifold_edges", checks.nonmanifold_edges},
+                 {"start_ok", checks.start_genus == map.source_genus && checks.start_distance <= 1e-6},
+                 {"end_ok", checks.end_genus == map.target_genus && checks.end_distance <= 0.01}};
+  j["output"] = {{"file", out}, {"bytes", bytes}};
+  const auto& t = map.seconds;
+  j["seconds"] = {{"prepare", t.prepare},     {"embedding", t.embedding}, {"metamesh", t.metamesh},
+                  {"map", t.total},           {"implicit_fit", morph.seconds.fit},
+                  {"keyframes", morph.seconds.frames}, {"export", export_seconds},
+                  {"total", t.total + morph.seconds.fit + morph.seconds.frames + export_seconds},
+                  {"checks", check_seconds}};
+  return j;
+}
+
+void print_morph_text(const nlohmann::json& j) {
+  for (const char* role : {"source", "target"}) {
+    const auto& m = j[role];
+    std::printf("%-9s %s: genus %d, %u vertices, %zu loops\n", role, m["file"].get<std::string>().c_str(),
+                m["genus"].get<int>(), m["vertices"].get<unsigned>(), m["loops"].get<std::size_t>());
+  }
+  const auto& a = j["animation"];
+  const auto& c = j["checks"];
+  std::printf("metamesh  %u vertices, %u faces\n", j["metamesh"]["vertices"].get<unsigned>(),
+              j["metamesh"]["faces"].get<unsigned>());
+  std::printf("morph     %zu keyframes over %g s; %zu faces whole throughout, %zu clipped keyframe triangles\n",
+              a["keyframes"].get<std::size_t>(), a["duration"].get<double>(), a["fixed_faces"].get<std::size_t>(),
+              a["keyframe_triangles"].get<std::size_t>());
+  std::printf("start     genus %d, %.2e of the source's diagonal from it%s\n", c["start_genus"].get<int>(),
+              c["start_hausdorff"].get<double>(), c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("end       genus %d, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
+              100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
+              j["output"]["bytes"].get<std::uintmax_t>());
+  const auto& t = j["seconds"];
+  std::printf("seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f\n",
+              t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
+              t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -303,6 +380,33 @@ int main(int argc, char** argv) {
       "back patch, and each patch is embedded bijectively in the unit disk; the metamesh is SRC refined until\n"
       "DST is resolved. The report lists flipped triangles per embedding (always 0), distortion per patch and\n"
       "the Hausdorff distance of the metamesh at t=1 to DST.");
+
+  std::string morph_source, morph_target, morph_out, morph_json, frames_dir;
+  std::string m_src_up, m_src_view, m_dst_up, m_dst_view;
+  int frames = gm::MorphOptions{}.frames;
+  double duration = 2.0, time_scale = 1.0;
+  auto* morph = app.add_subcommand("morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
+  morph->add_option("SRC", morph_source, "Source mesh (closed, manifold, any genus)")->required();
+  morph->add_option("DST", morph_target, "Target mesh (closed, manifold, any genus)")->required();
+  morph->add_option("-o,--output", morph_out, "Animated glTF to write: .glb (binary) or .gltf (embedded buffer)")->required();
+  morph->add_option("--frames", frames, "Keyframes, SRC at the first and DST at the last (default 30)")
+      ->check(CLI::Range(2, 10000));
+  morph->add_option("--duration", duration, "Seconds from SRC to DST (default 2)")->check(CLI::Range(1e-3, 1e6));
+  morph->add_option("--frames-dir", frames_dir, "Also write each keyframe as DIR/frame_0000.obj ...");
+  morph->add_option("--json", morph_json, "Write the report as JSON to this file ('-': standard output)");
+  morph->add_option("--src-up", m_src_up, "Source screen up X,Y,Z (default 0,1,0)");
+  morph->add_option("--src-view", m_src_view, "Source viewing direction X,Y,Z (default 0,0,-1)");
+  morph->add_option("--dst-up", m_dst_up, "Target screen up X,Y,Z (default 0,1,0)");
+  morph->add_option("--dst-view", m_dst_view, "Target viewing direction X,Y,Z (default 0,0,-1)");
+  morph->add_option("--time-scale", time_scale,
+                    "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
+      ->check(CLI::Range(1e-3, 1e3));
+  morph->footer(
+      "Example:\n  genusmap morph fertility.off 3holes.off -o fertility-3holes.glb --frames 30 --json report.json\n"
+      "The GLB plays the morph in three.js, Blender, Unity (glTFast) and Babylon: one morph target with a LINEAR\n"
+      "weights animation moves the surface; the parts that are clipped at some time (where tunnels close or\n"
+      "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus at\n"
+      "both ends of the animation and its distance to SRC and DST.");
 
   try {
     app.parse(argc, argv);
@@ -395,6 +499,47 @@ int main(int argc, char** argv) {
         std::cout << report.dump(2) << '\n';
       else
         print_map_text(report);
+    } else if (*morph) {
+      gm::CrossParameterizationOptions options;
+      options.source_orientation = orientation_from(m_src_up, m_src_view, "src-");
+      options.target_orientation = orientation_from(m_dst_up, m_dst_view, "dst-");
+      const std::string ext = std::filesystem::path(morph_out).extension().string();
+      if (ext != ".glb" && ext != ".gltf")
+        throw CommandError{kExitUsage, morph_out + ": the morph is written as glTF: use .glb or .gltf"};
+      const gm::Mesh source = load_closed_surface(morph_source);
+      const gm::Mesh target = load_closed_surface(morph_target);
+      const gm::CrossParameterization map = gm::cross_parameterize(source, target, options);
+      gm::MorphOptions morph_options;
+      morph_options.frames = frames;
+      morph_options.implicit.time_scale = time_scale;
+      const gm::Morph result = gm::build_morph(map, morph_options);
+      const auto export_start = std::chrono::steady_clock::now();
+      gm::io::write_morph_animation_gltf(gm::io::morph_animation(result, map.metamesh, duration), morph_out);
+      const double export_seconds = seconds_since(export_start);
+      if (!frames_dir.empty()) {
+        std::filesystem::create_directories(frames_dir);
+        for (std::size_t k = 0; k < result.parts.size(); ++k) {
+          const gm::FrameSurface frame = gm::frame_surface(result, map.metamesh, k);
+          char name[32];
+          std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
+          gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(frames_dir) / name);
+        }
+      }
+      const auto check_start = std::chrono::steady_clock::now();
+      const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
+      const nlohmann::json report =
+          morph_report(morph_source, morph_target, map, result, checks, morph_out, std::filesystem::file_size(morph_out),
+                       duration, export_seconds, seconds_since(check_start));
+      if (morph_json == "-") {
+        std::cout << report.dump(2) << '\n';
+      } else {
+        if (!morph_json.empty()) {
+          const std::string temporary = morph_json + ".partial";
+          std::ofstream(temporary) << report.dump(2) << '\n';
+          std::filesystem::rename(temporary, morph_json);
+        }
+        print_morph_text(report);
+      }
     } else if (*generate) {
       check_output_extension(generate_out);
       gm::Mesh mesh;

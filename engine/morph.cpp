@@ -1,0 +1,353 @@
+#include "morph.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <unordered_map>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "mesh_validation.h"
+#include "spatial_index.h"
+#include "weld.h"
+#include "geometry.h"
+
+namespace genusmap {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// What psi must be at each end per vertex: 0 on that end's cut loops, -1 inside its scaffold
+/// disks, +1 on its surface.
+std::array<std::vector<signed char>, 2> end_signs(const Metamesh& m) {
+  const Index nv = m.mesh.num_vertices();
+  std::array<std::vector<signed char>, 2> sign;
+  for (int end = 0; end < 2; ++end) {
+    const auto& scaffold = end ? m.target_scaffold_face : m.source_scaffold_face;
+    const auto& twin = end ? m.target_twin : m.source_twin;
+    std::vector<Index> inside(nv, 0), all(nv, 0);
+    for (Index c = 0; c < m.mesh.num_corners(); ++c) {
+      ++all[m.mesh.vertex(c)];
+      inside[m.mesh.vertex(c)] += scaffold[Mesh::face(c)];
+    }
+    sign[end].resize(nv);
+    for (Index v = 0; v < nv; ++v)
+      sign[end][v] = twin[v] != kInvalid || (inside[v] != 0 && inside[v] != all[v]) ? 0 : inside[v] ? -1 : 1;
+  }
+  return sign;
+}
+
+/// A point where psi's sign at one end is prescribed.
+struct CheckPoint {
+  Index patch;
+  Eigen::Vector2d uv;
+  int end;
+  signed char sign;
+};
+
+Eigen::Vector2d face_centroid_uv(const Metamesh& m, Index f) {
+  const Index patch = m.partition.face_patch[f];
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (int k = 0; k < 3; ++k) c += metamesh_uv(m, m.mesh.vertex(3 * f + k), patch);
+  return c / 3;
+}
+
+std::uint64_t edge_key(Index a, Index b) { return std::uint64_t{a} << 32 | b; }
+
+}  // namespace
+
+Eigen::Vector3d point_at(const Metamesh& m, const FramePoint& p, double s) {
+  auto source = [&](Index v) { return m.mesh.position(v); };
+  auto target = [&](Index v) {
+    const double* t = &m.target[3 * std::size_t(v)];
+    return Eigen::Vector3d(t[0], t[1], t[2]);
+  };
+  // Each end exactly (s = 0: the source's bits, s = 1: the target's), linear in between.
+  Eigen::Vector3d q0 = source(p.a), q1 = target(p.a);
+  if (p.b != kInvalid) {
+    q0 = (1 - p.lambda) * q0 + p.lambda * source(p.b);
+    q1 = (1 - p.lambda) * q1 + p.lambda * target(p.b);
+  }
+  if (s == 0) return q0;
+  if (s == 1) return q1;
+  return (1 - s) * q0 + s * q1;
+}
+
+Morph build_morph(const CrossParameterization& map, const MorphOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const Metamesh& m = map.metamesh;
+  const Index nv = m.mesh.num_vertices(), nf = m.mesh.num_faces();
+  Morph morph;
+  morph.implicits = seed_patch_implicits(map.source, map.target, options.implicit);
+  for (const auto& f : morph.implicits) morph.seed_constraints += f.constraints.size();
+  std::vector<PatchImplicit*> of_patch(m.partition.patches.size(), nullptr);
+  for (auto& f : morph.implicits) of_patch[f.patch] = &f;
+  const auto sign = end_signs(m);
+
+  // Check points: every vertex off the loops at each end, and the centroid of every face whose
+  // corners are all on that end's loops (the vertices say nothing about it).
+  std::vector<CheckPoint> checks;
+  for (int end = 0; end < 2; ++end) {
+    for (Index v = 0; v < nv; ++v)
+      if (sign[end][v] != 0 && of_patch[m.vertex_patch[v]]) checks.push_back({m.vertex_patch[v], m.vertex_uv[v], end, sign[end][v]});
+    const auto& scaffold = end ? m.target_scaffold_face : m.source_scaffold_face;
+    for (Index f = 0; f < nf; ++f)
+      if (sign[end][m.mesh.vertex(3 * f)] == 0 && sign[end][m.mesh.vertex(3 * f + 1)] == 0 &&
+          sign[end][m.mesh.vertex(3 * f + 2)] == 0 && of_patch[m.partition.face_patch[f]])
+        checks.push_back({m.partition.face_patch[f], face_centroid_uv(m, f), end, static_cast<signed char>(scaffold[f] ? -1 : 1)});
+  }
+
+  // Fit: solve, find the check points of the wrong sign, constrain the worst of them, again.
+  std::vector<char> dirty(morph.implicits.size(), 1);
+  std::vector<double> value(checks.size());
+  for (int round = 0;; ++round) {
+    tbb::parallel_for(std::size_t(0), morph.implicits.size(), [&](std::size_t i) {
+      if (dirty[i]) solve_implicit(morph.implicits[i]);
+    });
+    morph.fit_rounds = round + 1;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, checks.size(), 256), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i)
+        value[i] = (*of_patch[checks[i].patch])(checks[i].uv, checks[i].end);
+    });
+    std::vector<std::vector<std::size_t>> wrong(m.partition.patches.size());
+    std::size_t mismatches = 0;
+    for (std::size_t i = 0; i < checks.size(); ++i)
+      if (checks[i].sign * value[i] <= 0) {
+        wrong[checks[i].patch].push_back(i);
+        ++mismatches;
+      }
+    morph.sign_mismatches = mismatches;
+    if (mismatches == 0 || round + 1 >= options.max_fit_rounds) break;
+    std::fill(dirty.begin(), dirty.end(), 0);
+    for (std::size_t i = 0; i < morph.implicits.size(); ++i) {
+      PatchImplicit& f = morph.implicits[i];
+      auto& list = wrong[f.patch];
+      std::stable_sort(list.begin(), list.end(), [&](std::size_t x, std::size_t y) {
+        return -checks[x].sign * value[x] > -checks[y].sign * value[y];
+      });
+      std::vector<std::size_t> picked;
+      const double spacing = 0.02 * f.time_scale;
+      for (std::size_t x : list) {
+        if (picked.size() >= options.fit_batch) break;
+        bool near = false;
+        for (std::size_t y : picked)
+          if (checks[y].end == checks[x].end && (checks[y].uv - checks[x].uv).norm() < spacing) near = true;
+        if (near) continue;
+        if (f.add(checks[x].uv, checks[x].end * f.time_scale, checks[x].sign)) {
+          picked.push_back(x);
+          dirty[i] = 1;
+          ++morph.fitted_constraints;
+        }
+      }
+    }
+    if (std::find(dirty.begin(), dirty.end(), 1) == dirty.end()) break;  // nothing new to add
+  }
+  morph.seconds.fit = seconds_since(start);
+  const auto frames_start = std::chrono::steady_clock::now();
+
+  // Keyframe values. psi at the ends is the prescribed value on the loops (zero) and, should the
+  // fit have left a wrong sign, that sign; elsewhere the function's value.
+  const int n = std::max(2, options.frames);
+  morph.times.resize(n);
+  for (int k = 0; k < n; ++k) morph.times[k] = double(k) / (n - 1);
+  auto psi = [&](Index v, double s) {
+    const PatchImplicit* f = of_patch[m.vertex_patch[v]];
+    if (s == 0 || s == 1) {
+      const signed char want = sign[s == 0 ? 0 : 1][v];
+      if (want == 0) return 0.0;
+      const double x = f ? (*f)(m.vertex_uv[v], s) : 1.0;
+      return x * want > 0 ? x : want * 1e-6;
+    }
+    return f ? (*f)(m.vertex_uv[v], s) : 1.0;
+  };
+  // Vertices whose psi is positive at every time without evaluating it at every keyframe.
+  std::vector<char> certain(nv, 0);
+  tbb::parallel_for(tbb::blocked_range<Index>(0, nv, 512), [&](const auto& r) {
+    for (Index v = r.begin(); v != r.end(); ++v) {
+      const PatchImplicit* f = of_patch[m.vertex_patch[v]];
+      if (!f) {
+        certain[v] = 1;
+        continue;
+      }
+      if (sign[0][v] != 1 || sign[1][v] != 1) continue;
+      certain[v] = (*f)(m.vertex_uv[v], 0) > f->drift_bound(m.vertex_uv[v]);
+    }
+  });
+  // Values at every keyframe for the vertices of faces with an uncertain corner.
+  std::vector<Index> row(nv, kInvalid), evaluated;
+  for (Index f = 0; f < nf; ++f) {
+    bool open = false;
+    for (int k = 0; k < 3; ++k) open |= !certain[m.mesh.vertex(3 * f + k)];
+    if (!open) continue;
+    for (int k = 0; k < 3; ++k)
+      if (const Index v = m.mesh.vertex(3 * f + k); row[v] == kInvalid) {
+        row[v] = Index(evaluated.size());
+        evaluated.push_back(v);
+      }
+  }
+  std::vector<double> values(evaluated.size() * std::size_t(n));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, evaluated.size(), 64), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      for (int k = 0; k < n; ++k) values[i * n + k] = psi(evaluated[i], morph.times[k]);
+  });
+  auto value_at = [&](Index v, int k) { return row[v] == kInvalid ? 1.0 : values[std::size_t(row[v]) * n + k]; };
+
+  morph.fixed_face.assign(nf, 1);
+  for (Index f = 0; f < nf; ++f) {
+    for (int c = 0; c < 3 && morph.fixed_face[f]; ++c)
+      for (int k = 0; k < n; ++k)
+        if (!(value_at(m.mesh.vertex(3 * f + c), k) > 0)) {
+          morph.fixed_face[f] = 0;
+          break;
+        }
+    if (morph.fixed_face[f]) morph.fixed_faces.push_back(f);
+  }
+  std::vector<Index> open_faces;
+  for (Index f = 0; f < nf; ++f)
+    if (!morph.fixed_face[f]) open_faces.push_back(f);
+
+  // Marching triangles per keyframe over the faces that are not whole throughout.
+  morph.parts.resize(n);
+  tbb::parallel_for(0, n, [&](int k) {
+    FramePart& part = morph.parts[k];
+    std::unordered_map<std::uint64_t, Index> index;
+    auto point = [&](Index a, Index b, double fa, double fb) {
+      if (b != kInvalid && b < a) std::swap(a, b), std::swap(fa, fb);
+      const std::uint64_t key = edge_key(a, b == kInvalid ? a : b);
+      const auto [it, inserted] = index.try_emplace(key, Index(part.points.size()));
+      if (inserted) part.points.push_back({a, b, b == kInvalid ? 0.0 : fa / (fa - fb)});
+      return it->second;
+    };
+    for (const Index f : open_faces) {
+      std::array<Index, 3> v;
+      std::array<double, 3> x;
+      for (int c = 0; c < 3; ++c) {
+        v[c] = m.mesh.vertex(3 * f + c);
+        x[c] = value_at(v[c], k);
+      }
+      if (x[0] == 0 && x[1] == 0 && x[2] == 0) {
+        // On the zero set throughout (only at an end): the face's own centre decides.
+        const PatchImplicit* g = of_patch[m.partition.face_patch[f]];
+        const double s = morph.times[k];
+        double centre = g ? (*g)(face_centroid_uv(m, f), s) : 1.0;
+        if (s == 0 || s == 1) centre = (s == 0 ? m.source_scaffold_face[f] : m.target_scaffold_face[f]) ? -1 : 1;
+        if (centre < 0) continue;
+      }
+      // The polygon where psi >= 0: corners with x >= 0 and the crossings of sign changes.
+      std::array<Index, 4> poly;
+      int size = 0;
+      for (int c = 0; c < 3; ++c) {
+        const int d = (c + 1) % 3;
+        if (x[c] >= 0) poly[size++] = point(v[c], kInvalid, 0, 0);
+        if ((x[c] > 0 && x[d] < 0) || (x[c] < 0 && x[d] > 0)) poly[size++] = point(v[c], v[d], x[c], x[d]);
+      }
+      for (int i = 1; i + 1 < size; ++i) {
+        part.triangles.insert(part.triangles.end(), {poly[0], poly[i], poly[i + 1]});
+        part.face.push_back(f);
+      }
+    }
+  });
+  morph.seconds.frames = seconds_since(frames_start);
+  return morph;
+}
+
+FrameSurface frame_surface(const Morph& morph, const Metamesh& m, std::size_t keyframe) {
+  FrameSurface out;
+  const double s = morph.times[keyframe];
+  std::vector<Index> index(m.mesh.num_vertices(), kInvalid);
+  auto add = [&](const Eigen::Vector3d& p) {
+    out.positions.insert(out.positions.end(), {p.x(), p.y(), p.z()});
+    return Index(out.positions.size() / 3 - 1);
+  };
+  for (const Index f : morph.fixed_faces)
+    for (int c = 0; c < 3; ++c) {
+      const Index v = m.mesh.vertex(3 * f + c);
+      if (index[v] == kInvalid) index[v] = add(point_at(m, {v, kInvalid, 0}, s));
+      out.triangles.push_back(index[v]);
+    }
+  const FramePart& part = morph.parts[keyframe];
+  std::vector<Index> local(part.points.size());
+  for (std::size_t i = 0; i < part.points.size(); ++i) {
+    const FramePoint& p = part.points[i];
+    if (p.b == kInvalid) {
+      if (index[p.a] == kInvalid) index[p.a] = add(point_at(m, p, s));
+      local[i] = index[p.a];
+    } else {
+      local[i] = add(point_at(m, p, s));
+    }
+  }
+  for (const Index t : part.triangles) out.triangles.push_back(local[t]);
+  weld_exact_duplicates(out.positions, out.triangles, true);
+  remove_unreferenced_vertices(out.positions, out.triangles);
+  return out;
+}
+
+std::array<std::vector<double>, 2> end_normals(const Metamesh& m) {
+  const Index nv = m.mesh.num_vertices(), nf = m.mesh.num_faces();
+  std::array<std::vector<double>, 2> out;
+  for (int end = 0; end < 2; ++end) {
+    const auto& scaffold = end ? m.target_scaffold_face : m.source_scaffold_face;
+    const auto& twin = end ? m.target_twin : m.source_twin;
+    auto position = [&](Index v) {
+      return end ? Eigen::Vector3d(m.target[3 * std::size_t(v)], m.target[3 * std::size_t(v) + 1], m.target[3 * std::size_t(v) + 2])
+                 : m.mesh.position(v);
+    };
+    std::vector<Eigen::Vector3d> surface(nv, Eigen::Vector3d::Zero()), all(nv, Eigen::Vector3d::Zero());
+    for (Index f = 0; f < nf; ++f) {
+      const Index a = m.mesh.vertex(3 * f), b = m.mesh.vertex(3 * f + 1), c = m.mesh.vertex(3 * f + 2);
+      const Eigen::Vector3d n = (position(b) - position(a)).cross(position(c) - position(a));  // 2 x area
+      for (const Index v : {a, b, c}) {
+        all[v] += n;
+        if (!scaffold[f]) surface[v] += n;
+      }
+    }
+    out[end].resize(3 * std::size_t(nv));
+    for (Index v = 0; v < nv; ++v) {
+      Eigen::Vector3d n = surface[v];
+      if (twin[v] != kInvalid) n += surface[twin[v]];
+      if (n.squaredNorm() == 0) n = all[v];
+      n = n.squaredNorm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+      for (int k = 0; k < 3; ++k) out[end][3 * std::size_t(v) + k] = n[k];
+    }
+  }
+  return out;
+}
+
+MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh& source, const Mesh& target) {
+  MorphChecks checks;
+  const std::size_t n = morph.parts.size();
+  std::vector<TopologyReport> reports(n);
+  std::vector<FrameSurface> ends(2);
+  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
+    FrameSurface frame = frame_surface(morph, metamesh, k);
+    reports[k] = validate_mesh(Mesh(frame.positions, frame.triangles));
+    if (k == 0) ends[0] = std::move(frame);
+    if (k + 1 == n) ends[1] = std::move(frame);
+  });
+  for (std::size_t k = 0; k < n; ++k) {
+    checks.nonmanifold_edges += reports[k].nonmanifold_edges;
+    if (k != 0 && k + 1 != n) checks.boundary_edges += reports[k].boundary_edges;
+  }
+  auto genus_of = [](const TopologyReport& r) {
+    return r.closed() && r.manifold() && r.components == 1 && r.genus ? *r.genus : -1;
+  };
+  checks.start_genus = genus_of(reports.front());
+  checks.end_genus = genus_of(reports.back());
+  checks.start_closed = reports.front().closed();
+  checks.end_closed = reports.back().closed();
+  auto distance = [](const FrameSurface& frame, const Mesh& mesh) {
+    const Mesh surface(frame.positions, frame.triangles);
+    const TriangleTree3 to_mesh(mesh), to_frame(surface);
+    return std::max(max_distance(surface_samples(surface), to_mesh), max_distance(surface_samples(mesh), to_frame)) /
+           bounding_box_diagonal(mesh);
+  };
+  checks.start_distance = distance(ends[0], source);
+  checks.end_distance = distance(ends[1], target);
+  return checks;
+}
+
+}  // namespace genusmap

@@ -1,0 +1,90 @@
+// The morph (seed s.3, s.6): clipped keyframes whose ends are the two inputs. At s = 0 the frame,
+// welded by position, is the source (its genus, within 1e-6 of its diagonal); at s = 1 it is the
+// target (its genus, within 1% both ways); every frame in between is a surface without
+// non-manifold edges.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "geometry.h"
+#include "mesh_io.h"
+#include "mesh_validation.h"
+#include "morph.h"
+#include "procedural.h"
+#include "spatial_index.h"
+#include "test_helpers.h"
+
+using namespace genusmap;
+using namespace genusmap::test;
+
+namespace {
+
+Mesh load(const std::string& name) {
+  Mesh mesh = io::read_mesh(shared_meshes() / name).mesh;
+  mesh.build_corner_table();
+  return mesh;
+}
+
+/// Sampled Hausdorff distance between a frame and a mesh, both ways, relative to the mesh's diagonal.
+double distance_to(const FrameSurface& frame, const Mesh& mesh) {
+  const Mesh surface(frame.positions, frame.triangles);
+  const TriangleTree3 to_mesh(mesh), to_frame(surface);
+  return std::max(max_distance(surface_samples(surface), to_mesh), max_distance(surface_samples(mesh), to_frame)) /
+         bounding_box_diagonal(mesh);
+}
+
+void require_good_morph(const Mesh& source, const Mesh& target, int frames = 6) {
+  const CrossParameterization map = cross_parameterize(source, target);
+  MorphOptions options;
+  options.frames = frames;
+  const Morph morph = build_morph(map, options);
+  CHECK(morph.sign_mismatches == 0);
+  REQUIRE(morph.parts.size() == std::size_t(frames));
+  for (std::size_t k = 0; k < morph.parts.size(); ++k) {
+    INFO("keyframe " << k << " s = " << morph.times[k]);
+    const FrameSurface frame = frame_surface(morph, map.metamesh, k);
+    const TopologyReport r = validate_mesh(Mesh(frame.positions, frame.triangles));
+    CAPTURE(r.boundary_edges, r.nonmanifold_edges, r.nonmanifold_vertices, r.components);
+    CHECK(r.nonmanifold_edges == 0);
+    CHECK(r.faces > 0);
+    if (k == 0 || k + 1 == morph.parts.size()) {
+      CHECK(r.boundary_edges == 0);
+      CHECK(r.manifold());
+      CHECK(r.components == 1);
+      REQUIRE(r.genus.has_value());
+      CHECK(*r.genus == (k == 0 ? map.source_genus : map.target_genus));
+      if (k == 0)
+        CHECK(distance_to(frame, source) <= 1e-6);
+      else
+        CHECK(distance_to(frame, target) <= 0.01);
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("morph frames of generated pairs start at the source and end at the target", "[morph]") {
+  for (auto [g, h] : {std::pair{3, 1}, std::pair{0, 2}, std::pair{2, 0}, std::pair{1, 1}, std::pair{0, 0}}) {
+    INFO("genus " << g << " -> " << h);
+    Mesh source = make_genus_surface(g, 500 * (g + 1)), target = make_genus_surface(h, 400 * (h + 1));
+    source.build_corner_table();
+    target.build_corner_table();
+    require_good_morph(source, target);
+  }
+}
+
+TEST_CASE("morph frames of shared mesh pairs of different genus", "[morph][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const std::pair<const char*, const char*> pairs[] = {
+      {"torus-25v.obj", "sphere-382v.obj"},   {"kitten-750v.obj", "spot.obj"},     {"fertility.off", "3holes.off"},
+      {"skull-5k.obj", "bunny-3k.off"},       {"cube-26v.obj", "torus-1600v.obj"}, {"fandisk.off", "torus-2304v.obj"},
+      {"armadillo-14k.obj", "fertility.off"}, {"torus-25v.obj", "bunny-30k.obj"},
+  };
+  for (const auto& [from, to] : pairs) {
+    INFO(from << " -> " << to);
+    require_good_morph(load(from), load(to));
+  }
+}
