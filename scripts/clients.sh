@@ -1,14 +1,28 @@
 #!/usr/bin/env bash
 # Installs the real clients the tests check exported files with: Node.js and npm from Debian when
-# missing, then the npm packages pinned in tests/clients/package-lock.json (the Khronos
-# glTF-Validator) into tests/clients/node_modules.
+# missing, Debian's Chromium (headless WebGL through SwiftShader, for tests/clients/render_gltf.js)
+# when no chromium binary is present, then the npm packages pinned in
+# tests/clients/package-lock.json (the Khronos glTF-Validator, three.js) into
+# tests/clients/node_modules.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+sudo_cmd=()
+[ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+apt_updated=0
+apt_install() {
+  echo "genusmap clients: installing $*" >&2
+  if [ "$apt_updated" -eq 0 ]; then
+    "${sudo_cmd[@]}" apt-get update -qq
+    apt_updated=1
+  fi
+  # No recommends: Chromium's (fonts, GPU drivers, desktop integration) are not needed to render
+  # WebGL screenshots headlessly with SwiftShader, which ships inside the chromium package.
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "$@" >&2
+}
 if ! command -v node > /dev/null || ! command -v npm > /dev/null; then
-  echo "genusmap clients: installing nodejs npm" >&2
-  sudo_cmd=()
-  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
-  "${sudo_cmd[@]}" apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends nodejs npm >&2
+  apt_install nodejs npm
+fi
+if ! command -v chromium > /dev/null; then  # the binary render_gltf.js runs (or $CHROMIUM)
+  apt_install chromium
 fi
 npm ci --prefix tests/clients --no-audit --no-fund --loglevel=error >&2
