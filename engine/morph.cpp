@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <unordered_map>
 
 #include <tbb/blocked_range.h>
@@ -56,7 +57,23 @@ Eigen::Vector2d face_centroid_uv(const Metamesh& m, Index f) {
   return c / 3;
 }
 
-std::uint64_t edge_key(Index a, Index b) { return std::uint64_t{a} << 32 | b; }
+/// Frame points of one part, each stored once: a metamesh vertex by its index, an edge point by its
+/// edge (a keyframe cuts an edge at one point).
+class PointIndex {
+public:
+  void add_triangle(FramePart& part, const std::array<FramePoint, 3>& corners, Index face) {
+    for (const FramePoint& p : corners) {
+      const std::uint64_t key = std::uint64_t{p.a} << 32 | (p.b == kInvalid ? p.a : p.b);
+      const auto [it, inserted] = index_.try_emplace(key, Index(part.points.size()));
+      if (inserted) part.points.push_back(p);
+      part.triangles.push_back(it->second);
+    }
+    part.face.push_back(face);
+  }
+
+private:
+  std::unordered_map<std::uint64_t, Index> index_;
+};
 
 }  // namespace
 
@@ -210,19 +227,17 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
   for (Index f = 0; f < nf; ++f)
     if (!morph.fixed_face[f]) open_faces.push_back(f);
 
-  // Marching triangles per keyframe over the faces that are not whole throughout.
-  morph.parts.resize(n);
+  // Marching triangles per keyframe over the faces that are not whole throughout: each face is
+  // hidden, whole or cut at each keyframe.
+  enum : char { kHidden, kWhole, kCut };
+  std::vector<std::vector<char>> state(n, std::vector<char>(open_faces.size(), kHidden));
+  std::vector<FramePart> cut(n);
   tbb::parallel_for(0, n, [&](int k) {
-    FramePart& part = morph.parts[k];
-    std::unordered_map<std::uint64_t, Index> index;
-    auto point = [&](Index a, Index b, double fa, double fb) {
-      if (b != kInvalid && b < a) std::swap(a, b), std::swap(fa, fb);
-      const std::uint64_t key = edge_key(a, b == kInvalid ? a : b);
-      const auto [it, inserted] = index.try_emplace(key, Index(part.points.size()));
-      if (inserted) part.points.push_back({a, b, b == kInvalid ? 0.0 : fa / (fa - fb)});
-      return it->second;
-    };
-    for (const Index f : open_faces) {
+    FramePart& part = cut[k];
+    part.first = part.last = std::size_t(k);
+    PointIndex index;
+    for (std::size_t i = 0; i < open_faces.size(); ++i) {
+      const Index f = open_faces[i];
       std::array<Index, 3> v;
       std::array<double, 3> x;
       for (int c = 0; c < 3; ++c) {
@@ -235,22 +250,67 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
         const double s = morph.times[k];
         double centre = g ? (*g)(face_centroid_uv(m, f), s) : 1.0;
         if (s == 0 || s == 1) centre = (s == 0 ? m.source_scaffold_face[f] : m.target_scaffold_face[f]) ? -1 : 1;
-        if (centre < 0) continue;
+        state[k][i] = centre < 0 ? kHidden : kWhole;
+        continue;
+      }
+      if (x[0] >= 0 && x[1] >= 0 && x[2] >= 0) {
+        state[k][i] = kWhole;
+        continue;
       }
       // The polygon where psi >= 0: corners with x >= 0 and the crossings of sign changes.
-      std::array<Index, 4> poly;
+      std::array<FramePoint, 4> poly;
       int size = 0;
       for (int c = 0; c < 3; ++c) {
         const int d = (c + 1) % 3;
-        if (x[c] >= 0) poly[size++] = point(v[c], kInvalid, 0, 0);
-        if ((x[c] > 0 && x[d] < 0) || (x[c] < 0 && x[d] > 0)) poly[size++] = point(v[c], v[d], x[c], x[d]);
+        if (x[c] >= 0) poly[size++] = {v[c], kInvalid, 0};
+        if ((x[c] > 0 && x[d] < 0) || (x[c] < 0 && x[d] > 0)) {
+          const bool forward = v[c] < v[d];  // the edge's point from its lower vertex: the same in both faces
+          const Index a = forward ? v[c] : v[d], b = forward ? v[d] : v[c];
+          const double fa = forward ? x[c] : x[d], fb = forward ? x[d] : x[c];
+          poly[size++] = {a, b, fa / (fa - fb)};
+        }
       }
-      for (int i = 1; i + 1 < size; ++i) {
-        part.triangles.insert(part.triangles.end(), {poly[0], poly[i], poly[i + 1]});
-        part.face.push_back(f);
-      }
+      if (size < 3) continue;  // only a corner or an edge is left: hidden
+      state[k][i] = kCut;
+      for (int j = 1; j + 1 < size; ++j) index.add_triangle(part, {poly[0], poly[j], poly[j + 1]}, f);
     }
   });
+  // Whole faces over a run of keyframes go into the part shown over that run (one copy instead of
+  // one per keyframe); a keyframe's cut faces into the part of that keyframe alone.
+  std::map<std::pair<std::size_t, std::size_t>, std::pair<FramePart, PointIndex>> runs;
+  auto part_of = [&](std::size_t first, std::size_t last) -> std::pair<FramePart, PointIndex>& {
+    auto& entry = runs[{first, last}];
+    entry.first.first = first;
+    entry.first.last = last;
+    return entry;
+  };
+  for (std::size_t i = 0; i < open_faces.size(); ++i) {
+    const Index f = open_faces[i];
+    const std::array<FramePoint, 3> corners = {FramePoint{m.mesh.vertex(3 * f), kInvalid, 0},
+                                               FramePoint{m.mesh.vertex(3 * f + 1), kInvalid, 0},
+                                               FramePoint{m.mesh.vertex(3 * f + 2), kInvalid, 0}};
+    for (int k = 0; k < n;) {
+      if (state[k][i] != kWhole) {
+        ++k;
+        continue;
+      }
+      int last = k;
+      while (last + 1 < n && state[last + 1][i] == kWhole) ++last;
+      auto& [part, index] = part_of(std::size_t(k), std::size_t(last));
+      index.add_triangle(part, corners, f);
+      k = last + 1;
+    }
+  }
+  for (int k = 0; k < n; ++k) {
+    if (cut[k].triangles.empty()) continue;
+    auto& [part, index] = part_of(std::size_t(k), std::size_t(k));
+    for (std::size_t t = 0; t < cut[k].face.size(); ++t)
+      index.add_triangle(part,
+                         {cut[k].points[cut[k].triangles[3 * t]], cut[k].points[cut[k].triangles[3 * t + 1]],
+                          cut[k].points[cut[k].triangles[3 * t + 2]]},
+                         cut[k].face[t]);
+  }
+  for (auto& [interval, entry] : runs) morph.parts.push_back(std::move(entry.first));
   morph.seconds.frames = seconds_since(frames_start);
   return morph;
 }
@@ -269,18 +329,23 @@ FrameSurface frame_surface(const Morph& morph, const Metamesh& m, std::size_t ke
       if (index[v] == kInvalid) index[v] = add(point_at(m, {v, kInvalid, 0}, s));
       out.triangles.push_back(index[v]);
     }
-  const FramePart& part = morph.parts[keyframe];
-  std::vector<Index> local(part.points.size());
-  for (std::size_t i = 0; i < part.points.size(); ++i) {
-    const FramePoint& p = part.points[i];
-    if (p.b == kInvalid) {
-      if (index[p.a] == kInvalid) index[p.a] = add(point_at(m, p, s));
-      local[i] = index[p.a];
-    } else {
-      local[i] = add(point_at(m, p, s));
+  std::unordered_map<std::uint64_t, Index> edge_point;
+  for (const FramePart& part : morph.parts) {
+    if (keyframe < part.first || keyframe > part.last) continue;
+    std::vector<Index> local(part.points.size());
+    for (std::size_t i = 0; i < part.points.size(); ++i) {
+      const FramePoint& p = part.points[i];
+      if (p.b == kInvalid) {
+        if (index[p.a] == kInvalid) index[p.a] = add(point_at(m, p, s));
+        local[i] = index[p.a];
+      } else {
+        const auto [it, inserted] = edge_point.try_emplace(std::uint64_t{p.a} << 32 | p.b, 0);
+        if (inserted) it->second = add(point_at(m, p, s));
+        local[i] = it->second;
+      }
     }
+    for (const Index t : part.triangles) out.triangles.push_back(local[t]);
   }
-  for (const Index t : part.triangles) out.triangles.push_back(local[t]);
   weld_exact_duplicates(out.positions, out.triangles, true);
   remove_unreferenced_vertices(out.positions, out.triangles);
   return out;
@@ -319,7 +384,7 @@ std::array<std::vector<double>, 2> end_normals(const Metamesh& m) {
 
 MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh& source, const Mesh& target) {
   MorphChecks checks;
-  const std::size_t n = morph.parts.size();
+  const std::size_t n = morph.times.size();
   std::vector<TopologyReport> reports(n);
   std::vector<FrameSurface> ends(2);
   tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {

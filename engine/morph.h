@@ -34,8 +34,10 @@ struct FramePoint {
   bool operator==(const FramePoint&) const = default;
 };
 
-/// The clipped part of a keyframe: the faces that are not whole at every keyframe, cut at s.
+/// Faces shown over a run of keyframes first..last: faces whole over that run, or (first == last)
+/// the faces a keyframe cuts along psi's zero set.
 struct FramePart {
+  std::size_t first = 0, last = 0;
   std::vector<FramePoint> points;
   std::vector<Index> triangles;  ///< 3 per face into points
   std::vector<Index> face;       ///< per triangle: the metamesh face it comes from
@@ -49,7 +51,8 @@ struct Morph {
   std::vector<double> times;           ///< s of each keyframe
   std::vector<char> fixed_face;        ///< per metamesh face: whole at every keyframe
   std::vector<Index> fixed_faces;      ///< those faces, ascending
-  std::vector<FramePart> parts;        ///< per keyframe
+  std::vector<FramePart> parts;        ///< by (first, last); keyframe k shows the fixed faces and every
+                                       ///< part with first <= k <= last
   struct Seconds {
     double fit = 0, frames = 0;
   } seconds;

@@ -8,6 +8,8 @@ add_library(genusmap_io SHARED
   ply_writer.cpp
   gltf_writer.cpp
   gltf_morph_writer.cpp
+  morph_scene.cpp
+  gltf_morph_animation.cpp
 )
 add_library(genusmap::io ALIAS genusmap_io)
 target_include_directories(genusmap_io PUBLIC

@@ -3,12 +3,14 @@
 /// player that evaluates such a file's own animation at a time, as an engine would.
 ///
 /// Layout written: one scene; node "fixed" holds the part of the surface that is whole at every
-/// keyframe; node "keyframe_k" holds the clipped part at keyframe k. Every mesh has the same single
+/// keyframe; every other part, shown over a run of keyframes first..last, is a node of its own
+/// ("keyframe_k" for a single keyframe, "keyframes_a_b" for a run). Every mesh has the same single
 /// morph target (POSITION and NORMAL deltas: shape at weight 1 minus shape at weight 0) and every
-/// node gets the same LINEAR `weights` curve, so the parts move together and nothing cracks. Node
-/// keyframe_k is shown from times[k] until times[k + 1] (the last one from its time on) by a STEP
-/// `scale` animation between (1,1,1) and (0,0,0); at rest keyframe_0 is shown and the others are
-/// scaled to 0. `mesh.weights` = {weights[0]} too (for clients that ignore node weights).
+/// node gets the same LINEAR `weights` curve, so the parts move together and nothing cracks. A part
+/// is shown from times[first] until times[last + 1] (from its time on when last is the final
+/// keyframe) by a STEP `scale` animation between (1,1,1) and (0,0,0); at rest the parts with
+/// first = 0 are shown and the others scaled to 0. `mesh.weights` = {weights[0]} too (for clients
+/// that ignore node weights).
 #include <filesystem>
 #include <span>
 #include <string>
@@ -25,21 +27,22 @@ struct MorphPart {
   std::vector<double> base_normals;    ///< 3 per vertex, unit; empty: computed from `base`
   std::vector<double> target_normals;  ///< 3 per vertex, unit; empty: computed from `target`
   std::vector<Index> triangles;        ///< 3 per face, counter-clockwise seen from outside
+  std::size_t first = 0, last = 0;     ///< keyframes it is shown at (not used for the fixed part)
 };
 
 struct MorphAnimation {
   std::string name = "morph";           ///< the animation's and the target's name
   MorphPart fixed;                      ///< shown at all times (may have no faces: then no node)
-  std::vector<MorphPart> keyframes;     ///< keyframes[k] shown from times[k] until times[k + 1]
-  std::vector<double> times;            ///< seconds, one per keyframe, times[0] = 0 (at least >= 0),
+  std::vector<MorphPart> parts;         ///< each shown over its keyframes first..last
+  std::vector<double> times;            ///< seconds, one per keyframe, times[0] = 0 (any >= 0 is taken),
                                         ///< strictly increasing also once rounded to float
   std::vector<double> weights;          ///< morph weight at each time (LINEAR in between), in [0, 1]
 };
 
 /// Writes GLB for .glb, embedded-buffer .gltf for .gltf, atomically (temporary file renamed); the
 /// same animation gives the same bytes. Parts without triangles get no node.
-/// \throw IoError on another extension, inconsistent sizes (times, weights and keyframes differ in
-///        number or are none; a part's arrays disagree or index out of range; no triangles at all),
+/// \throw IoError on another extension, inconsistent sizes (times and weights differ in number or
+///        are none, a part's keyframes out of order or range; a part's arrays disagree or index out of range; no triangles at all),
 ///        non-finite values, or a failed write. Nothing is written then.
 void write_morph_animation_gltf(const MorphAnimation& animation, const std::filesystem::path& path);
 

@@ -52,14 +52,17 @@ MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, dou
         animation.fixed.triangles.push_back(index[v]);
       }
   }
-  const std::size_t n = morph.parts.size();
-  animation.keyframes.resize(n);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
-    const FramePart& part = morph.parts[k];
-    PartBuilder builder(animation.keyframes[k], metamesh, normals);
+  animation.parts.resize(morph.parts.size());
+  tbb::parallel_for(std::size_t(0), morph.parts.size(), [&](std::size_t i) {
+    const FramePart& part = morph.parts[i];
+    MorphPart& out = animation.parts[i];
+    PartBuilder builder(out, metamesh, normals);
     for (const FramePoint& p : part.points) builder.add(p);
-    animation.keyframes[k].triangles = part.triangles;
+    out.triangles = part.triangles;
+    out.first = part.first;
+    out.last = part.last;
   });
+  const std::size_t n = morph.times.size();
   for (std::size_t k = 0; k < n; ++k) {
     animation.times.push_back(morph.times[k] * duration);
     animation.weights.push_back(morph.times[k]);

@@ -1,6 +1,6 @@
 #pragma once
 /// The engine's morph laid out for the animated glTF writer: the faces that are whole at every
-/// keyframe in one part, each keyframe's clipped faces in their own part, all sharing one morph
+/// keyframe in one part, each run of keyframes' faces (whole over the run, or cut at one keyframe) in their own part, all sharing one morph
 /// target (source shape at weight 0, target shape at weight 1).
 #include "morph.h"
 #include "morph_animation.h"

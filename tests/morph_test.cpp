@@ -39,15 +39,15 @@ void require_good_morph(const Mesh& source, const Mesh& target, int frames = 6) 
   options.frames = frames;
   const Morph morph = build_morph(map, options);
   CHECK(morph.sign_mismatches == 0);
-  REQUIRE(morph.parts.size() == std::size_t(frames));
-  for (std::size_t k = 0; k < morph.parts.size(); ++k) {
+  REQUIRE(morph.times.size() == std::size_t(frames));
+  for (std::size_t k = 0; k < morph.times.size(); ++k) {
     INFO("keyframe " << k << " s = " << morph.times[k]);
     const FrameSurface frame = frame_surface(morph, map.metamesh, k);
     const TopologyReport r = validate_mesh(Mesh(frame.positions, frame.triangles));
     CAPTURE(r.boundary_edges, r.nonmanifold_edges, r.nonmanifold_vertices, r.components);
     CHECK(r.nonmanifold_edges == 0);
     CHECK(r.faces > 0);
-    if (k == 0 || k + 1 == morph.parts.size()) {
+    if (k == 0 || k + 1 == morph.times.size()) {
       CHECK(r.boundary_edges == 0);
       CHECK(r.manifold());
       CHECK(r.components == 1);

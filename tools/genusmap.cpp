@@ -267,7 +267,7 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
                    {"fitted_constraints", morph.fitted_constraints},
                    {"fit_rounds", morph.fit_rounds},
                    {"sign_mismatches", morph.sign_mismatches}};
-  j["animation"] = {{"keyframes", morph.parts.size()}, {"duration", duration},
+  j["animation"] = {{"keyframes", morph.times.size()}, {"parts", morph.parts.size()}, {"duration", duration},
                     {"fixed_faces", morph.fixed_faces.size()}, {"keyframe_triangles", part_triangles}};
   j["checks"] = {{"start_genus", checks.start_genus},
                  {"end_genus", checks.end_genus},
@@ -296,7 +296,7 @@ void print_morph_text(const nlohmann::json& j) {
   const auto& c = j["checks"];
   std::printf("metamesh  %u vertices, %u faces\n", j["metamesh"]["vertices"].get<unsigned>(),
               j["metamesh"]["faces"].get<unsigned>());
-  std::printf("morph     %zu keyframes over %g s; %zu faces whole throughout, %zu clipped keyframe triangles\n",
+  std::printf("morph     %zu keyframes over %g s; %zu faces whole throughout, %zu triangles in parts shown part of the time\n",
               a["keyframes"].get<std::size_t>(), a["duration"].get<double>(), a["fixed_faces"].get<std::size_t>(),
               a["keyframe_triangles"].get<std::size_t>());
   std::printf("start     genus %d, %.2e of the source's diagonal from it%s\n", c["start_genus"].get<int>(),
@@ -518,7 +518,7 @@ int main(int argc, char** argv) {
       const double export_seconds = seconds_since(export_start);
       if (!frames_dir.empty()) {
         std::filesystem::create_directories(frames_dir);
-        for (std::size_t k = 0; k < result.parts.size(); ++k) {
+        for (std::size_t k = 0; k < result.times.size(); ++k) {
           const gm::FrameSurface frame = gm::frame_surface(result, map.metamesh, k);
           char name[32];
           std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
