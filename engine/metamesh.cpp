@@ -225,6 +225,7 @@ public:
       m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
     locate_on_target(0);
     insert_target_loops();
+    }
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
       locate_new(before);
 
@@ -403,7 +404,9 @@ private:
 
   void split(std::span<const std::uint64_t> marked) {
     Metamesh& m = result_;
-    const double min_length = 1e-12 * bounding_box_diagonal(source_.mesh());
+    // Edges shorter than this at t = 0 are not split: their points would merge in float precision
+    // (what glTF and most mesh readers store), and nothing that small shows.
+    const double min_length = 1e-6 * bounding_box_diagonal(source_.mesh());
     for (const std::uint64_t key : marked) {
       const Index a = Index(key >> 32), b = Index(key & 0xffffffffu);
       Index c = m.mesh.find_half_edge(a, b);
@@ -529,6 +532,12 @@ private:
 
   // ---- Target loops as edge chains ----------------------------------------------------------
 
+  /// Relative distance (of an edge's length, in barycentrics, along a loop edge) under which a
+  /// target loop point is moved onto the metamesh vertex or chain point beside it.
+  static constexpr double kSnap = 1e-4;
+  /// Domain distance (the patch disk has radius 1) under which it is moved likewise.
+  static constexpr double kSnapDistance = 1e-6;
+
   /// One point of a target loop copy inserted into the metamesh: the metamesh vertex and its
   /// parameter along the loop edge (0 at the edge's first loop vertex, 1 at its second).
   struct ChainPoint {
@@ -543,20 +552,33 @@ private:
     const TriangleLocator2::Hit hit = locator.locate(x);
     if (hit.triangle == kInvalid || hit.distance > 0)
       throw TopologyError("a target loop vertex lies outside its patch of the metamesh");
-    const Index f = m.partition.patches[p].faces[hit.triangle];
+    return insert_in_face(m.partition.patches[p].faces[hit.triangle], p, x);
+  }
+
+  /// Point x of face f (in patch p, inside or on it): a corner within the snap distance, else a
+  /// new vertex on the edge within it, else a new vertex inside.
+  Index insert_in_face(Index f, Index p, const Eigen::Vector2d& x) {
+    Metamesh& m = result_;
     const DomainView meta = metamesh_view();
     std::array<Eigen::Vector2d, 3> corner;
     for (int k = 0; k < 3; ++k) corner[k] = meta.uv(m.mesh.vertex(3 * f + k), p);
-    std::array<int, 3> side;  // side[k]: orientation of x against the edge opposite corner k
-    for (int k = 0; k < 3; ++k) side[k] = orient2d_exact(corner[(k + 1) % 3].data(), corner[(k + 2) % 3].data(), x.data());
-    Eigen::Vector3d b = hit.bary;
-    for (int k = 0; k < 3; ++k)
-      if (side[k] == 0 || b[k] < 1e-9) b[k] = 0;
-    const int zeros = (b[0] == 0) + (b[1] == 0) + (b[2] == 0);
-    if (zeros >= 2) {
-      const int k = b[0] != 0 ? 0 : b[1] != 0 ? 1 : 2;
-      return m.mesh.vertex(3 * f + k);
+    int nearest = 0;
+    for (int k = 1; k < 3; ++k)
+      if ((x - corner[k]).squaredNorm() < (x - corner[nearest]).squaredNorm()) nearest = k;
+    if ((x - corner[nearest]).norm() < kSnapDistance) return m.mesh.vertex(3 * f + nearest);
+    const Eigen::Vector2d e1 = corner[1] - corner[0], e2 = corner[2] - corner[0];
+    const double area2 = e1.x() * e2.y() - e1.y() * e2.x();
+    Eigen::Vector3d b;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2d a = corner[(k + 1) % 3] - x, c = corner[(k + 2) % 3] - x;
+      b[k] = std::max(0.0, a.x() * c.y() - a.y() * c.x()) / area2;
+      const double to_edge = b[k] * area2 / (corner[(k + 1) % 3] - corner[(k + 2) % 3]).norm();
+      if (orient2d_exact(corner[(k + 1) % 3].data(), corner[(k + 2) % 3].data(), x.data()) <= 0 || b[k] < kSnap ||
+          to_edge < kSnapDistance)
+        b[k] = 0;
     }
+    const int zeros = (b[0] == 0) + (b[1] == 0) + (b[2] == 0);
+    if (zeros >= 2) return m.mesh.vertex(3 * f + (b[0] != 0 ? 0 : b[1] != 0 ? 1 : 2));
     b /= b.sum();
     if (zeros == 1) {
       const int k = b[0] == 0 ? 0 : b[1] == 0 ? 1 : 2;  // on the edge opposite corner k
@@ -593,7 +615,7 @@ private:
           const int ou = orient2d_exact(pc.data(), pu.data(), to.data());
           const int ow = orient2d_exact(pc.data(), pw.data(), to.data());
           if (ou == 0 && (pu - pc).dot(to - pc) > 0) {  // along edge c-u
-            if (u == to_vertex || pu == to) return u;
+            if (u == to_vertex || (to_vertex == kInvalid && (pu - to).norm() < kSnapDistance)) return u;
             if ((to - pc).squaredNorm() < (pu - pc).squaredNorm()) {
               if (to_vertex != kInvalid) throw TopologyError("a target loop edge runs into a metamesh edge");
               return split_edge_at(Mesh::prev(k), ((to - pc).norm() / (pu - pc).norm()));
@@ -605,30 +627,20 @@ private:
             const int ox = orient2d_exact(pu.data(), pw.data(), to.data());
             if (ox >= 0) {
               if (to_vertex != kInvalid) throw TopologyError("a target loop edge misses its end vertex");
-              if (ox == 0) {
-                const double t = (to - pu).norm() / (pw - pu).norm();
-                return split_edge_at(k, t);
-              }
-              const Index f = Mesh::face(k);
-              Eigen::Vector3d b;
-              for (int i = 0; i < 3; ++i) {
-                const Eigen::Vector2d e1 = meta.uv(m.mesh.vertex(3 * f + (i + 1) % 3), p) - to;
-                const Eigen::Vector2d e2 = meta.uv(m.mesh.vertex(3 * f + (i + 2) % 3), p) - to;
-                b[i] = std::max(0.0, e1.x() * e2.y() - e1.y() * e2.x());
-              }
-              return split_face_at(f, b / b.sum());
+              return insert_in_face(Mesh::face(k), p, to);
             }
             // It crosses edge u-w: split it there (or pass through an end the crossing all but hits).
             const Eigen::Vector2d d = to - pc;
             const double du = d.x() * (pu - pc).y() - d.y() * (pu - pc).x();
             const double dw = d.x() * (pw - pc).y() - d.y() * (pw - pc).x();
-            // Exact predicates decided that it crosses strictly inside the edge; a crossing so close
-            // to an end that it rounds onto it passes through that end instead.
+            // Exact predicates decided that it crosses strictly inside the edge; a crossing within
+            // kSnap of the edge's length from an end passes through that end instead (a vertex
+            // closer than that would be a sliver, and merge with its neighbour in float precision).
             const double t = du / (du - dw);
-            const Eigen::Vector2d x = (1 - t) * pu + t * pw;
-            if (!(t > 0) || x == pu) {
+            const double snap = std::max(kSnap, kSnapDistance / (pw - pu).norm());
+            if (!(t > snap) && t <= 0.5) {
               next_vertex = u;
-            } else if (!(t < 1) || x == pw) {
+            } else if (!(t < 1 - snap)) {
               next_vertex = w;
             } else {
               next_vertex = split_edge_at(k, t);
@@ -707,8 +719,15 @@ private:
             std::size_t s = 0;
             while (s + 2 < line.size() && line[s + 1].lambda <= q.lambda) ++s;
             ChainPoint match{q.lambda, kInvalid};
+            auto taken = [&](Index v) {
+              for (const auto& pr : pairs)
+                if ((other == 0 ? pr.first : pr.second).vertex == v) return true;
+              return false;
+            };
             for (const std::size_t e : {s, s + 1})
-              if (std::abs(line[e].lambda - q.lambda) < 1e-12 && line[e].lambda > 0 && line[e].lambda < 1) match = line[e];
+              if (std::abs(line[e].lambda - q.lambda) < kSnap && line[e].lambda > 0 && line[e].lambda < 1 &&
+                  !taken(line[e].vertex))
+                match = line[e];
             if (match.vertex == kInvalid) {
               const Index x = line[s].vertex, y = line[s + 1].vertex;
               Index c = m.mesh.find_half_edge(x, y);

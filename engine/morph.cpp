@@ -211,6 +211,25 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
     for (std::size_t i = r.begin(); i != r.end(); ++i)
       for (int k = 0; k < n; ++k) values[i * n + k] = psi(evaluated[i], morph.times[k]);
   });
+  // A vertex whose value is a tiny fraction of a neighbour's of the other sign is put on the zero
+  // set: the edge's cut point would lie within kSnap of the edge's length from it (a sliver, and
+  // a point that merges with the vertex in float precision). Cut points then stay in
+  // [kSnap, 1 - kSnap] of every edge, the same from both of its faces.
+  constexpr double kSnap = 1e-3;
+  {
+    std::vector<char> snap(values.size(), 0);
+    for (Index c = 0; c < m.mesh.num_corners(); ++c) {
+      const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+      if (row[a] == kInvalid || row[b] == kInvalid) continue;
+      for (int k = 0; k < n; ++k) {
+        const double fa = values[std::size_t(row[a]) * n + k], fb = values[std::size_t(row[b]) * n + k];
+        if ((fa > 0 && fb < 0) || (fa < 0 && fb > 0))
+          if (std::abs(fa) < kSnap * (std::abs(fa) + std::abs(fb))) snap[std::size_t(row[a]) * n + k] = 1;
+      }
+    }
+    for (std::size_t i = 0; i < values.size(); ++i)
+      if (snap[i]) values[i] = 0;
+  }
   auto value_at = [&](Index v, int k) { return row[v] == kInvalid ? 1.0 : values[std::size_t(row[v]) * n + k]; };
 
   morph.fixed_face.assign(nf, 1);

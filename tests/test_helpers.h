@@ -49,20 +49,32 @@ struct ToolRun {
   std::string out, err;
 };
 
-/// Runs the genusmap binary with `arguments` (a shell word list), no standard input.
-inline ToolRun run_tool(const std::string& arguments) {
+/// Runs a shell command, no standard input, and captures what it printed.
+inline ToolRun run_command(const std::string& shell_command) {
   // CTest runs test cases in parallel processes: every run gets its own capture files.
   static int counter = 0;
   const std::string stem = "genusmap-run-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const auto folder = std::filesystem::temp_directory_path();
   const auto out = folder / (stem + ".out"), err = folder / (stem + ".err");
-  const std::string command =
-      std::string(GENUSMAP_TOOL) + " " + arguments + " > " + out.string() + " 2> " + err.string() + " < /dev/null";
+  std::string command = shell_command;
+  command += " > ";
+  command += out.string();
+  command += " 2> ";
+  command += err.string();
+  command += " < /dev/null";
   const int status = std::system(command.c_str());
   ToolRun run{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(out), read_text(err)};
   std::filesystem::remove(out);
   std::filesystem::remove(err);
   return run;
+}
+
+/// Runs the genusmap binary with `arguments` (a shell word list), no standard input.
+inline ToolRun run_tool(const std::string& arguments) {
+  std::string command = GENUSMAP_TOOL;
+  command += ' ';
+  command += arguments;
+  return run_command(command);
 }
 
 }  // namespace genusmap::test
