@@ -19,3 +19,54 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/engine/cross_parameterization.cpp)
   add_executable(map_bench map_bench.cpp)
   target_link_libraries(map_bench PRIVATE genusmap::engine TBB::tbb)
 endif()
+
+# Peer baseline for the morph bench: OpenVDB's level-set morph (Debian libopenvdb-dev), optional.
+# Debian ships FindOpenVDB.cmake (no package config) in lib/<arch>/cmake/OpenVDB. Two traps:
+# - the module find_package()s Boost iostreams and ZLIB as REQUIRED (a fatal configure error even
+#   inside a QUIET search), and the OpenVDB headers include Boost, yet libopenvdb-dev depends on
+#   neither libboost-iostreams-dev nor zlib1g-dev: check both first and skip without them;
+# - the module sets BUILD_SHARED_LIBS and puts its own FindTBB/FindBlosc on the module path:
+#   block() keeps those variables here (imported targets are per directory and survive it).
+# Notices hidden in the block: FindOpenVDB's stray "COMPONENT = openvdb" and ImathConfig's alarming
+# but harmless note that libPyImath (package python3-imath) is not installed.
+# Other benches link the static library openvdb_peer when `if(TARGET openvdb_peer)`; it defines
+# GENUSMAP_HAVE_OPENVDB_PEER for them.
+find_path(GENUSMAP_OPENVDB_MODULE_DIR FindOpenVDB.cmake
+  PATHS /usr /usr/local
+  PATH_SUFFIXES lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB lib/cmake/OpenVDB)
+set(GENUSMAP_OPENVDB_PEER_MISSING "")
+block(PROPAGATE GENUSMAP_OPENVDB_PEER_MISSING OpenVDB_VERSION)
+  set(CMAKE_MESSAGE_LOG_LEVEL WARNING)
+  if(NOT GENUSMAP_OPENVDB_MODULE_DIR)
+    set(GENUSMAP_OPENVDB_PEER_MISSING "libopenvdb-dev (FindOpenVDB.cmake)")
+  else()
+    find_package(Boost QUIET COMPONENTS iostreams)
+    find_package(ZLIB QUIET)
+    if(NOT Boost_FOUND)
+      list(APPEND GENUSMAP_OPENVDB_PEER_MISSING "libboost-iostreams-dev")
+    endif()
+    if(NOT ZLIB_FOUND)
+      list(APPEND GENUSMAP_OPENVDB_PEER_MISSING "zlib1g-dev")
+    endif()
+    if(NOT GENUSMAP_OPENVDB_PEER_MISSING)
+      list(PREPEND CMAKE_MODULE_PATH ${GENUSMAP_OPENVDB_MODULE_DIR})
+      find_package(OpenVDB QUIET)
+      if(NOT OpenVDB_FOUND)
+        set(GENUSMAP_OPENVDB_PEER_MISSING "libopenvdb-dev (libopenvdb.so)")
+      endif()
+    endif()
+  endif()
+endblock()
+if(GENUSMAP_OPENVDB_PEER_MISSING)
+  string(REPLACE ";" ", " GENUSMAP_OPENVDB_PEER_MISSING "${GENUSMAP_OPENVDB_PEER_MISSING}")
+  message(STATUS "genusmap bench: skipping the OpenVDB peer baseline (missing ${GENUSMAP_OPENVDB_PEER_MISSING})")
+else()
+  message(STATUS "genusmap bench: OpenVDB ${OpenVDB_VERSION} peer baseline (openvdb_peer, openvdb_peer_bench)")
+  add_library(openvdb_peer STATIC openvdb_morph.cpp)
+  target_include_directories(openvdb_peer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(openvdb_peer PUBLIC genusmap::engine PRIVATE OpenVDB::openvdb)
+  target_compile_definitions(openvdb_peer INTERFACE GENUSMAP_HAVE_OPENVDB_PEER)
+
+  add_executable(openvdb_peer_bench openvdb_peer_bench.cpp)
+  target_link_libraries(openvdb_peer_bench PRIVATE openvdb_peer genusmap::io genusmap::engine TBB::tbb)
+endif()

@@ -225,7 +225,6 @@ public:
       m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
     locate_on_target(0);
     insert_target_loops();
-    }
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
       locate_new(before);
 
