@@ -14,6 +14,8 @@ option(GENUSMAP_BUILD_TESTS "Build the test suite" ON)
 option(GENUSMAP_BUILD_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra)
+# Nothing in genusmap reads errno after a math call; without it sqrt loops vectorise.
+add_compile_options(-fno-math-errno)
 if(GENUSMAP_SANITIZE)
   # -O1 as the sanitizers recommend: full speed is not the point, and -O2 with ASan compiles slowly.
   add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -70,3 +70,13 @@ else()
   add_executable(openvdb_peer_bench openvdb_peer_bench.cpp)
   target_link_libraries(openvdb_peer_bench PRIVATE openvdb_peer genusmap::io genusmap::engine TBB::tbb)
 endif()
+
+# The morph (map + implicit functions + keyframes + animated GLB), with the OpenVDB peer when found.
+if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph.cpp)
+  add_executable(morph_bench morph_bench.cpp)
+  target_link_libraries(morph_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)
+  target_compile_definitions(morph_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
+  if(TARGET openvdb_peer)
+    target_link_libraries(morph_bench PRIVATE openvdb_peer)
+  endif()
+endif()

@@ -52,18 +52,69 @@ double PatchImplicit::drift_bound(const Eigen::Vector2d& uv) const {
   // d/ds |x(s) - c| = T (sT - c_t) / |x(s) - c|, at most T min(1, T / r) for a constraint at
   // planar distance r (c_t is 0 or T, so |sT - c_t| <= T).
   double slope = std::abs(affine[3]);
-  for (std::size_t j = 0; j < constraints.size(); ++j) {
-    const double r = (uv - constraints[j].point.head<2>()).norm();
-    slope += std::abs(weights[Eigen::Index(j)]) * (r > time_scale ? time_scale / r : 1.0);
+  const std::size_t n = centre_u.size();
+  for (std::size_t j = 0; j < n; ++j) {
+    const double du = uv.x() - centre_u[j], dv = uv.y() - centre_v[j];
+    const double r = std::sqrt(du * du + dv * dv);
+    slope += std::abs(weight[j]) * (r > time_scale ? time_scale / r : 1.0);
   }
   return slope * time_scale;
 }
 
 double PatchImplicit::operator()(const Eigen::Vector2d& uv, double s) const {
-  const Eigen::Vector3d x = at(uv, s * time_scale);
-  double psi = affine[0] + affine[1] * x.x() + affine[2] * x.y() + affine[3] * x.z();
-  for (std::size_t j = 0; j < constraints.size(); ++j) psi += weights[Eigen::Index(j)] * (x - constraints[j].point).norm();
+  double psi = 0;
+  evaluate(uv, {&s, 1}, {&psi, 1});
   return psi;
+}
+
+namespace {
+
+/// sum_j w_j sqrt((u - cu_j)^2 + (v - cv_j)^2 + (t_i - ct_j)^2) for each time t_i: structure of
+/// arrays and the planar distances once, so the loops over constraints vectorise; compiled for
+/// AVX2 as well, chosen at run time where the processor has it.
+__attribute__((target_clones("avx2", "default"))) void radial_sums(
+    const double* cu, const double* cv, const double* ct, const double* w, std::size_t n, double u, double v,
+    const double* t, std::size_t times, double* out, double* r2) {
+  for (std::size_t j = 0; j < n; ++j) {
+    const double du = u - cu[j], dv = v - cv[j];
+    r2[j] = du * du + dv * dv;
+  }
+  if (times == 1) {
+    // One time: four partial sums (a fixed order, so the same bits on every run) vectorise.
+    double sum[4] = {0, 0, 0, 0};
+    std::size_t j = 0;
+    for (; j + 4 <= n; j += 4)
+      for (std::size_t l = 0; l < 4; ++l) {
+        const double dt = t[0] - ct[j + l];
+        sum[l] += w[j + l] * std::sqrt(r2[j + l] + dt * dt);
+      }
+    for (; j < n; ++j) {
+      const double dt = t[0] - ct[j];
+      sum[0] += w[j] * std::sqrt(r2[j] + dt * dt);
+    }
+    out[0] = (sum[0] + sum[1]) + (sum[2] + sum[3]);
+    return;
+  }
+  // Many times: one accumulator per time, constraints in order; the loop over times vectorises.
+  for (std::size_t i = 0; i < times; ++i) out[i] = 0;
+  for (std::size_t j = 0; j < n; ++j)
+    for (std::size_t i = 0; i < times; ++i) {
+      const double dt = t[i] - ct[j];
+      out[i] += w[j] * std::sqrt(r2[j] + dt * dt);
+    }
+}
+
+}  // namespace
+
+void PatchImplicit::evaluate(const Eigen::Vector2d& uv, std::span<const double> s, std::span<double> out) const {
+  const std::size_t n = centre_u.size();
+  thread_local std::vector<double> r2, t;
+  r2.resize(n);
+  t.resize(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) t[i] = s[i] * time_scale;
+  radial_sums(centre_u.data(), centre_v.data(), centre_t.data(), weight.data(), n, uv.x(), uv.y(), t.data(), s.size(),
+              out.data(), r2.data());
+  for (std::size_t i = 0; i < s.size(); ++i) out[i] += affine[0] + affine[1] * uv.x() + affine[2] * uv.y() + affine[3] * t[i];
 }
 
 std::vector<PatchImplicit> seed_patch_implicits(const ParameterizedMesh& source, const ParameterizedMesh& target,
@@ -124,6 +175,16 @@ void solve_implicit(PatchImplicit& f) {
     throw TopologyError("the implicit function of patch " + std::to_string(f.patch) + " has a singular constraint system");
   f.weights = x.head(n);
   f.affine = x.tail<4>();
+  f.centre_u.resize(std::size_t(n));
+  f.centre_v.resize(std::size_t(n));
+  f.centre_t.resize(std::size_t(n));
+  f.weight.resize(std::size_t(n));
+  for (std::size_t j = 0; j < std::size_t(n); ++j) {
+    f.centre_u[j] = f.constraints[j].point.x();
+    f.centre_v[j] = f.constraints[j].point.y();
+    f.centre_t[j] = f.constraints[j].point.z();
+    f.weight[j] = f.weights[Eigen::Index(j)];
+  }
 }
 
 std::vector<PatchImplicit> solve_patch_implicits(const ParameterizedMesh& source, const ParameterizedMesh& target,

@@ -34,8 +34,12 @@ struct PatchImplicit {
   std::vector<ImplicitConstraint> constraints;
   Eigen::VectorXd weights;  ///< d_j, one per constraint
   Eigen::Vector4d affine = Eigen::Vector4d::Zero();  ///< a0 + a1 u + a2 v + a3 t
-  /// psi at domain point uv and normalised time s in [0, 1] (t = s T).
+  /// The solved function as arrays (constraint centres and weights), for evaluation.
+  std::vector<double> centre_u, centre_v, centre_t, weight;
+  /// psi at domain point uv and normalised time s in [0, 1] (t = s T). \pre solved.
   double operator()(const Eigen::Vector2d& uv, double s) const;
+  /// psi at uv at each of the times s (out: one value per time).
+  void evaluate(const Eigen::Vector2d& uv, std::span<const double> s, std::span<double> out) const;
   /// A bound on |psi(uv, s) - psi(uv, 0)| / s over s in (0, 1]: where psi(uv, 0) exceeds it, psi
   /// stays positive at every time. O(constraints).
   double drift_bound(const Eigen::Vector2d& uv) const;

@@ -208,8 +208,16 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
   }
   std::vector<double> values(evaluated.size() * std::size_t(n));
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, evaluated.size(), 64), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i)
-      for (int k = 0; k < n; ++k) values[i * n + k] = psi(evaluated[i], morph.times[k]);
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const Index v = evaluated[i];
+      double* row_values = &values[i * n];
+      if (const PatchImplicit* f = of_patch[m.vertex_patch[v]])
+        f->evaluate(m.vertex_uv[v], morph.times, {row_values, std::size_t(n)});
+      else
+        std::fill_n(row_values, n, 1.0);
+      row_values[0] = psi(v, 0.0);  // the ends as prescribed
+      row_values[n - 1] = psi(v, 1.0);
+    }
   });
   // A vertex whose value is a tiny fraction of a neighbour's of the other sign is put on the zero
   // set: the edge's cut point would lie within kSnap of the edge's length from it (a sliver, and
