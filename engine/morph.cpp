@@ -118,27 +118,54 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
         checks.push_back({m.partition.face_patch[f], face_centroid_uv(m, f), end, static_cast<signed char>(scaffold[f] ? -1 : 1)});
   }
 
-  // Fit: solve, find the check points of the wrong sign, constrain the worst of them, again.
+  // Fit: solve, find the check points of the wrong sign, constrain the worst of them, again. After
+  // a pass over every check point only those close to the zero set (or wrong) are watched while
+  // constraints are added; when they are all right, every point is checked again.
   std::vector<char> dirty(morph.implicits.size(), 1);
+  std::vector<std::size_t> implicit_of_patch(m.partition.patches.size(), 0);
+  for (std::size_t i = 0; i < morph.implicits.size(); ++i) implicit_of_patch[morph.implicits[i].patch] = i;
   std::vector<double> value(checks.size());
+  std::vector<int> version(morph.implicits.size(), 0), seen(checks.size(), -1);
+  std::vector<std::size_t> all(checks.size()), watch;
+  for (std::size_t i = 0; i < checks.size(); ++i) all[i] = i;
+  constexpr double kWatchMargin = 0.3;
+  bool full = true;
   for (int round = 0;; ++round) {
     tbb::parallel_for(std::size_t(0), morph.implicits.size(), [&](std::size_t i) {
-      if (dirty[i]) solve_implicit(morph.implicits[i]);
+      if (dirty[i]) solve_implicit(morph.implicits[i]), ++version[i];
     });
     morph.fit_rounds = round + 1;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, checks.size(), 256), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i)
+    const std::vector<std::size_t>& set = full ? all : watch;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, set.size(), 256), [&](const auto& r) {
+      for (std::size_t x = r.begin(); x != r.end(); ++x) {
+        const std::size_t i = set[x];
+        const std::size_t f = implicit_of_patch[checks[i].patch];
+        if (seen[i] == version[f]) continue;  // its function has not changed since
         value[i] = (*of_patch[checks[i].patch])(checks[i].uv, checks[i].end);
+        seen[i] = version[f];
+      }
     });
     std::vector<std::vector<std::size_t>> wrong(m.partition.patches.size());
     std::size_t mismatches = 0;
-    for (std::size_t i = 0; i < checks.size(); ++i)
+    for (const std::size_t i : set)
       if (checks[i].sign * value[i] <= 0) {
         wrong[checks[i].patch].push_back(i);
         ++mismatches;
       }
     morph.sign_mismatches = mismatches;
-    if (mismatches == 0 || round + 1 >= options.max_fit_rounds) break;
+    if (mismatches == 0 && full) break;
+    if (mismatches == 0) {  // the watched points are right: check them all
+      full = true;
+      std::fill(dirty.begin(), dirty.end(), 0);
+      continue;
+    }
+    if (round + 1 >= options.max_fit_rounds) break;
+    if (full) {
+      watch.clear();
+      for (const std::size_t i : all)
+        if (checks[i].sign * value[i] < kWatchMargin) watch.push_back(i);
+      full = false;
+    }
     std::fill(dirty.begin(), dirty.end(), 0);
     for (std::size_t i = 0; i < morph.implicits.size(); ++i) {
       PatchImplicit& f = morph.implicits[i];
@@ -163,6 +190,15 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
     }
     if (std::find(dirty.begin(), dirty.end(), 1) == dirty.end()) break;  // nothing new to add
   }
+  // What is left wrong, over every check point (values are cached per function version).
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, checks.size(), 256), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const std::size_t f = implicit_of_patch[checks[i].patch];
+      if (seen[i] != version[f]) value[i] = (*of_patch[checks[i].patch])(checks[i].uv, checks[i].end), seen[i] = version[f];
+    }
+  });
+  morph.sign_mismatches = 0;
+  for (std::size_t i = 0; i < checks.size(); ++i) morph.sign_mismatches += checks[i].sign * value[i] <= 0;
   morph.seconds.fit = seconds_since(start);
   const auto frames_start = std::chrono::steady_clock::now();
 
