@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# The main job on the built-in default pair: a generated genus-3 surface mapped onto a generated
-# genus-1 surface; the metamesh (SRC shape with DST as a morph target) goes to build/demo/map.glb.
+# The main job on the built-in default pair: a generated genus-3 surface morphed into a generated
+# genus-1 surface (two of its tunnels close, one stays). Writes build/demo/morph.glb (the animated
+# glTF), build/demo/frames/frame_0000.obj ... (one OBJ per keyframe) and build/demo/report.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh build
 mkdir -p build/demo
 build/tools/genusmap generate --genus 3 --faces 20000 -o build/demo/genus3.obj
 build/tools/genusmap generate --genus 1 --faces 12000 -o build/demo/genus1.obj
-build/tools/genusmap map build/demo/genus3.obj build/demo/genus1.obj -o build/demo/map.glb
-echo "metamesh written to build/demo/map.glb (open it in a glTF viewer and set the morph weight to 1 for the target shape)"
+build/tools/genusmap morph build/demo/genus3.obj build/demo/genus1.obj -o build/demo/morph.glb \
+  --frames 30 --duration 2 --frames-dir build/demo/frames --json build/demo/report.json
+echo "animated morph written to build/demo/morph.glb: open it in a glTF viewer (the three.js editor, Babylon's"
+echo "sandbox, Blender: File > Import > glTF 2.0) and play its animation; keyframes as OBJ in build/demo/frames/"
