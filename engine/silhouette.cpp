@@ -93,13 +93,7 @@ int orient2d_exact(const double* a, const double* b, const double* c) {
 
 int orient2d_sos(const double* a, Index ia, const double* b, Index ib, const double* c, Index ic) {
   assert(ia != ib && ib != ic && ia != ic);
-  const double detleft = (a[0] - c[0]) * (b[1] - c[1]);
-  const double detright = (a[1] - c[1]) * (b[0] - c[0]);
-  const double det = detleft - detright;
-  const double bound = kOrientErrorBound * (std::abs(detleft) + std::abs(detright));
-  if (det > bound) return 1;
-  if (-det > bound) return -1;
-  if (const int s = exact_orient2d_sign(a, b, c); s != 0) return s;
+  if (const int s = orient2d_exact(a, b, c); s != 0) return s;
 
   // Simulation of Simplicity (Edelsbrunner-Muecke): rows (x, y, 1) sorted by vertex index
   // i < j < k, perturbed by x_i >> y_i >> x_j >> y_j >> x_k >> y_k. The perturbed determinant's

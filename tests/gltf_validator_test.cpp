@@ -11,24 +11,6 @@ using namespace genusmap::test;
 
 namespace {
 
-/// Runs tests/clients/validate_gltf.js on the files; its output names each file with its counts.
-ToolRun validate(const std::vector<std::filesystem::path>& files) {
-  const std::filesystem::path clients = GENUSMAP_CLIENTS;
-  std::string command = "node ";
-  command += (clients / "validate_gltf.js").string();
-  for (const auto& f : files) {
-    command += ' ';
-    command += f.string();
-  }
-  const auto out = std::filesystem::temp_directory_path() / ("genusmap-validator-" + std::to_string(::getpid()));
-  command += " > ";
-  command += out.string();
-  command += " 2>&1";
-  const int status = std::system(command.c_str());
-  ToolRun run{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(out), ""};
-  std::filesystem::remove(out);
-  return run;
-}
 
 }  // namespace
 
@@ -48,7 +30,7 @@ TEST_CASE("the glTF-Validator passes every kind of glTF file genusmap writes", "
   REQUIRE(run_tool("loops " + g1.string() + " -o " + files[3].string()).exit_code == 0);
   REQUIRE(run_tool("map " + g2.string() + " " + g1.string() + " -o " + files[4].string()).exit_code == 0);
   REQUIRE(run_tool("map " + g1.string() + " " + g2.string() + " -o " + files[5].string()).exit_code == 0);
-  const ToolRun run = validate(files);
+  const ToolRun run = validate_gltf(files);
   INFO(run.out);
   REQUIRE(run.exit_code == 0);
   for (const auto& f : files) CHECK_THAT(run.out, Catch::Contains(f.string() + ": 0 errors, 0 warnings"));
@@ -58,5 +40,5 @@ TEST_CASE("the glTF-Validator passes every kind of glTF file genusmap writes", "
   const auto broken = folder / "broken.glb";
   std::string bytes = read_text(files[0]);
   write_text(broken, bytes.substr(0, bytes.size() - 64));
-  CHECK(validate({broken}).exit_code == 1);
+  CHECK(validate_gltf({broken}).exit_code == 1);
 }

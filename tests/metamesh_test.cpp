@@ -168,12 +168,7 @@ TEST_CASE("shared mesh pairs of different genus map bijectively", "[metamesh][ma
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
-  const std::pair<const char*, const char*> pairs[] = {
-      {"torus-25v.obj", "sphere-382v.obj"},   {"kitten-750v.obj", "spot.obj"},     {"fertility.off", "3holes.off"},
-      {"skull-5k.obj", "bunny-3k.off"},       {"cube-26v.obj", "torus-1600v.obj"}, {"fandisk.off", "torus-2304v.obj"},
-      {"armadillo-14k.obj", "fertility.off"}, {"torus-25v.obj", "bunny-30k.obj"},
-  };
-  for (const auto& [from, to] : pairs) {
+  for (const auto& [from, to] : shared_pairs_of_different_genus()) {
     INFO(from << " -> " << to);
     require_good_map(load(from), load(to));
   }

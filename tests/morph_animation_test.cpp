@@ -115,26 +115,6 @@ void require_plays_back(const std::filesystem::path& file, const io::MorphAnimat
   require_keyframe(io::play_gltf_animation(file, t[n - 1] + 10), animation, n - 1, w[n - 1]);
 }
 
-/// Runs tests/clients/validate_gltf.js on the files; its output names each file with its counts.
-ToolRun validate(const std::vector<std::filesystem::path>& files) {
-  const std::filesystem::path clients = GENUSMAP_CLIENTS;
-  // Appended piece by piece: `"literal" + std::string` trips a false -Wrestrict in GCC 12.
-  std::string command = "node ";
-  command += (clients / "validate_gltf.js").string();
-  for (const auto& f : files) {
-    command += ' ';
-    command += f.string();
-  }
-  const auto out =
-      std::filesystem::temp_directory_path() / ("genusmap-morph-validator-" + std::to_string(::getpid()));
-  command += " > ";
-  command += out.string();
-  command += " 2>&1";
-  const int status = std::system(command.c_str());
-  ToolRun run{WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(out), ""};
-  std::filesystem::remove(out);
-  return run;
-}
 
 }  // namespace
 
@@ -165,7 +145,7 @@ TEST_CASE("an animated morph is valid glTF that plays back every keyframe", "[mo
   io::write_morph_animation_gltf(gap, files[2]);
   io::write_morph_animation_gltf(no_fixed, files[3]);
   io::write_morph_animation_gltf(runs, files[4]);
-  const ToolRun run = validate(files);
+  const ToolRun run = validate_gltf(files);
   INFO(run.out);
   REQUIRE(run.exit_code == 0);
   for (const auto& f : files) CHECK_THAT(run.out, Catch::Contains(f.string() + ": 0 errors, 0 warnings"));

@@ -85,14 +85,6 @@ void require_keyframes(const Morphed& m, const Mesh& src, const Mesh& dst, int s
   CHECK(!std::filesystem::exists(m.frames / frame_name(frames)));
 }
 
-ToolRun node_client(const std::string& script, const std::string& arguments) {
-  const std::filesystem::path clients = GENUSMAP_CLIENTS;
-  std::string command = "node ";
-  command += (clients / script).string();
-  command += ' ';
-  command += arguments;
-  return run_command(command);
-}
 
 bool has_clients() {
   const std::filesystem::path clients = GENUSMAP_CLIENTS;
@@ -141,7 +133,7 @@ TEST_CASE("morph writes an animated GLB that plays the keyframes it writes", "[m
   CHECK(scene->mAnimations[0]->mNumChannels == scene->mNumMeshes - 1);  // the scale (visibility) channels
 
   if (!has_clients()) FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
-  const ToolRun validator = node_client("validate_gltf.js", m.glb.string());
+  const ToolRun validator = run_client("validate_gltf.js", m.glb.string());
   INFO(validator.out);
   CHECK(validator.exit_code == 0);
   CHECK_THAT(validator.out, Catch::Contains(": 0 errors, 0 warnings"));
@@ -150,7 +142,7 @@ TEST_CASE("morph writes an animated GLB that plays the keyframes it writes", "[m
   const ToolRun gltf = run_tool("morph " + src.string() + " " + dst.string() + " --frames 4 -o " +
                                 (folder / "morph.gltf").string());
   REQUIRE(gltf.exit_code == 0);
-  CHECK(node_client("validate_gltf.js", (folder / "morph.gltf").string()).exit_code == 0);
+  CHECK(run_client("validate_gltf.js", (folder / "morph.gltf").string()).exit_code == 0);
 }
 
 TEST_CASE("morph keyframes written for shared mesh pairs of different genus", "[morph_cli][suite]") {
@@ -167,7 +159,7 @@ TEST_CASE("morph keyframes written for shared mesh pairs of different genus", "[
     const Morphed m = morph(folder, shared_meshes() / from, shared_meshes() / to, "--frames 6");
     const Mesh source = io::read_mesh(shared_meshes() / from).mesh, target = io::read_mesh(shared_meshes() / to).mesh;
     require_keyframes(m, source, target, m.report["source"]["genus"], m.report["target"]["genus"], 6, 2.0);
-    if (has_clients()) CHECK(node_client("validate_gltf.js", m.glb.string()).exit_code == 0);
+    if (has_clients()) CHECK(run_client("validate_gltf.js", m.glb.string()).exit_code == 0);
   }
 }
 
@@ -185,7 +177,7 @@ TEST_CASE("three.js plays the morph: SRC at the start, DST at the end", "[morph_
   for (int k = 0; k < 3; ++k) box += std::to_string(std::min(a.bbox_min[k], b.bbox_min[k])) + ",";
   for (int k = 0; k < 3; ++k) box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
   const auto shots = folder / "shots";
-  const ToolRun render = node_client("render_gltf.js", "--out " + shots.string() + " --box " + box + " " + src.string() +
+  const ToolRun render = run_client("render_gltf.js", "--out " + shots.string() + " --box " + box + " " + src.string() +
                                                            " " + dst.string() + " " + glb.string() + ":0,1,end");
   INFO(render.out << render.err);
   REQUIRE(render.exit_code == 0);
@@ -204,7 +196,7 @@ TEST_CASE("three.js plays the morph: SRC at the start, DST at the end", "[morph_
   }
   REQUIRE(png.size() == 5);
   auto compare = [&](const std::string& x, const std::string& y) {
-    const ToolRun run = node_client("compare_png.js", "--tolerance 16 " + x + " " + y);
+    const ToolRun run = run_client("compare_png.js", "--tolerance 16 " + x + " " + y);
     INFO(run.err);
     REQUIRE(run.exit_code == 0);
     return nlohmann::json::parse(run.out);

@@ -11,6 +11,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fixtures.h"
@@ -67,6 +68,37 @@ inline ToolRun run_command(const std::string& shell_command) {
   std::filesystem::remove(out);
   std::filesystem::remove(err);
   return run;
+}
+
+/// Runs one of the Node.js clients in tests/clients (a script name and its shell word list).
+inline ToolRun run_client(const std::string& script, const std::string& arguments) {
+  const std::filesystem::path clients = GENUSMAP_CLIENTS;
+  std::string command = "node ";
+  command += (clients / script).string();
+  command += ' ';
+  command += arguments;
+  return run_command(command);
+}
+
+/// The Khronos glTF-Validator (tests/clients/validate_gltf.js) on the files: one line per file with
+/// its counts on standard output; exit 0 when none has an error or a warning.
+inline ToolRun validate_gltf(const std::vector<std::filesystem::path>& files) {
+  std::string arguments;
+  for (const auto& f : files) {
+    arguments += ' ';
+    arguments += f.string();
+  }
+  return run_client("validate_gltf.js", arguments);
+}
+
+/// Pairs of the shared meshes of different genus every map and morph test runs on.
+inline const std::vector<std::pair<const char*, const char*>>& shared_pairs_of_different_genus() {
+  static const std::vector<std::pair<const char*, const char*>> pairs = {
+      {"torus-25v.obj", "sphere-382v.obj"},   {"kitten-750v.obj", "spot.obj"},     {"fertility.off", "3holes.off"},
+      {"skull-5k.obj", "bunny-3k.off"},       {"cube-26v.obj", "torus-1600v.obj"}, {"fandisk.off", "torus-2304v.obj"},
+      {"armadillo-14k.obj", "fertility.off"}, {"torus-25v.obj", "bunny-30k.obj"},
+  };
+  return pairs;
 }
 
 /// Runs the genusmap binary with `arguments` (a shell word list), no standard input.

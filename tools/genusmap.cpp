@@ -97,6 +97,23 @@ gm::Orientation orientation_from(const std::string& up, const std::string& view,
   }
 }
 
+/// Both meshes' orientations from --src-up/--src-view/--dst-up/--dst-view.
+gm::CrossParameterizationOptions pair_options(const std::string& src_up, const std::string& src_view,
+                                              const std::string& dst_up, const std::string& dst_view) {
+  gm::CrossParameterizationOptions options;
+  options.source_orientation = orientation_from(src_up, src_view, "src-");
+  options.target_orientation = orientation_from(dst_up, dst_view, "dst-");
+  return options;
+}
+
+void add_pair_orientation_options(CLI::App* command, std::string& src_up, std::string& src_view, std::string& dst_up,
+                                  std::string& dst_view) {
+  command->add_option("--src-up", src_up, "Source screen up X,Y,Z (default 0,1,0)");
+  command->add_option("--src-view", src_view, "Source viewing direction X,Y,Z (default 0,0,-1)");
+  command->add_option("--dst-up", dst_up, "Target screen up X,Y,Z (default 0,1,0)");
+  command->add_option("--dst-view", dst_view, "Target viewing direction X,Y,Z (default 0,0,-1)");
+}
+
 void add_orientation_options(CLI::App* command, std::string& up, std::string& view) {
   command->add_option("--up", up, "Screen up direction X,Y,Z (default 0,1,0)");
   command->add_option("--view", view, "Viewing direction X,Y,Z (default 0,0,-1)");
@@ -365,10 +382,7 @@ int main(int argc, char** argv) {
   map->add_option("DST", map_target, "Target mesh (closed, manifold, any genus)")->required();
   map->add_option("-o,--output", map_out, "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
   map->add_flag("--json", map_as_json, "Print the report as one JSON object");
-  map->add_option("--src-up", src_up, "Source screen up X,Y,Z (default 0,1,0)");
-  map->add_option("--src-view", src_view, "Source viewing direction X,Y,Z (default 0,0,-1)");
-  map->add_option("--dst-up", dst_up, "Target screen up X,Y,Z (default 0,1,0)");
-  map->add_option("--dst-view", dst_view, "Target viewing direction X,Y,Z (default 0,0,-1)");
+  add_pair_orientation_options(map, src_up, src_view, dst_up, dst_view);
   map->add_option("--refine", refine_passes, "Refinement passes at most (default 48; 0 keeps the source connectivity)")
       ->check(CLI::Range(0, 1000));
   map->add_option("--tolerance", tolerance,
@@ -394,10 +408,7 @@ int main(int argc, char** argv) {
   morph->add_option("--duration", duration, "Seconds from SRC to DST (default 2)")->check(CLI::Range(1e-3, 1e6));
   morph->add_option("--frames-dir", frames_dir, "Also write each keyframe as DIR/frame_0000.obj ...");
   morph->add_option("--json", morph_json, "Write the report as JSON to this file ('-': standard output)");
-  morph->add_option("--src-up", m_src_up, "Source screen up X,Y,Z (default 0,1,0)");
-  morph->add_option("--src-view", m_src_view, "Source viewing direction X,Y,Z (default 0,0,-1)");
-  morph->add_option("--dst-up", m_dst_up, "Target screen up X,Y,Z (default 0,1,0)");
-  morph->add_option("--dst-view", m_dst_view, "Target viewing direction X,Y,Z (default 0,0,-1)");
+  add_pair_orientation_options(morph, m_src_up, m_src_view, m_dst_up, m_dst_view);
   morph->add_option("--time-scale", time_scale,
                     "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
       ->check(CLI::Range(1e-3, 1e3));
@@ -478,9 +489,7 @@ int main(int argc, char** argv) {
         }
       }
     } else if (*map) {
-      gm::CrossParameterizationOptions options;
-      options.source_orientation = orientation_from(src_up, src_view, "src-");
-      options.target_orientation = orientation_from(dst_up, dst_view, "dst-");
+      gm::CrossParameterizationOptions options = pair_options(src_up, src_view, dst_up, dst_view);
       options.metamesh.max_passes = refine_passes;
       options.metamesh.tolerance = tolerance;
       if (!map_out.empty()) {
@@ -500,9 +509,7 @@ int main(int argc, char** argv) {
       else
         print_map_text(report);
     } else if (*morph) {
-      gm::CrossParameterizationOptions options;
-      options.source_orientation = orientation_from(m_src_up, m_src_view, "src-");
-      options.target_orientation = orientation_from(m_dst_up, m_dst_view, "dst-");
+      const gm::CrossParameterizationOptions options = pair_options(m_src_up, m_src_view, m_dst_up, m_dst_view);
       const std::string ext = std::filesystem::path(morph_out).extension().string();
       if (ext != ".glb" && ext != ".gltf")
         throw CommandError{kExitUsage, morph_out + ": the morph is written as glTF: use .glb or .gltf"};
