@@ -44,12 +44,13 @@ struct Morphed {
 Morphed morph(const std::filesystem::path& folder, const std::filesystem::path& src, const std::filesystem::path& dst,
               const std::string& options) {
   Morphed m{folder / "morph.glb", folder / "frames", {}};
-  std::string arguments = "morph " + src.string();
-  arguments += " " + dst.string();
-  arguments += " -o " + m.glb.string();
-  arguments += " --frames-dir " + m.frames.string();
-  arguments += " --json " + (folder / "report.json").string();
-  arguments += " " + options;
+  // Appended piece by piece: `"literal" + std::string` trips a false -Wrestrict in GCC 12.
+  std::string arguments = "morph ";
+  for (const std::string& word : {src.string(), dst.string(), std::string("-o"), m.glb.string(), std::string("--frames-dir"),
+                                  m.frames.string(), std::string("--json"), (folder / "report.json").string(), options}) {
+    arguments += word;
+    arguments += ' ';
+  }
   const ToolRun run = run_tool(arguments);
   INFO(run.err);
   REQUIRE(run.exit_code == 0);
