@@ -19,9 +19,14 @@
 
 namespace genusmap::test {
 
-/// A fresh empty folder under the system temporary folder, named after the test.
+/// A fresh empty folder under the system temporary folder, named after the test and this process
+/// (two test runs on one machine do not share it).
 inline std::filesystem::path scratch_folder(const std::string& name) {
-  const auto folder = std::filesystem::temp_directory_path() / ("genusmap-test-" + name);
+  std::string leaf = "genusmap-test-";
+  leaf += name;
+  leaf += '-';
+  leaf += std::to_string(::getpid());
+  const auto folder = std::filesystem::temp_directory_path() / leaf;
   std::filesystem::remove_all(folder);
   std::filesystem::create_directories(folder);
   return folder;
