@@ -146,6 +146,25 @@ TEST_CASE("morph writes an animated GLB that plays the keyframes it writes", "[m
   CHECK(run_client("validate_gltf.js", (folder / "morph.gltf").string()).exit_code == 0);
 }
 
+TEST_CASE("morph keyframes written for generated pairs of genus 0 to 8", "[morph_cli]") {
+  for (int g = 0; g <= 8; ++g) {
+    const int h = (g + 3) % 9;
+    INFO("genus " << g << " -> genus " << h);
+    const auto folder = scratch_folder("morph-cli-genus-" + std::to_string(g));
+    const auto src = folder / "src.obj", dst = folder / "dst.obj";
+    REQUIRE(run_tool("generate --genus " + std::to_string(g) + " --faces " + std::to_string(400 * (g + 1)) + " -o " +
+                     src.string())
+                .exit_code == 0);
+    REQUIRE(run_tool("generate --genus " + std::to_string(h) + " --faces " + std::to_string(300 * (h + 1)) + " -o " +
+                     dst.string())
+                .exit_code == 0);
+    const Morphed m = morph(folder, src, dst, "--frames 4");
+    CHECK(m.report["source"]["loops"] == g);
+    CHECK(m.report["target"]["loops"] == h);
+    require_keyframes(m, io::read_mesh(src).mesh, io::read_mesh(dst).mesh, g, h, 4, 2.0);
+  }
+}
+
 TEST_CASE("morph keyframes written for shared mesh pairs of different genus", "[morph_cli][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
