@@ -139,6 +139,12 @@ TEST_CASE("morph writes an animated GLB that plays the keyframes it writes", "[m
   CHECK(validator.exit_code == 0);
   CHECK_THAT(validator.out, Catch::Contains(": 0 errors, 0 warnings"));
 
+  // The same bytes on one thread as on all of them.
+  REQUIRE(run_tool("--threads 1 morph " + src.string() + " " + dst.string() + " --frames 8 --duration 1.5 -o " +
+                   (folder / "one-thread.glb").string())
+              .exit_code == 0);
+  CHECK(read_text(folder / "one-thread.glb") == read_text(m.glb));
+
   // The same morph as .gltf (embedded buffer) validates too.
   const ToolRun gltf = run_tool("morph " + src.string() + " " + dst.string() + " --frames 4 -o " +
                                 (folder / "morph.gltf").string());
