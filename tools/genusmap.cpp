@@ -10,6 +10,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "cross_parameterization.h"
 #include "errors.h"
@@ -328,6 +330,188 @@ void print_morph_text(const nlohmann::json& j) {
               t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
 }
 
+/// One morph: what `genusmap morph` and each job of `genusmap batch` run.
+struct MorphJob {
+  std::string source, target, out, frames_dir;
+  std::string src_up, src_view, dst_up, dst_view;
+  int frames = gm::MorphOptions{}.frames;
+  double duration = 2.0, time_scale = 1.0;
+};
+
+/// Runs the morph and returns its report. \throw CommandError (bad input or options) or another
+/// exception (a stage failed); no output is left then (the GLB is written last but for its frames).
+nlohmann::json run_morph_job(const MorphJob& job) {
+  const gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
+  const std::string ext = std::filesystem::path(job.out).extension().string();
+  if (ext != ".glb" && ext != ".gltf")
+    throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
+  if (job.frames < 2) throw CommandError{kExitUsage, "frames: at least 2 keyframes"};
+  if (!(job.duration > 0)) throw CommandError{kExitUsage, "duration: must be positive"};
+  const gm::Mesh source = load_closed_surface(job.source);
+  const gm::Mesh target = load_closed_surface(job.target);
+  const gm::CrossParameterization map = gm::cross_parameterize(source, target, options);
+  gm::MorphOptions morph_options;
+  morph_options.frames = job.frames;
+  morph_options.implicit.time_scale = job.time_scale;
+  const gm::Morph result = gm::build_morph(map, morph_options);
+  const auto export_start = std::chrono::steady_clock::now();
+  gm::io::write_morph_animation_gltf(gm::io::morph_animation(result, map.metamesh, job.duration), job.out);
+  const double export_seconds = seconds_since(export_start);
+  if (!job.frames_dir.empty()) {
+    std::filesystem::create_directories(job.frames_dir);
+    for (std::size_t k = 0; k < result.times.size(); ++k) {
+      const gm::FrameSurface frame = gm::frame_surface(result, map.metamesh, k);
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
+      gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(job.frames_dir) / name);
+    }
+  }
+  const auto check_start = std::chrono::steady_clock::now();
+  const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
+  return morph_report(job.source, job.target, map, result, checks, job.out, std::filesystem::file_size(job.out),
+                      job.duration, export_seconds, seconds_since(check_start));
+}
+
+// ---- batch -------------------------------------------------------------------------------
+
+/// FNV-1a, 64 bits: identifies a job's inputs and options (not a cryptographic hash).
+struct Fnv1a {
+  std::uint64_t state = 14695981039346656037ull;
+  void add(std::string_view bytes) {
+    for (const unsigned char c : bytes) state = (state ^ c) * 1099511628211ull;
+    state = (state ^ 0xff) * 1099511628211ull;  // field separator
+  }
+  std::string hex() const {
+    char text[17];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(state));
+    return text;
+  }
+};
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct BatchEntry {
+  MorphJob job;
+  nlohmann::json options = nlohmann::json::object();  ///< as given, for the hash and the summary
+  std::string error;                                  ///< a defect of the entry itself
+};
+
+/// The manifest's jobs; paths relative to the manifest's folder. A bad job is kept with its error
+/// (it fails alone); a manifest that is not {"jobs": [...]} is refused.
+std::vector<BatchEntry> read_manifest(const std::string& path) {
+  const std::string text = file_bytes(path);
+  if (text.empty() && !std::filesystem::exists(path))
+    throw CommandError{kExitInvalidInput, gm::io::file_message(path, "cannot read the manifest")};
+  nlohmann::json manifest;
+  try {
+    manifest = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw CommandError{kExitInvalidInput, gm::io::file_message(path, std::string("not valid JSON: ") + e.what())};
+  }
+  if (!manifest.is_object() || !manifest.contains("jobs") || !manifest["jobs"].is_array())
+    throw CommandError{kExitInvalidInput, gm::io::file_message(path, "expected {\"jobs\": [...]}")};
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  auto resolve = [&](const std::string& p) {
+    const std::filesystem::path q(p);
+    return (q.is_absolute() ? q : folder / q).lexically_normal().string();
+  };
+  std::vector<BatchEntry> entries;
+  for (const nlohmann::json& j : manifest["jobs"]) {
+    BatchEntry e;
+    try {
+      if (!j.is_object()) throw std::invalid_argument("a job is not an object");
+      for (const char* key : {"src", "dst", "out"})
+        if (!j.contains(key) || !j[key].is_string()) throw std::invalid_argument(std::string("'") + key + "' must be a path");
+      e.job.source = resolve(j["src"]);
+      e.job.target = resolve(j["dst"]);
+      e.job.out = resolve(j["out"]);
+      for (const auto& [key, value] : j.items()) {
+        if (key == "src" || key == "dst" || key == "out") continue;
+        e.options[key] = value;
+        if (key == "frames" && value.is_number_integer()) {
+          e.job.frames = value.get<int>();
+        } else if (key == "duration" && value.is_number()) {
+          e.job.duration = value.get<double>();
+        } else if ((key == "src_up" || key == "src_view" || key == "dst_up" || key == "dst_view") &&
+                   (value.is_string() || (value.is_array() && value.size() == 3))) {
+          std::string direction;
+          if (value.is_string()) {
+            direction = value.get<std::string>();
+          } else {
+            for (std::size_t k = 0; k < 3; ++k) {
+              if (!value[k].is_number()) throw std::invalid_argument("'" + key + "' must be X,Y,Z");
+              if (k) direction += ',';
+              direction += std::to_string(value[k].get<double>());
+            }
+          }
+          (key == "src_up" ? e.job.src_up : key == "src_view" ? e.job.src_view : key == "dst_up" ? e.job.dst_up : e.job.dst_view) =
+              direction;
+        } else if (key == "landmarks" || key == "subdiv") {
+          throw std::invalid_argument("'" + key + "' is not supported by this genusmap yet");
+        } else {
+          throw std::invalid_argument("unknown key or wrong type: '" + key + "'");
+        }
+      }
+    } catch (const std::exception& x) {
+      e.error = x.what();
+    }
+    entries.push_back(std::move(e));
+  }
+  return entries;
+}
+
+/// Runs every job of the manifest, at most `parallel_jobs` at a time (each job's own parallel
+/// stages share the same threads); returns the summary lines in manifest order.
+std::vector<nlohmann::json> run_batch(std::vector<BatchEntry>& entries, int parallel_jobs) {
+  std::vector<nlohmann::json> lines(entries.size());
+  const std::size_t lanes = std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(parallel_jobs), entries.size()));
+  tbb::parallel_for(std::size_t(0), lanes, [&](std::size_t lane) {
+    for (std::size_t i = lane; i < entries.size(); i += lanes) {
+      BatchEntry& e = entries[i];
+      nlohmann::json line = {{"src", e.job.source}, {"dst", e.job.target}, {"out", e.job.out}};
+      const auto start = std::chrono::steady_clock::now();
+      try {
+        if (!e.error.empty()) throw CommandError{kExitUsage, e.error};
+        Fnv1a hash;
+        hash.add(GENUSMAP_VERSION);
+        hash.add(file_bytes(e.job.source));
+        hash.add(file_bytes(e.job.target));
+        hash.add(e.options.dump());
+        const std::string stamp = e.job.out + ".genusmap-hash";
+        if (std::filesystem::exists(e.job.out) && file_bytes(stamp) == hash.hex() + "\n") {
+          line["status"] = "skipped";
+        } else {
+          const nlohmann::json report = run_morph_job(e.job);
+          line["status"] = "ok";
+          line["source_genus"] = report["source"]["genus"];
+          line["target_genus"] = report["target"]["genus"];
+          line["bytes"] = report["output"]["bytes"];
+          line["checks_ok"] = report["checks"]["start_ok"].get<bool>() && report["checks"]["end_ok"].get<bool>();
+          line["stage_seconds"] = report["seconds"];
+          const std::string temporary = stamp + ".partial";
+          std::ofstream(temporary) << hash.hex() << '\n';
+          std::filesystem::rename(temporary, stamp);
+        }
+      } catch (const CommandError& x) {
+        line["status"] = "failed";
+        line["error"] = x.message;
+      } catch (const std::exception& x) {
+        line["status"] = "failed";
+        line["error"] = x.what();
+      }
+      line["seconds"] = seconds_since(start);
+      lines[i] = std::move(line);
+    }
+  });
+  return lines;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -419,6 +603,19 @@ int main(int argc, char** argv) {
       "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus at\n"
       "both ends of the animation and its distance to SRC and DST.");
 
+  std::string manifest_path, summary_path;
+  int parallel_jobs = 1;
+  auto* batch = app.add_subcommand("batch", "Run many morphs from a JSON manifest, one summary line per job");
+  batch->add_option("MANIFEST", manifest_path, "{\"jobs\":[{\"src\":PATH,\"dst\":PATH,\"out\":PATH, ...}]}")->required();
+  batch->add_option("-j,--jobs", parallel_jobs, "Jobs run at the same time (default 1)")->check(CLI::Range(1, 1024));
+  batch->add_option("--summary", summary_path, "Write the summary (JSON lines) to this file instead of standard output");
+  batch->footer(
+      "Example:\n  genusmap batch farm.json -j 2 --summary farm.jsonl\n"
+      "Optional job keys mirror `morph`: frames, duration, src_up, src_view, dst_up, dst_view (\"X,Y,Z\" or\n"
+      "[x,y,z]); relative paths are relative to the manifest. A failing job does not stop the others; the exit\n"
+      "code is 1 when any failed. A job whose output exists from the same input bytes and options (hash in\n"
+      "OUT.genusmap-hash) is skipped.");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -509,34 +706,11 @@ int main(int argc, char** argv) {
       else
         print_map_text(report);
     } else if (*morph) {
-      const gm::CrossParameterizationOptions options = pair_options(m_src_up, m_src_view, m_dst_up, m_dst_view);
-      const std::string ext = std::filesystem::path(morph_out).extension().string();
-      if (ext != ".glb" && ext != ".gltf")
-        throw CommandError{kExitUsage, morph_out + ": the morph is written as glTF: use .glb or .gltf"};
-      const gm::Mesh source = load_closed_surface(morph_source);
-      const gm::Mesh target = load_closed_surface(morph_target);
-      const gm::CrossParameterization map = gm::cross_parameterize(source, target, options);
-      gm::MorphOptions morph_options;
-      morph_options.frames = frames;
-      morph_options.implicit.time_scale = time_scale;
-      const gm::Morph result = gm::build_morph(map, morph_options);
-      const auto export_start = std::chrono::steady_clock::now();
-      gm::io::write_morph_animation_gltf(gm::io::morph_animation(result, map.metamesh, duration), morph_out);
-      const double export_seconds = seconds_since(export_start);
-      if (!frames_dir.empty()) {
-        std::filesystem::create_directories(frames_dir);
-        for (std::size_t k = 0; k < result.times.size(); ++k) {
-          const gm::FrameSurface frame = gm::frame_surface(result, map.metamesh, k);
-          char name[32];
-          std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
-          gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(frames_dir) / name);
-        }
-      }
-      const auto check_start = std::chrono::steady_clock::now();
-      const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
-      const nlohmann::json report =
-          morph_report(morph_source, morph_target, map, result, checks, morph_out, std::filesystem::file_size(morph_out),
-                       duration, export_seconds, seconds_since(check_start));
+      MorphJob job;
+      job.source = morph_source, job.target = morph_target, job.out = morph_out, job.frames_dir = frames_dir;
+      job.src_up = m_src_up, job.src_view = m_src_view, job.dst_up = m_dst_up, job.dst_view = m_dst_view;
+      job.frames = frames, job.duration = duration, job.time_scale = time_scale;
+      const nlohmann::json report = run_morph_job(job);
       if (morph_json == "-") {
         std::cout << report.dump(2) << '\n';
       } else {
@@ -547,6 +721,24 @@ int main(int argc, char** argv) {
         }
         print_morph_text(report);
       }
+    } else if (*batch) {
+      std::vector<BatchEntry> entries = read_manifest(manifest_path);
+      const std::vector<nlohmann::json> lines = run_batch(entries, parallel_jobs);
+      std::string summary;
+      bool failed = false;
+      for (const auto& line : lines) {
+        summary += line.dump();
+        summary += '\n';
+        failed |= line["status"] == "failed";
+      }
+      if (summary_path.empty()) {
+        std::cout << summary;
+      } else {
+        const std::string temporary = summary_path + ".partial";
+        std::ofstream(temporary, std::ios::binary) << summary;
+        std::filesystem::rename(temporary, summary_path);
+      }
+      if (failed) return kExitFailed;
     } else if (*generate) {
       check_output_extension(generate_out);
       gm::Mesh mesh;
