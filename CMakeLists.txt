@@ -12,6 +12,7 @@ endif()
 option(GENUSMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GENUSMAP_BUILD_TESTS "Build the test suite" ON)
 option(GENUSMAP_BUILD_BENCH "Build the benchmarks" ON)
+include(GNUInstallDirs)
 
 add_compile_options(-Wall -Wextra)
 # Nothing in genusmap reads errno after a math call; without it sqrt loops vectorise.
@@ -40,3 +41,20 @@ endif()
 if(GENUSMAP_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The CMake package: `cmake --install build --prefix P`, then find_package(genusmap) in another
+# project gives genusmap::engine and genusmap::io (see tests/package/).
+include(CMakePackageConfigHelpers)
+set(GENUSMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/genusmap)
+# Relative RPATHs, so that an installed prefix can be moved and the tool still finds its libraries.
+file(RELATIVE_PATH genusmap_bin_to_lib ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+set_target_properties(genusmap_engine genusmap_io PROPERTIES INSTALL_RPATH "$ORIGIN")
+set_target_properties(genusmap PROPERTIES INSTALL_RPATH "$ORIGIN/${genusmap_bin_to_lib}")
+install(EXPORT genusmapTargets NAMESPACE genusmap:: DESTINATION ${GENUSMAP_CMAKE_DIR})
+configure_package_config_file(cmake/genusmapConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/genusmapConfig.cmake INSTALL_DESTINATION ${GENUSMAP_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/genusmapConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/genusmapConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/genusmapConfigVersion.cmake
+        DESTINATION ${GENUSMAP_CMAKE_DIR})

@@ -23,3 +23,8 @@ target_include_directories(genusmap_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/genusmap/engine>)
 target_link_libraries(genusmap_engine PUBLIC Eigen3::Eigen TBB::tbb)
+set_target_properties(genusmap_engine PROPERTIES EXPORT_NAME engine)
+install(TARGETS genusmap_engine EXPORT genusmapTargets)
+# Every engine header is public: the stage headers include one another and the helpers.
+file(GLOB genusmap_engine_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+install(FILES ${genusmap_engine_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/engine)

@@ -15,7 +15,7 @@ add_executable(genusmap_tests
   orientation_test.cpp
   morse_function_test.cpp
 )
-foreach(test procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli gltf_validator implicit_morph morph_animation morph morph_cli)
+foreach(test procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli gltf_validator implicit_morph morph_animation morph morph_cli batch_cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}_test.cpp)
     target_sources(genusmap_tests PRIVATE ${test}_test.cpp)
   endif()
@@ -30,3 +30,16 @@ add_dependencies(genusmap_tests genusmap)
 # Catch2's runner is compiled once and checks nothing of ours: keep it cheap to build.
 set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all")
 catch_discover_tests(genusmap_tests)
+
+# The installed package: a separate project finds genusmap and links genusmap::engine and ::io.
+# Under the sanitizers the consumer is instrumented too, as the installed libraries are.
+set(genusmap_package_cxx_flags "")
+set(genusmap_package_link_flags "")
+if(GENUSMAP_SANITIZE)
+  set(genusmap_package_cxx_flags "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined")
+  set(genusmap_package_link_flags "-fsanitize=address,undefined")
+endif()
+add_test(NAME "package: a consumer project builds against the installed genusmap"
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${CMAKE_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/package "${CMAKE_CXX_COMPILER}" "${CMAKE_BUILD_TYPE}"
+          "${genusmap_package_cxx_flags}" "${genusmap_package_link_flags}")

@@ -262,6 +262,17 @@ TEST_CASE("morph of a genus-0 pair has no loops and one morph target", "[morph_c
   REQUIRE(scene->mNumMeshes == 1);
   CHECK(scene->mMeshes[0]->mNumAnimMeshes == 1);
   require_keyframes(m, io::read_mesh(src).mesh, io::read_mesh(dst).mesh, 0, 0, 5, 2.0);
+
+  // For build farms: --quiet prints nothing, and progress never goes to a stderr that is no terminal.
+  const ToolRun quiet = run_tool("morph " + src.string() + " " + dst.string() + " --frames 3 --quiet -o " +
+                                 (folder / "quiet.glb").string());
+  CHECK(quiet.exit_code == 0);
+  CHECK(quiet.out.empty());
+  CHECK(quiet.err.empty());
+  CHECK(std::filesystem::file_size(folder / "quiet.glb") > 0);
+  const ToolRun text = run_tool("morph " + src.string() + " " + dst.string() + " --frames 3 -o " + (folder / "text.glb").string());
+  CHECK_THAT(text.out, Catch::Contains("wrote"));
+  CHECK(text.err.empty());
 }
 
 TEST_CASE("morph refuses bad input with one line and writes nothing", "[morph_cli]") {

@@ -7,6 +7,8 @@
 #include <optional>
 #include <sstream>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -330,6 +332,18 @@ void print_morph_text(const nlohmann::json& j) {
               t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
 }
 
+/// Stage progress on standard error, only when it is a terminal (a build farm's logs stay clean)
+/// and --quiet was not given.
+struct Progress {
+  bool on = false;
+  void stage(int percent, const char* name) const {
+    if (on) std::fprintf(stderr, "\rgenusmap: %3d%% %-24s", percent, name), std::fflush(stderr);
+  }
+  void done() const {
+    if (on) std::fprintf(stderr, "\rgenusmap: 100%% %-24s\n", "done"), std::fflush(stderr);
+  }
+};
+
 /// One morph: what `genusmap morph` and each job of `genusmap batch` run.
 struct MorphJob {
   std::string source, target, out, frames_dir;
@@ -340,20 +354,24 @@ struct MorphJob {
 
 /// Runs the morph and returns its report. \throw CommandError (bad input or options) or another
 /// exception (a stage failed); no output is left then (the GLB is written last but for its frames).
-nlohmann::json run_morph_job(const MorphJob& job) {
+nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {}) {
   const gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
   const std::string ext = std::filesystem::path(job.out).extension().string();
   if (ext != ".glb" && ext != ".gltf")
     throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
   if (job.frames < 2) throw CommandError{kExitUsage, "frames: at least 2 keyframes"};
   if (!(job.duration > 0)) throw CommandError{kExitUsage, "duration: must be positive"};
+  progress.stage(0, "reading");
   const gm::Mesh source = load_closed_surface(job.source);
   const gm::Mesh target = load_closed_surface(job.target);
+  progress.stage(10, "map");
   const gm::CrossParameterization map = gm::cross_parameterize(source, target, options);
   gm::MorphOptions morph_options;
   morph_options.frames = job.frames;
   morph_options.implicit.time_scale = job.time_scale;
+  progress.stage(50, "implicit functions");
   const gm::Morph result = gm::build_morph(map, morph_options);
+  progress.stage(75, "animated glTF");
   const auto export_start = std::chrono::steady_clock::now();
   gm::io::write_morph_animation_gltf(gm::io::morph_animation(result, map.metamesh, job.duration), job.out);
   const double export_seconds = seconds_since(export_start);
@@ -366,8 +384,10 @@ nlohmann::json run_morph_job(const MorphJob& job) {
       gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(job.frames_dir) / name);
     }
   }
+  progress.stage(85, "checks");
   const auto check_start = std::chrono::steady_clock::now();
   const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
+  progress.done();
   return morph_report(job.source, job.target, map, result, checks, job.out, std::filesystem::file_size(job.out),
                       job.duration, export_seconds, seconds_since(check_start));
 }
@@ -519,6 +539,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("genusmap ") + GENUSMAP_VERSION);
   app.require_subcommand(1);
   int threads = 0;
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "No text report and no progress (JSON reports and errors still come)");
+  app.fallthrough();  // --threads and --quiet also after the subcommand
   app.add_option("--threads", threads, "Worker threads (default: all cores)")->check(CLI::PositiveNumber);
 
   std::string info_path;
@@ -703,14 +726,15 @@ int main(int argc, char** argv) {
       const nlohmann::json report = map_report(map_source, map_target, result, quality);
       if (map_as_json)
         std::cout << report.dump(2) << '\n';
-      else
+      else if (!quiet)
         print_map_text(report);
     } else if (*morph) {
       MorphJob job;
       job.source = morph_source, job.target = morph_target, job.out = morph_out, job.frames_dir = frames_dir;
       job.src_up = m_src_up, job.src_view = m_src_view, job.dst_up = m_dst_up, job.dst_view = m_dst_view;
       job.frames = frames, job.duration = duration, job.time_scale = time_scale;
-      const nlohmann::json report = run_morph_job(job);
+      const Progress progress{!quiet && ::isatty(STDERR_FILENO) != 0};
+      const nlohmann::json report = run_morph_job(job, progress);
       if (morph_json == "-") {
         std::cout << report.dump(2) << '\n';
       } else {
@@ -719,7 +743,7 @@ int main(int argc, char** argv) {
           std::ofstream(temporary) << report.dump(2) << '\n';
           std::filesystem::rename(temporary, morph_json);
         }
-        print_morph_text(report);
+        if (!quiet) print_morph_text(report);
       }
     } else if (*batch) {
       std::vector<BatchEntry> entries = read_manifest(manifest_path);
