@@ -12,6 +12,7 @@ endif()
 option(GENUSMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GENUSMAP_BUILD_TESTS "Build the test suite" ON)
 option(GENUSMAP_BUILD_BENCH "Build the benchmarks" ON)
+option(GENUSMAP_FUZZ "Build the libFuzzer targets (clang only; see fuzz/)" OFF)
 include(GNUInstallDirs)
 
 add_compile_options(-Wall -Wextra)
@@ -40,6 +41,9 @@ if(GENUSMAP_BUILD_TESTS)
 endif()
 if(GENUSMAP_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(GENUSMAP_FUZZ AND EXISTS ${PROJECT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
 endif()
 
 # The CMake package: `cmake --install build --prefix P`, then find_package(genusmap) in another

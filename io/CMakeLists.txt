@@ -11,6 +11,12 @@ add_library(genusmap_io SHARED
   morph_scene.cpp
   gltf_morph_animation.cpp
 )
+# Added as each file lands: OpenSubdiv refinement of morph animations, PNG contact sheets.
+foreach(plugin morph_refine preview)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${plugin}.cpp)
+    target_sources(genusmap_io PRIVATE ${plugin}.cpp)
+  endif()
+endforeach()
 add_library(genusmap::io ALIAS genusmap_io)
 target_include_directories(genusmap_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
