@@ -1,4 +1,4 @@
-# The engine: mesh core and the paper's stages. Depends on Eigen and oneTBB only.
+# The engine: mesh core and the paper's stages. Depends on Eigen and oneTBB (and OpenSubdiv, privately).
 add_library(genusmap_engine SHARED
   mesh.cpp
   mesh_validation.cpp
@@ -23,6 +23,14 @@ target_include_directories(genusmap_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/genusmap/engine>)
 target_link_libraries(genusmap_engine PUBLIC Eigen3::Eigen TBB::tbb)
+# OpenSubdiv (Debian libosd-dev) for subdivision.cpp. Its CMake package config names a static
+# libosdCPU.a that Debian does not ship, so the shared library is found directly.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/subdivision.cpp)
+  find_library(GENUSMAP_OSD_CPU osdCPU REQUIRED)
+  find_path(GENUSMAP_OSD_INCLUDE opensubdiv/far/topologyRefiner.h REQUIRED)
+  target_include_directories(genusmap_engine PRIVATE ${GENUSMAP_OSD_INCLUDE})
+  target_link_libraries(genusmap_engine PRIVATE ${GENUSMAP_OSD_CPU})
+endif()
 set_target_properties(genusmap_engine PROPERTIES EXPORT_NAME engine)
 install(TARGETS genusmap_engine EXPORT genusmapTargets)
 # Every engine header is public: the stage headers include one another and the helpers.

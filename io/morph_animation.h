@@ -12,6 +12,7 @@
 /// first = 0 are shown and the others scaled to 0. `mesh.weights` = {weights[0]} too (for clients
 /// that ignore node weights).
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -57,5 +58,12 @@ struct PlayedSurface {
 };
 /// \throw IoError when the file cannot be read or parsed, or uses CUBICSPLINE or sparse accessors.
 PlayedSurface play_gltf_animation(const std::filesystem::path& path, double time);
+
+/// Reads back a morph animation written by write_morph_animation_gltf() (nodes "fixed",
+/// "keyframe_K", "keyframes_A_B"; one LINEAR weights curve), in float precision: base positions,
+/// target = base + delta, triangles, keyframes, times and weights. Normals are not read (empty).
+/// Returns nothing for a static glTF (no animation, no morph target).
+/// \throw IoError when the file cannot be read or parsed, or is animated in another layout.
+std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::path& path);
 
 }  // namespace genusmap::io

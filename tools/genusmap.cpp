@@ -1,4 +1,5 @@
 // genusmap: command-line tool. Exit codes: 0 ok, 1 failed, 2 usage error, 3 invalid input.
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -23,9 +24,11 @@
 #include "morph.h"
 #include "morph_animation.h"
 #include "morph_export.h"
+#include "morph_refine.h"
 #include "morph_scene.h"
 #include "orientation.h"
 #include "procedural.h"
+#include "subdivision.h"
 #include "weld.h"
 
 namespace gm = genusmap;
@@ -121,6 +124,12 @@ void add_pair_orientation_options(CLI::App* command, std::string& src_up, std::s
 void add_orientation_options(CLI::App* command, std::string& up, std::string& view) {
   command->add_option("--up", up, "Screen up direction X,Y,Z (default 0,1,0)");
   command->add_option("--view", view, "Viewing direction X,Y,Z (default 0,0,-1)");
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
 }
 
 void check_output_extension(const std::string& path) {
@@ -350,7 +359,18 @@ struct MorphJob {
   std::string src_up, src_view, dst_up, dst_view;
   int frames = gm::MorphOptions{}.frames;
   double duration = 2.0, time_scale = 1.0;
+  int subdiv = 0;                    ///< OpenSubdiv levels applied to the animation (0: none)
+  std::string subdiv_scheme = "loop";
 };
+
+/// --scheme / --subdiv-scheme values, refused as a usage error.
+gm::SubdivisionScheme scheme_option(const std::string& name) {
+  try {
+    return gm::subdivision_scheme(name);
+  } catch (const gm::InvalidInput& e) {
+    throw CommandError{kExitUsage, e.what()};
+  }
+}
 
 /// Runs the morph and returns its report. \throw CommandError (bad input or options) or another
 /// exception (a stage failed); no output is left then (the GLB is written last but for its frames).
@@ -361,6 +381,9 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
     throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
   if (job.frames < 2) throw CommandError{kExitUsage, "frames: at least 2 keyframes"};
   if (!(job.duration > 0)) throw CommandError{kExitUsage, "duration: must be positive"};
+  if (job.subdiv < 0 || job.subdiv > gm::kMaxSubdivisionLevel)
+    throw CommandError{kExitUsage, "subdiv: a level from 0 to " + std::to_string(gm::kMaxSubdivisionLevel)};
+  const gm::SubdivisionScheme scheme = scheme_option(job.subdiv_scheme);
   progress.stage(0, "reading");
   const gm::Mesh source = load_closed_surface(job.source);
   const gm::Mesh target = load_closed_surface(job.target);
@@ -373,8 +396,19 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   const gm::Morph result = gm::build_morph(map, morph_options);
   progress.stage(75, "animated glTF");
   const auto export_start = std::chrono::steady_clock::now();
-  gm::io::write_morph_animation_gltf(gm::io::morph_animation(result, map.metamesh, job.duration), job.out);
-  const double export_seconds = seconds_since(export_start);
+  gm::io::MorphAnimation animation = gm::io::morph_animation(result, map.metamesh, job.duration);
+  double subdivision_seconds = 0;
+  if (job.subdiv > 0) {
+    progress.stage(78, "subdivision");
+    const auto start = std::chrono::steady_clock::now();
+    animation = gm::io::refine_morph_animation(animation, {job.subdiv, scheme, true});
+    subdivision_seconds = seconds_since(start);
+  }
+  std::size_t animation_faces = animation.fixed.triangles.size() / 3;
+  for (const auto& part : animation.parts) animation_faces += part.triangles.size() / 3;
+  gm::io::write_morph_animation_gltf(animation, job.out);
+  animation = {};
+  const double export_seconds = seconds_since(export_start) - subdivision_seconds;
   if (!job.frames_dir.empty()) {
     std::filesystem::create_directories(job.frames_dir);
     for (std::size_t k = 0; k < result.times.size(); ++k) {
@@ -388,8 +422,105 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   const auto check_start = std::chrono::steady_clock::now();
   const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
   progress.done();
-  return morph_report(job.source, job.target, map, result, checks, job.out, std::filesystem::file_size(job.out),
-                      job.duration, export_seconds, seconds_since(check_start));
+  nlohmann::json report = morph_report(job.source, job.target, map, result, checks, job.out,
+                                       std::filesystem::file_size(job.out), job.duration, export_seconds,
+                                       seconds_since(check_start));
+  report["animation"]["subdivision"] = {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}};
+  report["animation"]["glb_faces"] = animation_faces;
+  report["seconds"]["subdivision"] = subdivision_seconds;
+  report["seconds"]["total"] = report["seconds"]["total"].get<double>() + subdivision_seconds;
+  return report;
+}
+
+// ---- refine ------------------------------------------------------------------------------
+
+/// `genusmap refine`: a static mesh (any readable format) or genusmap's morph GLB, refined with
+/// OpenSubdiv. Returns the report. \throw CommandError on bad input or options.
+nlohmann::json run_refine(const std::string& in, const std::string& out, int level, const std::string& scheme_name) {
+  const gm::SubdivisionScheme scheme = scheme_option(scheme_name);
+  const auto start = std::chrono::steady_clock::now();
+  const std::string in_ext = lower_extension(in);
+  const bool gltf_out = lower_extension(out) == ".glb" || lower_extension(out) == ".gltf";
+  std::optional<gm::io::MorphAnimation> animation;
+  if (in_ext == ".glb" || in_ext == ".gltf") {
+    try {
+      animation = gm::io::read_morph_animation_gltf(in);
+    } catch (const gm::IoError& e) {
+      throw CommandError{kExitInvalidInput, e.what()};
+    }
+  }
+  if (animation && !gltf_out)
+    throw CommandError{kExitUsage, out + ": a morph animation is written as glTF: use .glb or .gltf"};
+  if (!animation) check_output_extension(out);
+  nlohmann::json j;
+  std::size_t faces_in = 0, faces_out = 0, vertices_out = 0;
+  double read_seconds = 0, refine_seconds = 0;
+  if (animation) {
+    faces_in = animation->fixed.triangles.size() / 3;
+    for (const auto& part : animation->parts) faces_in += part.triangles.size() / 3;
+    read_seconds = seconds_since(start);
+    const auto refine_start = std::chrono::steady_clock::now();
+    try {
+      *animation = gm::io::refine_morph_animation(*animation, {level, scheme, true});
+    } catch (const gm::InvalidInput& e) {
+      throw CommandError{kExitInvalidInput, gm::io::file_message(in, e.what())};
+    }
+    refine_seconds = seconds_since(refine_start);
+    faces_out = animation->fixed.triangles.size() / 3;
+    vertices_out = animation->fixed.base.size() / 3;
+    for (const auto& part : animation->parts) {
+      faces_out += part.triangles.size() / 3;
+      vertices_out += part.base.size() / 3;
+    }
+    j["input"] = {{"file", in}, {"faces", faces_in}, {"animated", true}, {"keyframes", animation->times.size()},
+                  {"parts", animation->parts.size() + (animation->fixed.triangles.empty() ? 0 : 1)}};
+    gm::io::write_morph_animation_gltf(*animation, out);
+  } else {
+    gm::Mesh mesh = load_input(in).mesh;
+    gm::TopologyReport report = gm::validate_mesh(mesh);
+    auto refuse = [&](const std::string& defect) {
+      throw CommandError{kExitInvalidInput, gm::io::file_message(in, defect)};
+    };
+    if (report.nonfinite_vertices) refuse("has " + std::to_string(report.nonfinite_vertices) + " vertices with NaN or infinite coordinates");
+    if (report.degenerate_faces) refuse("has " + std::to_string(report.degenerate_faces) + " faces that repeat a vertex");
+    if (report.nonmanifold_edges)
+      refuse("has " + std::to_string(report.nonmanifold_edges) + " edges with more than two faces; subdivision needs a manifold mesh");
+    if (!report.orientable) refuse("is not orientable; subdivision needs consistently oriented faces");
+    if (report.inconsistent_edges) {
+      gm::orient_consistently(mesh);
+      report = gm::validate_mesh(mesh);
+    }
+    if (report.unreferenced_vertices) {
+      std::vector<double> positions;
+      for (gm::Index v = 0; v < mesh.num_vertices(); ++v)
+        positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+      std::vector<gm::Index> triangles(mesh.triangles().begin(), mesh.triangles().end());
+      gm::remove_unreferenced_vertices(positions, triangles);
+      mesh = gm::Mesh(positions, triangles);
+    }
+    faces_in = mesh.num_faces();
+    read_seconds = seconds_since(start);
+    const auto refine_start = std::chrono::steady_clock::now();
+    gm::Mesh refined;
+    try {
+      // A static mesh's open boundary is smoothed as a crease, as modelling tools do.
+      refined = gm::subdivide(mesh, {level, scheme, false});
+    } catch (const gm::InvalidInput& e) {
+      throw CommandError{kExitInvalidInput, gm::io::file_message(in, e.what())};
+    }
+    refine_seconds = seconds_since(refine_start);
+    faces_out = refined.num_faces();
+    vertices_out = refined.num_vertices();
+    j["input"] = {{"file", in}, {"faces", faces_in}, {"animated", false}, {"genus", report.genus ? nlohmann::json(*report.genus) : nlohmann::json()}};
+    gm::io::write_mesh(refined, out);
+  }
+  j["level"] = level;
+  j["scheme"] = gm::to_string(scheme);
+  j["output"] = {{"file", out}, {"faces", faces_out}, {"vertices", vertices_out}, {"bytes", std::filesystem::file_size(out)}};
+  const double total = seconds_since(start);
+  j["seconds"] = {{"read", read_seconds}, {"refine", refine_seconds}, {"write", total - read_seconds - refine_seconds}, {"total", total}};
+  j["refined_faces_per_second"] = refine_seconds > 0 ? double(faces_out) / refine_seconds : 0.0;
+  return j;
 }
 
 // ---- batch -------------------------------------------------------------------------------
@@ -472,7 +603,11 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
           }
           (key == "src_up" ? e.job.src_up : key == "src_view" ? e.job.src_view : key == "dst_up" ? e.job.dst_up : e.job.dst_view) =
               direction;
-        } else if (key == "landmarks" || key == "subdiv") {
+        } else if (key == "subdiv" && value.is_number_integer()) {
+          e.job.subdiv = value.get<int>();
+        } else if (key == "subdiv_scheme" && value.is_string()) {
+          e.job.subdiv_scheme = value.get<std::string>();
+        } else if (key == "landmarks") {
           throw std::invalid_argument("'" + key + "' is not supported by this genusmap yet");
         } else {
           throw std::invalid_argument("unknown key or wrong type: '" + key + "'");
@@ -606,6 +741,8 @@ int main(int argc, char** argv) {
   std::string m_src_up, m_src_view, m_dst_up, m_dst_view;
   int frames = gm::MorphOptions{}.frames;
   double duration = 2.0, time_scale = 1.0;
+  int subdiv = 0;
+  std::string subdiv_scheme = "loop";
   auto* morph = app.add_subcommand("morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
   morph->add_option("SRC", morph_source, "Source mesh (closed, manifold, any genus)")->required();
   morph->add_option("DST", morph_target, "Target mesh (closed, manifold, any genus)")->required();
@@ -626,6 +763,26 @@ int main(int argc, char** argv) {
       "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus at\n"
       "both ends of the animation and its distance to SRC and DST.");
 
+  morph->add_option("--subdiv", subdiv, "Refine the animation with OpenSubdiv this many levels (default 0)")
+      ->check(CLI::Range(0, gm::kMaxSubdivisionLevel));
+  morph->add_option("--subdiv-scheme", subdiv_scheme, "loop (default), catmark or bilinear");
+
+  std::string refine_in, refine_out, refine_json, refine_scheme = "loop";
+  int refine_level = 1;
+  auto* refine = app.add_subcommand("refine", "Refine a mesh or a genusmap morph GLB with OpenSubdiv");
+  refine->add_option("IN", refine_in, "Mesh file, or a GLB/glTF written by genusmap morph")->required();
+  refine->add_option("-o,--output", refine_out, "File to write (a morph is written as .glb or .gltf)")->required();
+  refine->add_option("--level", refine_level, "Uniform refinement levels (default 1)")
+      ->check(CLI::Range(1, gm::kMaxSubdivisionLevel));
+  refine->add_option("--scheme", refine_scheme, "loop (default), catmark or bilinear");
+  refine->add_option("--json", refine_json, "Write the report as JSON to this file ('-': standard output)");
+  refine->footer(
+      "Example:\n  genusmap refine morph.glb -o morph-smooth.glb --level 2\n"
+      "Loop multiplies the triangles by 4 per level; catmark and bilinear make 3 quads of a triangle, then 4 per\n"
+      "level, written as 2 triangles each. On a morph GLB every part is refined at both ends of its morph target\n"
+      "with the same stencils, keyframes and animation are kept, part boundaries stay straight (so the parts stay\n"
+      "watertight) and normals are recomputed. A static mesh's open boundary is smoothed as a crease.");
+
   std::string manifest_path, summary_path;
   int parallel_jobs = 1;
   auto* batch = app.add_subcommand("batch", "Run many morphs from a JSON manifest, one summary line per job");
@@ -634,8 +791,8 @@ int main(int argc, char** argv) {
   batch->add_option("--summary", summary_path, "Write the summary (JSON lines) to this file instead of standard output");
   batch->footer(
       "Example:\n  genusmap batch farm.json -j 2 --summary farm.jsonl\n"
-      "Optional job keys mirror `morph`: frames, duration, src_up, src_view, dst_up, dst_view (\"X,Y,Z\" or\n"
-      "[x,y,z]); relative paths are relative to the manifest. A failing job does not stop the others; the exit\n"
+      "Optional job keys mirror `morph`: frames, duration, subdiv, subdiv_scheme, src_up, src_view, dst_up, dst_view\n"
+      "(\"X,Y,Z\" or [x,y,z]); relative paths are relative to the manifest. A failing job does not stop the others; the exit\n"
       "code is 1 when any failed. A job whose output exists from the same input bytes and options (hash in\n"
       "OUT.genusmap-hash) is skipped.");
 
@@ -733,6 +890,7 @@ int main(int argc, char** argv) {
       job.source = morph_source, job.target = morph_target, job.out = morph_out, job.frames_dir = frames_dir;
       job.src_up = m_src_up, job.src_view = m_src_view, job.dst_up = m_dst_up, job.dst_view = m_dst_view;
       job.frames = frames, job.duration = duration, job.time_scale = time_scale;
+      job.subdiv = subdiv, job.subdiv_scheme = subdiv_scheme;
       const Progress progress{!quiet && ::isatty(STDERR_FILENO) != 0};
       const nlohmann::json report = run_morph_job(job, progress);
       if (morph_json == "-") {
@@ -744,6 +902,24 @@ int main(int argc, char** argv) {
           std::filesystem::rename(temporary, morph_json);
         }
         if (!quiet) print_morph_text(report);
+      }
+    } else if (*refine) {
+      const nlohmann::json report = run_refine(refine_in, refine_out, refine_level, refine_scheme);
+      if (refine_json == "-") {
+        std::cout << report.dump(2) << '\n';
+      } else {
+        if (!refine_json.empty()) {
+          const std::string temporary = refine_json + ".partial";
+          std::ofstream(temporary) << report.dump(2) << '\n';
+          std::filesystem::rename(temporary, refine_json);
+        }
+        if (!quiet)
+          std::printf("refined   %s: %zu -> %zu faces (%s, level %d) in %.3f s, %.3g faces/s; wrote %s (%ju bytes)\n",
+                      refine_in.c_str(), report["input"]["faces"].get<std::size_t>(),
+                      report["output"]["faces"].get<std::size_t>(), report["scheme"].get<std::string>().c_str(),
+                      refine_level, report["seconds"]["refine"].get<double>(),
+                      report["refined_faces_per_second"].get<double>(), refine_out.c_str(),
+                      report["output"]["bytes"].get<std::uintmax_t>());
       }
     } else if (*batch) {
       std::vector<BatchEntry> entries = read_manifest(manifest_path);
