@@ -27,5 +27,5 @@ target_link_libraries(genusmap_io
 set_target_properties(genusmap_io PROPERTIES EXPORT_NAME io)
 install(TARGETS genusmap_io EXPORT genusmapTargets)
 # Public headers only: gltf_buffer.h (includes tiny_gltf.h) and text_output.h are internal.
-install(FILES mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h
+install(FILES mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/io)

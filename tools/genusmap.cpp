@@ -27,6 +27,7 @@
 #include "morph_refine.h"
 #include "morph_scene.h"
 #include "orientation.h"
+#include "preview.h"
 #include "procedural.h"
 #include "subdivision.h"
 #include "weld.h"
@@ -361,6 +362,8 @@ struct MorphJob {
   double duration = 2.0, time_scale = 1.0;
   int subdiv = 0;                    ///< OpenSubdiv levels applied to the animation (0: none)
   std::string subdiv_scheme = "loop";
+  std::string preview;               ///< contact sheet PNG of a few keyframes ("" for none)
+  int preview_frames = 6;
 };
 
 /// --scheme / --subdiv-scheme values, refused as a usage error.
@@ -384,6 +387,9 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   if (job.subdiv < 0 || job.subdiv > gm::kMaxSubdivisionLevel)
     throw CommandError{kExitUsage, "subdiv: a level from 0 to " + std::to_string(gm::kMaxSubdivisionLevel)};
   const gm::SubdivisionScheme scheme = scheme_option(job.subdiv_scheme);
+  if (!job.preview.empty() && lower_extension(job.preview) != ".png")
+    throw CommandError{kExitUsage, job.preview + ": the preview is written as PNG: use .png"};
+  if (job.preview_frames < 1) throw CommandError{kExitUsage, "preview frames: at least 1"};
   progress.stage(0, "reading");
   const gm::Mesh source = load_closed_surface(job.source);
   const gm::Mesh target = load_closed_surface(job.target);
@@ -418,6 +424,25 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
       gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(job.frames_dir) / name);
     }
   }
+  double preview_seconds = 0;
+  if (!job.preview.empty()) {
+    progress.stage(82, "preview");
+    const auto start = std::chrono::steady_clock::now();
+    // Keyframes evenly spread from SRC to DST (both ends included), seen as SRC is oriented.
+    const std::size_t keys = result.times.size();
+    const std::size_t shown = std::min<std::size_t>(std::size_t(job.preview_frames), keys);
+    std::vector<gm::io::PreviewFrame> frames;
+    for (std::size_t i = 0; i < shown; ++i) {
+      const std::size_t k = shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1);
+      gm::FrameSurface surface = gm::frame_surface(result, map.metamesh, k);
+      frames.push_back({std::move(surface.positions), std::move(surface.triangles),
+                        job.duration * double(k) / double(keys - 1)});
+    }
+    gm::io::PreviewOptions preview_options;
+    preview_options.view = options.source_orientation;
+    gm::io::write_preview_png(frames, preview_options, job.preview);
+    preview_seconds = seconds_since(start);
+  }
   progress.stage(85, "checks");
   const auto check_start = std::chrono::steady_clock::now();
   const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
@@ -428,6 +453,10 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   report["animation"]["subdivision"] = {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}};
   report["animation"]["glb_faces"] = animation_faces;
   report["seconds"]["subdivision"] = subdivision_seconds;
+  if (!job.preview.empty()) {
+    report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
+    report["seconds"]["preview"] = preview_seconds;
+  }
   report["seconds"]["total"] = report["seconds"]["total"].get<double>() + subdivision_seconds;
   return report;
 }
@@ -607,6 +636,8 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
           e.job.subdiv = value.get<int>();
         } else if (key == "subdiv_scheme" && value.is_string()) {
           e.job.subdiv_scheme = value.get<std::string>();
+        } else if (key == "preview" && value.is_string()) {
+          e.job.preview = resolve(value.get<std::string>());
         } else if (key == "landmarks") {
           throw std::invalid_argument("'" + key + "' is not supported by this genusmap yet");
         } else {
@@ -741,8 +772,8 @@ int main(int argc, char** argv) {
   std::string m_src_up, m_src_view, m_dst_up, m_dst_view;
   int frames = gm::MorphOptions{}.frames;
   double duration = 2.0, time_scale = 1.0;
-  int subdiv = 0;
-  std::string subdiv_scheme = "loop";
+  int subdiv = 0, preview_frames = 6;
+  std::string subdiv_scheme = "loop", preview;
   auto* morph = app.add_subcommand("morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
   morph->add_option("SRC", morph_source, "Source mesh (closed, manifold, any genus)")->required();
   morph->add_option("DST", morph_target, "Target mesh (closed, manifold, any genus)")->required();
@@ -766,6 +797,9 @@ int main(int argc, char** argv) {
   morph->add_option("--subdiv", subdiv, "Refine the animation with OpenSubdiv this many levels (default 0)")
       ->check(CLI::Range(0, gm::kMaxSubdivisionLevel));
   morph->add_option("--subdiv-scheme", subdiv_scheme, "loop (default), catmark or bilinear");
+  morph->add_option("--preview", preview, "Also write a PNG contact sheet of a few keyframes (CPU-drawn)");
+  morph->add_option("--preview-frames", preview_frames, "Keyframes on the sheet, SRC to DST (default 6)")
+      ->check(CLI::Range(1, 64));
 
   std::string refine_in, refine_out, refine_json, refine_scheme = "loop";
   int refine_level = 1;
@@ -791,9 +825,9 @@ int main(int argc, char** argv) {
   batch->add_option("--summary", summary_path, "Write the summary (JSON lines) to this file instead of standard output");
   batch->footer(
       "Example:\n  genusmap batch farm.json -j 2 --summary farm.jsonl\n"
-      "Optional job keys mirror `morph`: frames, duration, subdiv, subdiv_scheme, src_up, src_view, dst_up, dst_view\n"
-      "(\"X,Y,Z\" or [x,y,z]); relative paths are relative to the manifest. A failing job does not stop the others; the exit\n"
-      "code is 1 when any failed. A job whose output exists from the same input bytes and options (hash in\n"
+      "Optional job keys mirror `morph`: frames, duration, subdiv, subdiv_scheme, preview, src_up, src_view,\n"
+      "dst_up, dst_view (\"X,Y,Z\" or [x,y,z]); relative paths are relative to the manifest. A failing job does\n"
+      "not stop the others; the exit code is 1 when any failed. A job whose output exists from the same input bytes and options (hash in\n"
       "OUT.genusmap-hash) is skipped.");
 
   try {
@@ -891,6 +925,7 @@ int main(int argc, char** argv) {
       job.src_up = m_src_up, job.src_view = m_src_view, job.dst_up = m_dst_up, job.dst_view = m_dst_view;
       job.frames = frames, job.duration = duration, job.time_scale = time_scale;
       job.subdiv = subdiv, job.subdiv_scheme = subdiv_scheme;
+      job.preview = preview, job.preview_frames = preview_frames;
       const Progress progress{!quiet && ::isatty(STDERR_FILENO) != 0};
       const nlohmann::json report = run_morph_job(job, progress);
       if (morph_json == "-") {
