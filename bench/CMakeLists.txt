@@ -1,23 +1,53 @@
 # Throughput benchmarks: they print figures and ratios against baselines measured in the same run,
-# and never fail a build. Run: build/bench/mesh_core_bench
+# and never fail a build. Run one: build/bench/mesh_core_bench. Run all of them on 10k, 100k and 1M
+# faces, with one table and one JSON file: scripts/bench.sh (bench_suite, target bench_all).
+# Every benchmark takes --faces N --repeats R --json FILE for the suite (bench_report.h).
+
+# The engine's Laplace systems rebuilt for the direct-solver baselines.
+add_library(bench_laplacians STATIC laplacian_systems.cpp)
+target_include_directories(bench_laplacians PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(bench_laplacians PUBLIC genusmap::engine)
+
+# Peer baseline for the Laplace solves: CHOLMOD (Debian libsuitesparse-dev), optional. Its headers
+# live in include/suitesparse; its shared library brings AMD, METIS, BLAS and LAPACK along.
+# Benchmarks link the static library cholmod_baseline when `if(TARGET cholmod_baseline)`; it
+# defines GENUSMAP_HAVE_CHOLMOD for them.
+find_library(GENUSMAP_CHOLMOD_LIBRARY cholmod)
+find_path(GENUSMAP_CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+if(GENUSMAP_CHOLMOD_LIBRARY AND GENUSMAP_CHOLMOD_INCLUDE_DIR)
+  message(STATUS "genusmap bench: CHOLMOD baseline (${GENUSMAP_CHOLMOD_LIBRARY})")
+  add_library(cholmod_baseline STATIC cholmod_baseline.cpp)
+  target_include_directories(cholmod_baseline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${GENUSMAP_CHOLMOD_INCLUDE_DIR})
+  target_link_libraries(cholmod_baseline PUBLIC Eigen3::Eigen PRIVATE ${GENUSMAP_CHOLMOD_LIBRARY})
+  target_compile_definitions(cholmod_baseline INTERFACE GENUSMAP_HAVE_CHOLMOD)
+else()
+  message(STATUS "genusmap bench: skipping the CHOLMOD baseline (missing libsuitesparse-dev: libcholmod, suitesparse/cholmod.h)")
+endif()
+
 add_executable(mesh_core_bench mesh_core_bench.cpp)
-target_link_libraries(mesh_core_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)
+target_link_libraries(mesh_core_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
 
 add_executable(topology_bench topology_bench.cpp)
-target_link_libraries(topology_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)
+target_link_libraries(topology_bench PRIVATE bench_laplacians genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
 target_compile_definitions(topology_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
 
 add_executable(genus_reduction_bench genus_reduction_bench.cpp)
-target_link_libraries(genus_reduction_bench PRIVATE genusmap::engine TBB::tbb)
+target_link_libraries(genus_reduction_bench PRIVATE genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
 target_include_directories(genus_reduction_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(morse_function_bench morse_function_bench.cpp)
-target_link_libraries(morse_function_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)
+target_link_libraries(morse_function_bench PRIVATE bench_laplacians genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
 target_compile_definitions(morse_function_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
+if(TARGET cholmod_baseline)
+  target_link_libraries(morse_function_bench PRIVATE cholmod_baseline)
+endif()
 
 if(EXISTS ${PROJECT_SOURCE_DIR}/engine/cross_parameterization.cpp)
   add_executable(map_bench map_bench.cpp)
-  target_link_libraries(map_bench PRIVATE genusmap::engine TBB::tbb)
+  target_link_libraries(map_bench PRIVATE bench_laplacians genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
+  if(TARGET cholmod_baseline)
+    target_link_libraries(map_bench PRIVATE cholmod_baseline)
+  endif()
 endif()
 
 # Peer baseline for the morph bench: OpenVDB's level-set morph (Debian libopenvdb-dev), optional.
@@ -68,15 +98,33 @@ else()
   target_compile_definitions(openvdb_peer INTERFACE GENUSMAP_HAVE_OPENVDB_PEER)
 
   add_executable(openvdb_peer_bench openvdb_peer_bench.cpp)
-  target_link_libraries(openvdb_peer_bench PRIVATE openvdb_peer genusmap::io genusmap::engine TBB::tbb)
+  target_link_libraries(openvdb_peer_bench PRIVATE openvdb_peer genusmap::io genusmap::engine TBB::tbb
+    nlohmann_json::nlohmann_json)
 endif()
 
 # The morph (map + implicit functions + keyframes + animated GLB), with the OpenVDB peer when found.
 if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph.cpp)
   add_executable(morph_bench morph_bench.cpp)
-  target_link_libraries(morph_bench PRIVATE genusmap::io genusmap::engine TBB::tbb)
+  target_link_libraries(morph_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
   target_compile_definitions(morph_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
   if(TARGET openvdb_peer)
     target_link_libraries(morph_bench PRIVATE openvdb_peer)
   endif()
 endif()
+
+# OpenSubdiv refinement throughput (refined faces per second); the suite runs it once when built.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/refine_bench.cpp)
+  add_executable(refine_bench refine_bench.cpp)
+  target_link_libraries(refine_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
+endif()
+
+# The suite driver, and one target that builds it with every benchmark: scripts/bench.sh.
+add_executable(bench_suite bench_suite.cpp)
+target_link_libraries(bench_suite PRIVATE nlohmann_json::nlohmann_json)
+add_custom_target(bench_all)
+foreach(bench bench_suite mesh_core_bench topology_bench genus_reduction_bench morse_function_bench map_bench
+        morph_bench openvdb_peer_bench refine_bench)
+  if(TARGET ${bench})
+    add_dependencies(bench_all ${bench})
+  endif()
+endforeach()

@@ -1,6 +1,7 @@
 // Import and connectivity throughput of the mesh core, at 100k and 1M faces (generated tori).
 // Prints figures; never fails. Targets: corner table of 1M faces in <= 0.3 s on 2 cores, core
 // arrays <= 100 bytes per face. Baseline in the same run: edge matching by sorting edge keys.
+// With --faces N [--threads 2,1] [--json FILE]: one size for the suite (bench_report.h).
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,6 +19,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_sort.h>
 
+#include "bench_report.h"
 #include "bench_timing.h"
 #include "mesh.h"
 #include "mesh_io.h"
@@ -51,12 +53,21 @@ std::vector<Index> opposites_by_sorting(const Mesh& mesh) {
   return opposite;
 }
 
-void run_size(Index target_faces) {
-  // nu x nv quads, nu = 2 nv: 2 nu nv = target faces.
+/// A torus of about target_faces faces: nu x nv quads, nu = 2 nv, 2 nu nv = target faces.
+Mesh torus(Index target_faces) {
   const Index nv = Index(std::lround(std::sqrt(target_faces / 4.0)));
-  const Mesh generated = make_torus(2.0, 0.7, 2 * nv, nv);
+  return make_torus(2.0, 0.7, 2 * nv, nv);
+}
+
+std::filesystem::path temporary_obj(Index faces) {
+  return std::filesystem::temp_directory_path() /
+         ("genusmap-bench-" + std::to_string(faces) + "-" + std::to_string(getpid()) + ".obj");
+}
+
+void run_size(Index target_faces) {
+  const Mesh generated = torus(target_faces);
   const Index faces = generated.num_faces();
-  const auto path = std::filesystem::temp_directory_path() / ("genusmap-bench-" + std::to_string(faces) + ".obj");
+  const auto path = temporary_obj(faces);
   io::write_mesh(generated, path);
   const double file_mib = std::filesystem::file_size(path) / 1048576.0;
 
@@ -77,10 +88,10 @@ void run_size(Index target_faces) {
   }
   const double sort_s = best_seconds(3, [&] { opposites_by_sorting(mesh); });
   const double validate_s = best_seconds(3, [&] { validate_mesh(mesh); });
-  const TopologyReport report = validate_mesh(mesh);
+  const TopologyReport topology = validate_mesh(mesh);
 
   std::printf("faces %u (vertices %u, OBJ %.1f MiB, genus %d, welded %u)\n", faces, mesh.num_vertices(),
-              file_mib, report.genus.value_or(-1), welded);
+              file_mib, topology.genus.value_or(-1), welded);
   std::printf("  import (Assimp + weld)      %8.3f s  %6.2f M faces/s\n", import_s, faces / import_s / 1e6);
   std::printf("  corner table, 2 threads     %8.3f s  %6.2f M faces/s\n", build_2, faces / build_2 / 1e6);
   std::printf("  corner table, 1 thread      %8.3f s  %6.2f M faces/s  (parallel speed-up %.2fx)\n", build_1,
@@ -93,10 +104,49 @@ void run_size(Index target_faces) {
   std::fflush(stdout);
 }
 
+/// One size for the suite, in this process (the suite runs one process per size and thread count).
+void suite_size(const bench::SuiteOptions& options) {
+  const Mesh generated = torus(options.faces);
+  const Index faces = generated.num_faces();
+  const auto path = temporary_obj(faces);
+  io::write_mesh(generated, path);
+  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  bench::Report report("mesh_core_bench", faces);
+  for (const int threads : options.threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    Mesh mesh;
+    const double import_s = best_seconds(1, [&] { mesh = io::read_mesh(path).mesh; });
+    const double build_s = best_seconds(std::max(repeats, 3), [&] { mesh.build_corner_table(); });
+    const double validate_s = best_seconds(std::max(repeats, 3), [&] { validate_mesh(mesh); });
+    std::printf("%u faces, %d thread%s: import %.3f s, corner table %.4f s, validation %.4f s\n", faces, threads,
+                threads > 1 ? "s" : "", import_s, build_s, validate_s);
+    report.stage_seconds("import (OBJ through Assimp, weld)", faces, threads, import_s);
+    report.stage_seconds("corner table", faces, threads, build_s);
+    report.stage_seconds("validation report", faces, threads, validate_s);
+    if (threads == 2) {
+      const double sort_s = best_seconds(3, [&] { opposites_by_sorting(mesh); });
+      std::printf("  baseline: sorted edge keys %.4f s\n", sort_s);
+      report.baseline("corner table vs sorted edge keys", "build_corner_table, 2 threads", build_s,
+                      "edge matching by sorting (min, max, corner) keys with tbb::parallel_sort", sort_s,
+                      "both pair every corner with its opposite");
+    }
+    report.json()["bytes_per_face"] = double(mesh.memory_bytes()) / faces;
+  }
+  report.json()["obj_mib"] = std::filesystem::file_size(path) / 1048576.0;
+  std::filesystem::remove(path);
+  report.write(options.json);
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
+  if (!options.error.empty()) return bench::suite_usage("mesh_core_bench", options.error);
   std::printf("genusmap mesh core bench (%u hardware threads)\n", std::max(1u, std::thread::hardware_concurrency()));
+  if (options.faces > 0) {
+    suite_size(options);
+    return 0;
+  }
   for (Index faces : {100000u, 1000000u}) {
     std::fflush(stdout);
     // One process per size, so the peak memory figure belongs to that size alone.

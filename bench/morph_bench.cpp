@@ -3,12 +3,19 @@
 // (target: 1 s on 2 cores), and in the same run the peer users would otherwise pick: an OpenVDB
 // level-set morph of the same pair (voxel 1% of the bounding box, 10 frames), which keeps no
 // correspondence. Prints figures and the ratio; never fails. Best of 3 runs.
+// With --faces N (the suite, bench_report.h): the genus-3 -> genus-1 pair (--genus G: G -> 1) of N
+// faces on --threads (2 and 1), best of --repeats; the suite runs the OpenVDB peer in a process of
+// its own (openvdb_peer_bench), so this process's peak memory is genusmap's alone.
+#include <unistd.h>
+
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <string>
 
 #include <tbb/global_control.h>
 
+#include "bench_report.h"
 #include "bench_timing.h"
 #include "mesh_io.h"
 #include "morph.h"
@@ -52,12 +59,14 @@ MorphTiming morph_once(const Mesh& source, const Mesh& target, const std::filesy
   return t;
 }
 
-double run(const char* name, const Mesh& source, const Mesh& target, int threads, int source_genus, int target_genus) {
+MorphTiming run(const char* name, const Mesh& source, const Mesh& target, int threads, int source_genus,
+               int target_genus, int repeats = 3) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  const auto out = std::filesystem::temp_directory_path() / "genusmap-morph-bench.glb";
+  const auto out = std::filesystem::temp_directory_path() /
+                   ("genusmap-morph-bench-" + std::to_string(getpid()) + ".glb");
   MorphTiming best;
   best.total = 1e30;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < repeats; ++i) {
     const MorphTiming t = morph_once(source, target, out);
     if (t.total < best.total) best = t;
   }
@@ -71,7 +80,8 @@ double run(const char* name, const Mesh& source, const Mesh& target, int threads
               best.animation, best.write);
   std::printf("  metamesh %zu faces, %zu whole throughout, %zu parts with %zu triangles; GLB %.1f MiB\n",
               best.metamesh_faces, best.fixed_faces, best.parts, best.part_triangles, double(best.bytes) / (1 << 20));
-  return best.total;
+  std::fflush(stdout);
+  return best;
 }
 
 void peer(const char* name, const Mesh& source, const Mesh& target, double genusmap_seconds) {
@@ -94,14 +104,53 @@ void peer(const char* name, const Mesh& source, const Mesh& target, double genus
 #endif
 }
 
+/// One size for the suite: the stages on each of options.threads.
+void run_size(const bench::SuiteOptions& options) {
+  const int source_genus = options.genus >= 0 ? options.genus : 3, target_genus = 1;
+  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  Mesh source = make_genus_surface(source_genus, options.faces), target = make_genus_surface(target_genus, options.faces);
+  source.build_corner_table();
+  target.build_corner_table();
+  const std::string name = "pair of " + std::to_string(options.faces) + " faces";
+  const double faces = source.num_faces();
+  bench::Report report("morph_bench", faces);
+  for (const int threads : options.threads) {
+    const MorphTiming t = run(name.c_str(), source, target, threads, source_genus, target_genus, repeats);
+    report.stage_seconds("map (cross-parameterization)", faces, threads, t.map.total);
+    report.stage_seconds("implicit fit", faces, threads, t.fit);
+    report.stage_seconds("keyframes (30)", faces, threads, t.keyframes);
+    report.stage_seconds("animation layout", faces, threads, t.animation);
+    report.stage_seconds("GLB write", faces, threads, t.write);
+    report.stage_seconds("end to end (map + morph + GLB)", faces, threads, t.total);
+    report.json()["output"] = {{"metamesh_faces", t.metamesh_faces}, {"fixed_faces", t.fixed_faces},
+                               {"parts", t.parts}, {"part_triangles", t.part_triangles}, {"glb_bytes", t.bytes}};
+  }
+  report.json()["input"] = {{"source_genus", source_genus}, {"target_genus", target_genus},
+                            {"source_faces", source.num_faces()}, {"target_faces", target.num_faces()}};
+  report.json()["repeats"] = repeats;
+  report.write(options.json);
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
+  if (!options.error.empty()) return bench::suite_usage("morph_bench", options.error);
+  if (options.faces > 0) {
+    try {
+      run_size(options);
+    } catch (const std::exception& e) {
+      std::printf("bench stopped: %s\n", e.what());
+      return 1;
+    }
+    std::printf("peak memory %.0f MiB\n", bench::peak_rss_mib());
+    return 0;
+  }
   {
     Mesh source = make_genus_surface(3, 100000), target = make_genus_surface(1, 100000);
     source.build_corner_table();
     target.build_corner_table();
-    const double seconds = run("100k pair", source, target, 2, 3, 1);
+    const double seconds = run("100k pair", source, target, 2, 3, 1).total;
     peer("the same pair", source, target, seconds);
     run("100k pair", source, target, 1, 3, 1);
   }
@@ -117,7 +166,7 @@ int main() {
     Mesh source = io::read_mesh(folder / "fertility.off").mesh, target = io::read_mesh(folder / "kitten-750v.obj").mesh;
     source.build_corner_table();
     target.build_corner_table();
-    const double seconds = run("fertility -> kitten", source, target, 2, 4, 1);
+    const double seconds = run("fertility -> kitten", source, target, 2, 4, 1).total;
     peer("fertility -> kitten", source, target, seconds);
   }
 #endif

@@ -1,8 +1,10 @@
 // Fair Morse function throughput at ~100k and ~1M faces (genus-8 plates) and on the public mesh
 // suite. Prints figures; never fails. Targets: the whole topology stage of a 1M-face mesh in <= 3 s
 // on 2 cores, the solve in <= 0.5x the time of the baseline measured in the same run: the same
-// Dirichlet system (clamped cotangent weights, assembled here from Eigen triplets) solved by Eigen's
-// SimplicialLDLT. Run: build/bench/morse_function_bench
+// Dirichlet system (clamped cotangent weights, rebuilt by laplacian_systems.h) solved by Eigen's
+// SimplicialLDLT, and by CHOLMOD's supernodal Cholesky when the build found it.
+// Run: build/bench/morse_function_bench; with --faces N [--genus G] [--threads 2,1] [--repeats R]
+// [--json FILE] one generated size for the suite (bench_report.h).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,10 +15,15 @@
 #include <vector>
 
 #include <Eigen/SparseCholesky>
+#include <tbb/global_control.h>
 #include <tbb/info.h>
-#include <tbb/task_arena.h>
 
+#include "bench_report.h"
 #include "bench_timing.h"
+#ifdef GENUSMAP_HAVE_CHOLMOD
+#include "cholmod_baseline.h"
+#endif
+#include "laplacian_systems.h"
 #include "mesh.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
@@ -32,55 +39,45 @@ using bench::seconds_since;
 namespace {
 
 struct Baseline {
-  double assembly_seconds = 0, solve_seconds = 0;  // solve: factorisation and substitution
+  double assembly_seconds = 0, solve_seconds = 0;  // solve: ordering, factorisation and substitution
   std::vector<double> value;
   bool ok = false;
 };
 
-/// The textbook route: clamped cotangent weights (as morse_function.cpp documents them) into Eigen
-/// triplets, the fixed rows and columns eliminated, SimplicialLDLT.
-Baseline ldlt_baseline(const Mesh& mesh, Index minimum, Index maximum) {
+/// The engine's Dirichlet system (laplacian_systems.h) solved by a sparse direct factorisation:
+/// Eigen's SimplicialLDLT, or CHOLMOD's supernodal LL^T when `cholmod`.
+Baseline direct_baseline(const Mesh& mesh, Index minimum, Index maximum, bool cholmod) {
   Baseline base;
   const auto assembly_start = Clock::now();
-  const Index nv = mesh.num_vertices();
-  auto cot = [&](Index c) {
-    const Eigen::Vector3d p = mesh.position(mesh.vertex(c));
-    const Eigen::Vector3d e1 = mesh.position(mesh.vertex(Mesh::next(c))) - p;
-    const Eigen::Vector3d e2 = mesh.position(mesh.vertex(Mesh::prev(c))) - p;
-    return e1.dot(e2) / std::max(e1.cross(e2).norm(), 1e-10 * e1.norm() * e2.norm());
-  };
-  std::vector<Index> unknown(nv, kInvalid);
-  Index n = 0;
-  for (Index v = 0; v < nv; ++v)
-    if (v != minimum && v != maximum) unknown[v] = n++;
-  std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(std::size_t(mesh.num_corners()) * 2);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
-  for (Index c = 0; c < mesh.num_corners(); ++c) {
-    const Index from = mesh.vertex(Mesh::next(c)), to = mesh.vertex(Mesh::prev(c));
-    if (unknown[from] == kInvalid) continue;
-    const double w = std::max(0.5 * (cot(c) + cot(mesh.opposite(c))), 1e-6);
-    triplets.emplace_back(unknown[from], unknown[from], w);
-    if (unknown[to] != kInvalid)
-      triplets.emplace_back(unknown[from], unknown[to], -w);
-    else if (to == maximum)
-      b[unknown[from]] += w;
-  }
-  Eigen::SparseMatrix<double> matrix(n, n);
-  matrix.setFromTriplets(triplets.begin(), triplets.end());
+  const bench::LaplaceSystem system = bench::morse_dirichlet_system(mesh, minimum, maximum);
   base.assembly_seconds = seconds_since(assembly_start);
 
-  const auto solve_start = Clock::now();
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(matrix);
-  if (ldlt.info() != Eigen::Success) return base;
-  const Eigen::VectorXd x = ldlt.solve(b);
-  base.solve_seconds = seconds_since(solve_start);
-  base.value.assign(nv, 0.0);
+  Eigen::VectorXd x;
+  if (cholmod) {
+#ifdef GENUSMAP_HAVE_CHOLMOD
+    const bench::CholmodSolve solved = bench::cholmod_solve(system.matrix, system.rhs);
+    if (!solved.ok) return base;
+    base.solve_seconds = solved.seconds();
+    x = solved.x.col(0);
+#else
+    return base;
+#endif
+  } else {
+    const auto solve_start = Clock::now();
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(system.matrix);
+    if (ldlt.info() != Eigen::Success) return base;
+    x = ldlt.solve(system.rhs.col(0));
+    base.solve_seconds = seconds_since(solve_start);
+  }
+  base.value.assign(mesh.num_vertices(), 0.0);
   base.value[maximum] = 1.0;
-  for (Index v = 0; v < nv; ++v)
-    if (unknown[v] != kInvalid) base.value[v] = x[unknown[v]];
+  for (std::size_t i = 0; i < system.vertex.size(); ++i) base.value[system.vertex[i]] = x[Eigen::Index(i)];
   base.ok = true;
   return base;
+}
+
+Baseline ldlt_baseline(const Mesh& mesh, Index minimum, Index maximum) {
+  return direct_baseline(mesh, minimum, maximum, false);
 }
 
 std::vector<Index> ranks_of(const std::vector<double>& value) {
@@ -98,65 +95,143 @@ struct Figures {
   double cold = 0, best = 0, solve = 0, ldlt = 0;
 };
 
-Figures run_generated(Index target_faces, int repeats, bool with_single_thread) {
+/// Times fair_morse_function on the current thread limit: cold, then the best of `repeats`.
+struct Timed {
+  MorseFunction f;
+  MorseSolveStats stats;  ///< of the best call
+  double cold = 0, best = 0;
+};
+
+Timed time_morse(const Mesh& mesh, int repeats) {
+  Timed t;
+  // The first call pays for fresh memory, as a pipeline run does.
+  auto start = Clock::now();
+  t.f = fair_morse_function(mesh);
+  t.cold = t.best = seconds_since(start);
+  t.stats = last_morse_solve_stats();
+  for (int i = 1; i < repeats; ++i) {
+    start = Clock::now();
+    t.f = fair_morse_function(mesh);
+    const double s = seconds_since(start);
+    if (s < t.best) {
+      t.best = s;
+      t.stats = last_morse_solve_stats();
+    }
+  }
+  return t;
+}
+
+void print_timed(const Timed& t, int repeats) {
+  const MorseSolveStats& s = t.stats;
+  std::printf("  fair_morse_function   cold %.3f s, best of %d %.3f s\n", t.cold, repeats, t.best);
+  std::printf("    assembly            %.3f s\n", s.assembly_seconds);
+  std::printf("    multigrid setup     %.3f s\n", s.setup_seconds);
+  std::printf("    solve (with setup)  %.3f s, %d CG iterations, residual %.1e, %d attempt(s)%s\n", s.solve_seconds,
+              s.iterations, s.residual, s.attempts, s.direct ? ", direct" : "");
+  std::printf("    verification, sort  %.3f s (the rest)\n", t.best - s.assembly_seconds - s.solve_seconds);
+}
+
+/// The direct solves of the same system, printed against genusmap's solve; given to `report`
+/// (for the suite) when there is one. Returns the SimplicialLDLT time (0 when it failed).
+double direct_baselines(const Mesh& mesh, const Timed& t, int repeats, bench::Report* report) {
+  double ldlt_seconds = 0;
+  const std::string genusmap_solve =
+      std::string("fair_morse_function's solve (") +
+      (t.stats.direct ? "SimplicialLDLT: the engine solves this size directly" : "multigrid-preconditioned CG") +
+      ", verification included, assembly excluded), 2 threads";
+  for (const bool cholmod : {false, true}) {
+#ifndef GENUSMAP_HAVE_CHOLMOD
+    if (cholmod) {
+      std::printf("  baseline CHOLMOD: not found at configure time (libsuitesparse-dev), not measured\n");
+      if (report) report->note("CHOLMOD baseline not built (libsuitesparse-dev missing at configure time)");
+      continue;
+    }
+#endif
+    const char* peer = cholmod ? "CHOLMOD supernodal" : "SimplicialLDLT";
+    Baseline base;
+    for (int i = 0; i < repeats; ++i) {
+      Baseline b = direct_baseline(mesh, t.f.minimum, t.f.maximum, cholmod);
+      if (i == 0 || (b.ok && b.solve_seconds < base.solve_seconds)) base = std::move(b);
+    }
+    if (!base.ok) {
+      std::printf("  baseline %s failed to factorise\n", peer);
+      continue;
+    }
+    if (!cholmod) ldlt_seconds = base.solve_seconds;
+    double largest = 0;
+    for (Index v = 0; v < mesh.num_vertices(); ++v)
+      largest = std::max(largest, std::abs(base.value[v] - t.f.value[v]));
+    const CriticalPoints base_cp = classify_critical_points(mesh, ranks_of(base.value));
+    std::printf("  baseline: assembly %.3f s, %s %.3f s (%u minima, %u maxima)\n", base.assembly_seconds, peer,
+                base.solve_seconds, base_cp.minima, base_cp.maxima);
+    std::printf("  solve / %s %.3f%s; max |f - f_%s| = %.1e\n", peer, t.stats.solve_seconds / base.solve_seconds,
+                cholmod ? "" : " (target <= 0.5)", cholmod ? "CHOLMOD" : "LDLT", largest);
+    if (report) {
+      char check[160];
+      std::snprintf(check, sizeof check, "%zu unknowns; max |f - f_peer| %.1e; peer's f: %u minima, %u maxima, %u saddles",
+                    std::size_t(mesh.num_vertices()) - 2, largest, base_cp.minima, base_cp.maxima, base_cp.saddles);
+      report->baseline(std::string("Morse Laplacian: ") + (cholmod ? "CHOLMOD" : "SimplicialLDLT"), genusmap_solve,
+                       t.stats.solve_seconds,
+                       std::string(peer) + " of the same Dirichlet system (ordering, factorisation, solve)",
+                       base.solve_seconds, check);
+    }
+  }
+  return ldlt_seconds;
+}
+
+Figures run_generated(int genus, Index target_faces, int repeats, bool with_single_thread) {
   Figures fig;
-  Mesh mesh = make_genus_surface(8, target_faces);
+  Mesh mesh = make_genus_surface(genus, target_faces);
   mesh.build_corner_table();
   fig.faces = mesh.num_faces();
   fig.vertices = mesh.num_vertices();
-  std::printf("\ngenus-8 plate: %u faces, %u vertices\n", fig.faces, fig.vertices);
-
-  // The first call pays for fresh memory, as a pipeline run does.
-  auto start = Clock::now();
-  MorseFunction f = fair_morse_function(mesh);
-  fig.cold = seconds_since(start);
-  MorseSolveStats stats = last_morse_solve_stats();
-  MorseSolveStats best_stats = stats;
-  fig.best = fig.cold;
-  for (int i = 1; i < repeats; ++i) {
-    start = Clock::now();
-    f = fair_morse_function(mesh);
-    const double t = seconds_since(start);
-    if (t < fig.best) {
-      fig.best = t;
-      best_stats = last_morse_solve_stats();
-    }
-  }
-  fig.solve = best_stats.solve_seconds;
+  std::printf("\ngenus-%d plate: %u faces, %u vertices\n", genus, fig.faces, fig.vertices);
+  const Timed t = time_morse(mesh, repeats);
+  fig.cold = t.cold;
+  fig.best = t.best;
+  fig.solve = t.stats.solve_seconds;
+  print_timed(t, repeats);
   CriticalPoints cp;
-  const double classify = best_seconds(3, [&] { cp = classify_critical_points(mesh, f.rank); });
-  std::printf("  fair_morse_function   cold %.3f s, best of %d %.3f s\n", fig.cold, repeats, fig.best);
-  std::printf("    assembly            %.3f s\n", best_stats.assembly_seconds);
-  std::printf("    multigrid setup     %.3f s\n", best_stats.setup_seconds);
-  std::printf("    solve (with setup)  %.3f s, %d CG iterations, residual %.1e, %d attempt(s)%s\n",
-              best_stats.solve_seconds, best_stats.iterations, best_stats.residual, best_stats.attempts,
-              best_stats.direct ? ", direct" : "");
-  std::printf("    verification, sort  %.3f s (the rest)\n",
-              fig.best - best_stats.assembly_seconds - best_stats.solve_seconds);
+  const double classify = best_seconds(3, [&] { cp = classify_critical_points(mesh, t.f.rank); });
   std::printf("  classify_critical_points %.4f s: %u minima, %u maxima, %u saddles\n", classify, cp.minima,
               cp.maxima, cp.saddles);
   if (with_single_thread) {
-    tbb::task_arena one(1);
-    const double t1 = best_seconds(1, [&] { one.execute([&] { fair_morse_function(mesh); }); });
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const double t1 = best_seconds(1, [&] { fair_morse_function(mesh); });
     std::printf("  one thread            %.3f s (%.2fx from %d threads)\n", t1, t1 / fig.best,
                 tbb::info::default_concurrency());
   }
-
-  const Baseline base = ldlt_baseline(mesh, f.minimum, f.maximum);
-  if (!base.ok) {
-    std::printf("  baseline SimplicialLDLT failed to factorise\n");
-    return fig;
-  }
-  fig.ldlt = base.solve_seconds;
-  double largest = 0;
-  for (Index v = 0; v < mesh.num_vertices(); ++v)
-    largest = std::max(largest, std::abs(base.value[v] - f.value[v]));
-  const CriticalPoints base_cp = classify_critical_points(mesh, ranks_of(base.value));
-  std::printf("  baseline: triplet assembly %.3f s, SimplicialLDLT %.3f s (%u minima, %u maxima)\n",
-              base.assembly_seconds, base.solve_seconds, base_cp.minima, base_cp.maxima);
-  std::printf("  solve / LDLT          %.3f (target <= 0.5); max |f - f_LDLT| = %.1e\n", fig.solve / fig.ldlt,
-              largest);
+  fig.ldlt = direct_baselines(mesh, t, 1, nullptr);
   return fig;
+}
+
+/// One size for the suite, on each of options.threads; the direct solves with 2 threads.
+void run_size(const bench::SuiteOptions& options) {
+  const int genus = options.genus >= 0 ? options.genus : 8;
+  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  Mesh mesh = make_genus_surface(genus, options.faces);
+  mesh.build_corner_table();
+  const double faces = mesh.num_faces();
+  std::printf("\ngenus-%d plate: %u faces, %u vertices\n", genus, mesh.num_faces(), mesh.num_vertices());
+  bench::Report report("morse_function_bench", faces);
+  for (const int threads : options.threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    std::printf("%d thread%s\n", threads, threads > 1 ? "s" : "");
+    const Timed t = time_morse(mesh, repeats);
+    print_timed(t, repeats);
+    const double classify = best_seconds(3, [&] { classify_critical_points(mesh, t.f.rank); });
+    report.stage_seconds("fair Morse function (whole call)", faces, threads, t.best);
+    report.stage_seconds("Morse solve (AMG + CG, verified)", faces, threads, t.stats.solve_seconds);
+    report.stage_seconds("classify critical points", faces, threads, classify);
+    report.json()["solver"][std::to_string(threads)] = {
+        {"iterations", t.stats.iterations}, {"residual", t.stats.residual}, {"attempts", t.stats.attempts},
+        {"direct", t.stats.direct}, {"setup_seconds", t.stats.setup_seconds},
+        {"assembly_seconds", t.stats.assembly_seconds}};
+    if (threads == 2) direct_baselines(mesh, t, repeats, &report);
+  }
+  report.json()["genus"] = genus;
+  report.json()["repeats"] = repeats;
+  report.write(options.json);
 }
 
 void run_suite() {
@@ -205,11 +280,22 @@ void run_suite() {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
+  if (!options.error.empty()) return bench::suite_usage("morse_function_bench", options.error);
+  if (options.faces > 0) {
+    try {
+      run_size(options);
+    } catch (const std::exception& e) {
+      std::printf("bench stopped: %s\n", e.what());
+      return 1;
+    }
+    return 0;
+  }
   try {
     std::printf("fair Morse function bench, %d threads\n", tbb::info::default_concurrency());
-    const Figures small = run_generated(100'000, 5, false);
-    const Figures large = run_generated(1'000'000, 3, true);
+    const Figures small = run_generated(8, 100'000, 5, false);
+    const Figures large = run_generated(8, 1'000'000, 3, true);
     std::printf("\nscaling 100k -> 1M faces (x%.1f): fair_morse_function x%.1f, solve x%.1f, LDLT x%.1f\n",
                 double(large.faces) / small.faces, large.best / small.best, large.solve / small.solve,
                 small.ldlt > 0 ? large.ldlt / small.ldlt : 0.0);

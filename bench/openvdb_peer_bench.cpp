@@ -1,18 +1,24 @@
 // The peer baseline alone: an OpenVDB level-set morph of two meshes, timed per stage, so its figures
 // can be set beside genusmap's morph bench. Prints figures; never fails a build.
 //   openvdb_peer_bench SRC DST [--frames 10] [--voxel 0.01] [--threads N] [--repeats 3] [--as-given]
-//   openvdb_peer_bench --generated [--frames 10] [--voxel 0.01] [--threads N] [--repeats 3] [--as-given]
-// --generated morphs the pair map_bench uses: generated genus 3 -> genus 1, 100k faces each.
+//   openvdb_peer_bench --generated [--faces 100k] [--frames 10] [--voxel 0.01] [--threads N] [--repeats 3]
+//                      [--as-given] [--json FILE]
+// --generated morphs the pair map_bench uses: generated genus 3 -> genus 1, 100k faces each (or
+// --faces). --json writes the figures for the suite (bench_report.h): the peer's stages, and the
+// baseline set against morph_bench's end-to-end time of the same pair, which the suite measures in a
+// process of its own.
 // The target's bounding box is fitted onto the source's unless --as-given (see LevelSetFit).
 // Figures are the best of --repeats runs (by total time).
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <thread>
 
 #include <tbb/global_control.h>
 
+#include "bench_report.h"
 #include "bench_timing.h"
 #include "mesh_io.h"
 #include "openvdb_morph.h"
@@ -25,14 +31,14 @@ namespace {
 int usage() {
   std::fprintf(stderr,
                "usage: openvdb_peer_bench SRC DST [options]\n"
-               "       openvdb_peer_bench --generated [options]\n"
+               "       openvdb_peer_bench --generated [--faces N (100k)] [options]\n"
                "options: --frames N (10), --voxel FRACTION (0.01), --threads N (all), --repeats N (3),\n"
-               "         --as-given (do not fit the target onto the source)\n");
+               "         --as-given (do not fit the target onto the source), --json FILE\n");
   return 2;
 }
 
-void report(const char* name, const Mesh& source, const Mesh& target, int frames, double voxel_fraction,
-            LevelSetFit fit, int threads, int repeats) {
+LevelSetMorphTiming report(const char* name, const Mesh& source, const Mesh& target, int frames,
+                           double voxel_fraction, LevelSetFit fit, int threads, int repeats) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   LevelSetMorphTiming t;
   for (int i = 0; i < repeats; ++i) {
@@ -62,6 +68,37 @@ void report(const char* name, const Mesh& source, const Mesh& target, int frames
   std::printf("\n  %zu output faces over all frames (quads as 2); per frame:", t.output_faces);
   for (std::size_t f : t.faces_per_frame) std::printf(" %zu", f);
   std::printf("\n");
+  std::fflush(stdout);
+  return t;
+}
+
+void write_json(const std::filesystem::path& path, const Mesh& source, const LevelSetMorphTiming& t, int threads,
+                double voxel_fraction, int repeats) {
+  bench::Report out("openvdb_peer_bench", source.num_faces());
+  const double faces = source.num_faces();
+  out.stage_seconds("level sets of both meshes", faces, threads, t.to_level_set_s);
+  out.stage_seconds("advection", faces, threads, t.morph_s);
+  out.stage_seconds("meshing every frame", faces, threads, t.to_mesh_s);
+  out.stage_seconds("OpenVDB morph total", faces, threads, t.total_s);
+  char check[256];
+  std::snprintf(check, sizeof check,
+                "%d frames, voxel %.3g%% of the box, %zu CFL steps, last frame %zu faces, Euler characteristic %ld, "
+                "mismatch %.2f voxels; no correspondence",
+                t.frames, 100 * voxel_fraction, t.cfl_steps, t.faces_per_frame.empty() ? 0 : t.faces_per_frame.back(),
+                t.final_euler_characteristic, t.final_mismatch_voxels);
+  out.json()["baselines"].push_back(
+      {{"name", "morph: OpenVDB level-set morph"},
+       {"genusmap", "morph_bench end to end: map, implicit fit, 30 keyframes with a bijective map, GLB; " +
+                        std::to_string(threads) + " threads"},
+       {"peer", "OpenVDB 10 level sets, LevelSetMorphing and volumeToMesh of the same pair, " +
+                    std::to_string(threads) + " threads"},
+       {"peer_seconds", t.total_s},
+       {"versus", {{"bench", "morph_bench"}, {"stage", "end to end (map + morph + GLB)"}, {"threads", threads}}},
+       {"check", check}});
+  out.json()["repeats"] = repeats;
+  out.json()["cfl_steps_per_frame"] = t.cfl_steps_per_frame;
+  out.json()["faces_per_frame"] = t.faces_per_frame;
+  out.write(path);
 }
 
 }  // namespace
@@ -69,6 +106,8 @@ void report(const char* name, const Mesh& source, const Mesh& target, int frames
 int main(int argc, char** argv) {
   std::string paths[2];
   int path_count = 0, frames = 10, threads = int(std::thread::hardware_concurrency()), repeats = 3;
+  unsigned faces = 100000;
+  std::filesystem::path json_path;
   double voxel_fraction = 0.01;
   bool generated = false;
   LevelSetFit fit = LevelSetFit::target_onto_source;
@@ -87,6 +126,11 @@ int main(int argc, char** argv) {
       repeats = std::atoi(argv[++i]);
     } else if (arg == "--threads" && has_value) {
       threads = std::atoi(argv[++i]);
+    } else if (arg == "--faces" && has_value) {
+      faces = bench::parse_face_count(argv[++i]);
+      if (faces == 0) return usage();
+    } else if (arg == "--json" && has_value) {
+      json_path = argv[++i];
     } else if (arg.starts_with("--") || path_count == 2) {
       return usage();
     } else {
@@ -103,13 +147,18 @@ int main(int argc, char** argv) {
 
   try {
     if (generated) {
-      // The same construction as map_bench's 100k pair.
-      const Mesh source = make_genus_surface(3, 100000), target = make_genus_surface(1, 100000);
-      report("100k pair, genus 3 -> genus 1", source, target, frames, voxel_fraction, fit, threads, repeats);
+      // The same construction as map_bench's and morph_bench's pairs.
+      const Mesh source = make_genus_surface(3, faces), target = make_genus_surface(1, faces);
+      const std::string name = "pair of " + std::to_string(faces) + " faces, genus 3 -> genus 1";
+      const LevelSetMorphTiming t =
+          report(name.c_str(), source, target, frames, voxel_fraction, fit, threads, repeats);
+      if (!json_path.empty()) write_json(json_path, source, t, threads, voxel_fraction, repeats);
     } else {
       const io::ImportedMesh source = io::read_mesh(paths[0]), target = io::read_mesh(paths[1]);
       const std::string name = paths[0] + " -> " + paths[1];
-      report(name.c_str(), source.mesh, target.mesh, frames, voxel_fraction, fit, threads, repeats);
+      const LevelSetMorphTiming t =
+          report(name.c_str(), source.mesh, target.mesh, frames, voxel_fraction, fit, threads, repeats);
+      if (!json_path.empty()) write_json(json_path, source.mesh, t, threads, voxel_fraction, repeats);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "openvdb_peer_bench: %s\n", e.what());

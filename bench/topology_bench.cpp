@@ -2,19 +2,24 @@
 // genus reduction) at ~100k and ~1M faces on generated genus-8 surfaces, plus the shared meshes.
 // Targets on 2 cores: 1M faces in <= 3 s, and <= 0.5x one Eigen SimplicialLDLT solve of the same
 // clamped-cotangent Laplacian, measured here in the same run; 100k -> 1M at most 11x.
-// Prints figures; never fails.
+// Prints figures; never fails. With --faces N [--genus G] [--threads 2,1] [--repeats R]
+// [--json FILE]: one generated size for the suite (bench_report.h).
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <tbb/global_control.h>
 
+#include "bench_report.h"
 #include "bench_timing.h"
 #include "genus_reduction.h"
 #include "jacobi_loops.h"
+#include "laplacian_systems.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
 #include "procedural.h"
@@ -27,83 +32,102 @@ using bench::seconds_since;
 
 namespace {
 
-/// Baseline: the Dirichlet problem of the fair Morse function (f = 0 at the lowest vertex, 1 at the
-/// highest, cotangent weights clamped to 1e-6) solved by a sparse direct factorisation.
-double direct_solve_seconds(const Mesh& mesh) {
-  const Index n = mesh.num_vertices();
-  Index lo = 0, hi = 0;
-  for (Index v = 0; v < n; ++v) {
-    if (mesh.y()[v] < mesh.y()[lo]) lo = v;
-    if (mesh.y()[v] > mesh.y()[hi]) hi = v;
-  }
+/// Baseline: the Dirichlet problem of the fair Morse function (f = 0 at the minimum, 1 at the
+/// maximum, clamped cotangent weights; the engine's system, laplacian_systems.h) assembled and solved
+/// by Eigen's SimplicialLDLT.
+double direct_solve_seconds(const Mesh& mesh, Index minimum, Index maximum) {
   const auto start = Clock::now();
-  std::vector<Eigen::Triplet<double>> entries;
-  std::vector<double> diagonal(n, 0.0);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
-  for (Index c = 0; c < mesh.num_corners(); ++c) {
-    const Eigen::Vector3d p = mesh.position(mesh.vertex(c));
-    const Eigen::Vector3d a = mesh.position(mesh.vertex(Mesh::next(c))) - p;
-    const Eigen::Vector3d b = mesh.position(mesh.vertex(Mesh::prev(c))) - p;
-    const double w = std::max(1e-6, 0.5 * a.dot(b) / std::max(1e-300, a.cross(b).norm()));
-    const Index i = mesh.vertex(Mesh::next(c)), j = mesh.vertex(Mesh::prev(c));
-    diagonal[i] += w;
-    diagonal[j] += w;
-    const bool fi = i == lo || i == hi, fj = j == lo || j == hi;
-    if (!fi && !fj) {
-      entries.emplace_back(i, j, -w);
-      entries.emplace_back(j, i, -w);
-    } else if (!fi && j == hi) {
-      rhs[i] += w;
-    } else if (!fj && i == hi) {
-      rhs[j] += w;
-    }
-  }
-  for (Index v = 0; v < n; ++v) entries.emplace_back(v, v, v == lo || v == hi ? 1.0 : diagonal[v]);
-  rhs[hi] = 1.0;
-  Eigen::SparseMatrix<double> matrix(n, n);
-  matrix.setFromTriplets(entries.begin(), entries.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(matrix);
-  const Eigen::VectorXd f = solver.solve(rhs);
+  const bench::LaplaceSystem system = bench::morse_dirichlet_system(mesh, minimum, maximum);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(system.matrix);
+  const Eigen::VectorXd f = solver.solve(system.rhs.col(0));
   if (!(f.allFinite())) std::printf("  (direct solve failed)\n");
   return seconds_since(start);
 }
 
 struct Figures {
-  double total = 0;
+  double total = 0, solve = 0, classify = 0, reeb = 0, pairing = 0, loops = 0, reduction = 0;
 };
 
-Figures run(const std::string& name, const Mesh& input, bool with_baseline) {
+Figures run(const std::string& name, const Mesh& input, bool with_baseline, int repeats = 1) {
   Mesh mesh = input;
   mesh.build_corner_table();
   const int genus = validate_mesh(mesh).genus.value_or(-1);
-  const auto start = Clock::now();
-  const TunnelLoops found = find_tunnel_loops(mesh);
-  const auto reduce_start = Clock::now();
-  std::vector<std::vector<Index>> loops;
-  for (const auto& loop : found.loops.loops) loops.push_back(loop.vertices);
-  const GenusReduction reduced = reduce_genus(found.loops.mesh, loops);
-  const double reduce = seconds_since(reduce_start);
-  const double total = seconds_since(start);
-  const MorseSolveStats stats = last_morse_solve_stats();
+  Figures best;
+  best.total = 1e30;
+  TunnelLoops found;
+  GenusReduction reduced;
+  MorseSolveStats stats;
+  for (int i = 0; i < repeats; ++i) {
+    const auto start = Clock::now();
+    found = find_tunnel_loops(mesh);
+    const auto reduce_start = Clock::now();
+    std::vector<std::vector<Index>> loops;
+    for (const auto& loop : found.loops.loops) loops.push_back(loop.vertices);
+    reduced = reduce_genus(found.loops.mesh, loops);
+    const Figures f{seconds_since(start), found.solve_seconds, found.classify_seconds, found.reeb_seconds,
+                    found.pairing_seconds, found.trace_seconds, seconds_since(reduce_start)};
+    if (f.total < best.total) {
+      best = f;
+      stats = last_morse_solve_stats();
+    }
+  }
   std::printf("%s: %u faces, genus %d -> %zu loops, reduced genus %d\n", name.c_str(), mesh.num_faces(), genus,
               found.loops.loops.size(), validate_mesh(reduced.mesh).genus.value_or(-1));
   std::printf("  solve %.3f s (%d iterations, residual %.1e, %d attempts)  classify %.3f  reeb %.3f  pairing %.4f"
               "  loops %.3f  reduction %.3f\n",
-              found.solve_seconds, stats.iterations, stats.residual, stats.attempts, found.classify_seconds,
-              found.reeb_seconds, found.pairing_seconds, found.trace_seconds, reduce);
-  std::printf("  whole topology stage %.3f s (%.2f M faces/s)\n", total, mesh.num_faces() / total / 1e6);
+              best.solve, stats.iterations, stats.residual, stats.attempts, best.classify, best.reeb, best.pairing,
+              best.loops, best.reduction);
+  std::printf("  whole topology stage %.3f s (%.2f M faces/s)\n", best.total, mesh.num_faces() / best.total / 1e6);
   if (with_baseline) {
-    const double direct = direct_solve_seconds(mesh);
+    const double direct = direct_solve_seconds(mesh, found.function.minimum, found.function.maximum);
     std::printf("  baseline: one SimplicialLDLT solve %.3f s; topology stage / direct solve = %.2f (target <= 0.5)\n",
-                direct, total / direct);
+                direct, best.total / direct);
   }
   std::fflush(stdout);
-  return {total};
+  return best;
+}
+
+/// One size for the suite: a generated genus-g surface on each of options.threads. No direct-solve
+/// baseline here: morse_function_bench times the direct solves of the same system.
+void run_size(const bench::SuiteOptions& options) {
+  const int genus = options.genus >= 0 ? options.genus : 8;
+  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  const Mesh mesh = make_genus_surface(genus, options.faces);
+  const std::string name = "genus-" + std::to_string(genus) + " plate " + std::to_string(mesh.num_faces());
+  const double faces = mesh.num_faces();
+  bench::Report report("topology_bench", faces);
+  for (const int threads : options.threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    std::printf("%d thread%s\n", threads, threads > 1 ? "s" : "");
+    const Figures f = run(name, mesh, false, repeats);
+    report.stage_seconds("fair Morse function", faces, threads, f.solve);
+    report.stage_seconds("critical points", faces, threads, f.classify);
+    report.stage_seconds("Reeb graph", faces, threads, f.reeb);
+    report.stage_seconds("saddle pairing", faces, threads, f.pairing);
+    report.stage_seconds("Jacobi loops", faces, threads, f.loops);
+    report.stage_seconds("genus reduction", faces, threads, f.reduction);
+    report.stage_seconds("topology total", faces, threads, f.total);
+  }
+  report.json()["genus"] = genus;
+  report.json()["repeats"] = repeats;
+  report.write(options.json);
 }
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
+  if (!options.error.empty()) return bench::suite_usage("topology_bench", options.error);
+  if (options.faces > 0) {
+    try {
+      run_size(options);
+    } catch (const std::exception& e) {
+      std::printf("bench stopped: %s\n", e.what());
+      return 1;
+    }
+    std::printf("peak memory %.0f MiB\n", peak_rss_mib());
+    return 0;
+  }
   std::printf("genusmap topology bench\n");
   const Figures small = run("genus-8 plate 100k", make_genus_surface(8, 100000), true);
   const Figures large = run("genus-8 plate 1M", make_genus_surface(8, 1000000), true);

@@ -193,6 +193,20 @@ TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation) 
   start = Clock::now();
   out.pairs = pair_saddles(out.graph);
   out.pairing_seconds = seconds_since(start);
+  // A multiple saddle that splits and merges the level set at the same vertex (degenerate geometry:
+  // coincident or collinear vertices) leaves its tunnel without a cycle in the Reeb graph. Tracing
+  // the remaining pairs would silently return fewer loops than the genus.
+  const long long chi = (long long)mesh.num_vertices() - mesh.num_corners() / 2 + mesh.num_faces();
+  if (const long long genus = (2 - chi) / 2; (long long)out.pairs.size() != genus) {
+    std::string where;
+    for (std::size_t i = 0; i < out.critical.vertices.size() && where.empty(); ++i)
+      if (out.critical.multiplicity[i] > 1)
+        where = " (a " + std::to_string(out.critical.multiplicity[i]) + "-fold saddle at vertex " +
+                std::to_string(out.critical.vertices[i]) + ")";
+    throw TopologyError("the Reeb graph of the fair Morse function has " + std::to_string(out.pairs.size()) +
+                        " cycles on a surface of genus " + std::to_string(genus) + where +
+                        ": the geometry is too degenerate to find one loop per tunnel");
+  }
   start = Clock::now();
   out.loops = trace_jacobi_loops(mesh, out.graph, out.pairs);
   out.trace_seconds = seconds_since(start);

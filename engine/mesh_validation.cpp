@@ -235,6 +235,10 @@ std::string closed_surface_defect(const TopologyReport& r) {
   if (r.faces == 0) return "has no faces";
   if (r.degenerate_faces)
     return "has " + n(r.degenerate_faces, "face that repeats a vertex", "faces that repeat a vertex");
+  // A surface without area has no screen height to speak of: every later stage would work on noise.
+  if (r.zero_area_faces == r.faces)
+    return "has zero area: " + std::string(r.faces == 1 ? "its face has" : "all its faces have") +
+           " collinear corners";
   if (r.nonmanifold_edges)
     return "is not manifold: " + n(r.nonmanifold_edges, "edge is", "edges are") +
            " shared by more than two faces";
@@ -244,6 +248,10 @@ std::string closed_surface_defect(const TopologyReport& r) {
   if (r.boundary_edges)
     return "is not closed: " + n(r.boundary_edges, "boundary edge", "boundary edges") + " in " +
            n(r.boundary_loops, "open boundary loop", "open boundary loops");
+  // Closed and manifold on three vertices is one triangle twice, front and back.
+  if (r.vertices - r.unreferenced_vertices < 4)
+    return "is one triangle seen from both sides (two faces on 3 vertices): a closed surface needs at least 4 "
+           "vertices";
   if (r.components > 1) return "has " + std::to_string(r.components) + " components (one surface expected)";
   if (!r.orientable) return "is not orientable";
   if (r.inconsistent_edges)

@@ -915,7 +915,8 @@ MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientati
     throw InvalidInput("the mesh has non-finite vertex coordinates");
   const SosBelow height_below{height};
   using Extremes = std::pair<Index, Index>;
-  const auto [minimum, maximum] = tbb::parallel_reduce(
+  // Plain variables, not a structured binding: lambdas below use them, which clang 14 refuses.
+  const Extremes extremes = tbb::parallel_reduce(
       tbb::blocked_range<Index>(0, nv), Extremes{0, 0},
       [&](const tbb::blocked_range<Index>& r, Extremes e) {
         for (Index v = r.begin(); v != r.end(); ++v) {
@@ -928,6 +929,7 @@ MorseFunction fair_morse_function(const Mesh& mesh, const Orientation& orientati
         return Extremes{height_below(r.first, l.first) ? r.first : l.first,
                         height_below(l.second, r.second) ? r.second : l.second};
       });
+  const Index minimum = extremes.first, maximum = extremes.second;
 
   const DirichletSystem system = assemble(mesh, minimum, maximum);
   const Index n = nv - 2;

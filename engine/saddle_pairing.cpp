@@ -80,7 +80,10 @@ std::vector<LoopPair> pair_saddles(const ReebGraph& g) {
         if (y < top && added[y]) neighbour_roots.push_back(sets.find(y));
       }
       std::vector<std::pair<Index, std::size_t>> joined;
-      for (auto [root, t] : touched) {
+      for (const auto& token : touched) {
+        // Named copies, not a structured binding: clang 14 cannot use one inside the lambda below.
+        const Index root = token.first;
+        const std::size_t t = token.second;
         const Index p = g.arc_lower[down[t]];
         const bool at_x = p == x;
         const bool reached = std::find(neighbour_roots.begin(), neighbour_roots.end(), root) != neighbour_roots.end();

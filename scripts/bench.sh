@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The throughput suite: builds the benchmarks (target bench_all) and runs every benchmark of bench/
+# on generated inputs of 10k, 100k and 1M faces, one process per benchmark and size; prints the
+# stage table (1 and 2 threads, speed-up, faces per second, growth with size), the baselines
+# measured in the same run as ratios, and the peak memory of every process, and writes all of it
+# as one JSON file. Benchmarks print figures; nothing here fails on a slow or failed benchmark.
+#   bash scripts/bench.sh [BUILD_DIR] [--sizes 10k,100k,1M] [--json OUT.json]
+#                         [--timeout SECONDS] [--memory-limit GIB]
+# BUILD_DIR (default build) must be an optimised build; when it has not been configured yet,
+# scripts/setup.sh installs the Debian packages and builds it. JSON default: BUILD_DIR/bench/suite.json,
+# logs of every benchmark in BUILD_DIR/bench/suite-logs/. GENUSMAP_BENCH_JOBS sets the build's
+# parallel jobs (default: all cores). Run it on a quiet machine: the suite prints the load average
+# at its start and end.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+build_dir=build
+if [ $# -gt 0 ] && [[ "$1" != --* ]]; then
+  build_dir=$1
+  shift
+fi
+
+if [ ! -f "$build_dir/CMakeCache.txt" ]; then
+  scripts/setup.sh "$build_dir"
+fi
+cache_value() { sed -n "s/^$1:[A-Z]*=//p" "$build_dir/CMakeCache.txt"; }
+build_type=$(cache_value CMAKE_BUILD_TYPE)
+if [ "$(cache_value GENUSMAP_SANITIZE)" = ON ] || { [ "$build_type" != Release ] && [ "$build_type" != RelWithDebInfo ]; }; then
+  echo "genusmap bench: $build_dir is a ${build_type:-default} build$([ "$(cache_value GENUSMAP_SANITIZE)" = ON ] && echo ' with sanitizers');" \
+       "its timings would mislead. Give an optimised build directory, e.g. scripts/bench.sh build" >&2
+  exit 2
+fi
+if [ "$(cache_value GENUSMAP_BUILD_BENCH)" = OFF ]; then
+  echo "genusmap bench: $build_dir was configured with GENUSMAP_BUILD_BENCH=OFF" >&2
+  exit 2
+fi
+
+# Configure again (keeping the cache) so that benchmarks added since are picked up, then build them.
+cmake -S . -B "$build_dir" > /dev/null
+cmake --build "$build_dir" --target bench_all -j "${GENUSMAP_BENCH_JOBS:-$(nproc)}" >&2
+exec "$build_dir/bench/bench_suite" --bench-dir "$build_dir/bench" "$@"

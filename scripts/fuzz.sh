@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# Builds genusmap's libFuzzer targets with clang (AddressSanitizer + UndefinedBehaviorSanitizer, the
+# engine and io libraries instrumented too) and runs each for a bounded time.
+#
+#   bash scripts/fuzz.sh [BUILD_DIR]      default BUILD_DIR: build-fuzz in the repository
+#
+#   GENUSMAP_FUZZ_SECONDS   seconds per target (default 60)
+#   GENUSMAP_FUZZ_JOBS      parallel compile jobs (default: Ninja's own choice)
+#
+# fuzz_import: a mesh file of any readable format through import, validation and the closed-surface
+# gate (`genusmap info`, and what `loops`, `map`, `morph` do before their work). fuzz_loops: the loop
+# search on small closed meshes decoded from the bytes, its invariants checked. The corpora start
+# from procedural meshes in every written format (fuzz_seeds), the meshes of ../shared/meshes when
+# that folder exists, and the saved inputs of fuzz/regressions/. Exits non-zero when a target
+# crashes, leaks, times out or breaks an invariant; the input is left in BUILD_DIR/artifacts/.
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build=${1:-$root/build-fuzz}
+seconds=${GENUSMAP_FUZZ_SECONDS:-60}
+import_max_len=65536
+loops_max_len=512
+
+command -v clang++ > /dev/null || { echo "fuzz.sh: clang++ not found (bash scripts/setup.sh installs it)" >&2; exit 1; }
+
+# -O1 -g without NDEBUG: the engine's assertions stay on while fuzzing.
+mkdir -p "$build"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_TESTS=OFF -DGENUSMAP_BUILD_BENCH=OFF > "$build/configure.log" 2>&1 ||
+  { cat "$build/configure.log" >&2; exit 1; }
+cmake --build "$build" ${GENUSMAP_FUZZ_JOBS:+-j "$GENUSMAP_FUZZ_JOBS"} --target fuzz_import fuzz_loops fuzz_seeds
+
+corpus=$build/corpus
+artifacts=$build/artifacts
+rm -rf "$corpus"
+mkdir -p "$corpus/import" "$corpus/loops" "$artifacts"
+"$build/fuzz/fuzz_seeds" "$corpus/import" "$corpus/loops"
+
+# A shared mesh becomes an import input: the byte fuzz_import reads as its extension (the index in
+# kImportExtensions, fuzz/fuzz_inputs.h), then the file's first bytes up to the length limit.
+shared=$root/../shared/meshes
+if [ -d "$shared" ]; then
+  count=0
+  while IFS= read -r -d '' mesh; do
+    case "${mesh##*.}" in
+      obj) byte='\x00' ;; off) byte='\x01' ;; ply) byte='\x02' ;; stl) byte='\x03' ;;
+      glb) byte='\x04' ;; gltf) byte='\x05' ;; fbx) byte='\x06' ;; dae) byte='\x07' ;;
+      *) continue ;;
+    esac
+    name=$(basename "$mesh")
+    { printf "$byte"; head -c $((import_max_len - 1)) "$mesh"; } > "$corpus/import/shared-$name"
+    count=$((count + 1))
+  done < <(find "$shared" -type f -print0)
+  echo "fuzz.sh: $count seeds from $shared"
+else
+  echo "fuzz.sh: $shared is absent: seeding from generated meshes only"
+fi
+for saved in "$root"/fuzz/regressions/*; do
+  [ -f "$saved" ] || continue
+  case "$(basename "$saved")" in
+    import-*) cp "$saved" "$corpus/import/" ;;
+    loops-*) cp "$saved" "$corpus/loops/" ;;
+  esac
+done
+
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+status=0
+run() {
+  local target=$1 dir=$2 log=$build/$1.log
+  shift 2
+  echo "fuzz.sh: $target for ${seconds}s"
+  if "$build/fuzz/$target" "$dir" -max_total_time="$seconds" "$@" -timeout=10 \
+      -rss_limit_mb=2048 -print_final_stats=1 -close_fd_mask=1 -artifact_prefix="$artifacts/$target-" > "$log" 2>&1; then
+    grep -E '^#[0-9]+[[:space:]]+DONE' "$log" | tail -1 | sed "s/^/fuzz.sh: $target /" || true
+    grep -E '^stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)' "$log" | sed "s/^/fuzz.sh: $target /" || true
+  else
+    status=1
+    echo "fuzz.sh: $target FAILED; its report ($log):" >&2
+    grep -v -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse|INITED|RELOAD)' "$log" | tail -60 >&2
+    echo "fuzz.sh: the input is in $artifacts/; save it as fuzz/regressions/${target#fuzz_}-NAME and" \
+         "tests/fuzz_regression_test.cpp replays it" >&2
+  fi
+}
+run fuzz_import "$corpus/import" -max_len="$import_max_len"
+# Loop inputs are short, and an edit list is only worth exploring whole: no slow growth of lengths.
+run fuzz_loops "$corpus/loops" -max_len="$loops_max_len" -len_control=0
+exit $status
