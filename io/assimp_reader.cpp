@@ -631,7 +631,7 @@ public:
   template <class T>
   void put_array(const std::vector<T>& values) {
     put(std::uint64_t(values.size()));
-    bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+    if (!values.empty()) bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
   }
   void put_text(const std::string& text) {
     put(std::uint64_t(text.size()));
@@ -658,7 +658,7 @@ public:
     std::uint64_t n = 0;
     if (!get(n) || n > (bytes_.size() - at_) / sizeof(T)) return false;
     values.resize(n);
-    std::memcpy(values.data(), bytes_.data() + at_, n * sizeof(T));
+    if (n) std::memcpy(values.data(), bytes_.data() + at_, n * sizeof(T));  // data() may be null when empty
     at_ += n * sizeof(T);
     return true;
   }

@@ -78,7 +78,7 @@ run() {
   else
     status=1
     echo "fuzz.sh: $target FAILED; its report ($log):" >&2
-    grep -v -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse|INITED|RELOAD)' "$log" | tail -60 >&2
+    grep -v -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse|INITED|RELOAD)' "$log" | tail -60 >&2 || true
     echo "fuzz.sh: the input is in $artifacts/; save it as fuzz/regressions/${target#fuzz_}-NAME and" \
          "tests/fuzz_regression_test.cpp replays it" >&2
   fi
