@@ -852,7 +852,14 @@ int main(int argc, char** argv) {
       if (!loops_out.empty()) check_output_extension(loops_out);
       const gm::Mesh mesh = load_closed_surface(loops_path);
       const int genus = *gm::validate_mesh(mesh).genus;
-      gm::TunnelLoops found = gm::find_tunnel_loops(mesh, orientation);
+      gm::TunnelLoops found;
+      try {
+        found = gm::find_tunnel_loops(mesh, orientation);
+      } catch (const gm::TopologyError& e) {  // geometry too degenerate for one loop per tunnel
+        throw CommandError{kExitInvalidInput, gm::io::file_message(loops_path, e.what())};
+      } catch (const gm::InvalidInput& e) {
+        throw CommandError{kExitInvalidInput, gm::io::file_message(loops_path, e.what())};
+      }
       for (const std::string& choice : tunnel_orientations) {
         const auto first = choice.find(':'), second = choice.find(':', first + 1);
         std::size_t k = 0;
