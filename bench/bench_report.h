@@ -9,29 +9,28 @@
 ///    "notes": ["..."]}
 ///
 /// A stage's "seconds" holds its best wall time per thread count (keys "1", "2"; a count that was
-/// not measured is absent; the suite merges the files of processes that timed different counts); "faces" is the input size the stage is charged with, for faces per
-/// second. A baseline compares genusmap's own computation with a peer doing the same job in the
-/// same process; the suite reports peer_seconds / genusmap_seconds. A baseline may instead name the
-/// genusmap figure it is to be set against ("versus": {"bench", "stage", "threads"}), when the peer
-/// runs in a process of its own.
+/// not measured is absent; the suite merges the files of processes that timed different counts); "faces" is
+/// the input size the stage is charged with, for faces per second. A baseline compares genusmap's own
+/// computation with a peer doing the same job in the same process; the suite reports peer_seconds /
+/// genusmap_seconds. A baseline may instead name the genusmap figure it is to be set against ("versus":
+/// {"bench", "stage", "threads"}), when the peer runs in a process of its own.
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "bench_timing.h"
 
 namespace genusmap::bench {
 
 class Report {
-public:
+ public:
   explicit Report(std::string bench, double faces) {
     json_["bench"] = std::move(bench);
     json_["faces"] = faces;
@@ -51,7 +50,8 @@ public:
   /// count) is merged into its entry. threads == 0 only lists the stage.
   void stage_seconds(const std::string& name, double faces, int threads, double seconds) {
     nlohmann::json& stages = json_["stages"];
-    auto it = std::find_if(stages.begin(), stages.end(), [&](const nlohmann::json& s) { return s["name"] == name; });
+    auto it = std::find_if(stages.begin(), stages.end(),
+                           [&](const nlohmann::json& s) { return s["name"] == name; });
     if (it == stages.end()) {
       stages.push_back({{"name", name}, {"faces", faces}, {"seconds", nlohmann::json::object()}});
       it = stages.end() - 1;
@@ -82,7 +82,7 @@ public:
     if (!out) std::fprintf(stderr, "cannot write %s\n", path.string().c_str());
   }
 
-private:
+ private:
   nlohmann::json json_;
 };
 
@@ -94,7 +94,8 @@ inline unsigned parse_face_count(std::string_view text) {
   if (scale != 1) text.remove_suffix(1);
   double value = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (error != std::errc{} || end != text.data() + text.size() || !(value > 0) || value * scale > 4e9) return 0;
+  if (error != std::errc{} || end != text.data() + text.size() || !(value > 0) || value * scale > 4e9)
+    return 0;
   return unsigned(value * scale + 0.5);
 }
 
@@ -153,8 +154,9 @@ inline SuiteOptions parse_suite_options(int argc, char** argv) {
 
 /// Prints the usage line of a benchmark that takes SuiteOptions; returns the exit code 2.
 inline int suite_usage(const char* bench, const std::string& error) {
-  std::fprintf(stderr, "%s: %s\nusage: %s [--faces N] [--threads 2,1] [--repeats R] [--genus G] [--json FILE]\n", bench,
-               error.c_str(), bench);
+  std::fprintf(stderr,
+               "%s: %s\nusage: %s [--faces N] [--threads 2,1] [--repeats R] [--genus G] [--json FILE]\n",
+               bench, error.c_str(), bench);
   return 2;
 }
 

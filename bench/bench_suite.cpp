@@ -28,13 +28,12 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "bench_report.h"
 
@@ -83,7 +82,9 @@ struct Run {
   std::vector<std::string> argv;
   std::string status = "ok";  ///< "ok", or why there are no figures
   double wall_seconds = 0, peak_rss_mib = 0;
-  double load_before = 0;  ///< 1-minute load average when it started: how busy the machine was
+  /// CPU time the rest of the machine used while it ran, as a share of all cores' wall time: above a
+  /// few percent, other work disturbed its timings.
+  double others_cpu_share = 0;
   fs::path log;
   json figures;  ///< what the benchmark wrote (null when nothing)
 };
@@ -127,6 +128,16 @@ std::vector<double> load_average() {
   return load;
 }
 
+/// Seconds of CPU time all processes have used since boot (/proc/stat: every state but idle and
+/// I/O wait).
+double busy_cpu_seconds() {
+  std::ifstream in("/proc/stat");
+  std::string cpu;
+  double user = 0, nice = 0, system = 0, idle = 0, iowait = 0, irq = 0, softirq = 0, steal = 0;
+  in >> cpu >> user >> nice >> system >> idle >> iowait >> irq >> softirq >> steal;
+  return (user + nice + system + irq + softirq + steal) / double(sysconf(_SC_CLK_TCK));
+}
+
 double resident_mib(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   std::string line;
@@ -138,7 +149,7 @@ double resident_mib(pid_t pid) {
 /// Runs one benchmark with its output going to run.log, stopping it past the time or memory cap.
 void execute(Run& run, const Options& options, const fs::path& json_file) {
   std::fflush(stdout);
-  run.load_before = load_average()[0];
+  const double busy_before = busy_cpu_seconds();
   const auto start = std::chrono::steady_clock::now();
   const pid_t child = fork();
   if (child < 0) {
@@ -180,6 +191,11 @@ void execute(Run& run, const Options& options, const fs::path& json_file) {
   }
   run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   run.peak_rss_mib = usage.ru_maxrss / 1024.0;
+  const double own = double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                     1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  const double cores = std::max(1u, std::thread::hardware_concurrency());
+  run.others_cpu_share =
+      std::max(0.0, busy_cpu_seconds() - busy_before - own) / (cores * std::max(run.wall_seconds, 1e-3));
   if (!stopped.empty()) {
     run.status = stopped;
   } else if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
@@ -274,8 +290,10 @@ std::vector<BaselineRow> baseline_rows(const std::vector<Run>& runs, const std::
   for (const Run& run : runs) {
     if (!run.figures.is_object() || !run.figures.contains("baselines")) continue;
     for (const json& b : run.figures["baselines"]) {
-      BaselineRow row{run.bench, text(b, "name"), text(b, "genusmap"), text(b, "peer"), text(b, "check"),
-                      run.size, number(b, "genusmap_seconds"), number(b, "peer_seconds"), text(b, "missing")};
+      BaselineRow row{
+          run.bench,         text(b, "name"), text(b, "genusmap"),           text(b, "peer"),
+          text(b, "check"),  run.size,        number(b, "genusmap_seconds"), number(b, "peer_seconds"),
+          text(b, "missing")};
       if (!row.genusmap_seconds && b.contains("versus")) {
         row.genusmap_seconds = resolve_versus(b["versus"], run.size, stages);
         if (!row.genusmap_seconds && row.missing.empty())
@@ -297,8 +315,9 @@ std::vector<BaselineRow> baseline_rows(const std::vector<Run>& runs, const std::
 }
 
 void print_stages(const std::vector<StageRow>& rows) {
-  std::printf("\nStages: best wall time on 1 and 2 threads; faces/s on 2 threads; growth = time / time at the "
-              "previous size\n");
+  std::printf(
+      "\nStages: best wall time on 1 and 2 threads; faces/s on 2 threads; growth = time / time at the "
+      "previous size\n");
   std::printf("%-44s %7s %11s %11s %8s %11s %7s\n", "bench / stage", "faces", "1 thread", "2 threads",
               "speed-up", "faces/s", "growth");
   std::string bench, stage;
@@ -316,8 +335,8 @@ void print_stages(const std::vector<StageRow>& rows) {
     const bool long_name = first && r.stage.size() > 42;  // on a line of its own
     if (long_name) std::printf("  %s\n", r.stage.c_str());
     std::printf("  %-42s %7s %11s %11s %8s %11s %7s\n", first && !long_name ? r.stage.c_str() : "",
-                size_label(r.faces).c_str(),
-                r.one ? seconds_text(*r.one).c_str() : "-", r.two ? seconds_text(*r.two).c_str() : "-",
+                size_label(r.faces).c_str(), r.one ? seconds_text(*r.one).c_str() : "-",
+                r.two ? seconds_text(*r.two).c_str() : "-",
                 r.one && r.two && *r.two > 0 ? ratio_text(*r.one / *r.two).c_str() : "-",
                 best && *best >= 1e-4 ? rate_text(r.faces / *best).c_str() : "-",
                 previous > 0 && best ? ratio_text(*best / previous).c_str() : "-");
@@ -326,8 +345,9 @@ void print_stages(const std::vector<StageRow>& rows) {
 }
 
 void print_baselines(const std::vector<BaselineRow>& rows) {
-  std::printf("\nBaselines measured in the same run: ratio = peer seconds / genusmap seconds (above 1: genusmap "
-              "is faster)\n");
+  std::printf(
+      "\nBaselines measured in the same run: ratio = peer seconds / genusmap seconds (above 1: genusmap "
+      "is faster)\n");
   std::printf("%-7s %-36s %11s %11s %8s  %s\n", "faces", "baseline", "genusmap", "peer", "ratio", "check");
   std::vector<const BaselineRow*> legend;
   for (const BaselineRow& r : rows) {
@@ -341,12 +361,13 @@ void print_baselines(const std::vector<BaselineRow>& rows) {
       legend.push_back(&r);
   }
   for (const BaselineRow* l : legend)
-    std::printf("  %s (%s): genusmap = %s; peer = %s\n", l->name.c_str(), l->bench.c_str(), l->genusmap.c_str(),
-                l->peer.c_str());
+    std::printf("  %s (%s): genusmap = %s; peer = %s\n", l->name.c_str(), l->bench.c_str(),
+                l->genusmap.c_str(), l->peer.c_str());
 }
 
 void print_processes(const std::vector<Run>& runs, const std::vector<unsigned>& sizes) {
-  std::printf("\nPeak resident memory per process, MiB (2 threads / 1 thread: one process each)\n%-24s", "bench");
+  std::printf("\nPeak resident memory per process, MiB (2 threads / 1 thread: one process each)\n%-24s",
+              "bench");
   for (unsigned s : sizes) std::printf(" %13s", size_label(s).c_str());
   std::printf("\n");
   std::vector<std::string> names;
@@ -370,8 +391,8 @@ void print_processes(const std::vector<Run>& runs, const std::vector<unsigned>& 
     for (const Run& r : runs)
       if (r.bench == name && r.status != "ok")
         problems.push_back(r.bench + (r.size ? " at " + size_label(r.size) : "") +
-                           (r.threads ? ", " + std::to_string(r.threads) + " thread(s)" : "") + ": " + r.status +
-                           " (log " + r.log.string() + ")");
+                           (r.threads ? ", " + std::to_string(r.threads) + " thread(s)" : "") + ": " +
+                           r.status + " (log " + r.log.string() + ")");
   }
   for (const std::string& p : problems) std::printf("  %s\n", p.c_str());
 }
@@ -405,8 +426,10 @@ json stages_json(const std::vector<StageRow>& rows) {
     const std::optional<double> best = r.two ? r.two : r.one;
     j["faces_per_second"] = best && *best > 0 ? json(r.faces / *best) : json();
     // Rows are stage-major with sizes ascending: the previous row is the previous size.
-    const StageRow* previous = i > 0 && rows[i - 1].bench == r.bench && rows[i - 1].stage == r.stage ? &rows[i - 1] : nullptr;
-    const std::optional<double> before = previous ? (previous->two ? previous->two : previous->one) : std::nullopt;
+    const StageRow* previous =
+        i > 0 && rows[i - 1].bench == r.bench && rows[i - 1].stage == r.stage ? &rows[i - 1] : nullptr;
+    const std::optional<double> before =
+        previous ? (previous->two ? previous->two : previous->one) : std::nullopt;
     j["growth_from_previous_size"] = best && before && *before > 0 ? json(*best / *before) : json();
     out.push_back(std::move(j));
   }
@@ -416,8 +439,8 @@ json stages_json(const std::vector<StageRow>& rows) {
 json baselines_json(const std::vector<BaselineRow>& rows) {
   json out = json::array();
   for (const BaselineRow& r : rows) {
-    json j{{"bench", r.bench}, {"name", r.name}, {"size", r.size}, {"genusmap", r.genusmap}, {"peer", r.peer},
-           {"check", r.check}};
+    json j{{"bench", r.bench},       {"name", r.name}, {"size", r.size},
+           {"genusmap", r.genusmap}, {"peer", r.peer}, {"check", r.check}};
     j["genusmap_seconds"] = r.genusmap_seconds ? json(*r.genusmap_seconds) : json();
     j["peer_seconds"] = r.peer_seconds ? json(*r.peer_seconds) : json();
     const bool ratio = r.genusmap_seconds && r.peer_seconds && *r.genusmap_seconds > 0;
@@ -429,11 +452,12 @@ json baselines_json(const std::vector<BaselineRow>& rows) {
 }
 
 int usage(const std::string& error) {
-  std::fprintf(stderr,
-               "bench_suite: %s\n"
-               "usage: bench_suite [--sizes 10k,100k,1M] [--json FILE] [--bench-dir DIR] [--logs DIR]\n"
-               "                   [--timeout SECONDS (300, per benchmark and size)] [--memory-limit GIB (8)]\n",
-               error.c_str());
+  std::fprintf(
+      stderr,
+      "bench_suite: %s\n"
+      "usage: bench_suite [--sizes 10k,100k,1M] [--json FILE] [--bench-dir DIR] [--logs DIR]\n"
+      "                   [--timeout SECONDS (300, per benchmark and size)] [--memory-limit GIB (8)]\n",
+      error.c_str());
   return 2;
 }
 
@@ -451,7 +475,8 @@ int main(int argc, char** argv) {
       std::stringstream list(value);
       for (std::string item; std::getline(list, item, ',');) {
         const unsigned faces = genusmap::bench::parse_face_count(item);
-        if (faces == 0) return usage("--sizes takes face counts such as 10k,100k,1M");
+        // The generated genus-3 surface needs 1000 faces at least.
+        if (faces < 1000) return usage("--sizes takes face counts of 1k or more, such as 10k,100k,1M");
         options.sizes.push_back(faces);
       }
       if (options.sizes.empty()) return usage("--sizes is empty");
@@ -509,10 +534,14 @@ int main(int argc, char** argv) {
                                      std::to_string(repeats), std::string("--json"), json_file.string()})
           run.argv.push_back(a);
         std::printf("  %-22s %5s faces, %s (%s) ...", spec.name, size_label(size).c_str(),
-                    threads == 0 ? "its threads" : threads == 1 ? "1 thread " : "2 threads", spec.input);
+                    threads == 0   ? "its threads"
+                    : threads == 1 ? "1 thread "
+                                   : "2 threads",
+                    spec.input);
         execute(run, options, json_file);
-        std::printf(" %.1f s, peak %.0f MiB, load before %.2f%s%s\n", run.wall_seconds, run.peak_rss_mib,
-                    run.load_before, run.status == "ok" ? "" : ": ", run.status == "ok" ? "" : run.status.c_str());
+        std::printf(" %.1f s, peak %.0f MiB, other work %.0f%% of the CPUs%s%s\n", run.wall_seconds,
+                    run.peak_rss_mib, 100 * run.others_cpu_share, run.status == "ok" ? "" : ": ",
+                    run.status == "ok" ? "" : run.status.c_str());
         runs.push_back(std::move(run));
       }
     }
@@ -525,10 +554,25 @@ int main(int argc, char** argv) {
   print_refine(runs);
   for (const std::string& name : absent) std::printf("not built, skipped: %s\n", name.c_str());
 
+  // How much other work shared the machine, weighted by run time: the figures' noise floor.
+  double other = 0, wall = 0;
+  const Run* busiest = nullptr;
+  for (const Run& r : runs) {
+    other += r.others_cpu_share * r.wall_seconds;
+    wall += r.wall_seconds;
+    if (r.wall_seconds >= 1 && (!busiest || r.others_cpu_share > busiest->others_cpu_share)) busiest = &r;
+  }
+  if (wall > 0)
+    std::printf("\nother work on the machine while the benchmarks ran: %.0f%% of the CPUs on average%s",
+                100 * other / wall, busiest ? ", at most " : "\n");
+  if (wall > 0 && busiest)
+    std::printf("%.0f%% (%s at %s)\n", 100 * busiest->others_cpu_share, busiest->bench.c_str(),
+                size_label(busiest->size).c_str());
   const std::vector<double> load_end = load_average();
-  const double suite_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - suite_start).count();
-  std::printf("\nsuite %.0f s; load average %.2f %.2f %.2f at the end\n", suite_seconds, load_end[0], load_end[1],
-              load_end[2]);
+  const double suite_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - suite_start).count();
+  std::printf("suite %.0f s; load average %.2f %.2f %.2f at the end\n", suite_seconds, load_end[0],
+              load_end[1], load_end[2]);
 
   json out;
   const std::time_t now = std::time(nullptr);
@@ -540,11 +584,13 @@ int main(int argc, char** argv) {
   out["load_average_start"] = load_start;
   out["load_average_end"] = load_end;
   out["seconds"] = suite_seconds;
+  out["others_cpu_share"] = wall > 0 ? json(other / wall) : json();
   out["sizes"] = options.sizes;
   out["stages"] = stages_json(stages);
   out["baselines"] = baselines_json(baselines);
   json& peaks = out["peak_rss_mib"];  // bench -> size -> thread count ("0": the benchmark's own) -> MiB
-  for (const Run& r : runs) peaks[r.bench][std::to_string(r.size)][std::to_string(r.threads)] = r.peak_rss_mib;
+  for (const Run& r : runs)
+    peaks[r.bench][std::to_string(r.size)][std::to_string(r.threads)] = r.peak_rss_mib;
   out["runs"] = json::array();
   for (const Run& r : runs)
     out["runs"].push_back({{"bench", r.bench},
@@ -553,7 +599,7 @@ int main(int argc, char** argv) {
                            {"argv", r.argv},
                            {"status", r.status},
                            {"wall_seconds", r.wall_seconds},
-                           {"load_average_before", r.load_before},
+                           {"others_cpu_share", r.others_cpu_share},
                            {"peak_rss_mib", r.peak_rss_mib},
                            {"log", r.log.string()},
                            {"figures", r.figures}});

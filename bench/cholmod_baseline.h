@@ -14,7 +14,7 @@ struct CholmodSolve {
   double factorize_seconds = 0;  ///< numeric supernodal LL^T
   double solve_seconds = 0;      ///< forward and back substitution, all right-hand sides
   double seconds() const { return analyze_seconds + factorize_seconds + solve_seconds; }
-  Eigen::MatrixXd x;             ///< n x rhs.cols(); empty when the factorisation failed
+  Eigen::MatrixXd x;  ///< n x rhs.cols(); empty when the factorisation failed
   bool ok = false;
 };
 

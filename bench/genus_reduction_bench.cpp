@@ -118,6 +118,10 @@ int main(int argc, char** argv) {
   if (options.faces > 0) {
     // One size for the suite: the torus with one meridian on each of options.threads. Best of 5 at
     // least: a single reduction is short.
+    if (options.faces < 100) {
+      std::printf("bench stopped: a torus needs 100 faces at least\n");
+      return 1;
+    }
     const Fixture f = torus(options.faces);
     const int repeats = std::max(5, options.repeats);
     const double faces = f.mesh.num_faces();

@@ -12,11 +12,10 @@
 /// unknowns differs (first appearance here, nested dissection in the engine), a symmetric
 /// permutation every sparse factorisation chooses for itself anyway. The benchmarks check the peer's
 /// solution against the engine's.
-#include <cstddef>
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <cstddef>
+#include <vector>
 
 #include "base_partition.h"
 #include "mesh.h"

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -144,7 +145,12 @@ int main(int argc, char** argv) {
   if (!options.error.empty()) return bench::suite_usage("mesh_core_bench", options.error);
   std::printf("genusmap mesh core bench (%u hardware threads)\n", std::max(1u, std::thread::hardware_concurrency()));
   if (options.faces > 0) {
-    suite_size(options);
+    try {
+      suite_size(options);
+    } catch (const std::exception& e) {
+      std::printf("bench stopped: %s\n", e.what());
+      return 1;
+    }
     return 0;
   }
   for (Index faces : {100000u, 1000000u}) {
