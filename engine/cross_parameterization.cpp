@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string_view>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
 
 #include "errors.h"
+#include "parallel_tasks.h"
 
 namespace genusmap {
 
@@ -29,7 +30,12 @@ Prepared prepare(const Mesh& input, const Orientation& orientation, const char* 
   try {
     Prepared out;
     auto start = std::chrono::steady_clock::now();
-    TunnelLoops found = find_tunnel_loops(input, orientation);
+    TunnelLoops found;
+    try {
+      found = find_tunnel_loops(input, orientation);
+    } catch (const TopologyError& e) {
+      throw InputGeometryError(role == std::string_view("source") ? 0 : 1, e.what());
+    }
     out.loops = found.loops.loops;
     out.loops_seconds = seconds_since(start);
 
@@ -45,6 +51,8 @@ Prepared prepare(const Mesh& input, const Orientation& orientation, const char* 
     out.mesh.partition = silhouette_partition(out.mesh.reduction.mesh, out.mesh.silhouette);
     out.silhouette_seconds = seconds_since(start);
     return out;
+  } catch (const InputGeometryError&) {
+    throw;
   } catch (const TopologyError& e) {
     std::string message = role;
     message += ": ";
@@ -109,8 +117,8 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   const auto start = std::chrono::steady_clock::now();
   CrossParameterization out;
   Prepared ps, pt;
-  tbb::parallel_invoke([&] { ps = prepare(source, options.source_orientation, "source"); },
-                       [&] { pt = prepare(target, options.target_orientation, "target"); });
+  detail::invoke_both([&] { ps = prepare(source, options.source_orientation, "source"); },
+                      [&] { pt = prepare(target, options.target_orientation, "target"); });
   out.seconds.prepare = seconds_since(start);
   out.seconds.source_loops = ps.loops_seconds;
   out.seconds.source_reduction = ps.reduction_seconds;
@@ -133,7 +141,7 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.seconds.align = seconds_since(stage);
 
   stage = std::chrono::steady_clock::now();
-  tbb::parallel_invoke(
+  detail::invoke_both(
       [&] {
         out.source.embedding = embed_patches(out.source.mesh(), out.source.partition);
         build_locators(out.source);

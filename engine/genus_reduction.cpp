@@ -17,6 +17,7 @@
 
 #include "disjoint_sets.h"
 #include "errors.h"
+#include "parallel_tasks.h"
 
 namespace genusmap {
 
@@ -302,12 +303,10 @@ GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>
   // independent until their patches are inserted: build and solve them in parallel, then insert
   // in order so that indices do not depend on scheduling.
   std::vector<Mesh::FillPatch> fills(k);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, k, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      ScaffoldTopology topology = scaffold_topology(Index(boundaries[2 * i].size()));
-      fills[i].interior_positions = solve_scaffold_positions(out, boundaries[2 * i], topology);
-      fills[i].triangles = std::move(topology.triangles);
-    }
+  detail::run_tasks(k, [&](std::size_t i) {
+    ScaffoldTopology topology = scaffold_topology(Index(boundaries[2 * i].size()));
+    fills[i].interior_positions = solve_scaffold_positions(out, boundaries[2 * i], topology);
+    fills[i].triangles = std::move(topology.triangles);
   });
 
   result.patches.resize(2 * k);

@@ -8,6 +8,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 
 #include "disjoint_sets.h"
 #include "half_edge_buckets.h"
@@ -223,6 +224,20 @@ TopologyReport validate_mesh(const Mesh& mesh) {
     for (std::size_t i = 0; i < chi.size(); ++i) genus += (2 - chi[i] - loops_in[i]) / 2;
     r.genus = static_cast<int>(genus);
   }
+  // A repeated face is the usual cause of an edge with more than two faces; it gets its own name.
+  // Only looked for then: every repeated face on a surface makes such edges.
+  if (r.nonmanifold_edges) {
+    std::vector<std::array<Index, 3>> keys;
+    keys.reserve(nf);
+    for (Index f = 0; f < nf; ++f) {
+      if (skip[f]) continue;
+      std::array<Index, 3> k{tri[3 * f], tri[3 * f + 1], tri[3 * f + 2]};
+      std::sort(k.begin(), k.end());
+      keys.push_back(k);
+    }
+    tbb::parallel_sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i) r.duplicate_faces += keys[i] == keys[i - 1];
+  }
   return r;
 }
 
@@ -239,6 +254,10 @@ std::string closed_surface_defect(const TopologyReport& r) {
   if (r.zero_area_faces == r.faces)
     return "has zero area: " + std::string(r.faces == 1 ? "its face has" : "all its faces have") +
            " collinear corners";
+  if (r.duplicate_faces)
+    return "is not manifold: " + n(r.duplicate_faces, "face repeats", "faces repeat") +
+           " the three vertices of another face (" + n(r.nonmanifold_edges, "edge is", "edges are") +
+           " shared by more than two faces)";
   if (r.nonmanifold_edges)
     return "is not manifold: " + n(r.nonmanifold_edges, "edge is", "edges are") +
            " shared by more than two faces";

@@ -19,6 +19,7 @@ struct TopologyReport {
   Index boundary_edges = 0;
   Index boundary_loops = 0;
   Index nonmanifold_edges = 0;      ///< edges with more than two faces
+  Index duplicate_faces = 0;        ///< faces on the same three vertices as an earlier face (either way round)
   Index nonmanifold_vertices = 0;   ///< vertices whose faces form more than one fan
   Index inconsistent_edges = 0;     ///< two-face edges whose faces disagree on orientation
   Index degenerate_faces = 0;       ///< faces that repeat a vertex or index out of range

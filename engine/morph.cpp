@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 
 #include "mesh_validation.h"
+#include "parallel_tasks.h"
 #include "spatial_index.h"
 #include "weld.h"
 #include "geometry.h"
@@ -131,7 +132,7 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
   constexpr double kWatchMargin = 0.3;
   bool full = true;
   for (int round = 0;; ++round) {
-    tbb::parallel_for(std::size_t(0), morph.implicits.size(), [&](std::size_t i) {
+    detail::run_tasks(morph.implicits.size(), [&](std::size_t i) {
       if (dirty[i]) solve_implicit(morph.implicits[i]), ++version[i];
     });
     morph.fit_rounds = round + 1;

@@ -17,6 +17,7 @@ endforeach()
 
 # The command-line tool links the instrumented libraries too, so that a whole build still links.
 target_link_options(genusmap PRIVATE -fsanitize=address,undefined)
+target_link_options(genusmap_import PRIVATE -fsanitize=address,undefined)
 
 foreach(target fuzz_import fuzz_loops)
   add_executable(${target} ${target}.cpp)

@@ -26,6 +26,19 @@ target_link_libraries(genusmap_io
   PRIVATE assimp::assimp TinyGLTF::TinyGLTF)
 set_target_properties(genusmap_io PROPERTIES EXPORT_NAME io)
 install(TARGETS genusmap_io EXPORT genusmapTargets)
+
+# The helper process in which the reader runs Assimp (assimp_reader.cpp). The reader looks for it
+# beside the library (the build tree) and in libexec (an installed prefix, moved or not).
+add_executable(genusmap_import import_helper_main.cpp)
+target_link_libraries(genusmap_import PRIVATE genusmap_io)
+file(RELATIVE_PATH genusmap_lib_to_libexec ${CMAKE_INSTALL_FULL_LIBDIR} ${CMAKE_INSTALL_FULL_LIBEXECDIR})
+file(RELATIVE_PATH genusmap_libexec_to_lib ${CMAKE_INSTALL_FULL_LIBEXECDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+target_compile_definitions(genusmap_io PRIVATE GENUSMAP_LIB_TO_LIBEXEC="${genusmap_lib_to_libexec}")
+set_target_properties(genusmap_import PROPERTIES
+  OUTPUT_NAME genusmap-import
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  INSTALL_RPATH "$ORIGIN/${genusmap_libexec_to_lib}")
+install(TARGETS genusmap_import RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR})
 # Public headers only: gltf_buffer.h (includes tiny_gltf.h) and text_output.h are internal.
 install(FILES mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/io)

@@ -1,6 +1,8 @@
 // Reader plugin for every format genusmap imports, through Assimp.
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,6 +33,7 @@
 #include <assimp/scene.h>
 
 #include "errors.h"
+#include "import_helper.h"
 #include "mesh_io.h"
 #include "weld.h"
 
@@ -615,12 +618,14 @@ SceneArrays import_scene(const std::filesystem::path& path) {
   return out;
 }
 
-// ---- Import in a child process -----------------------------------------------------------
+// ---- Import in a helper process -----------------------------------------------------------
 // Assimp's loaders (Debian's libassimp5 5.2.5) crash on some malformed files: a PLY with a broken
 // header, for one, reads past its buffer. genusmap must refuse a bad file with one line, never die
-// on it, so the import runs in a forked child that sends the scene's arrays back through a pipe.
-// A child that dies is a file Assimp could not read. The child runs nothing but Assimp and this
-// file's code (no TBB), writes its result and leaves with _exit.
+// on it, so the import runs in a helper process, `genusmap-import` (import_worker_main.cpp), that
+// sends the scene's arrays back through a pipe. A helper that dies is a file Assimp could not read.
+// The helper is started with posix_spawn, a fresh program: forking this process instead would copy
+// it with whatever locks its other threads hold (the allocator's, Assimp's logger's, TBB's), and the
+// child could wait on them for ever.
 
 class Packet {
 public:
@@ -676,7 +681,10 @@ private:
   std::size_t at_ = 0;
 };
 
-constexpr std::uint32_t kPacketStart = 0x50414D47, kPacketEnd = 0x454E4F44;
+// The start word carries the protocol version, so a helper from another build is noticed.
+constexpr std::uint32_t kPacketStart = 0x50414D01, kPacketEnd = 0x454E4F44;
+/// The exit status of a program the loader could not start (a missing shared library, say).
+constexpr int kHelperCannotStart = 127;
 
 std::string packet_of(const std::filesystem::path& path) {
   Packet packet;
@@ -709,39 +717,55 @@ void write_all(int fd, const std::string& bytes) {
   }
 }
 
-/// The scene's arrays, imported in a child process; in this process when no child can be started.
+/// Where the helper is: beside this library in a build tree, in libexec in an installed prefix;
+/// GENUSMAP_IMPORT_HELPER names another one, and set empty it makes the import run in this process.
+std::optional<std::filesystem::path> helper_program() {
+  if (const char* chosen = std::getenv("GENUSMAP_IMPORT_HELPER"))
+    return *chosen ? std::optional<std::filesystem::path>(chosen) : std::nullopt;
+  static const std::optional<std::filesystem::path> found = [] {
+    Dl_info info{};
+    if (!::dladdr(reinterpret_cast<const void*>(&helper_program), &info) || !info.dli_fname)
+      return std::optional<std::filesystem::path>();
+    std::error_code ignored;
+    const std::filesystem::path library_dir = std::filesystem::canonical(info.dli_fname, ignored).parent_path();
+    for (const std::filesystem::path& candidate :
+         {library_dir / "genusmap-import", library_dir / GENUSMAP_LIB_TO_LIBEXEC / "genusmap-import"})
+      if (::access(candidate.c_str(), X_OK) == 0) return std::optional<std::filesystem::path>(candidate);
+    return std::optional<std::filesystem::path>();
+  }();
+  return found;
+}
+
+/// The scene's arrays, imported by the helper process; in this process when there is no helper.
 SceneArrays import_isolated(const std::filesystem::path& path) {
-  install_error_collector();  // before the fork: the child only uses the logger
+  const std::optional<std::filesystem::path> helper = helper_program();
+  if (!helper) return import_scene(path);
   int fds[2];
-  if (::pipe(fds) != 0) return import_scene(path);
-  const pid_t child = ::fork();
-  if (child < 0) {
+  if (::pipe2(fds, O_CLOEXEC) != 0) return import_scene(path);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  // Whatever a dying importer (or a sanitizer's report) prints stays out of the user's one-line error.
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  const std::string program = helper->string(), file = path.string();
+  char* argv[] = {const_cast<char*>(program.c_str()), const_cast<char*>(file.c_str()), nullptr};
+  pid_t child = -1;
+  const int spawned = ::posix_spawn(&child, program.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(fds[1]);
+  if (spawned != 0) {
     ::close(fds[0]);
-    ::close(fds[1]);
     return import_scene(path);
   }
-  if (child == 0) {
-    ::close(fds[0]);
-    // Whatever the dying importer (or a sanitizer's report) would print stays out of the user's
-    // one-line error.
-    if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) {
-      ::dup2(null, STDOUT_FILENO);
-      ::dup2(null, STDERR_FILENO);
-    }
-    // Die at once on a fault: a sanitizer's handler would spend seconds symbolising Assimp's stack.
-    for (const int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, SIG_DFL);
-    write_all(fds[1], packet_of(path));
-    ::_exit(0);
-  }
-  ::close(fds[1]);
-  // A watchdog for what the checks above do not foresee: Assimp spending minutes on a small file.
+  // A watchdog for what the header checks do not foresee: Assimp spending minutes on a small file.
   // Far beyond any honest import (Assimp reads tens of megabytes a second).
   std::error_code ignored;
   const auto size = std::filesystem::file_size(path, ignored);
   const int limit_seconds = 30 + int(2 * (size == std::uintmax_t(-1) ? 0 : size >> 20));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(limit_seconds);
   std::string bytes;
-  char buffer[1 << 16];
+  std::vector<char> buffer(1 << 16);
   bool late = false;
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
@@ -754,10 +778,10 @@ SceneArrays import_isolated(const std::filesystem::path& path) {
     const int r = ::poll(&ready, 1, int(std::min<long long>(left.count(), 1000)));
     if (r < 0 && errno != EINTR) break;
     if (r <= 0) continue;
-    const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
+    const ssize_t n = ::read(fds[0], buffer.data(), buffer.size());
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
-    bytes.append(buffer, std::size_t(n));
+    bytes.append(buffer.data(), std::size_t(n));
   }
   ::close(fds[0]);
   int status = 0;
@@ -783,6 +807,8 @@ SceneArrays import_isolated(const std::filesystem::path& path) {
     throw IoError(file_message(path, "cannot read: the importer did not finish within " + std::to_string(limit_seconds) +
                                          " s (does the file declare far more data than it holds?)"));
   if (!whole) {
+    if (WIFEXITED(status) && WEXITSTATUS(status) == kHelperCannotStart)
+      throw IoError(file_message(path, "cannot read: the import helper " + program + " did not start"));
     const std::string how = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) + ": " +
                                                       ::strsignal(WTERMSIG(status))
                                                 : "exit status " + std::to_string(WEXITSTATUS(status));
@@ -820,5 +846,13 @@ const RegisterPlugin kAssimpReader{
     MeshReader{"assimp", {"obj", "ply", "stl", "off", "gltf", "glb", "fbx", "dae"}, read_with_assimp}};
 
 }  // namespace
+
+int import_helper_main(int argc, char** argv) {
+  if (argc != 2) return 2;
+  // Die at once on a fault: a sanitizer's handler would spend seconds symbolising Assimp's stack.
+  for (const int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, SIG_DFL);
+  write_all(STDOUT_FILENO, packet_of(argv[1]));
+  return 0;
+}
 
 }  // namespace genusmap::io

@@ -9,6 +9,8 @@
 #include <Eigen/Geometry>
 #include <tbb/parallel_for.h>
 
+#include "parallel_tasks.h"
+
 namespace genusmap::io {
 
 namespace {
@@ -102,7 +104,7 @@ MorphAnimation refine_morph_animation(const MorphAnimation& animation, const Sub
   out.parts.resize(animation.parts.size());
   SubdivisionOptions pinned = options;
   pinned.pin_boundary = true;
-  tbb::parallel_for(std::size_t(0), animation.parts.size() + 1, [&](std::size_t i) {
+  detail::run_tasks(animation.parts.size() + 1, [&](std::size_t i) {
     if (i == 0)
       out.fixed = refine_part(animation.fixed, pinned);
     else

@@ -49,7 +49,7 @@ TEST_CASE("generate then info --json reports the genus", "[cli]") {
     for (const auto& item : report.items()) keys.push_back(item.key());
     std::sort(keys.begin(), keys.end());
     REQUIRE(keys == std::vector<std::string>{"bbox_max", "bbox_min", "boundary_loops", "closed", "components",
-                                             "faces", "genus", "manifold", "nonmanifold_edges",
+                                             "duplicate_faces", "faces", "genus", "manifold", "nonmanifold_edges",
                                              "nonmanifold_vertices", "vertices"});
     REQUIRE(report["genus"] == genus);
     REQUIRE(report["closed"] == true);

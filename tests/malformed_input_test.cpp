@@ -252,8 +252,8 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
       {"empty.glb", "", "empty"},
       // Zero-area faces only; duplicated faces.
       {"zero-area.obj", flat, "zero area", false},
-      {"duplicated-face.obj", kTetrahedronVertices + kTetrahedronFaces + "f 2 3 4\n", "more than two faces", false},
-      {"duplicated-all.obj", kTetrahedronVertices + kTetrahedronFaces + kTetrahedronFaces, "more than two faces", false},
+      {"duplicated-face.obj", kTetrahedronVertices + kTetrahedronFaces + "f 2 3 4\n", "1 face repeats the three vertices", false},
+      {"duplicated-all.obj", kTetrahedronVertices + kTetrahedronFaces + kTetrahedronFaces, "4 faces repeat the three vertices", false},
       {"duplicated-pair.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n", "at least 4", false},
   };
 
@@ -321,13 +321,18 @@ TEST_CASE("malformed input: geometry too degenerate for the loop search writes n
   const std::string up = "-0.20857,-0.579362,0.787933", view = "0.57735,0.57735,0.57735";
   for (const auto& command : std::vector<std::vector<std::string>>{
            {"loops", bad.string(), "--up", up, "--view", view, "-o", (out_folder / "out.obj").string()},
+           {"map", bad.string(), good.string(), "--src-up", up, "--src-view", view, "-o",
+            (out_folder / "out.glb").string()},
            {"morph", bad.string(), good.string(), "--src-up", up, "--src-view", view, "--frames", "3", "-o",
+            (out_folder / "out.glb").string()},
+           {"morph", good.string(), bad.string(), "--dst-up", up, "--dst-view", view, "--frames", "3", "-o",
             (out_folder / "out.glb").string()}}) {
-    INFO("genusmap " << command[0]);
+    INFO("genusmap " << command[0] << " " << command[1]);
     const MeasuredRun run = run_measured(command, folder);
     INFO("stderr: " << run.err);
-    CHECK(run.exit_code != 0);
+    CHECK(run.exit_code == 3);
     CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
+    CHECK_THAT(run.err, Catch::StartsWith("genusmap: error: " + bad.string() + ": "));
     CHECK_THAT(run.err, Catch::Contains("degenerate"));
     CHECK(listing(out_folder).empty());
     CHECK(run.seconds < 3.0);

@@ -52,7 +52,17 @@ TEST_CASE("non-manifold edges and vertices", "[validation]") {
   REQUIRE(r.nonmanifold_edges == 1);
   REQUIRE(!r.manifold());
   REQUIRE(!r.genus);
+  REQUIRE(r.duplicate_faces == 0);
   REQUIRE_THAT(closed_surface_defect(r), Catch::Contains("shared by more than two faces"));
+
+  // A tetrahedron with one face repeated as is and one repeated the other way round.
+  const Mesh tet = tetrahedron();
+  std::vector<Index> twice(tet.triangles().begin(), tet.triangles().end());
+  twice.insert(twice.end(), {twice[0], twice[1], twice[2], twice[5], twice[4], twice[3]});
+  r = validate_mesh(Mesh(std::vector<double>{1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1}, twice));
+  CHECK(r.duplicate_faces == 2);
+  CHECK(r.nonmanifold_edges == 5);
+  CHECK_THAT(closed_surface_defect(r), Catch::StartsWith("is not manifold: 2 faces repeat the three vertices"));
 
   std::vector<double> q = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0, 0, 0, -1};
   std::vector<Index> t = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3, 0, 4, 5, 0, 6, 4, 0, 5, 6, 4, 6, 5};

@@ -79,6 +79,18 @@ gm::Mesh load_closed_surface(const std::string& path) {
   return mesh;
 }
 
+/// The cross-parameterization of two loaded inputs; an input too degenerate for the loop search is
+/// refused as invalid input, in one line naming its file.
+gm::CrossParameterization cross_parameterize_files(const gm::Mesh& source, const gm::Mesh& target,
+                                                   const gm::CrossParameterizationOptions& options,
+                                                   const std::string& source_path, const std::string& target_path) {
+  try {
+    return gm::cross_parameterize(source, target, options);
+  } catch (const gm::InputGeometryError& e) {
+    throw CommandError{kExitInvalidInput, gm::io::file_message(e.input() == 0 ? source_path : target_path, e.defect())};
+  }
+}
+
 /// --up / --view values: "X,Y,Z". Empty for the default.
 Eigen::Vector3d parse_direction(const std::string& option, const std::string& text, const Eigen::Vector3d& fallback) {
   if (text.empty()) return fallback;
@@ -150,6 +162,7 @@ nlohmann::json info_json(const gm::TopologyReport& r) {
   j["boundary_loops"] = r.boundary_loops;
   j["nonmanifold_edges"] = r.nonmanifold_edges;
   j["nonmanifold_vertices"] = r.nonmanifold_vertices;
+  j["duplicate_faces"] = r.duplicate_faces;
   j["closed"] = r.closed();
   j["manifold"] = r.manifold();
   j["genus"] = r.genus ? nlohmann::json(*r.genus) : nlohmann::json(nullptr);
@@ -167,6 +180,7 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
   std::printf("components         %u\n", r.components);
   std::printf("boundary loops     %u (%u boundary edges)\n", r.boundary_loops, r.boundary_edges);
   std::printf("non-manifold       %u edges, %u vertices\n", r.nonmanifold_edges, r.nonmanifold_vertices);
+  if (r.duplicate_faces) std::printf("duplicate faces    %u\n", r.duplicate_faces);
   if (!r.orientable)
     std::printf("orientation        not orientable\n");
   else if (r.inconsistent_edges)
@@ -394,7 +408,7 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   const gm::Mesh source = load_closed_surface(job.source);
   const gm::Mesh target = load_closed_surface(job.target);
   progress.stage(10, "map");
-  const gm::CrossParameterization map = gm::cross_parameterize(source, target, options);
+  const gm::CrossParameterization map = cross_parameterize_files(source, target, options, job.source, job.target);
   gm::MorphOptions morph_options;
   morph_options.frames = job.frames;
   morph_options.implicit.time_scale = job.time_scale;
@@ -917,7 +931,8 @@ int main(int argc, char** argv) {
       }
       const gm::Mesh source = load_closed_surface(map_source);
       const gm::Mesh target = load_closed_surface(map_target);
-      const gm::CrossParameterization result = gm::cross_parameterize(source, target, options);
+      const gm::CrossParameterization result =
+          cross_parameterize_files(source, target, options, map_source, map_target);
       const gm::MetameshQuality quality = gm::measure_metamesh(result.metamesh, result.source, result.target);
       if (!map_out.empty())
         gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, map_out, "target");
