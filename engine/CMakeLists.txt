@@ -13,7 +13,7 @@ add_library(genusmap_engine SHARED
   genus_reduction.cpp
 )
 # Cross-parameterization stages (each added as its file lands).
-foreach(stage silhouette base_partition patch_embedding spatial_index metamesh cross_parameterization implicit_morph morph subdivision)
+foreach(stage silhouette base_partition landmarks patch_embedding spatial_index metamesh cross_parameterization implicit_morph morph subdivision)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}.cpp)
     target_sources(genusmap_engine PRIVATE ${stage}.cpp)
   endif()

@@ -20,9 +20,8 @@ std::string num(std::size_t i) { return std::to_string(i); }
 std::string side_name(std::size_t s) { return "side " + num(s); }
 std::string patch_name(std::size_t p) { return "patch " + num(p); }
 
-/// Arc-length parameters of an edge path: 0 at the start, 1 at the end, strictly increasing.
-/// An edge of zero length still advances the parameter by a tiny fraction of the total, so that
-/// the parameters stay strictly increasing on degenerate paths.
+}  // namespace
+
 std::vector<double> arc_length_params(const Mesh& mesh, const std::vector<Index>& path) {
   const std::size_t n = path.size();
   std::vector<double> lengths(n - 1);
@@ -44,6 +43,8 @@ std::vector<double> arc_length_params(const Mesh& mesh, const std::vector<Index>
   param[n - 1] = 1.0;
   return param;
 }
+
+namespace {
 
 /// The sides around a patch, chained from `first_corner` through the half-edges of the patch's
 /// own boundary: side s is traversed forward by patch p when the face left of its first edge
@@ -75,6 +76,18 @@ void chain_patch_sides(const Mesh& mesh, const BasePartition& partition, Index p
 }
 
 }  // namespace
+
+void rebuild_patch_boundaries(const Mesh& mesh, BasePartition& partition) {
+  for (BasePatch& patch : partition.patches) patch = BasePatch{};
+  for (Index f = 0; f < mesh.num_faces(); ++f) partition.patches[partition.face_patch[f]].faces.push_back(f);
+  std::vector<Index> lowest(partition.patches.size(), kInvalid);
+  for (const BaseSide& side : partition.sides) {
+    const Index left = partition.face_patch[Mesh::face(mesh.find_half_edge(side.vertices[0], side.vertices[1]))];
+    const Index right = partition.face_patch[Mesh::face(mesh.find_half_edge(side.vertices[1], side.vertices[0]))];
+    for (const Index p : {left, right}) lowest[p] = std::min(lowest[p], std::min(side.from, side.to));
+  }
+  for (Index p = 0; p < partition.patches.size(); ++p) chain_patch_sides(mesh, partition, p, lowest[p], partition.patches[p]);
+}
 
 BasePartition silhouette_partition(const Mesh& mesh, const ConstrainedSilhouette& silhouette) {
   assert(mesh.has_corner_table());

@@ -46,6 +46,15 @@ struct BasePartition {
 /// \pre silhouette traced on `mesh` (same refinement), corner table built.
 BasePartition silhouette_partition(const Mesh& mesh, const ConstrainedSilhouette& silhouette);
 
+/// Arc-length parameters of an edge path: 0 at the start, 1 at the end, strictly increasing (an
+/// edge of zero length still advances by a tiny fraction).
+std::vector<double> arc_length_params(const Mesh& mesh, const std::vector<Index>& path);
+
+/// Rebuilds every patch's face list (ascending) from face_patch, and its corner and side lists by
+/// chaining the sides around it from its lowest-numbered corner. Used after a patch is split.
+/// \pre every patch a disk bounded by distinct corners; corner table built.
+void rebuild_patch_boundaries(const Mesh& mesh, BasePartition& partition);
+
 /// Empty when the partition is consistent with the mesh: every face in exactly one patch, every
 /// patch a topological disk (connected, Euler characteristic 1) whose boundary is exactly its sides
 /// in order (the patch's own half-edges: v[i] -> v[i+1] on a forward side, the reverse on a

@@ -133,6 +133,13 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.source_genus = int(out.source_loops.size());
   out.target_genus = int(out.target_loops.size());
 
+  if (!options.landmarks.empty()) {
+    const auto stage = std::chrono::steady_clock::now();
+    add_landmark_vertices(out.source, out.target, options.landmarks);
+    out.landmarks = options.landmarks;
+    out.seconds.landmarks = seconds_since(stage);
+  }
+
   const std::string mismatch = layout_mismatch(out.source.partition, out.target.partition);
   if (!mismatch.empty()) throw TopologyError("internal error: the two base partitions differ: " + mismatch);
 

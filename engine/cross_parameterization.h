@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "jacobi_loops.h"
+#include "landmarks.h"
 #include "metamesh.h"
 #include "orientation.h"
 
@@ -15,12 +16,16 @@ struct CrossParameterizationOptions {
   Orientation source_orientation = Orientation::standard();
   Orientation target_orientation = Orientation::standard();
   MetameshOptions metamesh;
+  /// Landmark vertex pairs: base corners 4, 5, ... of both partitions, mapped exactly.
+  std::vector<LandmarkPair> landmarks;
 };
 
 struct CrossParameterization {
   ParameterizedMesh source, target;
   std::vector<JacobiLoop> source_loops, target_loops;  ///< as traced (vertex ids of the loop stage's mesh)
   int source_genus = 0, target_genus = 0;
+  /// The landmark vertex pairs as given; pair k is base corner 4 + k of both partitions.
+  std::vector<LandmarkPair> landmarks;
   Metamesh metamesh;
   /// The map in both directions: per vertex of source.mesh(), its image on target.mesh(), and the
   /// reverse. Input vertex v is vertex v of the prepared mesh.
@@ -30,11 +35,12 @@ struct CrossParameterization {
   struct Seconds {
     double source_loops = 0, source_reduction = 0, source_silhouette = 0;
     double target_loops = 0, target_reduction = 0, target_silhouette = 0;
-    double prepare = 0, align = 0, embedding = 0, metamesh = 0, map = 0, total = 0;
+    double prepare = 0, landmarks = 0, align = 0, embedding = 0, metamesh = 0, map = 0, total = 0;
   } seconds;
 };
 
 /// \pre both meshes closed, manifold, one component, corner tables built.
+/// \throw LandmarkError for landmarks that cannot be honoured (see landmarks.h).
 /// \throw TopologyError when a stage fails (the message names the mesh: "source: ..." / "target: ...").
 CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
                                          const CrossParameterizationOptions& options = {});

@@ -12,7 +12,7 @@ add_library(genusmap_io SHARED
   gltf_morph_animation.cpp
 )
 # Added as each file lands: OpenSubdiv refinement of morph animations, PNG contact sheets.
-foreach(plugin morph_refine preview)
+foreach(plugin morph_refine preview landmark_file)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${plugin}.cpp)
     target_sources(genusmap_io PRIVATE ${plugin}.cpp)
   endif()
@@ -23,7 +23,7 @@ target_include_directories(genusmap_io PUBLIC
   $<INSTALL_INTERFACE:include/genusmap/io>)
 target_link_libraries(genusmap_io
   PUBLIC genusmap::engine
-  PRIVATE assimp::assimp TinyGLTF::TinyGLTF)
+  PRIVATE assimp::assimp TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
 set_target_properties(genusmap_io PROPERTIES EXPORT_NAME io)
 install(TARGETS genusmap_io EXPORT genusmapTargets)
 
@@ -40,5 +40,5 @@ set_target_properties(genusmap_import PROPERTIES
   INSTALL_RPATH "$ORIGIN/${genusmap_libexec_to_lib}")
 install(TARGETS genusmap_import RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR})
 # Public headers only: gltf_buffer.h (includes tiny_gltf.h) and text_output.h are internal.
-install(FILES mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h
+install(FILES mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h landmark_file.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/io)

@@ -19,6 +19,7 @@
 #include "cross_parameterization.h"
 #include "errors.h"
 #include "jacobi_loops.h"
+#include "landmark_file.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
 #include "morph.h"
@@ -80,14 +81,28 @@ gm::Mesh load_closed_surface(const std::string& path) {
 }
 
 /// The cross-parameterization of two loaded inputs; an input too degenerate for the loop search is
-/// refused as invalid input, in one line naming its file.
+/// refused as invalid input, in one line naming its file, and landmarks that cannot be honoured in
+/// one line naming the landmark file.
 gm::CrossParameterization cross_parameterize_files(const gm::Mesh& source, const gm::Mesh& target,
                                                    const gm::CrossParameterizationOptions& options,
-                                                   const std::string& source_path, const std::string& target_path) {
+                                                   const std::string& source_path, const std::string& target_path,
+                                                   const std::string& landmarks_path) {
   try {
     return gm::cross_parameterize(source, target, options);
   } catch (const gm::InputGeometryError& e) {
     throw CommandError{kExitInvalidInput, gm::io::file_message(e.input() == 0 ? source_path : target_path, e.defect())};
+  } catch (const gm::LandmarkError& e) {
+    throw CommandError{kExitInvalidInput, gm::io::file_message(landmarks_path, e.what())};
+  }
+}
+
+/// The landmark pairs of a landmark file ("" for none) on the two loaded meshes.
+std::vector<gm::LandmarkPair> load_landmarks(const std::string& path, const gm::Mesh& source, const gm::Mesh& target) {
+  if (path.empty()) return {};
+  try {
+    return gm::io::resolve_landmarks(gm::io::read_landmark_file(path), source, target);
+  } catch (const gm::IoError& e) {
+    throw CommandError{kExitInvalidInput, e.what()};
   }
 }
 
@@ -235,6 +250,20 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
                                  {"min_area", e.min_area}});
     }
   j["flipped"] = flipped;
+  // Each landmark's image against its partner, both ways (exact up to rounding).
+  j["landmarks"] = nlohmann::json::array();
+  double landmark_error = 0;
+  for (const gm::LandmarkPair& pair : map.landmarks) {
+    const double forward = (gm::surface_position(map.target.mesh(), map.source_to_target[pair.source]) -
+                            map.target.mesh().position(pair.target))
+                               .norm();
+    const double backward = (gm::surface_position(map.source.mesh(), map.target_to_source[pair.target]) -
+                             map.source.mesh().position(pair.source))
+                                .norm();
+    landmark_error = std::max({landmark_error, forward, backward});
+    j["landmarks"].push_back({{"src", pair.source}, {"dst", pair.target}, {"forward_error", forward}, {"backward_error", backward}});
+  }
+  j["landmark_max_error"] = landmark_error;
   j["distortion"] = nlohmann::json::array();
   for (std::size_t p = 0; p < quality.patches.size(); ++p)
     j["distortion"].push_back({{"patch", p},
@@ -249,7 +278,8 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
   j["seconds"] = {{"source_loops", t.source_loops},       {"source_reduction", t.source_reduction},
                   {"source_silhouette", t.source_silhouette}, {"target_loops", t.target_loops},
                   {"target_reduction", t.target_reduction}, {"target_silhouette", t.target_silhouette},
-                  {"prepare", t.prepare},                 {"align", t.align},
+                  {"prepare", t.prepare},                 {"landmarks", t.landmarks},
+                  {"align", t.align},
                   {"embedding", t.embedding},             {"metamesh", t.metamesh},
                   {"map", t.map},                         {"total", t.total}};
   return j;
@@ -378,6 +408,7 @@ struct MorphJob {
   std::string subdiv_scheme = "loop";
   std::string preview;               ///< contact sheet PNG of a few keyframes ("" for none)
   int preview_frames = 6;
+  std::string landmarks;             ///< landmark file ("" for none)
 };
 
 /// --scheme / --subdiv-scheme values, refused as a usage error.
@@ -392,7 +423,7 @@ gm::SubdivisionScheme scheme_option(const std::string& name) {
 /// Runs the morph and returns its report. \throw CommandError (bad input or options) or another
 /// exception (a stage failed); no output is left then (the GLB is written last but for its frames).
 nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {}) {
-  const gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
+  gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
   const std::string ext = std::filesystem::path(job.out).extension().string();
   if (ext != ".glb" && ext != ".gltf")
     throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
@@ -407,8 +438,10 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   progress.stage(0, "reading");
   const gm::Mesh source = load_closed_surface(job.source);
   const gm::Mesh target = load_closed_surface(job.target);
+  options.landmarks = load_landmarks(job.landmarks, source, target);
   progress.stage(10, "map");
-  const gm::CrossParameterization map = cross_parameterize_files(source, target, options, job.source, job.target);
+  const gm::CrossParameterization map =
+      cross_parameterize_files(source, target, options, job.source, job.target, job.landmarks);
   gm::MorphOptions morph_options;
   morph_options.frames = job.frames;
   morph_options.implicit.time_scale = job.time_scale;
@@ -652,8 +685,8 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
           e.job.subdiv_scheme = value.get<std::string>();
         } else if (key == "preview" && value.is_string()) {
           e.job.preview = resolve(value.get<std::string>());
-        } else if (key == "landmarks") {
-          throw std::invalid_argument("'" + key + "' is not supported by this genusmap yet");
+        } else if (key == "landmarks" && value.is_string()) {
+          e.job.landmarks = resolve(value.get<std::string>());
         } else {
           throw std::invalid_argument("unknown key or wrong type: '" + key + "'");
         }
@@ -682,6 +715,7 @@ std::vector<nlohmann::json> run_batch(std::vector<BatchEntry>& entries, int para
         hash.add(GENUSMAP_VERSION);
         hash.add(file_bytes(e.job.source));
         hash.add(file_bytes(e.job.target));
+        if (!e.job.landmarks.empty()) hash.add(file_bytes(e.job.landmarks));
         hash.add(e.options.dump());
         const std::string stamp = e.job.out + ".genusmap-hash";
         if (std::filesystem::exists(e.job.out) && file_bytes(stamp) == hash.hex() + "\n") {
@@ -759,7 +793,7 @@ int main(int argc, char** argv) {
       "Example:\n  genusmap loops fertility.off --up 0,1,0 --view 0,0,-1 -o fertility-loops.glb\n"
       "The loops are simple, pairwise disjoint, and cutting along all of them leaves a genus-0 surface.");
 
-  std::string map_source, map_target, map_out;
+  std::string map_source, map_target, map_out, map_landmarks;
   bool map_as_json = false;
   std::string src_up, src_view, dst_up, dst_view;
   int refine_passes = gm::MetameshOptions{}.max_passes;
@@ -769,6 +803,7 @@ int main(int argc, char** argv) {
   map->add_option("DST", map_target, "Target mesh (closed, manifold, any genus)")->required();
   map->add_option("-o,--output", map_out, "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
   map->add_flag("--json", map_as_json, "Print the report as one JSON object");
+  map->add_option("--landmarks", map_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other");
   add_pair_orientation_options(map, src_up, src_view, dst_up, dst_view);
   map->add_option("--refine", refine_passes, "Refinement passes at most (default 48; 0 keeps the source connectivity)")
       ->check(CLI::Range(0, 1000));
@@ -782,7 +817,7 @@ int main(int argc, char** argv) {
       "DST is resolved. The report lists flipped triangles per embedding (always 0), distortion per patch and\n"
       "the Hausdorff distance of the metamesh at t=1 to DST.");
 
-  std::string morph_source, morph_target, morph_out, morph_json, frames_dir;
+  std::string morph_source, morph_target, morph_out, morph_json, frames_dir, morph_landmarks;
   std::string m_src_up, m_src_view, m_dst_up, m_dst_view;
   int frames = gm::MorphOptions{}.frames;
   double duration = 2.0, time_scale = 1.0;
@@ -797,6 +832,7 @@ int main(int argc, char** argv) {
   morph->add_option("--duration", duration, "Seconds from SRC to DST (default 2)")->check(CLI::Range(1e-3, 1e6));
   morph->add_option("--frames-dir", frames_dir, "Also write each keyframe as DIR/frame_0000.obj ...");
   morph->add_option("--json", morph_json, "Write the report as JSON to this file ('-': standard output)");
+  morph->add_option("--landmarks", morph_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other");
   add_pair_orientation_options(morph, m_src_up, m_src_view, m_dst_up, m_dst_view);
   morph->add_option("--time-scale", time_scale,
                     "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
@@ -931,8 +967,9 @@ int main(int argc, char** argv) {
       }
       const gm::Mesh source = load_closed_surface(map_source);
       const gm::Mesh target = load_closed_surface(map_target);
+      options.landmarks = load_landmarks(map_landmarks, source, target);
       const gm::CrossParameterization result =
-          cross_parameterize_files(source, target, options, map_source, map_target);
+          cross_parameterize_files(source, target, options, map_source, map_target, map_landmarks);
       const gm::MetameshQuality quality = gm::measure_metamesh(result.metamesh, result.source, result.target);
       if (!map_out.empty())
         gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, map_out, "target");
@@ -948,6 +985,7 @@ int main(int argc, char** argv) {
       job.frames = frames, job.duration = duration, job.time_scale = time_scale;
       job.subdiv = subdiv, job.subdiv_scheme = subdiv_scheme;
       job.preview = preview, job.preview_frames = preview_frames;
+      job.landmarks = morph_landmarks;
       const Progress progress{!quiet && ::isatty(STDERR_FILENO) != 0};
       const nlohmann::json report = run_morph_job(job, progress);
       if (morph_json == "-") {

@@ -1,0 +1,109 @@
+#include "landmark_file.h"
+
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "errors.h"
+#include "mesh_io.h"
+
+namespace genusmap::io {
+
+namespace {
+
+std::string entry_name(std::size_t k, const char* key) {
+  return "vertices[" + std::to_string(k) + "]." + key;
+}
+
+LandmarkVertex parse_vertex(const std::filesystem::path& path, const nlohmann::json& value, std::size_t k,
+                            const char* key) {
+  if (value.is_number_integer()) {
+    if (value.get<long long>() < 0 || value.get<long long>() > std::numeric_limits<Index>::max())
+      throw IoError(file_message(path, entry_name(k, key) + ": vertex index " + value.dump() + " is out of range"));
+    return Index(value.get<long long>());
+  }
+  if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() && value[2].is_number()) {
+    const std::array<double, 3> p{value[0].get<double>(), value[1].get<double>(), value[2].get<double>()};
+    for (double x : p)
+      if (!std::isfinite(x)) throw IoError(file_message(path, entry_name(k, key) + ": the point is not finite"));
+    return p;
+  }
+  throw IoError(file_message(path, entry_name(k, key) + ": expected a vertex index or a point [x, y, z], got " +
+                                       value.dump()));
+}
+
+Index nearest_vertex(const Mesh& mesh, const std::array<double, 3>& p) {
+  const Eigen::Vector3d q(p[0], p[1], p[2]);
+  Index best = 0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (Index v = 0; v < mesh.num_vertices(); ++v) {
+    const double d = (mesh.position(v) - q).squaredNorm();
+    if (d < best_distance) {
+      best_distance = d;
+      best = v;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+LandmarkFile read_landmark_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in || std::filesystem::is_directory(path)) throw IoError(file_message(path, "cannot read the landmark file"));
+  std::ostringstream text;
+  text << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw IoError(file_message(path, std::string("not valid JSON: ") + e.what()));
+  }
+  if (!j.is_object()) throw IoError(file_message(path, "a landmark file is a JSON object"));
+  for (const auto& item : j.items())
+    if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "silhouette")
+      throw IoError(file_message(path, "unknown key '" + item.key() + "' (vertices, tunnels, silhouette)"));
+  if (j.contains("tunnels") && !(j["tunnels"].is_array() && j["tunnels"].empty()))
+    throw IoError(file_message(path, "landmark tunnels are not supported yet: 'tunnels' must be empty or absent"));
+  if (j.contains("silhouette") && j["silhouette"] != true)
+    throw IoError(file_message(path, "only partitions with the constrained silhouette are supported: 'silhouette' "
+                                     "must be true or absent"));
+  LandmarkFile out;
+  out.path = path;
+  if (!j.contains("vertices")) return out;
+  if (!j["vertices"].is_array()) throw IoError(file_message(path, "'vertices' must be an array"));
+  for (std::size_t k = 0; k < j["vertices"].size(); ++k) {
+    const nlohmann::json& entry = j["vertices"][k];
+    if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst") || entry.size() != 2)
+      throw IoError(file_message(path, "vertices[" + std::to_string(k) + "]: expected {\"src\": ..., \"dst\": ...}"));
+    out.vertices.push_back({parse_vertex(path, entry["src"], k, "src"), parse_vertex(path, entry["dst"], k, "dst")});
+  }
+  return out;
+}
+
+std::vector<LandmarkPair> resolve_landmarks(const LandmarkFile& file, const Mesh& source, const Mesh& target) {
+  std::vector<LandmarkPair> out;
+  for (std::size_t k = 0; k < file.vertices.size(); ++k) {
+    Index ids[2];
+    for (int side = 0; side < 2; ++side) {
+      const Mesh& mesh = side == 0 ? source : target;
+      const LandmarkVertex& v = file.vertices[k][side];
+      if (const Index* index = std::get_if<Index>(&v)) {
+        if (*index >= mesh.num_vertices())
+          throw IoError(file_message(file.path, entry_name(k, side == 0 ? "src" : "dst") + ": vertex " +
+                                                    std::to_string(*index) + " is out of range (the " +
+                                                    (side == 0 ? "source" : "target") + " has " +
+                                                    std::to_string(mesh.num_vertices()) + " vertices)"));
+        ids[side] = *index;
+      } else {
+        ids[side] = nearest_vertex(mesh, std::get<std::array<double, 3>>(v));
+      }
+    }
+    out.push_back({ids[0], ids[1]});
+  }
+  return out;
+}
+
+}  // namespace genusmap::io

@@ -1,0 +1,36 @@
+#pragma once
+/// The landmark file of `genusmap map/morph --landmarks FILE.json` and of a batch job's
+/// `landmarks` key:
+///
+///     {"vertices": [{"src": 17, "dst": [0.1, 0.5, 0.2]}, ...], "tunnels": [], "silhouette": true}
+///
+/// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
+/// to the nearest vertex of that mesh. `tunnels` (landmark tunnels) must be absent or empty and
+/// `silhouette` absent or true until landmark tunnels and silhouette-free partitions are
+/// implemented; the file is refused otherwise, as it is for unknown keys.
+#include <array>
+#include <filesystem>
+#include <variant>
+#include <vector>
+
+#include "landmarks.h"
+#include "mesh.h"
+
+namespace genusmap::io {
+
+/// A vertex named by index or by a point.
+using LandmarkVertex = std::variant<Index, std::array<double, 3>>;
+
+struct LandmarkFile {
+  std::filesystem::path path;
+  std::vector<std::array<LandmarkVertex, 2>> vertices;  ///< {src, dst} per pair, in file order
+};
+
+/// \throw IoError naming the file and the defect (unreadable, not JSON, wrong schema).
+LandmarkFile read_landmark_file(const std::filesystem::path& path);
+
+/// The pairs as vertex ids of the two meshes: points snapped to the nearest vertex (ties to the
+/// lower index). \throw IoError naming the file and landmark for an index out of range.
+std::vector<LandmarkPair> resolve_landmarks(const LandmarkFile& file, const Mesh& source, const Mesh& target);
+
+}  // namespace genusmap::io

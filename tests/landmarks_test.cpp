@@ -1,0 +1,286 @@
+// Landmark vertices (engine/landmarks.h, io/landmark_file.h, `--landmarks` on map, morph and batch):
+// each pair becomes a base corner of both partitions, every patch stays a disk with the same
+// layout on both meshes, the embeddings stay bijective, and each landmark maps exactly onto its
+// partner in both directions. Bad landmark files and configurations are refused in one line.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cross_parameterization.h"
+#include "geometry.h"
+#include "landmark_file.h"
+#include "mesh_io.h"
+#include "mesh_validation.h"
+#include "test_helpers.h"
+
+using namespace genusmap;
+using namespace genusmap::test;
+
+namespace {
+
+Mesh load(const std::string& name) {
+  Mesh mesh = io::read_mesh(shared_meshes() / name).mesh;
+  mesh.build_corner_table();
+  return mesh;
+}
+
+/// The faces around vertex v.
+std::vector<Index> faces_at(const Mesh& mesh, Index v) {
+  std::vector<Index> out;
+  const Index start = mesh.vertex_corner(v);
+  Index c = start;
+  do {
+    out.push_back(Mesh::face(c));
+    c = mesh.swing_next(c);
+  } while (c != start && c != kInvalid);
+  return out;
+}
+
+/// The input vertex of `m` furthest along each direction (in the bounding box scaled to
+/// [-1, 1]^3) among those strictly inside base patch `patch` of the landmark-free partition (0:
+/// front, 1: back) and off every cut loop: landmarks at corresponding places of two shapes, in the
+/// same region of both.
+std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std::vector<Eigen::Vector3d>& directions,
+                                    Index patch) {
+  const Mesh& mesh = m.mesh();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (Index v = 0; v < m.input_vertices; ++v) {
+    lo = lo.cwiseMin(mesh.position(v));
+    hi = hi.cwiseMax(mesh.position(v));
+  }
+  const Eigen::Vector3d centre = (lo + hi) / 2, half = (hi - lo) / 2;
+  std::vector<Index> out;
+  for (const Eigen::Vector3d& d : directions) {
+    Index best = kInvalid;
+    double best_value = -std::numeric_limits<double>::infinity();
+    for (Index v = 0; v < m.input_vertices; ++v) {
+      if (m.partition.vertex_corner[v] != kInvalid || m.partition.vertex_side[v] != kInvalid) continue;
+      const auto faces = faces_at(mesh, v);
+      if (std::any_of(faces.begin(), faces.end(), [&](Index f) {
+            return m.partition.face_patch[f] != patch || m.reduction.scaffold_face[f];
+          }))
+        continue;
+      const double value = d.dot((mesh.position(v) - centre).cwiseQuotient(half));
+      if (value > best_value && std::find(out.begin(), out.end(), v) == out.end()) best_value = value, best = v;
+    }
+    REQUIRE(best != kInvalid);
+    out.push_back(best);
+  }
+  return out;
+}
+
+/// `front` landmark pairs in the front region and `back` in the back region of both meshes,
+/// spread over each region.
+std::vector<LandmarkPair> pairs_of(const Mesh& source, const Mesh& target, int front, int back) {
+  const CrossParameterization plain = cross_parameterize(source, target);
+  const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0},
+                                               {-0.5, -0.5, 0}, {0, 0, 0.1}, {0.8, 0, 0}};
+  std::vector<LandmarkPair> out;
+  for (const auto& [patch, count] : {std::pair{Index(0), front}, std::pair{Index(1), back}}) {
+    const std::vector<Eigen::Vector3d> directions(spread.begin(), spread.begin() + count);
+    const auto s = extreme_vertices(plain.source, directions, patch);
+    const auto t = extreme_vertices(plain.target, directions, patch);
+    for (std::size_t k = 0; k < s.size(); ++k) out.push_back({s[k], t[k]});
+  }
+  return out;
+}
+
+std::string landmark_json(const std::vector<LandmarkPair>& pairs) {
+  nlohmann::json j;
+  j["vertices"] = nlohmann::json::array();
+  for (const LandmarkPair& p : pairs) j["vertices"].push_back({{"src", p.source}, {"dst", p.target}});
+  return j.dump();
+}
+
+void require_landmark_map(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& pairs) {
+  CrossParameterizationOptions options;
+  options.landmarks = pairs;
+  const CrossParameterization map = cross_parameterize(source, target, options);
+  const std::size_t n = pairs.size();
+  REQUIRE(layout_mismatch(map.source.partition, map.target.partition).empty());
+  for (const ParameterizedMesh* m : {&map.source, &map.target}) {
+    INFO((m == &map.source ? "source" : "target"));
+    CHECK(base_partition_defect(m->mesh(), m->partition).empty());
+    // Each landmark adds a corner, two sides and one patch.
+    REQUIRE(m->partition.corner_vertex.size() == 4 + n);
+    CHECK(m->partition.sides.size() == 4 + 2 * n);
+    REQUIRE(m->embedding.patches.size() == 2 + n);
+    for (std::size_t k = 0; k < n; ++k)
+      CHECK(m->partition.corner_vertex[4 + k] == (m == &map.source ? pairs[k].source : pairs[k].target));
+    for (const PatchEmbedding& e : m->embedding.patches) {
+      CHECK(e.flipped == 0);
+      CHECK(e.min_area > 0);
+    }
+  }
+  // Exactly onto the partner, both ways: a base corner goes to the same corner of the domain.
+  const double tolerance = 1e-12 * bounding_box_diagonal(target);
+  for (std::size_t k = 0; k < n; ++k) {
+    INFO("landmark " << k);
+    const Eigen::Vector3d image = surface_position(map.target.mesh(), map.source_to_target[pairs[k].source]);
+    CHECK((image - target.position(pairs[k].target)).norm() <= tolerance);
+    const Eigen::Vector3d back = surface_position(map.source.mesh(), map.target_to_source[pairs[k].target]);
+    CHECK((back - source.position(pairs[k].source)).norm() <= 1e-12 * bounding_box_diagonal(source));
+  }
+  // The metamesh at t = 1 follows the target (spot -> cow stops refining short of the default
+  // tolerance with or without landmarks: 1.3% of the diagonal).
+  const MetameshQuality quality = measure_metamesh(map.metamesh, map.source, map.target);
+  CHECK(quality.metamesh_to_target <= 0.02 * bounding_box_diagonal(target));
+}
+
+}  // namespace
+
+TEST_CASE("landmark vertex pairs on spot -> cow map exactly onto their partners", "[landmarks][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const Mesh spot = load("spot.obj"), cow = load("cow.off");
+  SECTION("six in front") { require_landmark_map(spot, cow, pairs_of(spot, cow, 6, 0)); }
+  SECTION("ten, front and back") { require_landmark_map(spot, cow, pairs_of(spot, cow, 5, 5)); }
+}
+
+TEST_CASE("landmark vertices on pairs with tunnels stay off the cut loops", "[landmarks][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  // Genus 1 -> 1 and 4 -> 3: the landmark paths enter no scaffold, so every loop stays whole in
+  // one patch.
+  for (const auto& [from, to] : {std::pair{"kitten-750v.obj", "torus-1600v.obj"}, std::pair{"fertility.off", "3holes.off"}}) {
+    INFO(from << " -> " << to);
+    const Mesh source = load(from), target = load(to);
+    require_landmark_map(source, target, pairs_of(source, target, 3, 2));
+  }
+}
+
+TEST_CASE("a landmark file names vertices by index or by a point snapped to the nearest vertex", "[landmarks]") {
+  const auto folder = scratch_folder("landmark-file");
+  const std::vector<double> p = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
+  const Mesh tet(p, std::vector<Index>{0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3});
+  const auto path = folder / "landmarks.json";
+  write_text(path, R"({"vertices": [{"src": 2, "dst": [0.9, -1.1, -0.8]}, {"src": [-1, -1, 1], "dst": 0}],
+                       "tunnels": [], "silhouette": true})");
+  const io::LandmarkFile file = io::read_landmark_file(path);
+  const std::vector<LandmarkPair> pairs = io::resolve_landmarks(file, tet, tet);
+  REQUIRE(pairs.size() == 2);
+  CHECK(pairs[0].source == 2);
+  CHECK(pairs[0].target == 3);
+  CHECK(pairs[1].source == 1);
+  CHECK(pairs[1].target == 0);
+  write_text(path, R"({"vertices": [{"src": 4, "dst": 0}]})");
+  CHECK_THROWS_WITH(io::resolve_landmarks(io::read_landmark_file(path), tet, tet),
+                    Catch::StartsWith(path.string() + ": vertices[0].src: vertex 4 is out of range"));
+}
+
+TEST_CASE("map and morph take --landmarks; the report gives each landmark's error", "[landmarks][cli][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const auto folder = scratch_folder("landmarks-cli");
+  const std::string spot = (shared_meshes() / "spot.obj").string(), cow = (shared_meshes() / "cow.off").string();
+  const auto pairs = pairs_of(load("spot.obj"), load("cow.off"), 4, 3);
+  const auto landmarks = folder / "spot-cow.json";
+  write_text(landmarks, landmark_json(pairs));
+
+  const ToolRun map = run_tool("map " + spot + " " + cow + " --landmarks " + landmarks.string() + " --json");
+  INFO(map.err);
+  REQUIRE(map.exit_code == 0);
+  const auto report = nlohmann::json::parse(map.out);
+  CHECK(report["flipped"] == 0);
+  REQUIRE(report["landmarks"].size() == pairs.size());
+  CHECK(report["landmark_max_error"].get<double>() <= 1e-12);
+  CHECK(report["embeddings"].size() == 2 * (2 + pairs.size()));
+
+  // The morph's bytes do not depend on the number of threads, landmarks or not.
+  std::string first;
+  for (const int threads : {1, 2}) {
+    const auto out = folder / ("morph-" + std::to_string(threads) + ".glb");
+    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + spot + " " + cow +
+                                   " --frames 4 --landmarks " + landmarks.string() + " -o " + out.string());
+    INFO(morph.err);
+    REQUIRE(morph.exit_code == 0);
+    const std::string bytes = read_text(out);
+    if (threads == 1) first = bytes;
+    CHECK(bytes == first);
+  }
+  CHECK(validate_gltf({folder / "morph-1.glb"}).exit_code == 0);
+
+  // A morph of different genus with landmarks: its ends are closed with each input's genus.
+  {
+    const std::string fertility = (shared_meshes() / "fertility.off").string(),
+                      holes = (shared_meshes() / "3holes.off").string();
+    const auto lm = folder / "fertility-3holes.json";
+    write_text(lm, landmark_json(pairs_of(load("fertility.off"), load("3holes.off"), 3, 2)));
+    const ToolRun morph = run_tool("morph " + fertility + " " + holes + " --frames 5 --landmarks " + lm.string() +
+                                   " -o " + (folder / "fertility.glb").string() + " --json -");
+    INFO(morph.err);
+    REQUIRE(morph.exit_code == 0);
+    const auto checks = nlohmann::json::parse(morph.out)["checks"];
+    CHECK(checks["start_genus"] == 4);
+    CHECK(checks["end_genus"] == 3);
+    CHECK(checks["start_ok"] == true);
+    CHECK(checks["end_ok"] == true);
+    CHECK(checks["nonmanifold_edges"] == 0);
+  }
+
+  // A batch job's `landmarks` key, relative to the manifest, gives the same bytes.
+  write_text(folder / "manifest.json", R"({"jobs": [{"src": ")" + spot + R"(", "dst": ")" + cow +
+                                           R"(", "out": "batch.glb", "frames": 4, "landmarks": "spot-cow.json"}]})");
+  const ToolRun batch = run_tool("batch " + (folder / "manifest.json").string());
+  INFO(batch.err);
+  REQUIRE(batch.exit_code == 0);
+  CHECK(read_text(folder / "batch.glb") == first);
+}
+
+TEST_CASE("bad landmark files and configurations are refused in one line, no output", "[landmarks][cli][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const auto folder = scratch_folder("landmarks-bad");
+  const std::string spot = (shared_meshes() / "spot.obj").string(), cow = (shared_meshes() / "cow.off").string();
+  const Mesh spot_mesh = load("spot.obj"), cow_mesh = load("cow.off");
+  const auto front = pairs_of(spot_mesh, cow_mesh, 2, 0);
+  const auto back = pairs_of(spot_mesh, cow_mesh, 0, 1);
+  struct Bad {
+    const char* name;
+    std::string text;
+    std::string keyword;
+  };
+  const std::vector<Bad> bad = {
+      {"out-of-range.json", R"({"vertices": [{"src": 999999, "dst": 0}]})", "vertex 999999 is out of range"},
+      {"negative.json", R"({"vertices": [{"src": -1, "dst": 0}]})", "out of range"},
+      {"twice.json", landmark_json({front[0], {front[0].source, front[1].target}}), "the same source vertex"},
+      {"regions.json", landmark_json({{front[0].source, back[0].target}}), "in the front region on the source but the back"},
+      {"tunnels.json", R"({"tunnels": [{"src": 0, "dst": 0}]})", "landmark tunnels are not supported yet"},
+      {"no-silhouette.json", R"({"silhouette": false})", "'silhouette'"},
+      {"unknown-key.json", R"({"vertex": []})", "unknown key 'vertex'"},
+      {"not-json.json", "{vertices: [", "not valid JSON"},
+      {"wrong-entry.json", R"({"vertices": [{"src": "head", "dst": 0}]})", "expected a vertex index or a point"},
+  };
+  for (const Bad& b : bad) {
+    INFO(b.name);
+    const auto path = folder / b.name;
+    write_text(path, b.text);
+    for (const std::string command : {"map", "morph"}) {
+      const auto out = folder / "out.glb";
+      const ToolRun run = run_tool(command + " " + spot + " " + cow + " --landmarks " + path.string() + " -o " + out.string());
+      INFO(command << ": " << run.err);
+      CHECK(run.exit_code == 3);
+      CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
+      CHECK_THAT(run.err, Catch::StartsWith("genusmap: error: " + path.string() + ": "));
+      CHECK_THAT(run.err, Catch::Contains(b.keyword));
+      CHECK(!std::filesystem::exists(out));
+    }
+  }
+  const ToolRun missing = run_tool("map " + spot + " " + cow + " --landmarks " + (folder / "absent.json").string());
+  CHECK(missing.exit_code == 3);
+  CHECK_THAT(missing.err, Catch::Contains("absent.json: cannot read the landmark file"));
+}
