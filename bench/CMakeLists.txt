@@ -112,6 +112,12 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph.cpp)
   endif()
 endif()
 
+# Landmark vertices: map + morph with 10 landmark pairs against the same pair without.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/landmarks_bench.cpp)
+  add_executable(landmarks_bench landmarks_bench.cpp)
+  target_link_libraries(landmarks_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
+endif()
+
 # OpenSubdiv refinement throughput (refined faces per second); the suite runs it once when built.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/refine_bench.cpp)
   add_executable(refine_bench refine_bench.cpp)
@@ -123,7 +129,7 @@ add_executable(bench_suite bench_suite.cpp)
 target_link_libraries(bench_suite PRIVATE nlohmann_json::nlohmann_json)
 add_custom_target(bench_all)
 foreach(bench bench_suite mesh_core_bench topology_bench genus_reduction_bench morse_function_bench map_bench
-        morph_bench openvdb_peer_bench refine_bench)
+        morph_bench openvdb_peer_bench refine_bench landmarks_bench)
   if(TARGET ${bench})
     add_dependencies(bench_all ${bench})
   endif()

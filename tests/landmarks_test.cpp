@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -75,10 +76,13 @@ std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std::vecto
   return out;
 }
 
-/// `front` landmark pairs in the front region and `back` in the back region of both meshes,
-/// spread over each region.
-std::vector<LandmarkPair> pairs_of(const Mesh& source, const Mesh& target, int front, int back) {
-  const CrossParameterization plain = cross_parameterize(source, target);
+/// `front` landmark pairs in the front region and `back` in the back region of both shared meshes,
+/// spread over each region. The landmark-free map that tells the regions is made once per pair.
+std::vector<LandmarkPair> pairs_of(const std::string& from, const std::string& to, int front, int back) {
+  static std::map<std::pair<std::string, std::string>, CrossParameterization> plain_maps;
+  auto it = plain_maps.find({from, to});
+  if (it == plain_maps.end()) it = plain_maps.emplace(std::pair{from, to}, cross_parameterize(load(from), load(to))).first;
+  const CrossParameterization& plain = it->second;
   const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0},
                                                {-0.5, -0.5, 0}, {0, 0, 0.1}, {0.8, 0, 0}};
   std::vector<LandmarkPair> out;
@@ -141,8 +145,8 @@ TEST_CASE("landmark vertex pairs on spot -> cow map exactly onto their partners"
     return;
   }
   const Mesh spot = load("spot.obj"), cow = load("cow.off");
-  SECTION("six in front") { require_landmark_map(spot, cow, pairs_of(spot, cow, 6, 0)); }
-  SECTION("ten, front and back") { require_landmark_map(spot, cow, pairs_of(spot, cow, 5, 5)); }
+  SECTION("six in front") { require_landmark_map(spot, cow, pairs_of("spot.obj", "cow.off", 6, 0)); }
+  SECTION("ten, front and back") { require_landmark_map(spot, cow, pairs_of("spot.obj", "cow.off", 5, 5)); }
 }
 
 TEST_CASE("landmark vertices on pairs with tunnels stay off the cut loops", "[landmarks][suite]") {
@@ -155,7 +159,7 @@ TEST_CASE("landmark vertices on pairs with tunnels stay off the cut loops", "[la
   for (const auto& [from, to] : {std::pair{"kitten-750v.obj", "torus-1600v.obj"}, std::pair{"fertility.off", "3holes.off"}}) {
     INFO(from << " -> " << to);
     const Mesh source = load(from), target = load(to);
-    require_landmark_map(source, target, pairs_of(source, target, 3, 2));
+    require_landmark_map(source, target, pairs_of(from, to, 3, 2));
   }
 }
 
@@ -185,7 +189,7 @@ TEST_CASE("map and morph take --landmarks; the report gives each landmark's erro
   }
   const auto folder = scratch_folder("landmarks-cli");
   const std::string spot = (shared_meshes() / "spot.obj").string(), cow = (shared_meshes() / "cow.off").string();
-  const auto pairs = pairs_of(load("spot.obj"), load("cow.off"), 4, 3);
+  const auto pairs = pairs_of("spot.obj", "cow.off", 4, 3);
   const auto landmarks = folder / "spot-cow.json";
   write_text(landmarks, landmark_json(pairs));
 
@@ -198,12 +202,16 @@ TEST_CASE("map and morph take --landmarks; the report gives each landmark's erro
   CHECK(report["landmark_max_error"].get<double>() <= 1e-12);
   CHECK(report["embeddings"].size() == 2 * (2 + pairs.size()));
 
-  // The morph's bytes do not depend on the number of threads, landmarks or not.
+  // The morph's bytes do not depend on the number of threads, landmarks or not (a genus-1 pair).
+  const std::string kitten = (shared_meshes() / "kitten-750v.obj").string(),
+                    torus = (shared_meshes() / "torus-1600v.obj").string();
+  write_text(folder / "kitten-torus.json", landmark_json(pairs_of("kitten-750v.obj", "torus-1600v.obj", 3, 2)));
   std::string first;
   for (const int threads : {1, 2}) {
     const auto out = folder / ("morph-" + std::to_string(threads) + ".glb");
-    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + spot + " " + cow +
-                                   " --frames 4 --landmarks " + landmarks.string() + " -o " + out.string());
+    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + kitten + " " + torus +
+                                   " --frames 4 --landmarks " + (folder / "kitten-torus.json").string() + " -o " +
+                                   out.string());
     INFO(morph.err);
     REQUIRE(morph.exit_code == 0);
     const std::string bytes = read_text(out);
@@ -217,7 +225,7 @@ TEST_CASE("map and morph take --landmarks; the report gives each landmark's erro
     const std::string fertility = (shared_meshes() / "fertility.off").string(),
                       holes = (shared_meshes() / "3holes.off").string();
     const auto lm = folder / "fertility-3holes.json";
-    write_text(lm, landmark_json(pairs_of(load("fertility.off"), load("3holes.off"), 3, 2)));
+    write_text(lm, landmark_json(pairs_of("fertility.off", "3holes.off", 3, 2)));
     const ToolRun morph = run_tool("morph " + fertility + " " + holes + " --frames 5 --landmarks " + lm.string() +
                                    " -o " + (folder / "fertility.glb").string() + " --json -");
     INFO(morph.err);
@@ -231,8 +239,8 @@ TEST_CASE("map and morph take --landmarks; the report gives each landmark's erro
   }
 
   // A batch job's `landmarks` key, relative to the manifest, gives the same bytes.
-  write_text(folder / "manifest.json", R"({"jobs": [{"src": ")" + spot + R"(", "dst": ")" + cow +
-                                           R"(", "out": "batch.glb", "frames": 4, "landmarks": "spot-cow.json"}]})");
+  write_text(folder / "manifest.json", R"({"jobs": [{"src": ")" + kitten + R"(", "dst": ")" + torus +
+                                           R"(", "out": "batch.glb", "frames": 4, "landmarks": "kitten-torus.json"}]})");
   const ToolRun batch = run_tool("batch " + (folder / "manifest.json").string());
   INFO(batch.err);
   REQUIRE(batch.exit_code == 0);
@@ -246,9 +254,8 @@ TEST_CASE("bad landmark files and configurations are refused in one line, no out
   }
   const auto folder = scratch_folder("landmarks-bad");
   const std::string spot = (shared_meshes() / "spot.obj").string(), cow = (shared_meshes() / "cow.off").string();
-  const Mesh spot_mesh = load("spot.obj"), cow_mesh = load("cow.off");
-  const auto front = pairs_of(spot_mesh, cow_mesh, 2, 0);
-  const auto back = pairs_of(spot_mesh, cow_mesh, 0, 1);
+  const auto front = pairs_of("spot.obj", "cow.off", 2, 0);
+  const auto back = pairs_of("spot.obj", "cow.off", 0, 1);
   struct Bad {
     const char* name;
     std::string text;

@@ -1,0 +1,130 @@
+// Landmark vertices (engine/landmarks.h): map + morph of a generated 100k-face genus-3 -> genus-1
+// pair with 10 landmark vertex pairs (target: 1.5 s on 2 cores, with 2 landmark tunnels as well once
+// those exist), against the same pair without landmarks. The pairs are spread over the front and
+// back regions of both meshes (chosen from a landmark-free map, not timed). Best of --repeats (3).
+// Prints figures; never fails. With --faces N / --threads / --json: the suite's contract.
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <limits>
+
+#include <tbb/global_control.h>
+
+#include "bench_report.h"
+#include "bench_timing.h"
+#include "cross_parameterization.h"
+#include "morph.h"
+#include "procedural.h"
+
+using namespace genusmap;
+
+namespace {
+
+/// The input vertex furthest along `d` (bounding box scaled to [-1, 1]^3) strictly inside `patch`
+/// and off the cut loops, other than those in `taken`.
+Index extreme_in_patch(const ParameterizedMesh& m, const Eigen::Vector3d& d, Index patch, const std::vector<Index>& taken) {
+  const Mesh& mesh = m.mesh();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (Index v = 0; v < m.input_vertices; ++v) lo = lo.cwiseMin(mesh.position(v)), hi = hi.cwiseMax(mesh.position(v));
+  const Eigen::Vector3d centre = (lo + hi) / 2, half = (hi - lo) / 2;
+  Index best = kInvalid;
+  double best_value = -std::numeric_limits<double>::infinity();
+  for (Index v = 0; v < m.input_vertices; ++v) {
+    if (m.partition.vertex_corner[v] != kInvalid || m.partition.vertex_side[v] != kInvalid) continue;
+    if (std::find(taken.begin(), taken.end(), v) != taken.end()) continue;
+    bool inside = true;
+    const Index start = mesh.vertex_corner(v);
+    Index c = start;
+    do {
+      const Index f = Mesh::face(c);
+      inside = inside && m.partition.face_patch[f] == patch && !m.reduction.scaffold_face[f];
+      c = mesh.swing_next(c);
+    } while (c != start && c != kInvalid);
+    const double value = d.dot((mesh.position(v) - centre).cwiseQuotient(half));
+    if (inside && value > best_value) best_value = value, best = v;
+  }
+  return best;
+}
+
+std::vector<LandmarkPair> spread_landmarks(const Mesh& source, const Mesh& target, int count) {
+  const CrossParameterization plain = cross_parameterize(source, target);
+  const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0}, {-0.5, -0.5, 0}, {0, 0, 0}};
+  std::vector<LandmarkPair> out;
+  std::vector<Index> taken_s, taken_t;
+  for (int k = 0; k < count; ++k) {
+    const Index patch = Index(k % 2);
+    const Eigen::Vector3d& d = spread[std::size_t(k / 2) % spread.size()];
+    const Index s = extreme_in_patch(plain.source, d, patch, taken_s), t = extreme_in_patch(plain.target, d, patch, taken_t);
+    if (s == kInvalid || t == kInvalid) continue;
+    taken_s.push_back(s);
+    taken_t.push_back(t);
+    out.push_back({s, t});
+  }
+  return out;
+}
+
+struct Timing {
+  double map = 0, landmarks = 0, morph = 0, total = 0;
+  std::size_t patches = 0;
+};
+
+Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& landmarks) {
+  CrossParameterizationOptions options;
+  options.landmarks = landmarks;
+  const auto start = bench::Clock::now();
+  const CrossParameterization map = cross_parameterize(source, target, options);
+  Timing t;
+  t.map = bench::seconds_since(start);
+  t.landmarks = map.seconds.landmarks;
+  const auto morph_start = bench::Clock::now();
+  const Morph morph = build_morph(map);
+  t.morph = bench::seconds_since(morph_start);
+  t.total = bench::seconds_since(start);
+  t.patches = map.source.partition.patches.size();
+  return t;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
+  if (!options.error.empty()) return bench::suite_usage("landmarks_bench", options.error);
+  const unsigned faces = options.faces > 0 ? options.faces : 100000;
+  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  const int source_genus = options.genus >= 0 ? options.genus : 3;
+  try {
+    Mesh source = make_genus_surface(source_genus, faces), target = make_genus_surface(1, faces);
+    source.build_corner_table();
+    target.build_corner_table();
+    const std::vector<LandmarkPair> landmarks = spread_landmarks(source, target, 10);
+    bench::Report report("landmarks_bench", source.num_faces());
+    for (const int threads : options.threads) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+      Timing with, without;
+      with.total = without.total = 1e30;
+      for (int r = 0; r < repeats; ++r) {
+        const Timing a = once(source, target, landmarks), b = once(source, target, {});
+        if (a.total < with.total) with = a;
+        if (b.total < without.total) without = b;
+      }
+      std::printf("genus %d (%u faces) -> genus 1 (%u faces), %d thread%s, %zu landmark vertex pairs, no landmark "
+                  "tunnels (not implemented yet)\n",
+                  source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "",
+                  landmarks.size());
+      std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmark corners %.3f s, %zu patches), "
+                  "morph %.3f s\n",
+                  with.total, with.map, with.landmarks, with.patches, with.morph);
+      std::printf("  without landmarks: %.3f s (map %.3f s, morph %.3f s)\n", without.total, without.map, without.morph);
+      std::fflush(stdout);
+      report.stage_seconds("landmark corners (10 pairs)", source.num_faces(), threads, with.landmarks);
+      report.stage_seconds("map + morph with 10 landmark pairs", source.num_faces(), threads, with.total);
+      report.stage_seconds("map + morph without landmarks", source.num_faces(), threads, without.total);
+    }
+    report.json()["landmark_pairs"] = landmarks.size();
+    report.write(options.json);
+  } catch (const std::exception& e) {
+    std::printf("bench stopped: %s\n", e.what());
+    return 1;
+  }
+  std::printf("peak memory %.0f MiB\n", bench::peak_rss_mib());
+}
