@@ -18,12 +18,15 @@ endforeach()
 # The command-line tool links the instrumented libraries too, so that a whole build still links.
 target_link_options(genusmap PRIVATE -fsanitize=address,undefined)
 target_link_options(genusmap_import PRIVATE -fsanitize=address,undefined)
+# The import runs in that helper process, as it does for the tool: a loader that crashes or leaks
+# on a malformed file takes only the helper with it.
 
 foreach(target fuzz_import fuzz_loops)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE genusmap::io genusmap::engine TBB::tbb)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer ${genusmap_fuzz_sanitizers})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  add_dependencies(${target} genusmap_import)
 endforeach()
 
 # The starting corpora: procedural meshes in every format genusmap writes, and loop-target inputs.

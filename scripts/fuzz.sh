@@ -29,7 +29,7 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_TESTS=OFF -DGENUSMAP_BUILD_BENCH=OFF > "$build/configure.log" 2>&1 ||
   { cat "$build/configure.log" >&2; exit 1; }
-cmake --build "$build" ${GENUSMAP_FUZZ_JOBS:+-j "$GENUSMAP_FUZZ_JOBS"} --target fuzz_import fuzz_loops fuzz_seeds
+cmake --build "$build" ${GENUSMAP_FUZZ_JOBS:+-j "$GENUSMAP_FUZZ_JOBS"} --target fuzz_import fuzz_loops fuzz_seeds genusmap_import
 
 corpus=$build/corpus
 artifacts=$build/artifacts
