@@ -1,5 +1,42 @@
 // genusmap-import: the process in which genusmap's reader runs Assimp (see assimp_reader.cpp), so
 // that a loader crashing on a malformed file takes only this process down.
+#include <sys/resource.h>
+#include <sys/stat.h>
+
+#include <cstdint>
+
 #include "import_helper.h"
 
-int main(int argc, char** argv) { return genusmap::io::import_helper_main(argc, argv); }
+#if defined(__SANITIZE_ADDRESS__)
+#define GENUSMAP_IMPORT_HELPER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GENUSMAP_IMPORT_HELPER_ASAN 1
+#endif
+#endif
+
+#ifdef GENUSMAP_IMPORT_HELPER_ASAN
+// AddressSanitizer reserves far more address space than a limit would allow; it caps the size of
+// one allocation and the resident memory instead.
+// A refused allocation then throws std::bad_alloc, as it does without the sanitizer.
+extern "C" const char* __asan_default_options() {
+  return "allocator_may_return_null=1:max_allocation_size_mb=2048:soft_rss_limit_mb=2048";
+}
+#endif
+
+int main(int argc, char** argv) {
+#ifndef GENUSMAP_IMPORT_HELPER_ASAN
+  // Some malformed files make Assimp allocate without end (a 25 KB DAE grows its arrays for minutes
+  // towards tens of GB). The address space is capped well above what an honest import needs
+  // (measured: peak resident memory 4-6 bytes per byte of a 1M-face PLY, OFF or OBJ file): 512 MiB
+  // plus 16 bytes per byte of the file. Such a file then fails within seconds with std::bad_alloc
+  // ("out of memory") instead of filling a build farm's machine until the watchdog stops it.
+  struct stat file {};
+  if (argc == 2 && ::stat(argv[1], &file) == 0) {
+    const std::uint64_t limit = (std::uint64_t(512) << 20) + std::uint64_t(file.st_size) * 16;
+    const rlimit cap{limit, limit};
+    ::setrlimit(RLIMIT_AS, &cap);
+  }
+#endif
+  return genusmap::io::import_helper_main(argc, argv);
+}
