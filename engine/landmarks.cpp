@@ -246,9 +246,11 @@ void check_vertex(const Layout& layout, std::size_t k, Index v) {
     throw LandmarkError(who + " is out of range (the " + layout.role + " has " + std::to_string(m.input_vertices) +
                         " vertices)");
   const BasePartition& p = m.partition;
-  if (p.vertex_corner[v] != kInvalid || p.vertex_side[v] != kInvalid)
+  // A silhouette corner is checked against its partner by the caller.
+  if (p.vertex_side[v] != kInvalid)
     throw LandmarkError(who + " lies on the constrained silhouette; landmarks on the silhouette are not supported "
                               "yet: choose a vertex next to it");
+  if (p.vertex_corner[v] != kInvalid) return;
   for (Index f : faces_around(m.reduction.mesh, v))
     if (m.reduction.scaffold_face[f])
       throw LandmarkError(who + " lies on a tunnel loop that is cut and filled; choose a vertex next to it");
@@ -272,7 +274,26 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
         throw LandmarkError("landmarks " + std::to_string(used[i - 1].second) + " and " + std::to_string(used[i].second) +
                             ": the same " + layouts[side].role + " vertex " + std::to_string(used[i].first) + " twice");
   }
+  std::vector<char> done(n, 0);
+  // A pair of silhouette corners with the same screen label already maps exactly; any other use of
+  // a silhouette corner would need the silhouette to pass through its partner.
+  static constexpr const char* kCornerNames[4] = {"x_min", "y_max", "x_max", "y_min"};
   for (std::size_t k = 0; k < n; ++k) {
+    const Index cs = source.partition.vertex_corner[pairs[k].source], ct = target.partition.vertex_corner[pairs[k].target];
+    if (cs == kInvalid && ct == kInvalid) continue;
+    if (cs != ct) {
+      auto what = [&](const char* role, Index v, Index c) {
+        return std::string(role) + " vertex " + std::to_string(v) +
+               (c == kInvalid ? std::string(" is not a silhouette corner") : " is silhouette corner " + std::string(kCornerNames[c]));
+      };
+      throw LandmarkError(landmark_name(k) + ": the " + what("source", pairs[k].source, cs) + " but the " +
+                          what("target", pairs[k].target, ct) +
+                          "; landmarks on the silhouette are not supported yet: choose vertices next to it");
+    }
+    done[k] = 1;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (done[k]) continue;
     const Index ps = patch_of(layouts[0], pairs[k].source), pt = patch_of(layouts[1], pairs[k].target);
     if (ps != pt) {
       auto region = [](Index p) { return p == 0 ? "front" : "back"; };
@@ -282,11 +303,11 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
     }
   }
 
-  std::vector<char> done(n, 0);
+  const std::size_t corner_pairs = std::size_t(std::count(done.begin(), done.end(), 1));
   // Per landmark and mesh: distances to the corners of its patch (recomputed when the patch splits).
   std::vector<std::array<std::vector<double>, 2>> distances(n);
   std::vector<char> stale(n, 1);
-  for (std::size_t inserted = 0; inserted < n; ++inserted) {
+  for (std::size_t inserted = corner_pairs; inserted < n; ++inserted) {
     tbb::parallel_for(std::size_t(0), 2 * n, [&](std::size_t job) {
       const std::size_t k = job / 2, side = job % 2;
       if (done[k] || !stale[k]) return;
@@ -341,16 +362,20 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
                           " could not be connected consistently: no pair of paths to two corners of its patch can "
                           "be traced on both meshes without leaving another landmark in different halves");
   }
-  // Corners were added in the greedy order; landmark k becomes corner 4 + k.
+  // Corners were added in the greedy order; they are renumbered in the order of the pairs.
+  std::vector<std::size_t> added;
+  for (std::size_t k = 0; k < n; ++k)
+    if (source.partition.vertex_corner[pairs[k].source] >= 4) added.push_back(k);
   for (std::size_t side = 0; side < 2; ++side) {
     BasePartition& partition = layouts[side].partition();
-    const std::size_t first = partition.corner_vertex.size() - n;
+    const std::size_t first = partition.corner_vertex.size() - added.size();
     std::vector<Index> renumber(partition.corner_vertex.size());
     for (std::size_t c = 0; c < renumber.size(); ++c) renumber[c] = Index(c);
-    for (std::size_t k = 0; k < n; ++k) renumber[partition.vertex_corner[vertex_of(side, k)]] = Index(first + k);
-    for (std::size_t k = 0; k < n; ++k) {
-      partition.corner_vertex[first + k] = vertex_of(side, k);
-      partition.vertex_corner[vertex_of(side, k)] = Index(first + k);
+    for (std::size_t i = 0; i < added.size(); ++i)
+      renumber[partition.vertex_corner[vertex_of(side, added[i])]] = Index(first + i);
+    for (std::size_t i = 0; i < added.size(); ++i) {
+      partition.corner_vertex[first + i] = vertex_of(side, added[i]);
+      partition.vertex_corner[vertex_of(side, added[i])] = Index(first + i);
     }
     for (BaseSide& s : partition.sides) {
       s.from = renumber[s.from];

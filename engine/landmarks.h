@@ -37,7 +37,9 @@ public:
   using InvalidInput::InvalidInput;
 };
 
-/// Adds every pair as a base corner of both partitions (corners 4, 5, ... in the order given).
+/// Adds every pair as a base corner of both partitions (corners 4, 5, ... in the order given). A
+/// pair of silhouette corners with the same label (x_min, y_max, x_max, y_min) is kept as it is: it
+/// already maps exactly.
 /// \pre `source` and `target` hold the genus-reduced meshes with their silhouette partitions (same
 /// layout), corner tables built, no embedding yet. \throw LandmarkError.
 void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target, std::span<const LandmarkPair> pairs);

@@ -78,11 +78,15 @@ std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std::vecto
 
 /// `front` landmark pairs in the front region and `back` in the back region of both shared meshes,
 /// spread over each region. The landmark-free map that tells the regions is made once per pair.
-std::vector<LandmarkPair> pairs_of(const std::string& from, const std::string& to, int front, int back) {
+const CrossParameterization& plain_map(const std::string& from, const std::string& to) {
   static std::map<std::pair<std::string, std::string>, CrossParameterization> plain_maps;
   auto it = plain_maps.find({from, to});
   if (it == plain_maps.end()) it = plain_maps.emplace(std::pair{from, to}, cross_parameterize(load(from), load(to))).first;
-  const CrossParameterization& plain = it->second;
+  return it->second;
+}
+
+std::vector<LandmarkPair> pairs_of(const std::string& from, const std::string& to, int front, int back) {
+  const CrossParameterization& plain = plain_map(from, to);
   const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0},
                                                {-0.5, -0.5, 0}, {0, 0, 0.1}, {0.8, 0, 0}};
   std::vector<LandmarkPair> out;
@@ -147,6 +151,38 @@ TEST_CASE("landmark vertex pairs on spot -> cow map exactly onto their partners"
   const Mesh spot = load("spot.obj"), cow = load("cow.off");
   SECTION("six in front") { require_landmark_map(spot, cow, pairs_of("spot.obj", "cow.off", 6, 0)); }
   SECTION("ten, front and back") { require_landmark_map(spot, cow, pairs_of("spot.obj", "cow.off", 5, 5)); }
+}
+
+TEST_CASE("silhouette corners as landmarks: kept when their labels agree, refused otherwise", "[landmarks][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const Mesh cube = load("cube-26v.obj"), sphere = load("sphere-382v.obj");
+  const CrossParameterization& plain = plain_map("cube-26v.obj", "sphere-382v.obj");
+  const auto& sc = plain.source.partition.corner_vertex;
+  const auto& tc = plain.target.partition.corner_vertex;
+  CrossParameterizationOptions options;
+  // Corner y_max of both, and one pair inside the front region.
+  options.landmarks = {{sc[1], tc[1]}, pairs_of("cube-26v.obj", "sphere-382v.obj", 1, 0)[0]};
+  const CrossParameterization map = cross_parameterize(cube, sphere, options);
+  CHECK(map.source.partition.corner_vertex.size() == 5);
+  CHECK(map.source.partition.corner_vertex[1] == sc[1]);
+  CHECK(map.source.partition.corner_vertex[4] == options.landmarks[1].source);
+  CHECK(map.target.partition.corner_vertex[4] == options.landmarks[1].target);
+  for (const LandmarkPair& pair : options.landmarks)
+    CHECK((surface_position(map.target.mesh(), map.source_to_target[pair.source]) - sphere.position(pair.target)).norm() <=
+          1e-12 * bounding_box_diagonal(sphere));
+  for (const ParameterizedMesh* m : {&map.source, &map.target})
+    for (const PatchEmbedding& e : m->embedding.patches) CHECK(e.flipped == 0);
+
+  options.landmarks = {{sc[0], tc[1]}};
+  CHECK_THROWS_WITH(cross_parameterize(cube, sphere, options),
+                    Catch::Contains("landmark 0: the source vertex " + std::to_string(sc[0]) +
+                                    " is silhouette corner x_min but the target vertex " + std::to_string(tc[1]) +
+                                    " is silhouette corner y_max"));
+  options.landmarks = {{sc[2], pairs_of("cube-26v.obj", "sphere-382v.obj", 1, 0)[0].target}};
+  CHECK_THROWS_WITH(cross_parameterize(cube, sphere, options), Catch::Contains("is not a silhouette corner"));
 }
 
 TEST_CASE("landmark vertices on pairs with tunnels stay off the cut loops", "[landmarks][suite]") {
