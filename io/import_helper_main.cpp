@@ -8,11 +8,11 @@
 #include "import_helper.h"
 
 // AddressSanitizer reserves far more address space than a limit would allow; under it the helper
-// caps the size of one allocation and the resident memory instead (the runtime reads these
-// defaults; without the runtime nothing calls them). A refused allocation then throws
-// std::bad_alloc, as it does without the sanitizer.
+// caps the size of one allocation (512 MiB: sanitizer builds read small test files) and the
+// resident memory instead; the runtime reads these defaults, and without the runtime nothing calls
+// them. The DAE above then ends the helper in 3 s, an import error like any other crash.
 extern "C" const char* __asan_default_options() {
-  return "allocator_may_return_null=1:max_allocation_size_mb=2048:soft_rss_limit_mb=2048";
+  return "allocator_may_return_null=1:max_allocation_size_mb=512:soft_rss_limit_mb=1536";
 }
 // Present when the AddressSanitizer runtime is linked in, whether or not this file was compiled
 // with it (the fuzz build instruments the libraries only).
