@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 
 #include "face_paths.h"
+#include "parallel_tasks.h"
 
 namespace genusmap {
 
@@ -73,16 +74,23 @@ struct Region {
 std::vector<double> corner_distances(const Region& region, Index from, const std::vector<Index>& corners) {
   const Mesh& mesh = region.layout.mesh();
   std::vector<double> distance(mesh.num_faces(), kUnreachable);
+  // Faces next to a corner: the search stops once every one of them is settled.
+  std::vector<char> wanted(mesh.num_faces(), 0), settled(mesh.num_faces(), 0);
+  std::size_t pending = 0;
+  for (Index corner_vertex : corners)
+    for (Index f : region.open_faces_around(corner_vertex)) pending += !wanted[f], wanted[f] = 1;
   using Item = std::pair<double, Index>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
   for (Index f : region.open_faces_around(from)) {
     distance[f] = (detail::centroid(mesh, f) - mesh.position(from)).norm();
     queue.emplace(distance[f], f);
   }
-  while (!queue.empty()) {
+  while (!queue.empty() && pending > 0) {
     const auto [d, f] = queue.top();
     queue.pop();
-    if (d > distance[f]) continue;
+    if (d > distance[f] || settled[f]) continue;
+    settled[f] = 1;
+    pending -= wanted[f];
     const Eigen::Vector3d cf = detail::centroid(mesh, f);
     for (Index c = 3 * f; c < 3 * f + 3; ++c) {
       if (!region.crossable(c)) continue;
@@ -341,12 +349,18 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
       std::vector<std::size_t> others;
       for (std::size_t j = 0; j < n; ++j)
         if (!done[j] && j != k && patch_of(layouts[0], pairs[j].source) == patch) others.push_back(j);
-      // On copies, so that a discarded choice leaves both meshes as they were.
-      std::array<ParameterizedMesh, 2> copies{*layouts[0].m, *layouts[1].m};
+      // On copies, so that a discarded choice leaves both meshes as they were; the two meshes side
+      // by side.
+      std::array<ParameterizedMesh, 2> copies;
       std::array<Layout, 2> trial = layouts;
-      for (std::size_t side = 0; side < 2; ++side) trial[side].m = &copies[side];
-      bool ok = true;
-      for (std::size_t side = 0; side < 2 && ok; ++side) ok = insert(trial[side], vertex_of(side, k), patch, a, b);
+      std::array<char, 2> inserted{0, 0};
+      auto attempt = [&](std::size_t side) {
+        copies[side] = *layouts[side].m;
+        trial[side].m = &copies[side];
+        inserted[side] = insert(trial[side], vertex_of(side, k), patch, a, b);
+      };
+      detail::invoke_both([&] { attempt(0); }, [&] { attempt(1); });
+      bool ok = inserted[0] && inserted[1];
       // The landmarks still to come must fall in the same half on both meshes.
       for (std::size_t j : others)
         ok = ok && patch_of(trial[0], pairs[j].source) == patch_of(trial[1], pairs[j].target);
