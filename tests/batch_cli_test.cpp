@@ -55,7 +55,8 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
   CHECK(lines[3]["status"] == "failed");
   CHECK_THAT(lines[3]["error"].get<std::string>(), Catch::Contains("colour"));
   CHECK(lines[4]["status"] == "failed");
-  CHECK_THAT(lines[4]["error"].get<std::string>(), Catch::Contains("landmarks"));
+  // A landmark file the manifest names but that is missing: named, relative to the manifest.
+  CHECK_THAT(lines[4]["error"].get<std::string>(), Catch::Contains((folder / "l.json").string() + ": cannot read the landmark file"));
   for (std::size_t i = 0; i < lines.size(); ++i) CHECK(lines[i]["src"].get<std::string>().find("in/") != std::string::npos);
 
   // A rerun does only new work: the good jobs are up to date; after an input changes, its job runs.
