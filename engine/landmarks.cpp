@@ -344,7 +344,10 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
     std::sort(choices.begin(), choices.end());
 
     bool placed = false;
-    for (const auto& [length, k, a, b] : choices) {
+    for (const auto& choice : choices) {
+      // Plain variables, not a structured binding: the lambdas below use them, which clang 14 refuses.
+      const std::size_t k = std::get<1>(choice);
+      const Index a = std::get<2>(choice), b = std::get<3>(choice);
       const Index patch = patch_of(layouts[0], pairs[k].source);
       std::vector<std::size_t> others;
       for (std::size_t j = 0; j < n; ++j)
