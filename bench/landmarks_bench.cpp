@@ -1,6 +1,6 @@
-// Landmark vertices (engine/landmarks.h): map + morph of a generated 100k-face genus-3 -> genus-1
-// pair with 10 landmark vertex pairs (target: 1.5 s on 2 cores, with 2 landmark tunnels as well once
-// those exist), against the same pair without landmarks. The pairs are spread over the front and
+// Landmarks (engine/landmarks.h): map + morph of a generated 100k-face genus-3 -> genus-2 pair with
+// 2 landmark tunnels and 10 landmark vertex pairs (target: 1.5 s on 2 cores), against the same pair
+// with the vertex pairs only and without landmarks. The pairs are spread over the front and
 // back regions of both meshes (chosen from a landmark-free map, not timed). Best of --repeats (3).
 // Prints figures; never fails. With --faces N / --threads / --json: the suite's contract.
 #include <algorithm>
@@ -68,9 +68,10 @@ struct Timing {
   std::size_t patches = 0;
 };
 
-Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& landmarks) {
+Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& landmarks, int tunnels) {
   CrossParameterizationOptions options;
   options.landmarks = landmarks;
+  for (int k = 0; k < tunnels; ++k) options.tunnels.push_back({{Index(k), std::nullopt}, {Index(k), std::nullopt}});
   const auto start = bench::Clock::now();
   const CrossParameterization map = cross_parameterize(source, target, options);
   Timing t;
@@ -93,34 +94,40 @@ int main(int argc, char** argv) {
   const int repeats = options.repeats > 0 ? options.repeats : 3;
   const int source_genus = options.genus >= 0 ? options.genus : 3;
   try {
-    Mesh source = make_genus_surface(source_genus, faces), target = make_genus_surface(1, faces);
+    Mesh source = make_genus_surface(source_genus, faces), target = make_genus_surface(2, faces);
+    const int tunnels = std::min(source_genus, 2);
     source.build_corner_table();
     target.build_corner_table();
     const std::vector<LandmarkPair> landmarks = spread_landmarks(source, target, 10);
     bench::Report report("landmarks_bench", source.num_faces());
     for (const int threads : options.threads) {
       tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-      Timing with, without;
-      with.total = without.total = 1e30;
+      Timing with, vertices_only, without;
+      with.total = vertices_only.total = without.total = 1e30;
       for (int r = 0; r < repeats; ++r) {
-        const Timing a = once(source, target, landmarks), b = once(source, target, {});
+        const Timing a = once(source, target, landmarks, tunnels), b = once(source, target, landmarks, 0),
+                     c = once(source, target, {}, 0);
         if (a.total < with.total) with = a;
-        if (b.total < without.total) without = b;
+        if (b.total < vertices_only.total) vertices_only = b;
+        if (c.total < without.total) without = c;
       }
-      std::printf("genus %d (%u faces) -> genus 1 (%u faces), %d thread%s, %zu landmark vertex pairs, no landmark "
-                  "tunnels (not implemented yet)\n",
-                  source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "",
+      std::printf("genus %d (%u faces) -> genus 2 (%u faces), %d thread%s, %d landmark tunnels, %zu landmark vertex "
+                  "pairs\n",
+                  source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "", tunnels,
                   landmarks.size());
-      std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmark corners %.3f s, %zu patches), "
+      std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches), "
                   "morph %.3f s\n",
                   with.total, with.map, with.landmarks, with.patches, with.morph);
-      std::printf("  without landmarks: %.3f s (map %.3f s, morph %.3f s)\n", without.total, without.map, without.morph);
+      std::printf("  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f s)\n",
+                  vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
       std::fflush(stdout);
-      report.stage_seconds("landmark corners (10 pairs)", source.num_faces(), threads, with.landmarks);
-      report.stage_seconds("map + morph with 10 landmark pairs", source.num_faces(), threads, with.total);
+      report.stage_seconds("landmarks (2 tunnels, 10 pairs)", source.num_faces(), threads, with.landmarks);
+      report.stage_seconds("map + morph with 2 tunnels and 10 pairs", source.num_faces(), threads, with.total);
+      report.stage_seconds("map + morph with 10 pairs", source.num_faces(), threads, vertices_only.total);
       report.stage_seconds("map + morph without landmarks", source.num_faces(), threads, without.total);
     }
     report.json()["landmark_pairs"] = landmarks.size();
+    report.json()["landmark_tunnels"] = tunnels;
     report.write(options.json);
   } catch (const std::exception& e) {
     std::printf("bench stopped: %s\n", e.what());

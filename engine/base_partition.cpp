@@ -63,6 +63,9 @@ void chain_patch_sides(const Mesh& mesh, const BasePartition& partition, Index p
     if (partition.face_patch[left] == p) leaving[side.from] = {s, side.to, true};
     if (partition.face_patch[right] == p) leaving[side.to] = {s, side.from, false};
   }
+  // Once around the boundary that holds first_corner: all of it on a disk; on a patch that still
+  // holds a landmark tunnel's hole (an annulus, while the tunnels are being joined to the layout)
+  // the boundary through first_corner only.
   Index corner = first_corner;
   for (std::size_t k = 0; k < leaving.size(); ++k) {
     const auto it = leaving.find(corner);
@@ -71,6 +74,7 @@ void chain_patch_sides(const Mesh& mesh, const BasePartition& partition, Index p
     patch.sides.push_back(it->second.side);
     patch.side_forward.push_back(it->second.forward);
     corner = it->second.end;
+    if (corner == first_corner) break;
   }
   assert(corner == first_corner);
 }
@@ -312,7 +316,12 @@ std::string layout_mismatch(const BasePartition& a, const BasePartition& b) {
     if (x.sides != y.sides) return patch_name(p) + " has different sides";
     if (x.side_forward != y.side_forward)
       return patch_name(p) + " traverses its sides in different directions";
+    if (a.is_tunnel_patch(Index(p)) != b.is_tunnel_patch(Index(p)))
+      return patch_name(p) + " is a landmark tunnel's disk on one mesh only";
   }
+  for (std::size_t s = 0; s < a.sides.size(); ++s)
+    if (a.twin_of_side(Index(s)) != b.twin_of_side(Index(s)))
+      return side_name(s) + " has different twins on a landmark tunnel";
   return {};
 }
 

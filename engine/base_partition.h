@@ -38,6 +38,14 @@ struct BasePartition {
   std::vector<Index> vertex_corner;  ///< base corner, or kInvalid
   std::vector<Index> vertex_side;    ///< side holding the vertex strictly inside it, or kInvalid
   std::vector<double> vertex_param;  ///< its parameter on that side (0 elsewhere)
+  // Landmark tunnels (empty when there are none). A landmark loop's two copies each bound a patch of
+  // their own (the loop's scaffold disk, never shown) with two corners and two sides; the sides of
+  // one copy are the twins of the other's: the same vertex positions, the same parameters, so the
+  // map is the same on both and the seam closes when the copies are welded.
+  std::vector<Index> twin_side;      ///< per side: the side at the same place of the loop's other copy, or kInvalid
+  std::vector<char> tunnel_patch;    ///< per patch: 1 for a landmark tunnel's disk
+  bool is_tunnel_patch(Index p) const { return p < tunnel_patch.size() && tunnel_patch[p]; }
+  Index twin_of_side(Index s) const { return s < twin_side.size() ? twin_side[s] : kInvalid; }
 };
 
 /// The two-patch partition of a constrained silhouette: corners 0..3 are x_min, y_max, x_max,

@@ -133,9 +133,12 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.source_genus = int(out.source_loops.size());
   out.target_genus = int(out.target_loops.size());
 
-  if (!options.landmarks.empty()) {
+  if (!options.landmarks.empty() || !options.tunnels.empty()) {
     const auto stage = std::chrono::steady_clock::now();
-    add_landmark_vertices(out.source, out.target, options.landmarks);
+    out.tunnels = resolve_landmark_tunnels(options.tunnels, out.source.reduction, out.target.reduction);
+    add_landmark_tunnels(out.source, out.target, out.tunnels, options.source_orientation, options.target_orientation,
+                         options.landmarks);
+    if (!options.landmarks.empty()) add_landmark_vertices(out.source, out.target, options.landmarks);
     out.landmarks = options.landmarks;
     out.seconds.landmarks = seconds_since(stage);
   }
@@ -146,6 +149,16 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   auto stage = std::chrono::steady_clock::now();
   align_sides(out.source, out.target);
   out.seconds.align = seconds_since(stage);
+  // A landmark tunnel's twin sides: the same points with the same parameters on both copies.
+  for (const ParameterizedMesh* m : {&out.source, &out.target})
+    for (Index s = 0; s < m->partition.sides.size(); ++s)
+      if (const Index t = m->partition.twin_of_side(s); t != kInvalid) {
+        const BaseSide &a = m->partition.sides[s], &b = m->partition.sides[t];
+        bool same = a.param == b.param;
+        for (std::size_t i = 0; same && i < a.vertices.size(); ++i)
+          same = m->mesh().position(a.vertices[i]) == m->mesh().position(b.vertices[i]);
+        if (!same) throw TopologyError("internal error: the two copies of a landmark tunnel's loop differ");
+      }
 
   stage = std::chrono::steady_clock::now();
   detail::invoke_both(

@@ -16,16 +16,21 @@ struct CrossParameterizationOptions {
   Orientation source_orientation = Orientation::standard();
   Orientation target_orientation = Orientation::standard();
   MetameshOptions metamesh;
-  /// Landmark vertex pairs: base corners 4, 5, ... of both partitions, mapped exactly.
+  /// Landmark vertex pairs: base corners of both partitions (after the tunnels'), mapped exactly.
   std::vector<LandmarkPair> landmarks;
+  /// Landmark tunnels: mapped loop onto loop and kept open through the morph.
+  std::vector<LandmarkTunnel> tunnels;
 };
 
 struct CrossParameterization {
   ParameterizedMesh source, target;
   std::vector<JacobiLoop> source_loops, target_loops;  ///< as traced (vertex ids of the loop stage's mesh)
   int source_genus = 0, target_genus = 0;
-  /// The landmark vertex pairs as given; pair k is base corner 4 + k of both partitions.
+  /// The landmark vertex pairs as given; pair k is base corner 4 + 4 T + k of both partitions (T
+  /// landmark tunnels), unless it is a pair of silhouette corners.
   std::vector<LandmarkPair> landmarks;
+  /// The landmark tunnels as loop indices of source_loops and target_loops.
+  std::vector<TunnelPair> tunnels;
   Metamesh metamesh;
   /// The map in both directions: per vertex of source.mesh(), its image on target.mesh(), and the
   /// reverse. Input vertex v is vertex v of the prepared mesh.

@@ -17,6 +17,10 @@ struct ScaffoldPatch {
   Index face_count = 0;
   std::vector<Index> boundary;   ///< the cut loop's vertices on this side, in boundary order: the input's
                                  ///< faces hold boundary[j] -> boundary[j + 1], the patch the reverse
+                                 ///< (as cut: a landmark loop's copies are later refined along their
+                                 ///< base sides, which then hold the full list)
+  bool landmark = false;         ///< a landmark tunnel's disk: a base patch of its own, kept open (never
+                                 ///< shown, never closed by the morph)
 };
 
 struct GenusReduction {

@@ -24,6 +24,7 @@ struct DomainLoop {
 std::vector<DomainLoop> domain_loops(const ParameterizedMesh& m) {
   std::vector<DomainLoop> loops;
   for (const ScaffoldPatch& disk : m.reduction.patches) {
+    if (disk.landmark) continue;  // a landmark tunnel stays open: no implicit function closes it
     DomainLoop loop;
     loop.patch = m.partition.face_patch[disk.first_face];
     loop.centre = domain_uv(m.partition, m.embedding, disk.centre, loop.patch);

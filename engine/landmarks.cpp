@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 
 #include "face_paths.h"
+#include "geometry.h"
 #include "parallel_tasks.h"
 
 namespace genusmap {
@@ -171,42 +172,47 @@ std::vector<Index> embed(const Layout& layout, Index from, Index to, const Trace
   return path;
 }
 
-/// Landmark `vertex` joined to corners a and b of `patch`: the mesh refined, the corner and two
-/// sides added, the patch split in two (the half left of the side towards a keeps the index).
-/// False when the paths cannot be traced or do not split the patch.
-bool insert(const Layout& layout, Index vertex, Index patch, Index a, Index b) {
+/// Appends side `from` -> `to` along an edge path (parameters by arc length) and records its inner
+/// vertices in the per-vertex tables.
+void add_side(const Mesh& mesh, BasePartition& partition, Index from, Index to, const std::vector<Index>& path) {
+  BaseSide side;
+  side.from = from;
+  side.to = to;
+  side.vertices = path;
+  side.param = arc_length_params(mesh, side.vertices);
+  const Index s = Index(partition.sides.size());
+  for (std::size_t i = 1; i + 1 < side.vertices.size(); ++i) {
+    partition.vertex_side[side.vertices[i]] = s;
+    partition.vertex_param[side.vertices[i]] = side.param[i];
+  }
+  partition.sides.push_back(std::move(side));
+  if (!partition.twin_side.empty()) partition.twin_side.push_back(kInvalid);
+}
+
+/// Joins the layout across `patch`: a new side from1 -> corner a and a new side from2 -> corner b,
+/// traced through the patch (the second avoiding the first), after which the patch is split in two
+/// (the half left of the side towards a keeps the index). from1 and from2 are the vertices of base
+/// corners corner1 and corner2 (the same vertex for a landmark vertex; a hole's two corners for a
+/// landmark tunnel). False when the paths cannot be traced or do not split the patch.
+bool join(const Layout& layout, Index patch, Index from1, Index corner1, Index a, Index from2, Index corner2, Index b) {
   BasePartition& partition = layout.partition();
   const Index va = partition.corner_vertex[a], vb = partition.corner_vertex[b];
   const Region free{layout, patch};
-  const std::optional<Trace> first = trace(free, vertex, va);
+  const std::optional<Trace> first = trace(free, from1, va);
   if (!first) return false;
   Region avoiding{layout, patch, &first->faces};
-  if (first->direct) avoiding.blocked_edge = {vertex, va};
-  const std::optional<Trace> second = trace(avoiding, vertex, vb);
+  if (first->direct) avoiding.blocked_edge = {from1, va};
+  const std::optional<Trace> second = trace(avoiding, from2, vb);
   if (!second) return false;
 
-  const std::vector<Index> to_a = embed(layout, vertex, va, *first);
-  const std::vector<Index> to_b = embed(layout, vertex, vb, *second);
+  const std::vector<Index> to_a = embed(layout, from1, va, *first);
+  const std::vector<Index> to_b = embed(layout, from2, vb, *second);
   const Mesh& mesh = layout.mesh();
-  const Index corner = Index(partition.corner_vertex.size());
-  partition.corner_vertex.push_back(vertex);
-  partition.vertex_corner[vertex] = corner;
   std::vector<std::pair<Index, Index>> side_edges;
-  for (const auto& [path, end] : {std::pair{&to_a, a}, std::pair{&to_b, b}}) {
-    BaseSide side;
-    side.from = corner;
-    side.to = end;
-    side.vertices = *path;
-    side.param = arc_length_params(mesh, side.vertices);
-    const Index s = Index(partition.sides.size());
-    for (std::size_t i = 1; i + 1 < side.vertices.size(); ++i) {
-      partition.vertex_side[side.vertices[i]] = s;
-      partition.vertex_param[side.vertices[i]] = side.param[i];
-    }
-    for (std::size_t i = 0; i + 1 < side.vertices.size(); ++i)
-      side_edges.push_back(std::minmax(side.vertices[i], side.vertices[i + 1]));
-    partition.sides.push_back(std::move(side));
-  }
+  add_side(mesh, partition, corner1, a, to_a);
+  add_side(mesh, partition, corner2, b, to_b);
+  for (const std::vector<Index>* path : {&to_a, &to_b})
+    for (std::size_t i = 0; i + 1 < path->size(); ++i) side_edges.push_back(std::minmax((*path)[i], (*path)[i + 1]));
   std::sort(side_edges.begin(), side_edges.end());
   auto on_new_side = [&](Index u, Index w) {
     return std::binary_search(side_edges.begin(), side_edges.end(), std::pair<Index, Index>(std::minmax(u, w)));
@@ -238,8 +244,18 @@ bool insert(const Layout& layout, Index vertex, Index patch, Index a, Index b) {
       any_right = true;
     }
   partition.patches.emplace_back();
+  if (!partition.tunnel_patch.empty()) partition.tunnel_patch.push_back(0);
   rebuild_patch_boundaries(mesh, partition);
   return any_right;
+}
+
+/// Landmark `vertex` joined to corners a and b of `patch` as a new base corner.
+bool insert(const Layout& layout, Index vertex, Index patch, Index a, Index b) {
+  BasePartition& partition = layout.partition();
+  const Index corner = Index(partition.corner_vertex.size());
+  partition.corner_vertex.push_back(vertex);
+  partition.vertex_corner[vertex] = corner;
+  return join(layout, patch, vertex, corner, a, vertex, corner, b);
 }
 
 /// Patch of a vertex strictly inside a patch (every face around it in that patch).
@@ -254,6 +270,11 @@ void check_vertex(const Layout& layout, std::size_t k, Index v) {
     throw LandmarkError(who + " is out of range (the " + layout.role + " has " + std::to_string(m.input_vertices) +
                         " vertices)");
   const BasePartition& p = m.partition;
+  const bool on_tunnel = (p.vertex_corner[v] != kInvalid && p.vertex_corner[v] >= 4) ||
+                         (p.vertex_side[v] != kInvalid && p.twin_of_side(p.vertex_side[v]) != kInvalid);
+  if (on_tunnel)
+    throw LandmarkError(who + " lies on a landmark tunnel's loop; its landmarks are the loop's corners: choose a "
+                              "vertex next to it");
   // A silhouette corner is checked against its partner by the caller.
   if (p.vertex_side[v] != kInvalid)
     throw LandmarkError(who + " lies on the constrained silhouette; landmarks on the silhouette are not supported "
@@ -264,7 +285,286 @@ void check_vertex(const Layout& layout, std::size_t k, Index v) {
       throw LandmarkError(who + " lies on a tunnel loop that is cut and filled; choose a vertex next to it");
 }
 
+/// With the constrained silhouette, both vertices of a pair must lie in the same region.
+void check_regions(const std::array<Layout, 2>& layouts, std::span<const LandmarkPair> pairs) {
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const Index vs = pairs[k].source, vt = pairs[k].target;
+    if (vs >= layouts[0].m->input_vertices || vt >= layouts[1].m->input_vertices) continue;  // reported later
+    const auto& fs = layouts[0].m->silhouette.front_face;
+    const auto& ft = layouts[1].m->silhouette.front_face;
+    const std::vector<Index> as = faces_around(layouts[0].mesh(), vs), at = faces_around(layouts[1].mesh(), vt);
+    if (as.empty() || at.empty()) continue;
+    // On the silhouette (faces of both regions around it): reported by check_vertex.
+    auto region_of = [](const std::vector<char>& front, const std::vector<Index>& faces) {
+      int r = front[faces.front()] ? 0 : 1;
+      for (Index f : faces)
+        if ((front[f] ? 0 : 1) != r) return -1;
+      return r;
+    };
+    const int rs = region_of(fs, as), rt = region_of(ft, at);
+    if (rs < 0 || rt < 0 || rs == rt) continue;
+    auto region = [](int r) { return r == 0 ? "front" : "back"; };
+    throw LandmarkError(landmark_name(k) + ": in the " + region(rs) + " region on the source but the " + region(rt) +
+                        " region on the target (with the constrained silhouette, both vertices of a pair must lie "
+                        "in the same region)");
+  }
+}
+
+std::string tunnel_name(std::size_t k) { return "landmark tunnel " + std::to_string(k); }
+
+/// Distance from p to the polygon of a closed vertex loop.
+double loop_distance(const Mesh& mesh, const std::vector<Index>& loop, const Eigen::Vector3d& p) {
+  double best = kUnreachable;
+  for (std::size_t j = 0; j < loop.size(); ++j) {
+    const Eigen::Vector3d a = mesh.position(loop[j]), b = mesh.position(loop[(j + 1) % loop.size()]);
+    const Eigen::Vector3d d = b - a;
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (a + t * d - p).norm());
+  }
+  return best;
+}
+
+/// One copy of a landmark loop on one mesh, as a hole of the layout.
+struct Hole {
+  std::size_t copy = 0;            // 0: patches[2 i], 1: patches[2 i + 1]
+  Index hi = kInvalid, lo = kInvalid;  // corner indices
+};
+
+/// The loop vertices highest and lowest on screen (ties: the lower loop position; a loop at one
+/// height takes the vertex half way round as its low one).
+std::pair<std::size_t, std::size_t> extreme_positions(const Mesh& mesh, const std::vector<Index>& loop,
+                                                      const Orientation& orientation) {
+  const Eigen::Vector3d up = orientation.rotation.row(1).transpose();
+  std::size_t hi = 0, lo = 0;
+  for (std::size_t j = 1; j < loop.size(); ++j) {
+    const double y = up.dot(mesh.position(loop[j]));
+    if (y > up.dot(mesh.position(loop[hi]))) hi = j;
+    if (y < up.dot(mesh.position(loop[lo]))) lo = j;
+  }
+  if (hi == lo) lo = (hi + loop.size() / 2) % loop.size();
+  return {hi, lo};
+}
+
+/// Carves the two scaffold disks of loop `loop` out of their regions as patches of their own.
+/// roles[r]: the copy playing role r (the pairing with the other mesh). Corners, sides and patches
+/// are appended in role order: role r's high corner, low corner; its disk's forward side (high ->
+/// low), backward side (the other arc, also stored high -> low); its disk patch.
+void carve_tunnel(ParameterizedMesh& m, Index loop, const std::array<std::size_t, 2>& roles, const Orientation& orientation) {
+  GenusReduction& r = m.reduction;
+  BasePartition& partition = m.partition;
+  const Mesh& mesh = r.mesh;
+  r.patches[2 * loop].landmark = r.patches[2 * loop + 1].landmark = true;
+  const std::vector<Index>& b0 = r.patches[2 * loop].boundary;
+  const std::vector<Index>& b1 = r.patches[2 * loop + 1].boundary;
+  const std::size_t n = b0.size();
+  const std::pair<std::size_t, std::size_t> ends = extreme_positions(mesh, b0, orientation);
+  const std::size_t h = ends.first, l = ends.second;  // plain variables: the lambda below uses them
+  auto twin = [&](std::size_t j) { return b1[(n - j) % n]; };  // copy 1's vertex at loop position j
+  // The two arcs from h to l: R runs down the loop order, F up it; on copy 0 and its twins on copy 1.
+  auto arc = [&](int step, bool copy1) {
+    std::vector<Index> out;
+    for (std::size_t j = h;; j = (j + n + step) % n) {
+      out.push_back(copy1 ? twin(j) : b0[j]);
+      if (j == l) break;
+    }
+    return out;
+  };
+  if (partition.twin_side.empty()) partition.twin_side.assign(partition.sides.size(), kInvalid);
+  if (partition.tunnel_patch.empty()) partition.tunnel_patch.assign(partition.patches.size(), 0);
+  const Index first_side = Index(partition.sides.size());
+  for (std::size_t role = 0; role < 2; ++role) {
+    const std::size_t copy = roles[role];
+    const Index hi = Index(partition.corner_vertex.size()), lo = hi + 1;
+    const std::vector<Index> forward = copy == 0 ? arc(-1, false) : arc(+1, true);
+    const std::vector<Index> backward = copy == 0 ? arc(+1, false) : arc(-1, true);
+    partition.corner_vertex.push_back(forward.front());
+    partition.corner_vertex.push_back(forward.back());
+    partition.vertex_corner[forward.front()] = hi;
+    partition.vertex_corner[forward.back()] = lo;
+    add_side(mesh, partition, hi, lo, forward);
+    add_side(mesh, partition, hi, lo, backward);
+    const ScaffoldPatch& disk = r.patches[2 * loop + copy];
+    const Index patch = Index(partition.patches.size());
+    partition.patches.emplace_back();
+    partition.tunnel_patch.push_back(1);
+    for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f) partition.face_patch[f] = patch;
+  }
+  // Twins: copy 0's R with copy 1's R, F with F. Role 0's forward side and role 1's backward side
+  // are the same arc (R or F) on the two copies whichever copy plays role 0.
+  partition.twin_side[first_side + 0] = first_side + 3;
+  partition.twin_side[first_side + 3] = first_side + 0;
+  partition.twin_side[first_side + 1] = first_side + 2;
+  partition.twin_side[first_side + 2] = first_side + 1;
+}
+
+/// The patch around a hole: the one across its disk's first side.
+Index patch_around(const Layout& layout, Index disk_patch) {
+  const BasePartition& partition = layout.partition();
+  const Index s = partition.patches[disk_patch].sides.front();
+  const BaseSide& side = partition.sides[s];
+  const Mesh& mesh = layout.mesh();
+  const Index left = Mesh::face(mesh.find_half_edge(side.vertices[0], side.vertices[1]));
+  const Index right = Mesh::face(mesh.find_half_edge(side.vertices[1], side.vertices[0]));
+  return partition.face_patch[left] == disk_patch ? partition.face_patch[right] : partition.face_patch[left];
+}
+
 }  // namespace
+
+std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel> tunnels, const GenusReduction& source,
+                                                 const GenusReduction& target) {
+  std::vector<TunnelPair> out;
+  for (const GenusReduction* r : {&source, &target}) {
+    const std::size_t loops = r->patches.size() / 2;
+    if (tunnels.size() > loops)
+      throw LandmarkError(std::to_string(tunnels.size()) + " landmark tunnel" + (tunnels.size() == 1 ? "" : "s") +
+                          " but the " + (r == &source ? "source" : "target") + " has " + std::to_string(loops) +
+                          " tunnel loop" + (loops == 1 ? "" : "s") + " (genus " + std::to_string(loops) +
+                          "): a landmark tunnel needs a tunnel on each mesh");
+  }
+  for (std::size_t k = 0; k < tunnels.size(); ++k) {
+    TunnelPair pair;
+    for (int side = 0; side < 2; ++side) {
+      const GenusReduction& r = side == 0 ? source : target;
+      const TunnelRef& ref = side == 0 ? tunnels[k].source : tunnels[k].target;
+      const char* role = side == 0 ? "source" : "target";
+      const Index loops = Index(r.patches.size() / 2);
+      Index loop = ref.loop;
+      if (ref.point) {
+        const double diagonal = bounding_box_diagonal(r.mesh);
+        double best = kUnreachable;
+        for (Index i = 0; i < loops; ++i) {
+          const double d = loop_distance(r.mesh, r.patches[2 * i].boundary, *ref.point);
+          if (d < best) best = d, loop = i;
+        }
+        if (best > kTunnelPointTolerance * diagonal)
+          throw LandmarkError(tunnel_name(k) + ": the " + role + " point is " + std::to_string(best) +
+                              " from the nearest tunnel loop, farther than the tolerance " +
+                              std::to_string(kTunnelPointTolerance * diagonal) + " (10% of the bounding-box diagonal)");
+      } else if (loop >= loops) {
+        throw LandmarkError(tunnel_name(k) + ": " + role + " loop " + std::to_string(loop) + " is out of range (the " +
+                            role + " has " + std::to_string(loops) + " tunnel loop" + (loops == 1 ? "" : "s") +
+                            ", numbered as `genusmap loops` prints them)");
+      }
+      (side == 0 ? pair.source : pair.target) = loop;
+      for (std::size_t j = 0; j < out.size(); ++j)
+        if ((side == 0 ? out[j].source : out[j].target) == loop)
+          throw LandmarkError("landmark tunnels " + std::to_string(j) + " and " + std::to_string(k) + ": the same " +
+                              role + " loop " + std::to_string(loop) + " twice");
+    }
+    out.push_back(pair);
+  }
+  return out;
+}
+
+void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, std::span<const TunnelPair> tunnels,
+                          const Orientation& source_orientation, const Orientation& target_orientation,
+                          std::span<const LandmarkPair> pending) {
+  if (tunnels.empty()) return;
+  const std::array<Layout, 2> layouts{Layout{&source, "source"}, Layout{&target, "target"}};
+  check_regions(layouts, pending);
+  // Pair the copies by region: the copy of the source in each region with the target's there.
+  std::vector<std::array<std::array<std::size_t, 2>, 2>> roles(tunnels.size());  // [tunnel][mesh][role] -> copy
+  for (std::size_t k = 0; k < tunnels.size(); ++k) {
+    std::array<std::array<int, 2>, 2> region{};  // [mesh][copy]
+    for (int side = 0; side < 2; ++side) {
+      const ParameterizedMesh& m = *layouts[side].m;
+      const Index loop = side == 0 ? tunnels[k].source : tunnels[k].target;
+      for (int copy = 0; copy < 2; ++copy)
+        region[side][copy] = m.silhouette.front_face[m.reduction.patches[2 * loop + copy].first_face] ? 0 : 1;
+    }
+    roles[k][0] = {0, 1};
+    if (region[1] == region[0]) {
+      roles[k][1] = {0, 1};
+    } else if (region[1][0] == region[0][1] && region[1][1] == region[0][0]) {
+      roles[k][1] = {1, 0};
+    } else {
+      auto where = [](const std::array<int, 2>& r) {
+        return r[0] == r[1] ? std::string(r[0] == 0 ? "both in the front region" : "both in the back region")
+                            : std::string("one in each region");
+      };
+      throw LandmarkError(tunnel_name(k) + ": the two sides of the cut loop lie " + where(region[0]) +
+                          " on the source but " + where(region[1]) +
+                          " on the target; the constrained silhouette must separate them alike on both meshes "
+                          "(another view orientation may)");
+    }
+  }
+  detail::invoke_both(
+      [&] {
+        for (std::size_t k = 0; k < tunnels.size(); ++k) carve_tunnel(source, tunnels[k].source, roles[k][0], source_orientation);
+        rebuild_patch_boundaries(source.mesh(), source.partition);
+      },
+      [&] {
+        for (std::size_t k = 0; k < tunnels.size(); ++k) carve_tunnel(target, tunnels[k].target, roles[k][1], target_orientation);
+        rebuild_patch_boundaries(target.mesh(), target.partition);
+      });
+
+  // Each hole in turn (tunnel, then role): joined by two sides to two distinct corners of the
+  // region around it, shortest combined length first, keeping every hole and vertex landmark still
+  // to come in the same patch on both meshes.
+  const std::size_t holes = 2 * tunnels.size();
+  const Index first_disk = Index(source.partition.patches.size() - holes);
+  const Index first_corner = Index(source.partition.corner_vertex.size() - 2 * holes);
+  for (std::size_t h = 0; h < holes; ++h) {
+    const Index disk = first_disk + Index(h);
+    const Index hi = first_corner + Index(2 * h), lo = hi + 1;
+    const Index region = patch_around(layouts[0], disk);
+    if (patch_around(layouts[1], disk) != region)
+      throw TopologyError("internal error: a landmark tunnel's hole lies in different patches on the two meshes");
+    const std::vector<Index> corners = source.partition.patches[region].corners;
+    std::array<std::array<std::vector<double>, 2>, 2> distance;  // [mesh][hi/lo] -> per corner
+    tbb::parallel_for(0, 4, [&](int job) {
+      const Layout& layout = layouts[job / 2];
+      std::vector<Index> corner_vertices;
+      for (Index c : layout.partition().patches[region].corners) corner_vertices.push_back(layout.partition().corner_vertex[c]);
+      const Index from = layout.partition().corner_vertex[job % 2 == 0 ? hi : lo];
+      distance[job / 2][job % 2] = corner_distances(Region{layout, region}, from, corner_vertices);
+    });
+    std::vector<std::tuple<double, Index, Index>> choices;
+    for (std::size_t i = 0; i < corners.size(); ++i)
+      for (std::size_t j = 0; j < corners.size(); ++j) {
+        if (i == j) continue;
+        const double length = distance[0][0][i] + distance[1][0][i] + distance[0][1][j] + distance[1][1][j];
+        if (length < kUnreachable) choices.emplace_back(length, corners[i], corners[j]);
+      }
+    std::sort(choices.begin(), choices.end());
+    bool placed = false;
+    for (const auto& choice : choices) {
+      const Index a = std::get<1>(choice), b = std::get<2>(choice);
+      std::array<ParameterizedMesh, 2> copies;
+      std::array<Layout, 2> trial = layouts;
+      std::array<char, 2> joined{0, 0};
+      auto attempt = [&](std::size_t side) {
+        copies[side] = *layouts[side].m;
+        trial[side].m = &copies[side];
+        const BasePartition& p = copies[side].partition;
+        joined[side] = join(trial[side], region, p.corner_vertex[hi], hi, a, p.corner_vertex[lo], lo, b);
+      };
+      detail::invoke_both([&] { attempt(0); }, [&] { attempt(1); });
+      bool ok = joined[0] && joined[1];
+      for (std::size_t later = h + 1; later < holes && ok; ++later)
+        ok = patch_around(trial[0], first_disk + Index(later)) == patch_around(trial[1], first_disk + Index(later));
+      for (const LandmarkPair& pair : pending) {
+        if (!ok) break;
+        if (pair.source >= source.input_vertices || pair.target >= target.input_vertices) continue;
+        const std::vector<Index> fs = faces_around(trial[0].mesh(), pair.source);
+        const std::vector<Index> ft = faces_around(trial[1].mesh(), pair.target);
+        if (fs.empty() || ft.empty()) continue;
+        ok = trial[0].partition().face_patch[fs.front()] == trial[1].partition().face_patch[ft.front()];
+      }
+      if (!ok) continue;
+      for (std::size_t side = 0; side < 2; ++side) *layouts[side].m = std::move(copies[side]);
+      placed = true;
+      break;
+    }
+    if (!placed)
+      throw LandmarkError(tunnel_name(h / 2) +
+                          " could not be connected consistently: no pair of paths from the corners of its loop's " +
+                          (h % 2 == 0 ? "first" : "second") +
+                          " side to two corners of the region around it can be traced on both meshes without "
+                          "leaving another landmark in different patches");
+  }
+}
 
 void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target, std::span<const LandmarkPair> pairs) {
   const std::array<Layout, 2> layouts{Layout{&source, "source"}, Layout{&target, "target"}};
@@ -282,6 +582,7 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
         throw LandmarkError("landmarks " + std::to_string(used[i - 1].second) + " and " + std::to_string(used[i].second) +
                             ": the same " + layouts[side].role + " vertex " + std::to_string(used[i].first) + " twice");
   }
+  check_regions(layouts, pairs);
   std::vector<char> done(n, 0);
   // A pair of silhouette corners with the same screen label already maps exactly; any other use of
   // a silhouette corner would need the silhouette to pass through its partner.
@@ -303,12 +604,9 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
   for (std::size_t k = 0; k < n; ++k) {
     if (done[k]) continue;
     const Index ps = patch_of(layouts[0], pairs[k].source), pt = patch_of(layouts[1], pairs[k].target);
-    if (ps != pt) {
-      auto region = [](Index p) { return p == 0 ? "front" : "back"; };
-      throw LandmarkError(landmark_name(k) + ": in the " + region(ps) + " region on the source but the " + region(pt) +
-                          " region on the target (with the constrained silhouette, both vertices of a pair must "
-                          "lie in the same region)");
-    }
+    if (ps != pt)  // landmark tunnels keep every pair in one patch (add_landmark_tunnels)
+      throw LandmarkError(landmark_name(k) + ": in patch " + std::to_string(ps) + " on the source but patch " +
+                          std::to_string(pt) + " on the target");
   }
 
   const std::size_t corner_pairs = std::size_t(std::count(done.begin(), done.end(), 1));

@@ -14,13 +14,22 @@
 /// halves on the two meshes is discarded and the next choice tried. Every patch stays a disk with
 /// at least three corners, and the two layouts stay identical patch for patch, side for side.
 ///
-/// Landmark tunnels (kept open through the morph) are not implemented yet: see the README.
+/// Landmark tunnels (seed s.5): a tunnel loop of each mesh that the map takes onto each other and
+/// the morph keeps open. The loop is cut and filled like the others, but each of its two scaffold
+/// disks becomes a base patch of its own (never shown) with two corners, the loop vertices highest
+/// and lowest on screen, and two sides along the loop; the sides of one copy are the twins of the
+/// other's (same points, same parameters). The copies are paired between the meshes by region
+/// (front or back). The region around a disk is then an annulus; it is cut into two disks by two new
+/// sides from the hole's corners to two distinct corners of the region, traced and checked exactly
+/// as a landmark vertex's.
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "errors.h"
 #include "metamesh.h"
+#include "orientation.h"
 
 namespace genusmap {
 
@@ -37,7 +46,41 @@ public:
   using InvalidInput::InvalidInput;
 };
 
-/// Adds every pair as a base corner of both partitions (corners 4, 5, ... in the order given). A
+/// A landmark tunnel named on one mesh: a tunnel loop index (as `genusmap loops` numbers them) or a
+/// point, which takes the nearest loop.
+struct TunnelRef {
+  Index loop = kInvalid;
+  std::optional<Eigen::Vector3d> point;
+};
+
+struct LandmarkTunnel {
+  TunnelRef source, target;
+};
+
+/// A landmark tunnel as loop indices of the two meshes.
+struct TunnelPair {
+  Index source = kInvalid, target = kInvalid;
+};
+
+/// A tunnel point must lie within this fraction of its mesh's bounding-box diagonal of a loop.
+constexpr double kTunnelPointTolerance = 0.1;
+
+/// Loop indices of the tunnels: a point takes the loop nearest to it (distance to the loop's
+/// polygon). \pre `source` and `target` genus-reduced (their scaffold patches give the loops).
+/// 	hrow LandmarkError ("landmark tunnel k: ...") for an index out of range, a point farther than
+/// the tolerance from every loop, or a loop named twice.
+std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel> tunnels, const GenusReduction& source,
+                                                 const GenusReduction& target);
+
+/// Makes every landmark tunnel part of both partitions (see above): corners 4 .. 4 + 4 T - 1 (per
+/// tunnel k and copy role r: 4 + 4 k + 2 r high, + 1 low), per copy two sides and one patch. Vertex
+/// landmarks still to come (`pending`) are kept in the same patch on both meshes.
+/// \pre both silhouette-partitioned (same layout), no landmark vertex yet. 	hrow LandmarkError.
+void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, std::span<const TunnelPair> tunnels,
+                          const Orientation& source_orientation, const Orientation& target_orientation,
+                          std::span<const LandmarkPair> pending);
+
+/// Adds every pair as a base corner of both partitions (the next corners, in the order given). A
 /// pair of silhouette corners with the same label (x_min, y_max, x_max, y_min) is kept as it is: it
 /// already maps exactly.
 /// \pre `source` and `target` hold the genus-reduced meshes with their silhouette partitions (same

@@ -212,18 +212,28 @@ public:
     m.source_twin.assign(m.mesh.num_vertices(), kInvalid);
     m.target_twin.assign(m.mesh.num_vertices(), kInvalid);
     for (const ScaffoldPatch& copy : source_.reduction.patches)
-      if (copy.side == 1)
+      if (copy.side == 1 && !copy.landmark)
         for (Index v : copy.boundary) {
           const Index original = source_.reduction.original_vertex[v];
           m.source_twin[v] = original;
           m.source_twin[original] = v;
         }
+    // A landmark tunnel's loop is a seam of both inputs: its copies are twin sides, point for point.
+    for (Index s = 0; s < m.partition.sides.size(); ++s)
+      if (const Index t = m.partition.twin_of_side(s); t != kInvalid && t > s) {
+        const auto &a = m.partition.sides[s].vertices, &b = m.partition.sides[t].vertices;
+        for (std::size_t i = 0; i < a.size(); ++i) {
+          m.source_twin[a[i]] = m.target_twin[a[i]] = b[i];
+          m.source_twin[b[i]] = m.target_twin[b[i]] = a[i];
+        }
+      }
     m.on_source.resize(m.mesh.num_vertices());
     m.on_target.resize(m.mesh.num_vertices());
     m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
     for (Index v = 0; v < m.source_vertices; ++v)
       m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
     locate_on_target(0);
+    same_target_on_twins();
     insert_target_loops();
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
       locate_new(before);
@@ -261,6 +271,15 @@ private:
         for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(v) + k] = p[k];
       }
     });
+  }
+
+  /// Twins on a landmark tunnel's loop at bit-identical positions at t = 1 too (their target points
+  /// are the same, located from two faces).
+  void same_target_on_twins() {
+    Metamesh& m = result_;
+    for (Index v = 0; v < m.mesh.num_vertices(); ++v)
+      if (const Index w = m.target_twin[v]; w != kInvalid && w > v && m.source_twin[v] == w)
+        for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(w) + k] = m.target[3 * std::size_t(v) + k];
   }
 
   void build_metamesh_locators() {
@@ -425,12 +444,13 @@ private:
     bool same_direction = true;
     bool target = false;  ///< a target seam (else a source seam)
   };
-  TwinEdge twin_edge(Index c) const {
+  TwinEdge twin_edge(Index c, int only = -1) const {
     const Metamesh& m = result_;
     const Index o = m.mesh.opposite(c);
     const Index f = Mesh::face(c), g = Mesh::face(o);
     const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
     for (const bool target : {false, true}) {
+      if (only >= 0 && target != bool(only)) continue;
       const auto& flag = target ? m.target_scaffold_face : m.source_scaffold_face;
       const auto& twin = target ? m.target_twin : m.source_twin;
       if (flag[f] == flag[g] || twin[a] == kInvalid || twin[b] == kInvalid) continue;
@@ -452,10 +472,18 @@ private:
     const Index v = split_one(c, t);
     if (twin.corner == kInvalid) return v;
     if (twin.target) seam_midpoints_.push_back({v, a, b, t});
+    // On a landmark tunnel's loop the edge is a seam of both inputs with the same twin.
+    const TwinEdge also = twin.target ? TwinEdge{} : twin_edge(c, 1);
+    const bool both = also.corner == twin.corner;
     const Index w = split_one(twin.corner, twin.same_direction ? t : 1 - t);
     auto& twins = twin.target ? m.target_twin : m.source_twin;
     twins[v] = w;
     twins[w] = v;
+    if (both) {
+      seam_midpoints_.push_back({v, a, b, t});
+      m.target_twin[v] = w;
+      m.target_twin[w] = v;
+    }
     if (!twin.target) m.mesh.set_position(w, m.mesh.position(v));  // bit-identical at t = 0
     return v;
   }
@@ -658,7 +686,10 @@ private:
   void insert_target_loops() {
     Metamesh& m = result_;
     const GenusReduction& reduction = target_.reduction;
-    if (reduction.patches.empty()) return;
+    for (Index f = 0; f < m.mesh.num_faces(); ++f)
+      if (m.partition.is_tunnel_patch(m.partition.face_patch[f])) m.target_scaffold_face[f] = 1;
+    if (std::none_of(reduction.patches.begin(), reduction.patches.end(), [](const ScaffoldPatch& p) { return !p.landmark; }))
+      return;
     const Index first_new = m.mesh.num_vertices();
     const DomainView dst = view_of(target_);
     std::vector<std::uint64_t> chain_edges;
@@ -669,6 +700,7 @@ private:
     };
     std::vector<Fix> fixes;
     for (std::size_t i = 0; i + 1 < reduction.patches.size(); i += 2) {
+      if (reduction.patches[i].landmark) continue;  // already a seam: the twin sides of its disks
       const auto& b0 = reduction.patches[i].boundary;
       const auto& b1 = reduction.patches[i + 1].boundary;
       const std::size_t n = b0.size();
@@ -829,6 +861,8 @@ private:
         for (Index c = 3 * f; c < 3 * f + 3; ++c) {
           const Index g = Mesh::face(m.mesh.opposite(c));
           if (region[g] != kInvalid) continue;
+          if (m.partition.is_tunnel_patch(m.partition.face_patch[f]) != m.partition.is_tunnel_patch(m.partition.face_patch[g]))
+            continue;  // a landmark tunnel's loop: a seam, set above
           const std::uint64_t key = edge_key(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
           if (std::binary_search(chain_edges.begin(), chain_edges.end(), key)) continue;
           region[g] = seed;
@@ -845,7 +879,7 @@ private:
         scaffold += target_.reduction.scaffold_face[on.face];
         if (++votes == 64) break;
       }
-      const char flag = 2 * scaffold > votes;
+      const char flag = 2 * scaffold > votes || m.partition.is_tunnel_patch(m.partition.face_patch[seed]);
       for (const Index f : members) m.target_scaffold_face[f] = flag;
     }
   }

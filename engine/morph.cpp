@@ -277,8 +277,11 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
   }
   auto value_at = [&](Index v, int k) { return row[v] == kInvalid ? 1.0 : values[std::size_t(row[v]) * n + k]; };
 
+  // A landmark tunnel's disks are never shown: the tunnel is open at every keyframe.
+  auto tunnel_face = [&](Index f) { return m.partition.is_tunnel_patch(m.partition.face_patch[f]); };
   morph.fixed_face.assign(nf, 1);
   for (Index f = 0; f < nf; ++f) {
+    if (tunnel_face(f)) morph.fixed_face[f] = 0;
     for (int c = 0; c < 3 && morph.fixed_face[f]; ++c)
       for (int k = 0; k < n; ++k)
         if (!(value_at(m.mesh.vertex(3 * f + c), k) > 0)) {
@@ -289,7 +292,7 @@ Morph build_morph(const CrossParameterization& map, const MorphOptions& options)
   }
   std::vector<Index> open_faces;
   for (Index f = 0; f < nf; ++f)
-    if (!morph.fixed_face[f]) open_faces.push_back(f);
+    if (!morph.fixed_face[f] && !tunnel_face(f)) open_faces.push_back(f);
 
   // Marching triangles per keyframe over the faces that are not whole throughout: each face is
   // hidden, whole or cut at each keyframe.

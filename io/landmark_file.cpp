@@ -65,13 +65,39 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   for (const auto& item : j.items())
     if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "silhouette")
       throw IoError(file_message(path, "unknown key '" + item.key() + "' (vertices, tunnels, silhouette)"));
-  if (j.contains("tunnels") && !(j["tunnels"].is_array() && j["tunnels"].empty()))
-    throw IoError(file_message(path, "landmark tunnels are not supported yet: 'tunnels' must be empty or absent"));
   if (j.contains("silhouette") && j["silhouette"] != true)
     throw IoError(file_message(path, "only partitions with the constrained silhouette are supported: 'silhouette' "
                                      "must be true or absent"));
   LandmarkFile out;
   out.path = path;
+  if (j.contains("tunnels")) {
+    if (!j["tunnels"].is_array()) throw IoError(file_message(path, "'tunnels' must be an array"));
+    for (std::size_t k = 0; k < j["tunnels"].size(); ++k) {
+      const nlohmann::json& entry = j["tunnels"][k];
+      const std::string name = "tunnels[" + std::to_string(k) + "]";
+      if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst") || entry.size() != 2)
+        throw IoError(file_message(path, name + ": expected {\"src\": ..., \"dst\": ...}"));
+      LandmarkTunnel tunnel;
+      for (const char* key : {"src", "dst"}) {
+        const nlohmann::json& value = entry[key];
+        TunnelRef& ref = key[0] == 's' ? tunnel.source : tunnel.target;
+        if (value.is_number_integer()) {
+          if (value.get<long long>() < 0 || value.get<long long>() > std::numeric_limits<Index>::max())
+            throw IoError(file_message(path, name + "." + key + ": loop index " + value.dump() + " is out of range"));
+          ref.loop = Index(value.get<long long>());
+        } else if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() &&
+                   value[2].is_number()) {
+          const Eigen::Vector3d p(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
+          if (!p.allFinite()) throw IoError(file_message(path, name + "." + key + ": the point is not finite"));
+          ref.point = p;
+        } else {
+          throw IoError(file_message(path, name + "." + key + ": expected a loop index or a point [x, y, z], got " +
+                                               value.dump()));
+        }
+      }
+      out.tunnels.push_back(tunnel);
+    }
+  }
   if (!j.contains("vertices")) return out;
   if (!j["vertices"].is_array()) throw IoError(file_message(path, "'vertices' must be an array"));
   for (std::size_t k = 0; k < j["vertices"].size(); ++k) {

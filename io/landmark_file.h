@@ -2,12 +2,14 @@
 /// The landmark file of `genusmap map/morph --landmarks FILE.json` and of a batch job's
 /// `landmarks` key:
 ///
-///     {"vertices": [{"src": 17, "dst": [0.1, 0.5, 0.2]}, ...], "tunnels": [], "silhouette": true}
+///     {"vertices": [{"src": 17, "dst": [0.1, 0.5, 0.2]}, ...],
+///      "tunnels": [{"src": 0, "dst": [0.0, 1.2, 0.3]}, ...], "silhouette": true}
 ///
 /// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
-/// to the nearest vertex of that mesh. `tunnels` (landmark tunnels) must be absent or empty and
-/// `silhouette` absent or true until landmark tunnels and silhouette-free partitions are
-/// implemented; the file is refused otherwise, as it is for unknown keys.
+/// to the nearest vertex of that mesh. A tunnel is a loop index (as `genusmap loops --json` numbers
+/// them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
+/// diagonal). `silhouette` must be absent or true (partitions without the constrained silhouette
+/// are not implemented); the file is refused otherwise, as it is for unknown keys.
 #include <array>
 #include <filesystem>
 #include <variant>
@@ -24,6 +26,7 @@ using LandmarkVertex = std::variant<Index, std::array<double, 3>>;
 struct LandmarkFile {
   std::filesystem::path path;
   std::vector<std::array<LandmarkVertex, 2>> vertices;  ///< {src, dst} per pair, in file order
+  std::vector<LandmarkTunnel> tunnels;                   ///< in file order
 };
 
 /// \throw IoError naming the file and the defect (unreadable, not JSON, wrong schema).

@@ -15,7 +15,7 @@ add_executable(genusmap_tests
   orientation_test.cpp
   morse_function_test.cpp
 )
-foreach(test parallel_tasks procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli gltf_validator implicit_morph morph_animation morph morph_cli batch_cli determinism subdivision refine_cli preview preview_cli malformed_input fuzz_regression landmarks)
+foreach(test parallel_tasks procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli gltf_validator implicit_morph morph_animation morph morph_cli batch_cli determinism subdivision refine_cli preview preview_cli malformed_input fuzz_regression landmarks landmark_tunnels)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}_test.cpp)
     target_sources(genusmap_tests PRIVATE ${test}_test.cpp)
   endif()

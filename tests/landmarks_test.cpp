@@ -18,6 +18,7 @@
 #include "landmark_file.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "landmark_helpers.h"
 #include "test_helpers.h"
 
 using namespace genusmap;
@@ -25,66 +26,8 @@ using namespace genusmap::test;
 
 namespace {
 
-Mesh load(const std::string& name) {
-  Mesh mesh = io::read_mesh(shared_meshes() / name).mesh;
-  mesh.build_corner_table();
-  return mesh;
-}
-
-/// The faces around vertex v.
-std::vector<Index> faces_at(const Mesh& mesh, Index v) {
-  std::vector<Index> out;
-  const Index start = mesh.vertex_corner(v);
-  Index c = start;
-  do {
-    out.push_back(Mesh::face(c));
-    c = mesh.swing_next(c);
-  } while (c != start && c != kInvalid);
-  return out;
-}
-
-/// The input vertex of `m` furthest along each direction (in the bounding box scaled to
-/// [-1, 1]^3) among those strictly inside base patch `patch` of the landmark-free partition (0:
-/// front, 1: back) and off every cut loop: landmarks at corresponding places of two shapes, in the
-/// same region of both.
-std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std::vector<Eigen::Vector3d>& directions,
-                                    Index patch) {
-  const Mesh& mesh = m.mesh();
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (Index v = 0; v < m.input_vertices; ++v) {
-    lo = lo.cwiseMin(mesh.position(v));
-    hi = hi.cwiseMax(mesh.position(v));
-  }
-  const Eigen::Vector3d centre = (lo + hi) / 2, half = (hi - lo) / 2;
-  std::vector<Index> out;
-  for (const Eigen::Vector3d& d : directions) {
-    Index best = kInvalid;
-    double best_value = -std::numeric_limits<double>::infinity();
-    for (Index v = 0; v < m.input_vertices; ++v) {
-      if (m.partition.vertex_corner[v] != kInvalid || m.partition.vertex_side[v] != kInvalid) continue;
-      const auto faces = faces_at(mesh, v);
-      if (std::any_of(faces.begin(), faces.end(), [&](Index f) {
-            return m.partition.face_patch[f] != patch || m.reduction.scaffold_face[f];
-          }))
-        continue;
-      const double value = d.dot((mesh.position(v) - centre).cwiseQuotient(half));
-      if (value > best_value && std::find(out.begin(), out.end(), v) == out.end()) best_value = value, best = v;
-    }
-    REQUIRE(best != kInvalid);
-    out.push_back(best);
-  }
-  return out;
-}
-
 /// `front` landmark pairs in the front region and `back` in the back region of both shared meshes,
 /// spread over each region. The landmark-free map that tells the regions is made once per pair.
-const CrossParameterization& plain_map(const std::string& from, const std::string& to) {
-  static std::map<std::pair<std::string, std::string>, CrossParameterization> plain_maps;
-  auto it = plain_maps.find({from, to});
-  if (it == plain_maps.end()) it = plain_maps.emplace(std::pair{from, to}, cross_parameterize(load(from), load(to))).first;
-  return it->second;
-}
-
 std::vector<LandmarkPair> pairs_of(const std::string& from, const std::string& to, int front, int back) {
   const CrossParameterization& plain = plain_map(from, to);
   const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0},
@@ -242,19 +185,8 @@ TEST_CASE("map and morph take --landmarks; the report gives each landmark's erro
   const std::string kitten = (shared_meshes() / "kitten-750v.obj").string(),
                     torus = (shared_meshes() / "torus-1600v.obj").string();
   write_text(folder / "kitten-torus.json", landmark_json(pairs_of("kitten-750v.obj", "torus-1600v.obj", 3, 2)));
-  std::string first;
-  for (const int threads : {1, 2}) {
-    const auto out = folder / ("morph-" + std::to_string(threads) + ".glb");
-    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + kitten + " " + torus +
-                                   " --frames 4 --landmarks " + (folder / "kitten-torus.json").string() + " -o " +
-                                   out.string());
-    INFO(morph.err);
-    REQUIRE(morph.exit_code == 0);
-    const std::string bytes = read_text(out);
-    if (threads == 1) first = bytes;
-    CHECK(bytes == first);
-  }
-  CHECK(validate_gltf({folder / "morph-1.glb"}).exit_code == 0);
+  const std::string first = require_same_landmark_morph(folder, kitten, torus, 4, folder / "kitten-torus.json",
+                                                         [](const std::string&) {});
 
   // A morph of different genus with landmarks: its ends are closed with each input's genus.
   {
@@ -275,12 +207,7 @@ TEST_CASE("map and morph take --landmarks; the report gives each landmark's erro
   }
 
   // A batch job's `landmarks` key, relative to the manifest, gives the same bytes.
-  write_text(folder / "manifest.json", R"({"jobs": [{"src": ")" + kitten + R"(", "dst": ")" + torus +
-                                           R"(", "out": "batch.glb", "frames": 4, "landmarks": "kitten-torus.json"}]})");
-  const ToolRun batch = run_tool("batch " + (folder / "manifest.json").string());
-  INFO(batch.err);
-  REQUIRE(batch.exit_code == 0);
-  CHECK(read_text(folder / "batch.glb") == first);
+  require_batch_bytes(folder, kitten, torus, 4, "kitten-torus.json", first);
 }
 
 TEST_CASE("bad landmark files and configurations are refused in one line, no output", "[landmarks][cli][suite]") {
@@ -302,27 +229,13 @@ TEST_CASE("bad landmark files and configurations are refused in one line, no out
       {"negative.json", R"({"vertices": [{"src": -1, "dst": 0}]})", "out of range"},
       {"twice.json", landmark_json({front[0], {front[0].source, front[1].target}}), "the same source vertex"},
       {"regions.json", landmark_json({{front[0].source, back[0].target}}), "in the front region on the source but the back"},
-      {"tunnels.json", R"({"tunnels": [{"src": 0, "dst": 0}]})", "landmark tunnels are not supported yet"},
+      {"tunnels.json", R"({"tunnels": [{"src": 0, "dst": 0}]})", "the source has 0 tunnel loops"},
       {"no-silhouette.json", R"({"silhouette": false})", "'silhouette'"},
       {"unknown-key.json", R"({"vertex": []})", "unknown key 'vertex'"},
       {"not-json.json", "{vertices: [", "not valid JSON"},
       {"wrong-entry.json", R"({"vertices": [{"src": "head", "dst": 0}]})", "expected a vertex index or a point"},
   };
-  for (const Bad& b : bad) {
-    INFO(b.name);
-    const auto path = folder / b.name;
-    write_text(path, b.text);
-    for (const std::string command : {"map", "morph"}) {
-      const auto out = folder / "out.glb";
-      const ToolRun run = run_tool(command + " " + spot + " " + cow + " --landmarks " + path.string() + " -o " + out.string());
-      INFO(command << ": " << run.err);
-      CHECK(run.exit_code == 3);
-      CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
-      CHECK_THAT(run.err, Catch::StartsWith("genusmap: error: " + path.string() + ": "));
-      CHECK_THAT(run.err, Catch::Contains(b.keyword));
-      CHECK(!std::filesystem::exists(out));
-    }
-  }
+  for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, spot, cow, b.keyword);
   const ToolRun missing = run_tool("map " + spot + " " + cow + " --landmarks " + (folder / "absent.json").string());
   CHECK(missing.exit_code == 3);
   CHECK_THAT(missing.err, Catch::Contains("absent.json: cannot read the landmark file"));

@@ -96,11 +96,15 @@ gm::CrossParameterization cross_parameterize_files(const gm::Mesh& source, const
   }
 }
 
-/// The landmark pairs of a landmark file ("" for none) on the two loaded meshes.
-std::vector<gm::LandmarkPair> load_landmarks(const std::string& path, const gm::Mesh& source, const gm::Mesh& target) {
-  if (path.empty()) return {};
+/// The landmark pairs and tunnels of a landmark file ("" for none) on the two loaded meshes, into
+/// `options`.
+void load_landmarks(const std::string& path, const gm::Mesh& source, const gm::Mesh& target,
+                    gm::CrossParameterizationOptions& options) {
+  if (path.empty()) return;
   try {
-    return gm::io::resolve_landmarks(gm::io::read_landmark_file(path), source, target);
+    const gm::io::LandmarkFile file = gm::io::read_landmark_file(path);
+    options.landmarks = gm::io::resolve_landmarks(file, source, target);
+    options.tunnels = file.tunnels;
   } catch (const gm::IoError& e) {
     throw CommandError{kExitInvalidInput, e.what()};
   }
@@ -264,6 +268,8 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
     j["landmarks"].push_back({{"src", pair.source}, {"dst", pair.target}, {"forward_error", forward}, {"backward_error", backward}});
   }
   j["landmark_max_error"] = landmark_error;
+  j["tunnels"] = nlohmann::json::array();
+  for (const gm::TunnelPair& tunnel : map.tunnels) j["tunnels"].push_back({{"src", tunnel.source}, {"dst", tunnel.target}});
   j["distortion"] = nlohmann::json::array();
   for (std::size_t p = 0; p < quality.patches.size(); ++p)
     j["distortion"].push_back({{"patch", p},
@@ -438,7 +444,7 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   progress.stage(0, "reading");
   const gm::Mesh source = load_closed_surface(job.source);
   const gm::Mesh target = load_closed_surface(job.target);
-  options.landmarks = load_landmarks(job.landmarks, source, target);
+  load_landmarks(job.landmarks, source, target, options);
   progress.stage(10, "map");
   const gm::CrossParameterization map =
       cross_parameterize_files(source, target, options, job.source, job.target, job.landmarks);
@@ -803,7 +809,7 @@ int main(int argc, char** argv) {
   map->add_option("DST", map_target, "Target mesh (closed, manifold, any genus)")->required();
   map->add_option("-o,--output", map_out, "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
   map->add_flag("--json", map_as_json, "Print the report as one JSON object");
-  map->add_option("--landmarks", map_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other");
+  map->add_option("--landmarks", map_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark tunnels it maps loop to loop and keeps open");
   add_pair_orientation_options(map, src_up, src_view, dst_up, dst_view);
   map->add_option("--refine", refine_passes, "Refinement passes at most (default 48; 0 keeps the source connectivity)")
       ->check(CLI::Range(0, 1000));
@@ -832,7 +838,7 @@ int main(int argc, char** argv) {
   morph->add_option("--duration", duration, "Seconds from SRC to DST (default 2)")->check(CLI::Range(1e-3, 1e6));
   morph->add_option("--frames-dir", frames_dir, "Also write each keyframe as DIR/frame_0000.obj ...");
   morph->add_option("--json", morph_json, "Write the report as JSON to this file ('-': standard output)");
-  morph->add_option("--landmarks", morph_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other");
+  morph->add_option("--landmarks", morph_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark tunnels it maps loop to loop and keeps open");
   add_pair_orientation_options(morph, m_src_up, m_src_view, m_dst_up, m_dst_view);
   morph->add_option("--time-scale", time_scale,
                     "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
@@ -967,7 +973,7 @@ int main(int argc, char** argv) {
       }
       const gm::Mesh source = load_closed_surface(map_source);
       const gm::Mesh target = load_closed_surface(map_target);
-      options.landmarks = load_landmarks(map_landmarks, source, target);
+      load_landmarks(map_landmarks, source, target, options);
       const gm::CrossParameterization result =
           cross_parameterize_files(source, target, options, map_source, map_target, map_landmarks);
       const gm::MetameshQuality quality = gm::measure_metamesh(result.metamesh, result.source, result.target);

@@ -1,0 +1,244 @@
+// Landmark tunnels (engine/landmarks.h `add_landmark_tunnels`, the `tunnels` key of a landmark
+// file): a tunnel loop of each mesh that the map takes loop onto loop and the morph keeps open at
+// every keyframe. Each copy of the cut loop bounds a base patch of its own with two corners; the
+// two copies' sides are twins (same points, same parameters); both layouts stay identical and
+// every patch a disk embedded without a flipped triangle.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cross_parameterization.h"
+#include "geometry.h"
+#include "landmark_file.h"
+#include "mesh_io.h"
+#include "mesh_validation.h"
+#include "morph.h"
+#include "landmark_helpers.h"
+#include "test_helpers.h"
+
+using namespace genusmap;
+using namespace genusmap::test;
+
+namespace {
+
+/// Distance from p to the nearest edge of a landmark tunnel's sides on `m` (the cut loop).
+double distance_to_tunnel_loops(const ParameterizedMesh& m, const Eigen::Vector3d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (Index s = 0; s < m.partition.sides.size(); ++s) {
+    if (m.partition.twin_of_side(s) == kInvalid) continue;
+    const auto& v = m.partition.sides[s].vertices;
+    for (std::size_t i = 0; i + 1 < v.size(); ++i) {
+      const Eigen::Vector3d a = m.mesh().position(v[i]), d = m.mesh().position(v[i + 1]) - a;
+      const double t = std::clamp((p - a).dot(d) / std::max(d.squaredNorm(), 1e-300), 0.0, 1.0);
+      best = std::min(best, (a + t * d - p).norm());
+    }
+  }
+  return best;
+}
+
+/// Checks the partitions, the embeddings, the twin sides and the map of the tunnels and vertices.
+void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, const std::vector<LandmarkPair>& pairs) {
+  REQUIRE(map.tunnels.size() == tunnels);
+  REQUIRE(layout_mismatch(map.source.partition, map.target.partition).empty());
+  for (const ParameterizedMesh* m : {&map.source, &map.target}) {
+    INFO((m == &map.source ? "source" : "target"));
+    const BasePartition& p = m->partition;
+    CHECK(base_partition_defect(m->mesh(), p).empty());
+    // Per tunnel: 4 corners, 4 loop sides and 4 joining sides, 2 disks and 2 patches from the joins.
+    CHECK(p.corner_vertex.size() == 4 + 4 * tunnels + pairs.size());
+    CHECK(p.sides.size() == 4 + 8 * tunnels + 2 * pairs.size());
+    REQUIRE(p.patches.size() == 2 + 4 * tunnels + pairs.size());
+    CHECK(std::size_t(std::count(p.tunnel_patch.begin(), p.tunnel_patch.end(), 1)) == 2 * tunnels);
+    for (Index q = 0; q < p.patches.size(); ++q) {
+      if (!p.is_tunnel_patch(q)) continue;
+      CHECK(p.patches[q].corners.size() == 2);
+      for (Index f : p.patches[q].faces) CHECK(m->reduction.scaffold_face[f]);
+    }
+    for (const PatchEmbedding& e : m->embedding.patches) {
+      CHECK(e.flipped == 0);
+      CHECK(e.min_area > 0);
+    }
+    // Twin sides: the same points with the same parameters, so the map agrees on both copies.
+    std::size_t twins = 0;
+    for (Index s = 0; s < p.sides.size(); ++s)
+      if (const Index t = p.twin_of_side(s); t != kInvalid) {
+        ++twins;
+        CHECK(p.twin_of_side(t) == s);
+        CHECK(p.sides[s].param == p.sides[t].param);
+        REQUIRE(p.sides[s].vertices.size() == p.sides[t].vertices.size());
+        for (std::size_t i = 0; i < p.sides[s].vertices.size(); ++i)
+          CHECK(m->mesh().position(p.sides[s].vertices[i]) == m->mesh().position(p.sides[t].vertices[i]));
+      }
+    CHECK(twins == 4 * tunnels);
+  }
+  // Tunnel onto tunnel: every vertex of a source landmark loop lands on the target's landmark loops.
+  const double diagonal = bounding_box_diagonal(map.target.mesh());
+  double worst = 0;
+  for (Index s = 0; s < map.source.partition.sides.size(); ++s)
+    if (map.source.partition.twin_of_side(s) != kInvalid)
+      for (Index v : map.source.partition.sides[s].vertices)
+        worst = std::max(worst, distance_to_tunnel_loops(map.target, surface_position(map.target.mesh(), map.source_to_target[v])));
+  CHECK(worst <= 1e-9 * diagonal);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    INFO("landmark " << k);
+    const Eigen::Vector3d image = surface_position(map.target.mesh(), map.source_to_target[pairs[k].source]);
+    CHECK((image - map.target.mesh().position(pairs[k].target)).norm() <= 1e-12 * diagonal);
+  }
+}
+
+/// Every keyframe, welded: genus at least `open` (the landmark tunnels), no non-manifold edge;
+/// the ends closed with each input's genus.
+void require_open_tunnels(const CrossParameterization& map, int open, int frames) {
+  MorphOptions options;
+  options.frames = frames;
+  const Morph morph = build_morph(map, options);
+  CHECK(morph.sign_mismatches == 0);
+  for (std::size_t k = 0; k < morph.times.size(); ++k) {
+    INFO("keyframe " << k << " s = " << morph.times[k]);
+    const FrameSurface frame = frame_surface(morph, map.metamesh, k);
+    const TopologyReport r = validate_mesh(Mesh(frame.positions, frame.triangles));
+    CAPTURE(r.boundary_edges, r.boundary_loops, r.components);
+    CHECK(r.nonmanifold_edges == 0);
+    REQUIRE(r.genus.has_value());
+    CHECK(*r.genus >= open);
+    if (k == 0 || k + 1 == morph.times.size()) {
+      CHECK(r.boundary_edges == 0);
+      CHECK(r.components == 1);
+      CHECK(*r.genus == (k == 0 ? map.source_genus : map.target_genus));
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyframe", "[landmarks][tunnels][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  CrossParameterizationOptions options;
+  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}};
+  const CrossParameterization map = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
+  require_tunnel_map(map, 1, {});
+  require_open_tunnels(map, 1, 9);
+}
+
+TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 throughout", "[landmarks][tunnels][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  // Source tunnels named by a point near their loop (a loop vertex moved off it), target by index.
+  const CrossParameterization& plain = plain_map("fertility.off", "3holes.off");
+  CrossParameterizationOptions options;
+  const double diagonal = bounding_box_diagonal(plain.source.mesh());
+  for (Index k = 0; k < 3; ++k) {
+    const Index on_loop = plain.source.reduction.patches[2 * k].boundary.front();
+    const Eigen::Vector3d near = plain.source.mesh().position(on_loop) + Eigen::Vector3d(0.01, 0, 0) * diagonal;
+    options.tunnels.push_back({{kInvalid, near}, {k, std::nullopt}});
+  }
+  const CrossParameterization map = cross_parameterize(load("fertility.off"), load("3holes.off"), options);
+  for (Index k = 0; k < 3; ++k) CHECK(map.tunnels[k].source == k);
+  require_tunnel_map(map, 3, {});
+  require_open_tunnels(map, 3, 9);
+}
+
+TEST_CASE("skull -> fertility: two landmark tunnels with their loop corners and five vertex landmarks",
+          "[landmarks][tunnels][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  // The seed's botijo -> amphora set-up: two tunnels, two landmark vertices on each (the loop's
+  // corners), five more vertex landmarks spread over both regions.
+  const CrossParameterization& plain = plain_map("skull-5k.obj", "fertility.off");
+  std::vector<LandmarkPair> pairs;
+  const std::vector<Eigen::Vector3d> front = {{0, 1, 0.2}, {0.8, 0, 0.2}, {-0.8, 0, 0.2}}, back = {{0, 1, -0.2}, {0, -1, -0.2}};
+  for (const auto& [patch, directions] : {std::pair{Index(0), front}, std::pair{Index(1), back}}) {
+    const auto s = extreme_vertices(plain.source, directions, patch);
+    const auto t = extreme_vertices(plain.target, directions, patch);
+    for (std::size_t k = 0; k < s.size(); ++k) pairs.push_back({s[k], t[k]});
+  }
+  CrossParameterizationOptions options;
+  options.landmarks = pairs;
+  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}, {{1, std::nullopt}, {1, std::nullopt}}};
+  const CrossParameterization map = cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options);
+  require_tunnel_map(map, 2, pairs);
+  // The loop corners map exactly onto each other too.
+  for (Index c = 4; c < 12; ++c) {
+    const Eigen::Vector3d image =
+        surface_position(map.target.mesh(), map.source_to_target[map.source.partition.corner_vertex[c]]);
+    CHECK((image - map.target.mesh().position(map.target.partition.corner_vertex[c])).norm() <=
+          1e-12 * bounding_box_diagonal(map.target.mesh()));
+  }
+  require_open_tunnels(map, 2, 6);
+}
+
+TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread count and in batch", "[landmarks][tunnels][cli][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const auto folder = scratch_folder("landmark-tunnels-cli");
+  const std::string fertility = (shared_meshes() / "fertility.off").string(), holes = (shared_meshes() / "3holes.off").string();
+  const auto file = folder / "tunnels.json";
+  write_text(file, R"({"tunnels": [{"src": 0, "dst": 1}, {"src": 2, "dst": 0}], "silhouette": true})");
+  const ToolRun map = run_tool("map " + fertility + " " + holes + " --landmarks " + file.string() + " --json");
+  INFO(map.err);
+  REQUIRE(map.exit_code == 0);
+  const auto report = nlohmann::json::parse(map.out);
+  CHECK(report["flipped"] == 0);
+  REQUIRE(report["tunnels"].size() == 2);
+  CHECK(report["tunnels"][0]["src"] == 0);
+  CHECK(report["tunnels"][0]["dst"] == 1);
+  CHECK(report["tunnels"][1]["src"] == 2);
+  CHECK(report["tunnels"][1]["dst"] == 0);
+
+  const std::string first = require_same_landmark_morph(folder, fertility, holes, 5, file, [](const std::string& out) {
+    const auto checks = nlohmann::json::parse(out)["checks"];
+    CHECK(checks["start_genus"] == 4);
+    CHECK(checks["end_genus"] == 3);
+    CHECK(checks["nonmanifold_edges"] == 0);
+  });
+  require_batch_bytes(folder, fertility, holes, 5, "tunnels.json", first);
+}
+
+TEST_CASE("bad landmark tunnels are refused in one line, no output", "[landmarks][tunnels][cli][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const auto folder = scratch_folder("landmark-tunnels-bad");
+  const std::string kitten = (shared_meshes() / "kitten-750v.obj").string(),
+                    torus = (shared_meshes() / "torus-1600v.obj").string(),
+                    sphere = (shared_meshes() / "sphere-382v.obj").string();
+  struct Bad {
+    const char* name;
+    std::string source, text, keyword;
+  };
+  const std::vector<Bad> bad = {
+      {"two-for-one.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0}, {"src": 1, "dst": 1}]})",
+       "2 landmark tunnels but the source has 1 tunnel loop (genus 1)"},
+      {"genus-0.json", sphere, R"({"tunnels": [{"src": 0, "dst": 0}]})", "the source has 0 tunnel loops"},
+      {"far.json", kitten, R"({"tunnels": [{"src": [1000, 1000, 1000], "dst": 0}]})",
+       "landmark tunnel 0: the source point is"},
+      {"negative.json", kitten, R"({"tunnels": [{"src": -1, "dst": 0}]})", "tunnels[0].src: loop index -1 is out of range"},
+      {"not-array.json", kitten, R"({"tunnels": {"src": 0, "dst": 0}})", "'tunnels' must be an array"},
+      {"no-dst.json", kitten, R"({"tunnels": [{"src": 0}]})", "tunnels[0]: expected"},
+      {"wrong-value.json", kitten, R"({"tunnels": [{"src": "handle", "dst": 0}]})", "expected a loop index or a point"},
+  };
+  for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, b.source, torus, b.keyword);
+  // The same loop twice (the resolution itself, on meshes of genus 2 and more).
+  CrossParameterizationOptions options;
+  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}, {{1, std::nullopt}, {0, std::nullopt}}};
+  CHECK_THROWS_WITH(cross_parameterize(load("fertility.off"), load("3holes.off"), options),
+                    Catch::Contains("landmark tunnels 0 and 1: the same target loop 0 twice"));
+  options.tunnels = {{{0, std::nullopt}, {7, std::nullopt}}};
+  CHECK_THROWS_WITH(cross_parameterize(load("fertility.off"), load("3holes.off"), options),
+                    Catch::Contains("landmark tunnel 0: target loop 7 is out of range (the target has 3 tunnel loops"));
+}
