@@ -65,7 +65,9 @@ std::vector<LandmarkPair> spread_landmarks(const Mesh& source, const Mesh& targe
 
 struct Timing {
   double map = 0, landmarks = 0, morph = 0, total = 0;
-  std::size_t patches = 0;
+  CrossParameterization::Seconds stages;
+  std::size_t patches = 0, metamesh_vertices = 0;
+  int passes = 0;
 };
 
 Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& landmarks, int tunnels) {
@@ -77,6 +79,9 @@ Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPa
   Timing t;
   t.map = bench::seconds_since(start);
   t.landmarks = map.seconds.landmarks;
+  t.stages = map.seconds;
+  t.metamesh_vertices = map.metamesh.mesh.num_vertices();
+  t.passes = map.metamesh.refinement_passes;
   const auto morph_start = bench::Clock::now();
   const Morph morph = build_morph(map);
   t.morph = bench::seconds_since(morph_start);
@@ -118,6 +123,10 @@ int main(int argc, char** argv) {
       std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches), "
                   "morph %.3f s\n",
                   with.total, with.map, with.landmarks, with.patches, with.morph);
+      std::printf("  map stages: prepare %.3f s, landmarks %.3f s, align %.3f s, embedding %.3f s, metamesh %.3f s, map %.3f s; metamesh %zu vertices after %d passes (%zu, %d without landmarks)\n",
+                  with.stages.prepare, with.stages.landmarks, with.stages.align, with.stages.embedding,
+                  with.stages.metamesh, with.stages.map, with.metamesh_vertices, with.passes, without.metamesh_vertices,
+                  without.passes);
       std::printf("  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f s)\n",
                   vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
       std::fflush(stdout);

@@ -18,6 +18,7 @@
 #include "mesh_io.h"
 #include "mesh_validation.h"
 #include "morph.h"
+#include "procedural.h"
 #include "landmark_helpers.h"
 #include "test_helpers.h"
 
@@ -115,6 +116,17 @@ void require_open_tunnels(const CrossParameterization& map, int open, int frames
 }
 
 }  // namespace
+
+TEST_CASE("a generated genus-3 -> genus-1 pair keeps its landmark tunnel open (the demo's set-up)", "[landmarks][tunnels]") {
+  Mesh source = make_genus_surface(3, 6000), target = make_genus_surface(1, 4000);
+  source.build_corner_table();
+  target.build_corner_table();
+  CrossParameterizationOptions options;
+  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}};
+  const CrossParameterization map = cross_parameterize(source, target, options);
+  require_tunnel_map(map, 1, {});
+  require_open_tunnels(map, 1, 12);
+}
 
 TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyframe", "[landmarks][tunnels][suite]") {
   if (shared_meshes().empty()) {
