@@ -282,27 +282,39 @@ private:
         for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(w) + k] = m.target[3 * std::size_t(v) + k];
   }
 
+  /// The per-patch locators of the metamesh as it is now: only patches with a face split since
+  /// the last build are rebuilt (a patch without one has the same faces, corners and uv).
   void build_metamesh_locators() {
     const Metamesh& m = result_;
     const DomainView meta = metamesh_view();
-    locators_.clear();
-    std::vector<std::vector<Eigen::Vector2d>> uv(m.partition.patches.size());
-    tbb::parallel_for(std::size_t(0), uv.size(), [&](std::size_t p) {
+    const std::size_t patches = m.partition.patches.size();
+    if (locators_.size() != patches) {
+      locators_.clear();
+      locators_.resize(patches, TriangleLocator2(std::span<const Eigen::Vector2d>()));
+      stale_patch_.assign(patches, 1);
+    }
+    stale_patch_.resize(patches, 1);
+    std::vector<std::vector<Eigen::Vector2d>> uv(patches);
+    tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) {
+      if (!stale_patch_[p]) return;
       const auto& faces = m.partition.patches[p].faces;
       uv[p].resize(3 * faces.size());
       for (std::size_t i = 0; i < faces.size(); ++i)
         for (int k = 0; k < 3; ++k) uv[p][3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[i] + k), Index(p));
     });
-    for (const auto& corners : uv) locators_.emplace_back(corners);
+    for (std::size_t p = 0; p < patches; ++p)
+      if (stale_patch_[p]) locators_[p] = TriangleLocator2(uv[p]);
+    stale_patch_.assign(patches, 0);
   }
 
   /// Edges to split: where a target vertex or an edge midpoint is farther than the tolerance
   /// from the metamesh at t = 1. Sorted, unique.
   std::vector<std::uint64_t> check() {
     Metamesh& m = result_;
-    if (m.refinement_passes == 0 && m.mesh.num_vertices() == m.source_vertices)
+    if (m.refinement_passes == 0 && m.mesh.num_vertices() == m.source_vertices) {
       locators_ = source_.locators;  // unrefined: the source's own domain triangulation
-    else
+      stale_patch_.assign(locators_.size(), 0);
+    } else
       build_metamesh_locators();
     const DomainView meta = metamesh_view(), dst = view_of(target_);
     const Mesh& tm = target_.mesh();
@@ -493,6 +505,8 @@ private:
     const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
     const Index fa = Mesh::face(c), fb = Mesh::face(m.mesh.opposite(c));
     const Index pa = m.partition.face_patch[fa], pb = m.partition.face_patch[fb];
+    mark_stale(pa);
+    mark_stale(pb);
     const DomainView meta = metamesh_view();
     const Eigen::Vector2d uv = (1 - t) * meta.uv(a, pa) + t * meta.uv(b, pa);
     const Index v = split_edge_in_partition(m.mesh, m.partition, c, t);
@@ -513,6 +527,7 @@ private:
   Index split_face_at(Index f, const Eigen::Vector3d& b) {
     Metamesh& m = result_;
     const Index patch = m.partition.face_patch[f];
+    mark_stale(patch);
     const DomainView meta = metamesh_view();
     Eigen::Vector2d uv = Eigen::Vector2d::Zero();
     for (int k = 0; k < 3; ++k) uv += b[k] * meta.uv(m.mesh.vertex(3 * f + k), patch);
@@ -889,6 +904,11 @@ private:
   MetameshOptions options_;
   Metamesh result_;
   std::vector<TriangleLocator2> locators_;
+  std::vector<char> stale_patch_;  // per patch: a face split since locators_ was built
+  void mark_stale(Index p) {
+    if (p >= stale_patch_.size()) stale_patch_.resize(std::size_t(p) + 1, 1);
+    stale_patch_[p] = 1;
+  }
   std::vector<char> dirty_;
   struct SeamMidpoint {
     Index vertex, a, b;

@@ -161,7 +161,7 @@ TEST_CASE("a landmark file names vertices by index or by a point snapped to the 
                     Catch::StartsWith(path.string() + ": vertices[0].src: vertex 4 is out of range"));
 }
 
-TEST_CASE("map and morph take --landmarks; the report gives each landmark's error", "[landmarks][cli][suite]") {
+TEST_CASE("map and morph take --landmarks, and the report gives each landmark's error", "[landmarks][cli][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
