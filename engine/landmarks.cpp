@@ -350,7 +350,8 @@ std::pair<std::size_t, std::size_t> extreme_positions(const Mesh& mesh, const st
 /// roles[r]: the copy playing role r (the pairing with the other mesh). Corners, sides and patches
 /// are appended in role order: role r's high corner, low corner; its disk's forward side (high ->
 /// low), backward side (the other arc, also stored high -> low); its disk patch.
-void carve_tunnel(ParameterizedMesh& m, Index loop, const std::array<std::size_t, 2>& roles, const Orientation& orientation) {
+void carve_tunnel(ParameterizedMesh& m, std::size_t tunnel, Index loop, const std::optional<std::array<Eigen::Vector3d, 2>>& chosen,
+                  const std::array<std::size_t, 2>& roles, const Orientation& orientation, const char* role) {
   GenusReduction& r = m.reduction;
   BasePartition& partition = m.partition;
   const Mesh& mesh = r.mesh;
@@ -358,7 +359,18 @@ void carve_tunnel(ParameterizedMesh& m, Index loop, const std::array<std::size_t
   const std::vector<Index>& b0 = r.patches[2 * loop].boundary;
   const std::vector<Index>& b1 = r.patches[2 * loop + 1].boundary;
   const std::size_t n = b0.size();
-  const std::pair<std::size_t, std::size_t> ends = extreme_positions(mesh, b0, orientation);
+  std::pair<std::size_t, std::size_t> ends = extreme_positions(mesh, b0, orientation);
+  if (chosen) {
+    auto nearest = [&](const Eigen::Vector3d& p) {
+      std::size_t best = 0;
+      for (std::size_t j = 1; j < n; ++j)
+        if ((mesh.position(b0[j]) - p).squaredNorm() < (mesh.position(b0[best]) - p).squaredNorm()) best = j;
+      return best;
+    };
+    ends = {nearest((*chosen)[0]), nearest((*chosen)[1])};
+    if (ends.first == ends.second)
+      throw LandmarkError(tunnel_name(tunnel) + ": both " + role + " corners snap to the same vertex of the loop");
+  }
   const std::size_t h = ends.first, l = ends.second;  // plain variables: the lambda below uses them
   auto twin = [&](std::size_t j) { return b1[(n - j) % n]; };  // copy 1's vertex at loop position j
   // The two arcs from h to l: R runs down the loop order, F up it; on copy 0 and its twins on copy 1.
@@ -447,6 +459,7 @@ std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel>
                             ", numbered as `genusmap loops` prints them)");
       }
       (side == 0 ? pair.source : pair.target) = loop;
+      (side == 0 ? pair.source_corners : pair.target_corners) = ref.corners;
       for (std::size_t j = 0; j < out.size(); ++j)
         if ((side == 0 ? out[j].source : out[j].target) == loop)
           throw LandmarkError("landmark tunnels " + std::to_string(j) + " and " + std::to_string(k) + ": the same " +
@@ -491,11 +504,13 @@ void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, 
   }
   detail::invoke_both(
       [&] {
-        for (std::size_t k = 0; k < tunnels.size(); ++k) carve_tunnel(source, tunnels[k].source, roles[k][0], source_orientation);
+        for (std::size_t k = 0; k < tunnels.size(); ++k)
+          carve_tunnel(source, k, tunnels[k].source, tunnels[k].source_corners, roles[k][0], source_orientation, "source");
         rebuild_patch_boundaries(source.mesh(), source.partition);
       },
       [&] {
-        for (std::size_t k = 0; k < tunnels.size(); ++k) carve_tunnel(target, tunnels[k].target, roles[k][1], target_orientation);
+        for (std::size_t k = 0; k < tunnels.size(); ++k)
+          carve_tunnel(target, k, tunnels[k].target, tunnels[k].target_corners, roles[k][1], target_orientation, "target");
         rebuild_patch_boundaries(target.mesh(), target.partition);
       });
 

@@ -22,6 +22,7 @@
 /// (front or back). The region around a disk is then an annulus; it is cut into two disks by two new
 /// sides from the hole's corners to two distinct corners of the region, traced and checked exactly
 /// as a landmark vertex's.
+#include <array>
 #include <optional>
 #include <span>
 #include <string>
@@ -51,6 +52,10 @@ public:
 struct TunnelRef {
   Index loop = kInvalid;
   std::optional<Eigen::Vector3d> point;
+  /// The tunnel's two landmark vertices on this mesh, as points snapped to the nearest vertex of the
+  /// loop (the first and second corner of the other mesh map onto them); by default the loop
+  /// vertices highest and lowest on screen.
+  std::optional<std::array<Eigen::Vector3d, 2>> corners;
 };
 
 struct LandmarkTunnel {
@@ -60,6 +65,7 @@ struct LandmarkTunnel {
 /// A landmark tunnel as loop indices of the two meshes.
 struct TunnelPair {
   Index source = kInvalid, target = kInvalid;
+  std::optional<std::array<Eigen::Vector3d, 2>> source_corners, target_corners;  ///< as in TunnelRef
 };
 
 /// A tunnel point must lie within this fraction of its mesh's bounding-box diagonal of a loop.

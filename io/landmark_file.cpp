@@ -75,9 +75,26 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
     for (std::size_t k = 0; k < j["tunnels"].size(); ++k) {
       const nlohmann::json& entry = j["tunnels"][k];
       const std::string name = "tunnels[" + std::to_string(k) + "]";
-      if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst") || entry.size() != 2)
+      if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst"))
         throw IoError(file_message(path, name + ": expected {\"src\": ..., \"dst\": ...}"));
       LandmarkTunnel tunnel;
+      for (const auto& item : entry.items()) {
+        if (item.key() == "src" || item.key() == "dst") continue;
+        if (item.key() != "src_corners" && item.key() != "dst_corners")
+          throw IoError(file_message(path, name + ": unknown key '" + item.key() + "' (src, dst, src_corners, dst_corners)"));
+        const nlohmann::json& value = item.value();
+        std::array<Eigen::Vector3d, 2> corners;
+        bool ok = value.is_array() && value.size() == 2;
+        for (std::size_t i = 0; ok && i < 2; ++i) {
+          ok = value[i].is_array() && value[i].size() == 3 && value[i][0].is_number() && value[i][1].is_number() &&
+               value[i][2].is_number();
+          if (ok) corners[i] = {value[i][0].get<double>(), value[i][1].get<double>(), value[i][2].get<double>()};
+          ok = ok && corners[i].allFinite();
+        }
+        if (!ok)
+          throw IoError(file_message(path, name + "." + item.key() + ": expected two finite points [[x, y, z], [x, y, z]]"));
+        (item.key() == "src_corners" ? tunnel.source : tunnel.target).corners = corners;
+      }
       for (const char* key : {"src", "dst"}) {
         const nlohmann::json& value = entry[key];
         TunnelRef& ref = key[0] == 's' ? tunnel.source : tunnel.target;

@@ -8,7 +8,8 @@
 /// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
 /// to the nearest vertex of that mesh. A tunnel is a loop index (as `genusmap loops --json` numbers
 /// them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
-/// diagonal). `silhouette` must be absent or true (partitions without the constrained silhouette
+/// diagonal); `src_corners` / `dst_corners` ([[x, y, z], [x, y, z]], optional) choose the tunnel's
+/// two landmark vertices, snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the constrained silhouette
 /// are not implemented); the file is refused otherwise, as it is for unknown keys.
 #include <array>
 #include <filesystem>

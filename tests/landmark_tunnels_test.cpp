@@ -85,6 +85,13 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
       for (Index v : map.source.partition.sides[s].vertices)
         worst = std::max(worst, distance_to_tunnel_loops(map.target, surface_position(map.target.mesh(), map.source_to_target[v])));
   CHECK(worst <= 1e-9 * diagonal);
+  // The tunnels' corners (their landmark vertices) map exactly onto each other.
+  for (Index c = 4; c < 4 + 4 * tunnels; ++c) {
+    INFO("corner " << c);
+    const Eigen::Vector3d image =
+        surface_position(map.target.mesh(), map.source_to_target[map.source.partition.corner_vertex[c]]);
+    CHECK((image - map.target.mesh().position(map.target.partition.corner_vertex[c])).norm() <= 1e-12 * diagonal);
+  }
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     INFO("landmark " << k);
     const Eigen::Vector3d image = surface_position(map.target.mesh(), map.source_to_target[pairs[k].source]);
@@ -138,6 +145,33 @@ TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyfr
   const CrossParameterization map = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
   require_tunnel_map(map, 1, {});
   require_open_tunnels(map, 1, 9);
+
+  // The tunnel's two landmark vertices chosen by points (a quarter and three quarters round each
+  // loop, moved a little off it): the corners are the loop vertices nearest to them.
+  const CrossParameterization& plain = plain_map("kitten-750v.obj", "torus-1600v.obj");
+  std::array<std::array<Index, 2>, 2> chosen;
+  for (int side = 0; side < 2; ++side) {
+    const ParameterizedMesh& m = side == 0 ? plain.source : plain.target;
+    const std::vector<Index>& loop = m.reduction.patches[0].boundary;
+    std::array<Eigen::Vector3d, 2> points;
+    for (int i = 0; i < 2; ++i) {
+      chosen[side][i] = loop[(1 + 2 * i) * loop.size() / 4];
+      points[i] = m.mesh().position(chosen[side][i]) + Eigen::Vector3d(1e-4, 0, 0) * bounding_box_diagonal(m.mesh());
+    }
+    (side == 0 ? options.tunnels[0].source : options.tunnels[0].target).corners = points;
+  }
+  const CrossParameterization picked = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
+  for (int side = 0; side < 2; ++side) {
+    const ParameterizedMesh& m = side == 0 ? picked.source : picked.target;
+    const ParameterizedMesh& p = side == 0 ? plain.source : plain.target;
+    for (int i = 0; i < 2; ++i)
+      CHECK(m.mesh().position(m.partition.corner_vertex[4 + i]) == p.mesh().position(chosen[side][i]));
+  }
+  require_tunnel_map(picked, 1, {});
+  options.tunnels[0].source.corners = std::array<Eigen::Vector3d, 2>{
+      plain.source.mesh().position(chosen[0][0]), plain.source.mesh().position(chosen[0][0])};
+  CHECK_THROWS_WITH(cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options),
+                    Catch::Contains("landmark tunnel 0: both source corners snap to the same vertex of the loop"));
 }
 
 TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 throughout", "[landmarks][tunnels][suite]") {
@@ -181,13 +215,6 @@ TEST_CASE("skull -> fertility: two landmark tunnels with their loop corners and 
   options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}, {{1, std::nullopt}, {1, std::nullopt}}};
   const CrossParameterization map = cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options);
   require_tunnel_map(map, 2, pairs);
-  // The loop corners map exactly onto each other too.
-  for (Index c = 4; c < 12; ++c) {
-    const Eigen::Vector3d image =
-        surface_position(map.target.mesh(), map.source_to_target[map.source.partition.corner_vertex[c]]);
-    CHECK((image - map.target.mesh().position(map.target.partition.corner_vertex[c])).norm() <=
-          1e-12 * bounding_box_diagonal(map.target.mesh()));
-  }
   require_open_tunnels(map, 2, 6);
 }
 
@@ -243,6 +270,9 @@ TEST_CASE("bad landmark tunnels are refused in one line, no output", "[landmarks
       {"not-array.json", kitten, R"({"tunnels": {"src": 0, "dst": 0}})", "'tunnels' must be an array"},
       {"no-dst.json", kitten, R"({"tunnels": [{"src": 0}]})", "tunnels[0]: expected"},
       {"wrong-value.json", kitten, R"({"tunnels": [{"src": "handle", "dst": 0}]})", "expected a loop index or a point"},
+      {"one-corner.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "src_corners": [[0, 0, 0]]}]})",
+       "tunnels[0].src_corners: expected two finite points"},
+      {"tunnel-key.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "corners": []}]})", "unknown key 'corners'"},
   };
   for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, b.source, torus, b.keyword);
   // The same loop twice (the resolution itself, on meshes of genus 2 and more).
