@@ -98,13 +98,30 @@ BasePartition silhouette_partition(const Mesh& mesh, const ConstrainedSilhouette
   assert(silhouette.front_face.size() == mesh.num_faces());
   BasePartition out;
   out.corner_vertex.assign(silhouette.corners.begin(), silhouette.corners.end());
+  out.corner_vertex.insert(out.corner_vertex.end(), silhouette.waypoints.begin(), silhouette.waypoints.end());
   for (Index k = 0; k < 4; ++k) {
-    BaseSide side;
-    side.from = k;
-    side.to = (k + 1) % 4;
-    side.vertices = silhouette.paths[k];
-    side.param = arc_length_params(mesh, side.vertices);
-    out.sides.push_back(std::move(side));
+    // Path k, cut at its waypoints (corners 4 + i) into sides.
+    std::vector<std::pair<std::size_t, Index>> stops;  // position on the path, corner
+    const std::vector<Index>& path = silhouette.paths[k];
+    std::size_t at = 0;
+    for (std::size_t i : silhouette.segment_waypoints[k]) {
+      while (at < path.size() && path[at] != silhouette.waypoints[i]) ++at;
+      assert(at < path.size());
+      stops.emplace_back(at, Index(4 + i));
+    }
+    stops.emplace_back(path.size() - 1, (k + 1) % 4);
+    std::size_t begin = 0;
+    Index from = k;
+    for (const auto& [end, to] : stops) {
+      BaseSide side;
+      side.from = from;
+      side.to = to;
+      side.vertices.assign(path.begin() + std::ptrdiff_t(begin), path.begin() + std::ptrdiff_t(end) + 1);
+      side.param = arc_length_params(mesh, side.vertices);
+      out.sides.push_back(std::move(side));
+      begin = end;
+      from = to;
+    }
   }
   const Index nf = mesh.num_faces();
   out.face_patch.resize(nf);

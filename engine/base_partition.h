@@ -49,7 +49,8 @@ struct BasePartition {
 };
 
 /// The two-patch partition of a constrained silhouette: corners 0..3 are x_min, y_max, x_max,
-/// y_min; side k is silhouette path k; patch 0 is the front disk, patch 1 the back. Each patch's
+/// y_min, then the silhouette's waypoints (4 + i for waypoint i); the sides are the silhouette paths
+/// in order (path k alone, or cut at its waypoints); patch 0 is the front disk, patch 1 the back. Each patch's
 /// corner list starts at corner 0 (x_min). Side parameters by arc length on this mesh.
 /// \pre silhouette traced on `mesh` (same refinement), corner table built.
 BasePartition silhouette_partition(const Mesh& mesh, const ConstrainedSilhouette& silhouette);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <span>
 #include <string_view>
 
 #include <tbb/blocked_range.h>
@@ -26,7 +27,7 @@ struct Prepared {
 };
 
 /// Loops, genus reduction, silhouette and the two-patch layout of one input.
-Prepared prepare(const Mesh& input, const Orientation& orientation, const char* role) {
+Prepared prepare(const Mesh& input, const Orientation& orientation, const char* role, std::span<const Index> waypoints) {
   try {
     Prepared out;
     auto start = std::chrono::steady_clock::now();
@@ -47,7 +48,11 @@ Prepared prepare(const Mesh& input, const Orientation& orientation, const char* 
     out.reduction_seconds = seconds_since(start);
 
     start = std::chrono::steady_clock::now();
-    out.mesh.silhouette = trace_constrained_silhouette(out.mesh.reduction, orientation);
+    try {
+      out.mesh.silhouette = trace_constrained_silhouette(out.mesh.reduction, orientation, waypoints);
+    } catch (const WaypointError& e) {
+      throw LandmarkError(std::string("the ") + role + "'s " + e.what());
+    }
     out.mesh.partition = silhouette_partition(out.mesh.reduction.mesh, out.mesh.silhouette);
     out.silhouette_seconds = seconds_since(start);
     return out;
@@ -117,8 +122,29 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   const auto start = std::chrono::steady_clock::now();
   CrossParameterization out;
   Prepared ps, pt;
-  detail::invoke_both([&] { ps = prepare(source, options.source_orientation, "source"); },
-                      [&] { pt = prepare(target, options.target_orientation, "target"); });
+  std::vector<Index> source_waypoints, target_waypoints;
+  for (const LandmarkPair& pair : options.silhouette_landmarks) {
+    source_waypoints.push_back(pair.source);
+    target_waypoints.push_back(pair.target);
+  }
+  detail::invoke_both([&] { ps = prepare(source, options.source_orientation, "source", source_waypoints); },
+                      [&] { pt = prepare(target, options.target_orientation, "target", target_waypoints); });
+  // Silhouette landmarks: between the same corners, in the same order, on both meshes.
+  {
+    static constexpr const char* kCorner[4] = {"x_min", "y_max", "x_max", "y_min"};
+    const ConstrainedSilhouette &a = ps.mesh.silhouette, &b = pt.mesh.silhouette;
+    for (std::size_t i = 0; i < a.waypoints.size(); ++i)
+      if (a.waypoint_segment[i] != b.waypoint_segment[i]) {
+        auto between = [&](int k) { return std::string(kCorner[k]) + " and " + kCorner[(k + 1) % 4]; };
+        throw LandmarkError("silhouette landmark " + std::to_string(i) + ": between " + between(a.waypoint_segment[i]) +
+                            " on the source but between " + between(b.waypoint_segment[i]) +
+                            " on the target (on screen, clockwise from x_min)");
+      }
+    for (int k = 0; k < 4; ++k)
+      if (a.segment_waypoints[k] != b.segment_waypoints[k])
+        throw LandmarkError("silhouette landmarks " + std::to_string(a.segment_waypoints[k].front()) + " ... : in a "
+                            "different order along the silhouette on the two meshes (on screen, clockwise from x_min)");
+  }
   out.seconds.prepare = seconds_since(start);
   out.seconds.source_loops = ps.loops_seconds;
   out.seconds.source_reduction = ps.reduction_seconds;
@@ -132,6 +158,7 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.target_loops = std::move(pt.loops);
   out.source_genus = int(out.source_loops.size());
   out.target_genus = int(out.target_loops.size());
+  out.silhouette_landmarks = options.silhouette_landmarks;
 
   if (!options.landmarks.empty() || !options.tunnels.empty()) {
     const auto stage = std::chrono::steady_clock::now();

@@ -20,17 +20,23 @@ struct CrossParameterizationOptions {
   std::vector<LandmarkPair> landmarks;
   /// Landmark tunnels: mapped loop onto loop and kept open through the morph.
   std::vector<LandmarkTunnel> tunnels;
+  /// Silhouette landmarks: vertex pairs the constrained silhouette passes through on both meshes
+  /// (base corners 4, 5, ...; each must fall between the same two silhouette corners, in the same
+  /// order, on both).
+  std::vector<LandmarkPair> silhouette_landmarks;
 };
 
 struct CrossParameterization {
   ParameterizedMesh source, target;
   std::vector<JacobiLoop> source_loops, target_loops;  ///< as traced (vertex ids of the loop stage's mesh)
   int source_genus = 0, target_genus = 0;
-  /// The landmark vertex pairs as given; pair k is base corner 4 + 4 T + k of both partitions (T
-  /// landmark tunnels), unless it is a pair of silhouette corners.
+  /// The landmark vertex pairs as given; pair k is base corner 4 + S + 4 T + k of both partitions
+  /// (S silhouette landmarks, T landmark tunnels), unless it is a pair of silhouette corners.
   std::vector<LandmarkPair> landmarks;
   /// The landmark tunnels as loop indices of source_loops and target_loops.
   std::vector<TunnelPair> tunnels;
+  /// The silhouette landmarks as given; pair i is base corner 4 + i.
+  std::vector<LandmarkPair> silhouette_landmarks;
   Metamesh metamesh;
   /// The map in both directions: per vertex of source.mesh(), its image on target.mesh(), and the
   /// reverse. Input vertex v is vertex v of the prepared mesh.

@@ -270,15 +270,15 @@ void check_vertex(const Layout& layout, std::size_t k, Index v) {
     throw LandmarkError(who + " is out of range (the " + layout.role + " has " + std::to_string(m.input_vertices) +
                         " vertices)");
   const BasePartition& p = m.partition;
-  const bool on_tunnel = (p.vertex_corner[v] != kInvalid && p.vertex_corner[v] >= 4) ||
-                         (p.vertex_side[v] != kInvalid && p.twin_of_side(p.vertex_side[v]) != kInvalid);
-  if (on_tunnel)
+  if (p.vertex_corner[v] != kInvalid && p.vertex_corner[v] >= 4)
+    throw LandmarkError(who + " is already a base corner (a silhouette landmark or a landmark tunnel's corner)");
+  if (p.vertex_side[v] != kInvalid && p.twin_of_side(p.vertex_side[v]) != kInvalid)
     throw LandmarkError(who + " lies on a landmark tunnel's loop; its landmarks are the loop's corners: choose a "
                               "vertex next to it");
   // A silhouette corner is checked against its partner by the caller.
   if (p.vertex_side[v] != kInvalid)
-    throw LandmarkError(who + " lies on the constrained silhouette; landmarks on the silhouette are not supported "
-                              "yet: choose a vertex next to it");
+    throw LandmarkError(who + " lies on the constrained silhouette as traced: make the pair a silhouette landmark "
+                              "(\"on_silhouette\": true) or choose a vertex next to it");
   if (p.vertex_corner[v] != kInvalid) return;
   for (Index f : faces_around(m.reduction.mesh, v))
     if (m.reduction.scaffold_face[f])
@@ -612,7 +612,7 @@ void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target,
       };
       throw LandmarkError(landmark_name(k) + ": the " + what("source", pairs[k].source, cs) + " but the " +
                           what("target", pairs[k].target, ct) +
-                          "; landmarks on the silhouette are not supported yet: choose vertices next to it");
+                          "; make the pair a silhouette landmark (\"on_silhouette\": true) or choose vertices next to it");
     }
     done[k] = 1;
   }

@@ -308,8 +308,8 @@ std::string vertex_pair_text(const char* what, Index a, Index b) {
 
 }  // namespace
 
-ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction,
-                                                   const Orientation& orientation) {
+ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, const Orientation& orientation,
+                                                   std::span<const Index> waypoints) {
   Mesh& mesh = reduction.mesh;
   if (!mesh.has_corner_table()) mesh.build_corner_table();
   assert(reduction.scaffold_face.size() == mesh.num_faces());
@@ -328,6 +328,18 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction,
                     mesh.vertex_corner(v) != kInvalid;
   for (const ScaffoldPatch& patch : reduction.patches)
     for (Index v : patch.boundary) admissible[v] = 0;
+  out.waypoints.assign(waypoints.begin(), waypoints.end());
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const Index w = waypoints[i];
+    const std::string who = "silhouette landmark " + std::to_string(i) + ": vertex " + std::to_string(w);
+    if (w >= nv || !admissible[w]) {
+      const bool twice = w < nv && std::find(waypoints.begin(), waypoints.begin() + i, w) != waypoints.begin() + i;
+      throw WaypointError(who + (w >= nv ? " is out of range"
+                                 : twice ? " is given twice"
+                                         : " lies on a tunnel loop that is cut, or on its scaffold; choose a vertex next to it"));
+    }
+    admissible[w] = 0;  // never a corner
+  }
   for (const CornerRule& rule : kCornerRules) {
     const std::vector<double>& value = rule.use_x ? screen.x : screen.y;
     Index best = kInvalid;
@@ -357,18 +369,50 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction,
     out.jacobi_edges += c < mesh.opposite(c);
   }
 
+  // Waypoints into the paths: by clockwise screen angle about the corners' centroid, from x_min.
+  {
+    double cx = 0, cy = 0;
+    for (Index c : out.corners) cx += screen.x[c] / 4, cy += screen.y[c] / 4;
+    const double start = std::atan2(screen.y[out.corners[0]] - cy, screen.x[out.corners[0]] - cx);
+    auto clockwise = [&](Index v) {
+      double a = start - std::atan2(screen.y[v] - cy, screen.x[v] - cx);
+      while (a < 0) a += 2 * M_PI;
+      while (a >= 2 * M_PI) a -= 2 * M_PI;
+      return a;
+    };
+    std::array<double, 5> corner_angle{};
+    for (int k = 1; k < 4; ++k) corner_angle[k] = std::max(corner_angle[k - 1], clockwise(out.corners[k]));
+    corner_angle[4] = 2 * M_PI;
+    std::vector<std::pair<double, std::size_t>> order;
+    for (std::size_t i = 0; i < waypoints.size(); ++i) order.emplace_back(clockwise(waypoints[i]), i);
+    std::sort(order.begin(), order.end());
+    out.waypoint_segment.assign(waypoints.size(), 0);
+    for (const auto& [angle, i] : order) {
+      int k = 0;
+      while (k < 3 && angle >= corner_angle[k + 1]) ++k;
+      out.waypoint_segment[i] = k;
+      out.segment_waypoints[k].push_back(i);
+    }
+  }
+
   SilhouetteTracer tracer(reduction, std::move(near_jacobi));
   for (int k = 0; k < 4; ++k) {
-    const Index from = out.corners[k], to = out.corners[(k + 1) % 4];
+    std::vector<Index> stops{out.corners[k]};
+    for (std::size_t i : out.segment_waypoints[k]) stops.push_back(waypoints[i]);
+    stops.push_back(out.corners[(k + 1) % 4]);
     out.restricted[k] = true;
-    out.paths[k] = tracer.trace(from, to, true);
-    if (out.paths[k].empty()) {
-      out.restricted[k] = false;
-      out.paths[k] = tracer.trace(from, to, false);
+    for (std::size_t j = 0; j + 1 < stops.size(); ++j) {
+      const Index from = stops[j], to = stops[j + 1];
+      std::vector<Index> piece = tracer.trace(from, to, true);
+      if (piece.empty()) {
+        out.restricted[k] = false;
+        piece = tracer.trace(from, to, false);
+      }
+      if (piece.empty())
+        throw TopologyError(vertex_pair_text("no constrained silhouette path", from, to) +
+                            " avoids the cut loops and the paths traced before it");
+      out.paths[k].insert(out.paths[k].end(), piece.begin() + (out.paths[k].empty() ? 0 : 1), piece.end());
     }
-    if (out.paths[k].empty())
-      throw TopologyError(vertex_pair_text("no constrained silhouette path", from, to) +
-                          " avoids the cut loops and the paths traced before it");
   }
 
   // Front and back: the two sides of the closed loop.

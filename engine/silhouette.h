@@ -5,8 +5,10 @@
 /// loop. On a genus-0 reduced mesh it cuts the surface into two disks, front and back.
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
+#include "errors.h"
 #include "genus_reduction.h"
 #include "mesh.h"
 #include "orientation.h"
@@ -49,6 +51,12 @@ struct ConstrainedSilhouette {
   /// E_J edge counts as on it); false when it had to fall back to crossing any edge but a cut-loop
   /// edge (E_T: edges with exactly one scaffold face). Neither phase crosses an earlier path.
   std::array<bool, 4> restricted{};
+  /// Silhouette landmarks: vertices the silhouette is made to pass through, in the order given.
+  /// waypoint_segment[i] is the path holding waypoints[i]; segment_waypoints[k] lists the waypoints
+  /// of path k (indices into `waypoints`) in the order the path meets them.
+  std::vector<Index> waypoints;
+  std::vector<int> waypoint_segment;
+  std::array<std::vector<std::size_t>, 4> segment_waypoints;
   std::size_t jacobi_edges = 0;     ///< edges in the Jacobi set of the (unrefined) input
   std::vector<char> front_face;     ///< #F of the refined mesh: 1 for faces of the front disk
   double front_projected_area = 0;  ///< total screen-projected signed area of the front faces (> 0
@@ -64,8 +72,22 @@ struct ConstrainedSilhouette {
 /// The front disk is the one on the right of the paths' direction: x_min -> y_max -> x_max -> y_min
 /// runs clockwise on screen around the faces that face the viewer, so on any ordinary mesh the
 /// front faces the viewer, and the layout is the same on every mesh by construction.
+///
+/// Waypoints (silhouette landmarks): vertices the silhouette must pass through. Each goes into the
+/// path between the corners around it on screen (clockwise angle about the corners' centroid,
+/// from x_min) and a path meets its waypoints in that angular order; a path then runs corner ->
+/// waypoint -> ... -> corner, each piece traced as a path is. Waypoints are never chosen as
+/// corners.
 /// \throw TopologyError when the reduced mesh is not genus 0, has fewer than four admissible
-/// vertices, or a path cannot be found.
-ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, const Orientation& orientation);
+/// vertices, or a path cannot be found. \throw WaypointError ("silhouette landmark i: ...") for a
+/// waypoint out of range, on a cut loop or scaffold, or given twice.
+ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, const Orientation& orientation,
+                                                   std::span<const Index> waypoints = {});
+
+/// A silhouette waypoint that cannot be used.
+class WaypointError : public InvalidInput {
+public:
+  using InvalidInput::InvalidInput;
+};
 
 }  // namespace genusmap

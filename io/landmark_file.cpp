@@ -119,9 +119,16 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   if (!j["vertices"].is_array()) throw IoError(file_message(path, "'vertices' must be an array"));
   for (std::size_t k = 0; k < j["vertices"].size(); ++k) {
     const nlohmann::json& entry = j["vertices"][k];
-    if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst") || entry.size() != 2)
+    if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst"))
       throw IoError(file_message(path, "vertices[" + std::to_string(k) + "]: expected {\"src\": ..., \"dst\": ...}"));
+    for (const auto& item : entry.items())
+      if (item.key() != "src" && item.key() != "dst" && item.key() != "on_silhouette")
+        throw IoError(file_message(path, "vertices[" + std::to_string(k) + "]: unknown key '" + item.key() +
+                                             "' (src, dst, on_silhouette)"));
+    if (entry.contains("on_silhouette") && !entry["on_silhouette"].is_boolean())
+      throw IoError(file_message(path, "vertices[" + std::to_string(k) + "].on_silhouette: expected true or false"));
     out.vertices.push_back({parse_vertex(path, entry["src"], k, "src"), parse_vertex(path, entry["dst"], k, "dst")});
+    out.on_silhouette.push_back(entry.value("on_silhouette", false));
   }
   return out;
 }

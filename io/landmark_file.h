@@ -6,7 +6,8 @@
 ///      "tunnels": [{"src": 0, "dst": [0.0, 1.2, 0.3]}, ...], "silhouette": true}
 ///
 /// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
-/// to the nearest vertex of that mesh. A tunnel is a loop index (as `genusmap loops --json` numbers
+/// to the nearest vertex of that mesh; `"on_silhouette": true` makes a pair a silhouette landmark
+/// (the constrained silhouette passes through both vertices). A tunnel is a loop index (as `genusmap loops --json` numbers
 /// them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
 /// diagonal); `src_corners` / `dst_corners` ([[x, y, z], [x, y, z]], optional) choose the tunnel's
 /// two landmark vertices, snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the constrained silhouette
@@ -27,6 +28,7 @@ using LandmarkVertex = std::variant<Index, std::array<double, 3>>;
 struct LandmarkFile {
   std::filesystem::path path;
   std::vector<std::array<LandmarkVertex, 2>> vertices;  ///< {src, dst} per pair, in file order
+  std::vector<char> on_silhouette;                       ///< per pair: the silhouette passes through it
   std::vector<LandmarkTunnel> tunnels;                   ///< in file order
 };
 

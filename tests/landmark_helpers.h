@@ -67,6 +67,25 @@ inline std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std
   return out;
 }
 
+/// Input vertices of `m` off every loop and scaffold, not a silhouette corner, furthest along each
+/// screen direction (default view: screen x, y = x, y): where the silhouette passes on both shapes.
+inline std::vector<Index> screen_extremes(const ParameterizedMesh& m, const std::vector<Eigen::Vector2d>& directions) {
+  std::vector<Index> out;
+  for (const Eigen::Vector2d& d : directions) {
+    Index best = kInvalid;
+    for (Index v = 0; v < m.input_vertices; ++v) {
+      if (m.partition.vertex_corner[v] != kInvalid) continue;
+      const auto faces = faces_at(m.mesh(), v);
+      if (std::any_of(faces.begin(), faces.end(), [&](Index f) { return m.reduction.scaffold_face[f] != 0; })) continue;
+      const double value = d.dot(m.mesh().position(v).head<2>());
+      if (best == kInvalid || value > d.dot(m.mesh().position(best).head<2>())) best = v;
+    }
+    REQUIRE(best != kInvalid);
+    out.push_back(best);
+  }
+  return out;
+}
+
 /// The landmark-free map of a pair of shared meshes, made once per pair: it tells the regions and
 /// the loops.
 inline const CrossParameterization& plain_map(const std::string& from, const std::string& to) {

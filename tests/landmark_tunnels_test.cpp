@@ -43,7 +43,9 @@ double distance_to_tunnel_loops(const ParameterizedMesh& m, const Eigen::Vector3
 }
 
 /// Checks the partitions, the embeddings, the twin sides and the map of the tunnels and vertices.
-void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, const std::vector<LandmarkPair>& pairs) {
+void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, const std::vector<LandmarkPair>& pairs,
+                        const std::vector<LandmarkPair>& on_silhouette = {}) {
+  const std::size_t waypoints = on_silhouette.size();
   REQUIRE(map.tunnels.size() == tunnels);
   REQUIRE(layout_mismatch(map.source.partition, map.target.partition).empty());
   for (const ParameterizedMesh* m : {&map.source, &map.target}) {
@@ -51,8 +53,9 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
     const BasePartition& p = m->partition;
     CHECK(base_partition_defect(m->mesh(), p).empty());
     // Per tunnel: 4 corners, 4 loop sides and 4 joining sides, 2 disks and 2 patches from the joins.
-    CHECK(p.corner_vertex.size() == 4 + 4 * tunnels + pairs.size());
-    CHECK(p.sides.size() == 4 + 8 * tunnels + 2 * pairs.size());
+    // A silhouette landmark adds a corner and a side (it cuts a silhouette path in two).
+    CHECK(p.corner_vertex.size() == 4 + waypoints + 4 * tunnels + pairs.size());
+    CHECK(p.sides.size() == 4 + waypoints + 8 * tunnels + 2 * pairs.size());
     REQUIRE(p.patches.size() == 2 + 4 * tunnels + pairs.size());
     CHECK(std::size_t(std::count(p.tunnel_patch.begin(), p.tunnel_patch.end(), 1)) == 2 * tunnels);
     for (Index q = 0; q < p.patches.size(); ++q) {
@@ -86,11 +89,22 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
         worst = std::max(worst, distance_to_tunnel_loops(map.target, surface_position(map.target.mesh(), map.source_to_target[v])));
   CHECK(worst <= 1e-9 * diagonal);
   // The tunnels' corners (their landmark vertices) map exactly onto each other.
-  for (Index c = 4; c < 4 + 4 * tunnels; ++c) {
+  for (Index c = 4 + Index(waypoints); c < 4 + waypoints + 4 * tunnels; ++c) {
     INFO("corner " << c);
     const Eigen::Vector3d image =
         surface_position(map.target.mesh(), map.source_to_target[map.source.partition.corner_vertex[c]]);
     CHECK((image - map.target.mesh().position(map.target.partition.corner_vertex[c])).norm() <= 1e-12 * diagonal);
+  }
+  // Silhouette landmarks: corners 4 + i on both meshes, on the front's boundary, exact.
+  for (std::size_t i = 0; i < waypoints; ++i) {
+    INFO("silhouette landmark " << i);
+    CHECK(map.source.partition.corner_vertex[4 + i] == on_silhouette[i].source);
+    CHECK(map.target.partition.corner_vertex[4 + i] == on_silhouette[i].target);
+    const auto around = faces_at(map.source.mesh(), on_silhouette[i].source);
+    CHECK(std::count_if(around.begin(), around.end(), [&](Index f) { return map.source.silhouette.front_face[f] != 0; }) > 0);
+    CHECK(std::count_if(around.begin(), around.end(), [&](Index f) { return map.source.silhouette.front_face[f] == 0; }) > 0);
+    const Eigen::Vector3d image = surface_position(map.target.mesh(), map.source_to_target[on_silhouette[i].source]);
+    CHECK((image - map.target.mesh().position(on_silhouette[i].target)).norm() <= 1e-12 * diagonal);
   }
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     INFO("landmark " << k);
@@ -194,17 +208,22 @@ TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 thro
   require_open_tunnels(map, 3, 9);
 }
 
-TEST_CASE("skull -> fertility: two landmark tunnels with their loop corners and five vertex landmarks",
+TEST_CASE("skull -> fertility: two landmark tunnels, their loop corners, five silhouette landmarks",
           "[landmarks][tunnels][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
-  // The seed's botijo -> amphora set-up: two tunnels, two landmark vertices on each (the loop's
-  // corners), five more vertex landmarks spread over both regions.
+  // The seed's botijo -> amphora set-up: two tunnels with two landmark vertices on each (the loop's
+  // corners) and five landmarks on the silhouette (the outline's diagonal extremes); three more
+  // vertex landmarks inside the regions.
   const CrossParameterization& plain = plain_map("skull-5k.obj", "fertility.off");
+  const std::vector<Eigen::Vector2d> outline = {{-1, 1}, {1, 1}, {1, -1}, {-1, -1}, {-0.3, 1}};
+  const auto ss = screen_extremes(plain.source, outline), st = screen_extremes(plain.target, outline);
+  std::vector<LandmarkPair> on_silhouette;
+  for (std::size_t i = 0; i < ss.size(); ++i) on_silhouette.push_back({ss[i], st[i]});
   std::vector<LandmarkPair> pairs;
-  const std::vector<Eigen::Vector3d> front = {{0, 1, 0.2}, {0.8, 0, 0.2}, {-0.8, 0, 0.2}}, back = {{0, 1, -0.2}, {0, -1, -0.2}};
+  const std::vector<Eigen::Vector3d> front = {{0, 0.5, 0.2}, {0.4, 0, 0.2}}, back = {{0, -0.5, -0.2}};
   for (const auto& [patch, directions] : {std::pair{Index(0), front}, std::pair{Index(1), back}}) {
     const auto s = extreme_vertices(plain.source, directions, patch);
     const auto t = extreme_vertices(plain.target, directions, patch);
@@ -212,10 +231,18 @@ TEST_CASE("skull -> fertility: two landmark tunnels with their loop corners and 
   }
   CrossParameterizationOptions options;
   options.landmarks = pairs;
+  options.silhouette_landmarks = on_silhouette;
   options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}, {{1, std::nullopt}, {1, std::nullopt}}};
   const CrossParameterization map = cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options);
-  require_tunnel_map(map, 2, pairs);
+  require_tunnel_map(map, 2, pairs, on_silhouette);
   require_open_tunnels(map, 2, 6);
+
+  // A silhouette landmark whose vertices lie between different corners on the two meshes.
+  options.silhouette_landmarks = {{ss[0], st[2]}};
+  options.landmarks.clear();
+  CHECK_THROWS_WITH(cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options),
+                    Catch::Contains("silhouette landmark 0: between x_min and y_max on the source but between x_max "
+                                    "and y_min on the target"));
 }
 
 TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread count and in batch", "[landmarks][tunnels][cli][suite]") {
@@ -226,7 +253,12 @@ TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread co
   const auto folder = scratch_folder("landmark-tunnels-cli");
   const std::string fertility = (shared_meshes() / "fertility.off").string(), holes = (shared_meshes() / "3holes.off").string();
   const auto file = folder / "tunnels.json";
-  write_text(file, R"({"tunnels": [{"src": 0, "dst": 1}, {"src": 2, "dst": 0}], "silhouette": true})");
+  // Two tunnels and two silhouette landmarks (the outline's upper corners on screen).
+  const CrossParameterization& plain = plain_map("fertility.off", "3holes.off");
+  const auto ss = screen_extremes(plain.source, {{-1, 1}, {1, 1}}), st = screen_extremes(plain.target, {{-1, 1}, {1, 1}});
+  write_text(file, R"({"tunnels": [{"src": 0, "dst": 1}, {"src": 2, "dst": 0}], "silhouette": true, "vertices": [)"
+                   R"({"src": )" + std::to_string(ss[0]) + R"(, "dst": )" + std::to_string(st[0]) + R"(, "on_silhouette": true},)"
+                   R"({"src": )" + std::to_string(ss[1]) + R"(, "dst": )" + std::to_string(st[1]) + R"(, "on_silhouette": true}]})");
   const ToolRun map = run_tool("map " + fertility + " " + holes + " --landmarks " + file.string() + " --json");
   INFO(map.err);
   REQUIRE(map.exit_code == 0);
@@ -237,6 +269,12 @@ TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread co
   CHECK(report["tunnels"][0]["dst"] == 1);
   CHECK(report["tunnels"][1]["src"] == 2);
   CHECK(report["tunnels"][1]["dst"] == 0);
+  REQUIRE(report["landmarks"].size() == 2);
+  for (const auto& landmark : report["landmarks"]) {
+    CHECK(landmark["on_silhouette"] == true);
+    CHECK(landmark["forward_error"].get<double>() <= 1e-12);
+  }
+  CHECK(report["landmarks"][1]["src"] == ss[1]);
 
   const std::string first = require_same_landmark_morph(folder, fertility, holes, 5, file, [](const std::string& out) {
     const auto checks = nlohmann::json::parse(out)["checks"];

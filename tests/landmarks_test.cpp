@@ -234,6 +234,9 @@ TEST_CASE("bad landmark files and configurations are refused in one line, no out
       {"unknown-key.json", R"({"vertex": []})", "unknown key 'vertex'"},
       {"not-json.json", "{vertices: [", "not valid JSON"},
       {"wrong-entry.json", R"({"vertices": [{"src": "head", "dst": 0}]})", "expected a vertex index or a point"},
+      {"vertex-key.json", R"({"vertices": [{"src": 1, "dst": 2, "silhouette": true}]})", "unknown key 'silhouette'"},
+      {"on-silhouette.json", R"({"vertices": [{"src": 1, "dst": 2, "on_silhouette": 1}]})", "expected true or false"},
+      {"silhouette-range.json", R"({"vertices": [{"src": 99999, "dst": 2, "on_silhouette": true}]})", "out of range"},
   };
   for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, spot, cow, b.keyword);
   const ToolRun missing = run_tool("map " + spot + " " + cow + " --landmarks " + (folder / "absent.json").string());

@@ -103,7 +103,9 @@ void load_landmarks(const std::string& path, const gm::Mesh& source, const gm::M
   if (path.empty()) return;
   try {
     const gm::io::LandmarkFile file = gm::io::read_landmark_file(path);
-    options.landmarks = gm::io::resolve_landmarks(file, source, target);
+    const std::vector<gm::LandmarkPair> pairs = gm::io::resolve_landmarks(file, source, target);
+    for (std::size_t k = 0; k < pairs.size(); ++k)
+      (file.on_silhouette[k] ? options.silhouette_landmarks : options.landmarks).push_back(pairs[k]);
     options.tunnels = file.tunnels;
   } catch (const gm::IoError& e) {
     throw CommandError{kExitInvalidInput, e.what()};
@@ -257,7 +259,10 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
   // Each landmark's image against its partner, both ways (exact up to rounding).
   j["landmarks"] = nlohmann::json::array();
   double landmark_error = 0;
-  for (const gm::LandmarkPair& pair : map.landmarks) {
+  std::vector<std::pair<gm::LandmarkPair, bool>> all;
+  for (const gm::LandmarkPair& pair : map.silhouette_landmarks) all.emplace_back(pair, true);
+  for (const gm::LandmarkPair& pair : map.landmarks) all.emplace_back(pair, false);
+  for (const auto& [pair, on_silhouette] : all) {
     const double forward = (gm::surface_position(map.target.mesh(), map.source_to_target[pair.source]) -
                             map.target.mesh().position(pair.target))
                                .norm();
@@ -265,7 +270,11 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
                              map.source.mesh().position(pair.source))
                                 .norm();
     landmark_error = std::max({landmark_error, forward, backward});
-    j["landmarks"].push_back({{"src", pair.source}, {"dst", pair.target}, {"forward_error", forward}, {"backward_error", backward}});
+    j["landmarks"].push_back({{"src", pair.source},
+                              {"dst", pair.target},
+                              {"on_silhouette", on_silhouette},
+                              {"forward_error", forward},
+                              {"backward_error", backward}});
   }
   j["landmark_max_error"] = landmark_error;
   j["tunnels"] = nlohmann::json::array();
