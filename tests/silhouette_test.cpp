@@ -2,6 +2,7 @@
 // Jacobi set of screen x and y, and the four paths x_min -> y_max -> x_max -> y_min on reduced
 // meshes of genus 0..8, coarse fixtures and the shared suite: corners extremal and admissible,
 // one simple loop off every cut loop, two regions, the front facing the viewer.
+#include "base_partition.h"
 #include "silhouette.h"
 
 #include <algorithm>
@@ -597,4 +598,41 @@ TEST_CASE("trace_constrained_silhouette refuses what it cannot trace", "[silhoue
     REQUIRE_THROWS_WITH(trace_constrained_silhouette(r, Orientation::standard()),
                         Catch::Contains("not closed"));
   }
+}
+
+TEST_CASE("a constrained silhouette through waypoints: each on the path between its corners", "[silhouette]") {
+  // A genus-2 plate seen from the front: its rim's diagonal extremes, one per path, and one more
+  // on the first path; the two on the first path in clockwise order from x_min.
+  const GenusReduction plate = reduced(make_genus_surface(2, 3000));
+  const Mesh& m = plate.mesh;
+  auto extreme = [&](double dx, double dy) {
+    Index best = kInvalid;
+    for (Index v = 0; v < m.num_vertices(); ++v) {
+      if (plate.scaffold_vertex[v] || plate.original_vertex[v] == kInvalid) continue;
+      if (best == kInvalid || dx * m.x()[v] + dy * m.y()[v] > dx * m.x()[best] + dy * m.y()[best]) best = v;
+    }
+    return best;
+  };
+  const std::vector<Index> waypoints = {extreme(1, 1), extreme(-1, 1), extreme(1, -1), extreme(-1, -1), extreme(-1, 0.3)};
+  GenusReduction work = plate;
+  const ConstrainedSilhouette s = trace_constrained_silhouette(work, Orientation::standard(), waypoints);
+  REQUIRE(s.waypoints == waypoints);
+  CHECK(s.waypoint_segment == std::vector<int>{1, 0, 2, 3, 0});
+  CHECK(s.segment_waypoints[0] == std::vector<std::size_t>{4, 1});
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const auto& path = s.paths[s.waypoint_segment[i]];
+    CHECK(std::find(path.begin() + 1, path.end() - 1, waypoints[i]) != path.end() - 1);
+  }
+  // The partition: the waypoints are corners 4.., each cutting its path, and the layout is sound.
+  const BasePartition p = silhouette_partition(work.mesh, s);
+  REQUIRE(p.corner_vertex.size() == 9);
+  CHECK(p.sides.size() == 9);
+  for (std::size_t i = 0; i < waypoints.size(); ++i) CHECK(p.corner_vertex[4 + i] == waypoints[i]);
+  CHECK(base_partition_defect(work.mesh, p).empty());
+
+  // Refused: a waypoint given twice, out of range.
+  GenusReduction again = plate;
+  CHECK_THROWS_WITH(trace_constrained_silhouette(again, Orientation::standard(), std::vector<Index>{waypoints[0], waypoints[0]}),
+                    Catch::Contains("silhouette landmark 1: vertex " + std::to_string(waypoints[0]) + " is given twice"));
+  CHECK_THROWS_AS(trace_constrained_silhouette(again, Orientation::standard(), std::vector<Index>{m.num_vertices()}), WaypointError);
 }
