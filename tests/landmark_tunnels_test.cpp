@@ -311,6 +311,11 @@ TEST_CASE("bad landmark tunnels are refused in one line, no output", "[landmarks
       {"one-corner.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "src_corners": [[0, 0, 0]]}]})",
        "tunnels[0].src_corners: expected two finite points"},
       {"tunnel-key.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "corners": []}]})", "unknown key 'corners'"},
+      // Seen along (1, 1, 1) both copies of the kitten's cut loop lie behind its silhouette; the
+      // torus seen from the front has one in each region: no consistent layout.
+      {"regions.json", kitten + " --src-view 1,1,1", R"({"tunnels": [{"src": 0, "dst": 0}]})",
+       "landmark tunnel 0: the two sides of the cut loop lie both in the back region on the source but one in "
+       "each region on the target"},
   };
   for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, b.source, torus, b.keyword);
   // The same loop twice (the resolution itself, on meshes of genus 2 and more).
