@@ -255,6 +255,12 @@ TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread co
   const auto file = folder / "tunnels.json";
   // Two tunnels and two silhouette landmarks (the outline's upper corners on screen).
   const CrossParameterization& plain = plain_map("fertility.off", "3holes.off");
+  // Loop k of `genusmap loops --json` is loop k of the map (same search, same orientation).
+  const ToolRun loops = run_tool("loops " + fertility + " --json");
+  REQUIRE(loops.exit_code == 0);
+  const auto listed = nlohmann::json::parse(loops.out)["loops"];
+  REQUIRE(listed.size() == plain.source_loops.size());
+  for (std::size_t k = 0; k < listed.size(); ++k) CHECK(listed[k]["vertices"] == plain.source_loops[k].vertices.size());
   const auto ss = screen_extremes(plain.source, {{-1, 1}, {1, 1}}), st = screen_extremes(plain.target, {{-1, 1}, {1, 1}});
   write_text(file, R"({"tunnels": [{"src": 0, "dst": 1}, {"src": 2, "dst": 0}], "silhouette": true, "vertices": [)"
                    R"({"src": )" + std::to_string(ss[0]) + R"(, "dst": )" + std::to_string(st[0]) + R"(, "on_silhouette": true},)"
