@@ -325,12 +325,6 @@ double loop_distance(const Mesh& mesh, const std::vector<Index>& loop, const Eig
   return best;
 }
 
-/// One copy of a landmark loop on one mesh, as a hole of the layout.
-struct Hole {
-  std::size_t copy = 0;            // 0: patches[2 i], 1: patches[2 i + 1]
-  Index hi = kInvalid, lo = kInvalid;  // corner indices
-};
-
 /// The loop vertices highest and lowest on screen (ties: the lower loop position; a loop at one
 /// height takes the vertex half way round as its low one).
 std::pair<std::size_t, std::size_t> extreme_positions(const Mesh& mesh, const std::vector<Index>& loop,
@@ -346,68 +340,94 @@ std::pair<std::size_t, std::size_t> extreme_positions(const Mesh& mesh, const st
   return {hi, lo};
 }
 
+/// A tunnel's corners on one mesh as positions on its loop (patches[2 loop].boundary), in the
+/// order given (chosen points snapped to the nearest loop vertex), or the automatic two.
+std::vector<std::size_t> corner_positions(const GenusReduction& r, Index loop, const std::optional<std::vector<Eigen::Vector3d>>& chosen,
+                                          const Orientation& orientation, std::size_t tunnel, const char* role) {
+  const std::vector<Index>& b0 = r.patches[2 * loop].boundary;
+  if (!chosen) {
+    const auto [hi, lo] = extreme_positions(r.mesh, b0, orientation);
+    return {hi, lo};
+  }
+  if (chosen->size() < 2)
+    throw LandmarkError(tunnel_name(tunnel) + ": a tunnel has at least two " + role + " corners");
+  std::vector<std::size_t> out;
+  for (const Eigen::Vector3d& p : *chosen) {
+    std::size_t best = 0;
+    for (std::size_t j = 1; j < b0.size(); ++j)
+      if ((r.mesh.position(b0[j]) - p).squaredNorm() < (r.mesh.position(b0[best]) - p).squaredNorm()) best = j;
+    if (std::find(out.begin(), out.end(), best) != out.end())
+      throw LandmarkError(tunnel_name(tunnel) + ": two " + role + " corners snap to the same vertex of the loop");
+    out.push_back(best);
+  }
+  return out;
+}
+
+/// The corners (indices into `positions`) in the order the disk of copy `copy` meets them along its
+/// own boundary, from corner 0: copy 0's disk runs down the loop order, copy 1's up it.
+std::vector<std::size_t> disk_order(const std::vector<std::size_t>& positions, std::size_t n, std::size_t copy) {
+  std::vector<std::size_t> order(positions.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto key = [&](std::size_t i) {
+    return copy == 0 ? (positions[0] + n - positions[i]) % n : (positions[i] + n - positions[0]) % n;
+  };
+  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return key(x) < key(y); });
+  return order;
+}
+
 /// Carves the two scaffold disks of loop `loop` out of their regions as patches of their own.
-/// roles[r]: the copy playing role r (the pairing with the other mesh). Corners, sides and patches
-/// are appended in role order: role r's high corner, low corner; its disk's forward side (high ->
-/// low), backward side (the other arc, also stored high -> low); its disk patch.
-void carve_tunnel(ParameterizedMesh& m, std::size_t tunnel, Index loop, const std::optional<std::array<Eigen::Vector3d, 2>>& chosen,
-                  const std::array<std::size_t, 2>& roles, const Orientation& orientation, const char* role) {
+/// roles[r]: the copy playing role r (the pairing with the other mesh). Per role, in role order:
+/// its corners (corner i of `positions` is corner base + m r + i), its sides around its disk from
+/// corner 0 (each stored from its lower-numbered corner, so a side and its twin on the other copy
+/// have the same vertex positions in the same order), its disk patch.
+void carve_tunnel(ParameterizedMesh& m, Index loop, const std::vector<std::size_t>& positions,
+                  const std::array<std::size_t, 2>& roles) {
   GenusReduction& r = m.reduction;
   BasePartition& partition = m.partition;
   const Mesh& mesh = r.mesh;
   r.patches[2 * loop].landmark = r.patches[2 * loop + 1].landmark = true;
   const std::vector<Index>& b0 = r.patches[2 * loop].boundary;
   const std::vector<Index>& b1 = r.patches[2 * loop + 1].boundary;
-  const std::size_t n = b0.size();
-  std::pair<std::size_t, std::size_t> ends = extreme_positions(mesh, b0, orientation);
-  if (chosen) {
-    auto nearest = [&](const Eigen::Vector3d& p) {
-      std::size_t best = 0;
-      for (std::size_t j = 1; j < n; ++j)
-        if ((mesh.position(b0[j]) - p).squaredNorm() < (mesh.position(b0[best]) - p).squaredNorm()) best = j;
-      return best;
-    };
-    ends = {nearest((*chosen)[0]), nearest((*chosen)[1])};
-    if (ends.first == ends.second)
-      throw LandmarkError(tunnel_name(tunnel) + ": both " + role + " corners snap to the same vertex of the loop");
-  }
-  const std::size_t h = ends.first, l = ends.second;  // plain variables: the lambda below uses them
-  auto twin = [&](std::size_t j) { return b1[(n - j) % n]; };  // copy 1's vertex at loop position j
-  // The two arcs from h to l: R runs down the loop order, F up it; on copy 0 and its twins on copy 1.
-  auto arc = [&](int step, bool copy1) {
-    std::vector<Index> out;
-    for (std::size_t j = h;; j = (j + n + step) % n) {
-      out.push_back(copy1 ? twin(j) : b0[j]);
-      if (j == l) break;
-    }
-    return out;
-  };
+  const std::size_t n = b0.size(), corners = positions.size();
+  auto at = [&](std::size_t copy, std::size_t j) { return copy == 0 ? b0[j] : b1[(n - j) % n]; };
   if (partition.twin_side.empty()) partition.twin_side.assign(partition.sides.size(), kInvalid);
   if (partition.tunnel_patch.empty()) partition.tunnel_patch.assign(partition.patches.size(), 0);
-  const Index first_side = Index(partition.sides.size());
+  const Index base = Index(partition.corner_vertex.size());
+  std::array<std::vector<Index>, 2> side_of_arc;  // per role, per arc (named by the corner it starts at, down the loop)
   for (std::size_t role = 0; role < 2; ++role) {
     const std::size_t copy = roles[role];
-    const Index hi = Index(partition.corner_vertex.size()), lo = hi + 1;
-    const std::vector<Index> forward = copy == 0 ? arc(-1, false) : arc(+1, true);
-    const std::vector<Index> backward = copy == 0 ? arc(+1, false) : arc(-1, true);
-    partition.corner_vertex.push_back(forward.front());
-    partition.corner_vertex.push_back(forward.back());
-    partition.vertex_corner[forward.front()] = hi;
-    partition.vertex_corner[forward.back()] = lo;
-    add_side(mesh, partition, hi, lo, forward);
-    add_side(mesh, partition, hi, lo, backward);
+    for (std::size_t i = 0; i < corners; ++i) {
+      const Index v = at(copy, positions[i]);
+      partition.vertex_corner[v] = Index(partition.corner_vertex.size());
+      partition.corner_vertex.push_back(v);
+    }
+    const std::vector<std::size_t> order = disk_order(positions, n, copy);
+    side_of_arc[role].assign(corners, kInvalid);
+    for (std::size_t t = 0; t < corners; ++t) {
+      // The arc from corner a to corner b along this disk: down the loop on copy 0, up on copy 1.
+      const std::size_t a = order[t], b = order[(t + 1) % corners];
+      const int step = copy == 0 ? -1 : +1;
+      std::vector<Index> path;
+      for (std::size_t j = positions[a];; j = (j + n + step) % n) {
+        path.push_back(at(copy, j));
+        if (j == positions[b]) break;
+      }
+      // Stored from the lower-numbered corner, on both copies and both meshes alike; named by the
+      // corner it starts at down the loop (the same arc on the other copy has the same name).
+      if (a > b) std::reverse(path.begin(), path.end());
+      side_of_arc[role][copy == 0 ? a : b] = Index(partition.sides.size());
+      add_side(mesh, partition, base + Index(corners * role + std::min(a, b)), base + Index(corners * role + std::max(a, b)), path);
+    }
     const ScaffoldPatch& disk = r.patches[2 * loop + copy];
     const Index patch = Index(partition.patches.size());
     partition.patches.emplace_back();
     partition.tunnel_patch.push_back(1);
     for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f) partition.face_patch[f] = patch;
   }
-  // Twins: copy 0's R with copy 1's R, F with F. Role 0's forward side and role 1's backward side
-  // are the same arc (R or F) on the two copies whichever copy plays role 0.
-  partition.twin_side[first_side + 0] = first_side + 3;
-  partition.twin_side[first_side + 3] = first_side + 0;
-  partition.twin_side[first_side + 1] = first_side + 2;
-  partition.twin_side[first_side + 2] = first_side + 1;
+  for (std::size_t a = 0; a < corners; ++a) {
+    partition.twin_side[side_of_arc[0][a]] = side_of_arc[1][a];
+    partition.twin_side[side_of_arc[1][a]] = side_of_arc[0][a];
+  }
 }
 
 /// The patch around a hole: the one across its disk's first side.
@@ -502,15 +522,27 @@ void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, 
                           "(another view orientation may)");
     }
   }
+  // Corner positions on each loop; both lists must run the same way round the tunnel.
+  std::vector<std::array<std::vector<std::size_t>, 2>> positions(tunnels.size());
+  for (std::size_t k = 0; k < tunnels.size(); ++k) {
+    positions[k][0] = corner_positions(source.reduction, tunnels[k].source, tunnels[k].source_corners, source_orientation, k, "source");
+    positions[k][1] = corner_positions(target.reduction, tunnels[k].target, tunnels[k].target_corners, target_orientation, k, "target");
+    if (positions[k][0].size() != positions[k][1].size())
+      throw LandmarkError(tunnel_name(k) + ": " + std::to_string(positions[k][0].size()) + " source corners but " +
+                          std::to_string(positions[k][1].size()) + " target corners");
+    const std::size_t ns = source.reduction.patches[2 * tunnels[k].source].boundary.size();
+    const std::size_t nt = target.reduction.patches[2 * tunnels[k].target].boundary.size();
+    if (disk_order(positions[k][0], ns, roles[k][0][0]) != disk_order(positions[k][1], nt, roles[k][1][0]))
+      throw LandmarkError(tunnel_name(k) + ": its corners run round the tunnel in a different order on the target "
+                          "than on the source");
+  }
   detail::invoke_both(
       [&] {
-        for (std::size_t k = 0; k < tunnels.size(); ++k)
-          carve_tunnel(source, k, tunnels[k].source, tunnels[k].source_corners, roles[k][0], source_orientation, "source");
+        for (std::size_t k = 0; k < tunnels.size(); ++k) carve_tunnel(source, tunnels[k].source, positions[k][0], roles[k][0]);
         rebuild_patch_boundaries(source.mesh(), source.partition);
       },
       [&] {
-        for (std::size_t k = 0; k < tunnels.size(); ++k)
-          carve_tunnel(target, k, tunnels[k].target, tunnels[k].target_corners, roles[k][1], target_orientation, "target");
+        for (std::size_t k = 0; k < tunnels.size(); ++k) carve_tunnel(target, tunnels[k].target, positions[k][1], roles[k][1]);
         rebuild_patch_boundaries(target.mesh(), target.partition);
       });
 
@@ -519,10 +551,20 @@ void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, 
   // to come in the same patch on both meshes.
   const std::size_t holes = 2 * tunnels.size();
   const Index first_disk = Index(source.partition.patches.size() - holes);
-  const Index first_corner = Index(source.partition.corner_vertex.size() - 2 * holes);
+  std::vector<Index> hole_corner;  // per hole: its first corner (its corners 0 and 1 join the layout)
+  {
+    std::size_t total = 0;
+    for (const auto& p : positions) total += 2 * p[0].size();
+    Index next = Index(source.partition.corner_vertex.size() - total);
+    for (const auto& p : positions)
+      for (int role = 0; role < 2; ++role) {
+        hole_corner.push_back(next);
+        next += Index(p[0].size());
+      }
+  }
   for (std::size_t h = 0; h < holes; ++h) {
     const Index disk = first_disk + Index(h);
-    const Index hi = first_corner + Index(2 * h), lo = hi + 1;
+    const Index hi = hole_corner[h], lo = hi + 1;
     const Index region = patch_around(layouts[0], disk);
     if (patch_around(layouts[1], disk) != region)
       throw TopologyError("internal error: a landmark tunnel's hole lies in different patches on the two meshes");

@@ -52,10 +52,10 @@ public:
 struct TunnelRef {
   Index loop = kInvalid;
   std::optional<Eigen::Vector3d> point;
-  /// The tunnel's two landmark vertices on this mesh, as points snapped to the nearest vertex of the
-  /// loop (the first and second corner of the other mesh map onto them); by default the loop
-  /// vertices highest and lowest on screen.
-  std::optional<std::array<Eigen::Vector3d, 2>> corners;
+  /// The tunnel's landmark vertices on this mesh (two or more), as points snapped to the nearest
+  /// vertex of the loop; corner i of the other mesh maps onto corner i, so both lists must run the
+  /// same way round the tunnel. By default two: the loop vertices highest and lowest on screen.
+  std::optional<std::vector<Eigen::Vector3d>> corners;
 };
 
 struct LandmarkTunnel {
@@ -65,7 +65,7 @@ struct LandmarkTunnel {
 /// A landmark tunnel as loop indices of the two meshes.
 struct TunnelPair {
   Index source = kInvalid, target = kInvalid;
-  std::optional<std::array<Eigen::Vector3d, 2>> source_corners, target_corners;  ///< as in TunnelRef
+  std::optional<std::vector<Eigen::Vector3d>> source_corners, target_corners;  ///< as in TunnelRef
 };
 
 /// A tunnel point must lie within this fraction of its mesh's bounding-box diagonal of a loop.
@@ -78,8 +78,8 @@ constexpr double kTunnelPointTolerance = 0.1;
 std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel> tunnels, const GenusReduction& source,
                                                  const GenusReduction& target);
 
-/// Makes every landmark tunnel part of both partitions (see above): corners 4 .. 4 + 4 T - 1 (per
-/// tunnel k and copy role r: 4 + 4 k + 2 r high, + 1 low), per copy two sides and one patch. Vertex
+/// Makes every landmark tunnel part of both partitions (see above): per tunnel and copy role its m
+/// corners (appended in tunnel, role, corner order), m sides along the loop and one patch. Vertex
 /// landmarks still to come (`pending`) are kept in the same patch on both meshes.
 /// \pre both silhouette-partitioned (same layout), no landmark vertex yet. 	hrow LandmarkError.
 void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, std::span<const TunnelPair> tunnels,

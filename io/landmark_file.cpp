@@ -83,16 +83,17 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
         if (item.key() != "src_corners" && item.key() != "dst_corners")
           throw IoError(file_message(path, name + ": unknown key '" + item.key() + "' (src, dst, src_corners, dst_corners)"));
         const nlohmann::json& value = item.value();
-        std::array<Eigen::Vector3d, 2> corners;
-        bool ok = value.is_array() && value.size() == 2;
-        for (std::size_t i = 0; ok && i < 2; ++i) {
+        std::vector<Eigen::Vector3d> corners;
+        bool ok = value.is_array() && value.size() >= 2;
+        for (std::size_t i = 0; ok && i < value.size(); ++i) {
           ok = value[i].is_array() && value[i].size() == 3 && value[i][0].is_number() && value[i][1].is_number() &&
                value[i][2].is_number();
-          if (ok) corners[i] = {value[i][0].get<double>(), value[i][1].get<double>(), value[i][2].get<double>()};
-          ok = ok && corners[i].allFinite();
+          if (ok) corners.emplace_back(value[i][0].get<double>(), value[i][1].get<double>(), value[i][2].get<double>());
+          ok = ok && corners.back().allFinite();
         }
         if (!ok)
-          throw IoError(file_message(path, name + "." + item.key() + ": expected two finite points [[x, y, z], [x, y, z]]"));
+          throw IoError(file_message(path, name + "." + item.key() +
+                                               ": expected two or more finite points [[x, y, z], [x, y, z], ...]"));
         (item.key() == "src_corners" ? tunnel.source : tunnel.target).corners = corners;
       }
       for (const char* key : {"src", "dst"}) {

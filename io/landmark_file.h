@@ -9,8 +9,9 @@
 /// to the nearest vertex of that mesh; `"on_silhouette": true` makes a pair a silhouette landmark
 /// (the constrained silhouette passes through both vertices). A tunnel is a loop index (as `genusmap loops --json` numbers
 /// them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
-/// diagonal); `src_corners` / `dst_corners` ([[x, y, z], [x, y, z]], optional) choose the tunnel's
-/// two landmark vertices, snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the constrained silhouette
+/// diagonal); `src_corners` / `dst_corners` ([[x, y, z], [x, y, z], ...], optional) choose the
+/// tunnel's landmark vertices (two or more, as many on both meshes, in the same order round the
+/// tunnel), snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the constrained silhouette
 /// are not implemented); the file is refused otherwise, as it is for unknown keys.
 #include <array>
 #include <filesystem>

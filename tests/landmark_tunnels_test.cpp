@@ -44,7 +44,7 @@ double distance_to_tunnel_loops(const ParameterizedMesh& m, const Eigen::Vector3
 
 /// Checks the partitions, the embeddings, the twin sides and the map of the tunnels and vertices.
 void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, const std::vector<LandmarkPair>& pairs,
-                        const std::vector<LandmarkPair>& on_silhouette = {}) {
+                        const std::vector<LandmarkPair>& on_silhouette = {}, std::size_t loop_corners = 2) {
   const std::size_t waypoints = on_silhouette.size();
   REQUIRE(map.tunnels.size() == tunnels);
   REQUIRE(layout_mismatch(map.source.partition, map.target.partition).empty());
@@ -52,15 +52,15 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
     INFO((m == &map.source ? "source" : "target"));
     const BasePartition& p = m->partition;
     CHECK(base_partition_defect(m->mesh(), p).empty());
-    // Per tunnel: 4 corners, 4 loop sides and 4 joining sides, 2 disks and 2 patches from the joins.
-    // A silhouette landmark adds a corner and a side (it cuts a silhouette path in two).
-    CHECK(p.corner_vertex.size() == 4 + waypoints + 4 * tunnels + pairs.size());
-    CHECK(p.sides.size() == 4 + waypoints + 8 * tunnels + 2 * pairs.size());
+    // Per tunnel with m corners: 2 m corners, 2 m loop sides and 4 joining sides, 2 disks and 2
+    // patches from the joins. A silhouette landmark adds a corner and a side (it cuts a path).
+    CHECK(p.corner_vertex.size() == 4 + waypoints + 2 * loop_corners * tunnels + pairs.size());
+    CHECK(p.sides.size() == 4 + waypoints + (2 * loop_corners + 4) * tunnels + 2 * pairs.size());
     REQUIRE(p.patches.size() == 2 + 4 * tunnels + pairs.size());
     CHECK(std::size_t(std::count(p.tunnel_patch.begin(), p.tunnel_patch.end(), 1)) == 2 * tunnels);
     for (Index q = 0; q < p.patches.size(); ++q) {
       if (!p.is_tunnel_patch(q)) continue;
-      CHECK(p.patches[q].corners.size() == 2);
+      CHECK(p.patches[q].corners.size() == loop_corners);
       for (Index f : p.patches[q].faces) CHECK(m->reduction.scaffold_face[f]);
     }
     for (const PatchEmbedding& e : m->embedding.patches) {
@@ -78,7 +78,7 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
         for (std::size_t i = 0; i < p.sides[s].vertices.size(); ++i)
           CHECK(m->mesh().position(p.sides[s].vertices[i]) == m->mesh().position(p.sides[t].vertices[i]));
       }
-    CHECK(twins == 4 * tunnels);
+    CHECK(twins == 2 * loop_corners * tunnels);
   }
   // Tunnel onto tunnel: every vertex of a source landmark loop lands on the target's landmark loops.
   const double diagonal = bounding_box_diagonal(map.target.mesh());
@@ -89,7 +89,7 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
         worst = std::max(worst, distance_to_tunnel_loops(map.target, surface_position(map.target.mesh(), map.source_to_target[v])));
   CHECK(worst <= 1e-9 * diagonal);
   // The tunnels' corners (their landmark vertices) map exactly onto each other.
-  for (Index c = 4 + Index(waypoints); c < 4 + waypoints + 4 * tunnels; ++c) {
+  for (Index c = 4 + Index(waypoints); c < 4 + waypoints + 2 * loop_corners * tunnels; ++c) {
     INFO("corner " << c);
     const Eigen::Vector3d image =
         surface_position(map.target.mesh(), map.source_to_target[map.source.partition.corner_vertex[c]]);
@@ -167,7 +167,7 @@ TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyfr
   for (int side = 0; side < 2; ++side) {
     const ParameterizedMesh& m = side == 0 ? plain.source : plain.target;
     const std::vector<Index>& loop = m.reduction.patches[0].boundary;
-    std::array<Eigen::Vector3d, 2> points;
+    std::vector<Eigen::Vector3d> points(2);
     for (int i = 0; i < 2; ++i) {
       chosen[side][i] = loop[(1 + 2 * i) * loop.size() / 4];
       points[i] = m.mesh().position(chosen[side][i]) + Eigen::Vector3d(1e-4, 0, 0) * bounding_box_diagonal(m.mesh());
@@ -182,10 +182,35 @@ TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyfr
       CHECK(m.mesh().position(m.partition.corner_vertex[4 + i]) == p.mesh().position(chosen[side][i]));
   }
   require_tunnel_map(picked, 1, {});
-  options.tunnels[0].source.corners = std::array<Eigen::Vector3d, 2>{
+  // Three corners a third of the way round each loop: corner i onto corner i, so the two lists must
+  // run the same way round the tunnel; of the two orders on the target exactly one is accepted.
+  {
+    auto thirds = [&](const ParameterizedMesh& m, bool reversed) {
+      const std::vector<Index>& loop = m.reduction.patches[0].boundary;
+      std::vector<Eigen::Vector3d> points;
+      for (int i = 0; i < 3; ++i) points.push_back(m.mesh().position(loop[(reversed ? (3 - i) % 3 : i) * loop.size() / 3]));
+      return points;
+    };
+    CrossParameterizationOptions three;
+    three.tunnels = {{{0, std::nullopt, thirds(plain.source, false)}, {0, std::nullopt, thirds(plain.target, false)}}};
+    int accepted = 0;
+    for (const bool reversed : {false, true}) {
+      three.tunnels[0].target.corners = thirds(plain.target, reversed);
+      try {
+        const CrossParameterization map3 = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), three);
+        ++accepted;
+        require_tunnel_map(map3, 1, {}, {}, 3);
+        require_open_tunnels(map3, 1, 4);
+      } catch (const LandmarkError& e) {
+        CHECK_THAT(e.what(), Catch::Contains("landmark tunnel 0: its corners run round the tunnel in a different order"));
+      }
+    }
+    CHECK(accepted == 1);
+  }
+  options.tunnels[0].source.corners = std::vector<Eigen::Vector3d>{
       plain.source.mesh().position(chosen[0][0]), plain.source.mesh().position(chosen[0][0])};
   CHECK_THROWS_WITH(cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options),
-                    Catch::Contains("landmark tunnel 0: both source corners snap to the same vertex of the loop"));
+                    Catch::Contains("landmark tunnel 0: two source corners snap to the same vertex of the loop"));
 }
 
 TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 throughout", "[landmarks][tunnels][suite]") {
@@ -315,7 +340,7 @@ TEST_CASE("bad landmark tunnels are refused in one line, no output", "[landmarks
       {"no-dst.json", kitten, R"({"tunnels": [{"src": 0}]})", "tunnels[0]: expected"},
       {"wrong-value.json", kitten, R"({"tunnels": [{"src": "handle", "dst": 0}]})", "expected a loop index or a point"},
       {"one-corner.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "src_corners": [[0, 0, 0]]}]})",
-       "tunnels[0].src_corners: expected two finite points"},
+       "tunnels[0].src_corners: expected two or more finite points"},
       {"tunnel-key.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "corners": []}]})", "unknown key 'corners'"},
       // Seen along (1, 1, 1) both copies of the kitten's cut loop lie behind its silhouette; the
       // torus seen from the front has one in each region: no consistent layout.
