@@ -7,6 +7,7 @@
 #include <utility>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -282,8 +283,10 @@ private:
         for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(w) + k] = m.target[3 * std::size_t(v) + k];
   }
 
-  /// The per-patch locators of the metamesh as it is now: only patches with a face split since
-  /// the last build are rebuilt (a patch without one has the same faces, corners and uv).
+  /// The per-patch locators of the metamesh as it is now. A patch without a face split since the
+  /// last build keeps its locator (the same faces, corners and uv). In a patch with few changed
+  /// faces (a face changed if it is new or has a vertex added since the patch's last full build:
+  /// splits never move a vertex) only those are indexed anew; else it is rebuilt.
   void build_metamesh_locators() {
     const Metamesh& m = result_;
     const DomainView meta = metamesh_view();
@@ -292,18 +295,39 @@ private:
       locators_.clear();
       locators_.resize(patches, TriangleLocator2(std::span<const Eigen::Vector2d>()));
       stale_patch_.assign(patches, 1);
+      built_faces_.assign(patches, 0);
+      built_vertices_.assign(patches, 0);
     }
     stale_patch_.resize(patches, 1);
-    std::vector<std::vector<Eigen::Vector2d>> uv(patches);
     tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) {
       if (!stale_patch_[p]) return;
       const auto& faces = m.partition.patches[p].faces;
-      uv[p].resize(3 * faces.size());
-      for (std::size_t i = 0; i < faces.size(); ++i)
-        for (int k = 0; k < 3; ++k) uv[p][3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[i] + k), Index(p));
+      auto corners_of = [&](std::span<const Index> local, std::vector<Eigen::Vector2d>& uv) {
+        uv.resize(3 * local.size());
+        for (std::size_t i = 0; i < local.size(); ++i)
+          for (int k = 0; k < 3; ++k) uv[3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[local[i]] + k), Index(p));
+      };
+      std::vector<Index> changed;
+      const Index old_vertices = built_vertices_[p];
+      for (Index i = 0; i < faces.size(); ++i) {
+        const Index f = faces[i];
+        if (i >= built_faces_[p] || m.mesh.vertex(3 * f) >= old_vertices || m.mesh.vertex(3 * f + 1) >= old_vertices ||
+            m.mesh.vertex(3 * f + 2) >= old_vertices)
+          changed.push_back(i);
+      }
+      std::vector<Eigen::Vector2d> uv;
+      if (built_faces_[p] > 0 && 4 * changed.size() < faces.size()) {
+        corners_of(changed, uv);
+        locators_[p].update(changed, uv, faces.size());
+        return;
+      }
+      std::vector<Index> all(faces.size());
+      for (Index i = 0; i < faces.size(); ++i) all[i] = i;
+      corners_of(all, uv);
+      locators_[p] = TriangleLocator2(uv);
+      built_faces_[p] = Index(faces.size());
+      built_vertices_[p] = m.mesh.num_vertices();
     });
-    for (std::size_t p = 0; p < patches; ++p)
-      if (stale_patch_[p]) locators_[p] = TriangleLocator2(uv[p]);
     stale_patch_.assign(patches, 0);
   }
 
@@ -314,6 +338,9 @@ private:
     if (m.refinement_passes == 0 && m.mesh.num_vertices() == m.source_vertices) {
       locators_ = source_.locators;  // unrefined: the source's own domain triangulation
       stale_patch_.assign(locators_.size(), 0);
+      built_vertices_.assign(locators_.size(), m.mesh.num_vertices());
+      built_faces_.resize(locators_.size());
+      for (std::size_t p = 0; p < locators_.size(); ++p) built_faces_[p] = Index(m.partition.patches[p].faces.size());
     } else
       build_metamesh_locators();
     const DomainView meta = metamesh_view(), dst = view_of(target_);
@@ -376,10 +403,17 @@ private:
       }
       return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
     };
+    // Each thread collects its marks and its largest error; the list is sorted and made unique
+    // below, so the result does not depend on the thread count. (Corner- or face-sized arrays per
+    // pass would cost more in fresh pages than the checks of a late pass.)
+    struct Found {
+      std::vector<std::uint64_t> marks;
+      double worst = 0;
+    };
+    tbb::enumerable_thread_specific<Found> found;
     const Index nc = m.mesh.num_corners();
-    std::vector<std::uint64_t> edge_marks(2 * std::size_t(nc), ~0ull);
-    std::vector<double> edge_error(nc, 0);
     tbb::parallel_for(tbb::blocked_range<Index>(0, nc, 1024), [&](const auto& r) {
+      Found& local = found.local();
       for (Index c = r.begin(); c != r.end(); ++c) {
         const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
         if (a > b || !(dirty_[a] || dirty_[b])) continue;
@@ -390,19 +424,18 @@ private:
         const SurfacePoint p = dst.locate(meta.surface_domain(mid));
         const Eigen::Vector3d expected = 0.5 * (Eigen::Vector3d(&t1[3 * std::size_t(a)]) + Eigen::Vector3d(&t1[3 * std::size_t(b)]));
         const double e = (surface_position(tm, p) - expected).norm();
-        edge_error[c] = e;
+        local.worst = std::max(local.worst, e);
         if (e > tolerance_) {
-          edge_marks[2 * std::size_t(c)] = longest_edge(Mesh::face(c));
-          edge_marks[2 * std::size_t(c) + 1] = longest_edge(Mesh::face(m.mesh.opposite(c)));
+          local.marks.push_back(longest_edge(Mesh::face(c)));
+          local.marks.push_back(longest_edge(Mesh::face(m.mesh.opposite(c))));
         }
       }
     });
     // Centroids of the faces at dirty vertices: where the face at t = 1 cuts across a fold of the
     // target that no target vertex or edge midpoint shows.
     const Index nf = m.mesh.num_faces();
-    std::vector<std::uint64_t> face_marks(nf, ~0ull);
-    std::vector<double> face_error(nf, 0);
     tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 1024), [&](const auto& r) {
+      Found& local = found.local();
       for (Index f = r.begin(); f != r.end(); ++f) {
         const Index a = m.mesh.vertex(3 * f), b = m.mesh.vertex(3 * f + 1), c = m.mesh.vertex(3 * f + 2);
         if (!(dirty_[a] || dirty_[b] || dirty_[c])) continue;
@@ -411,22 +444,20 @@ private:
         centre.bary = {1.0 / 3, 1.0 / 3, 1.0 / 3};
         const SurfacePoint p = dst.locate(meta.surface_domain(centre));
         const double e = (surface_position(tm, p) - interpolate(t1, m.mesh, centre)).norm();
-        face_error[f] = e;
-        if (e > tolerance_) face_marks[f] = longest_edge(f);
+        local.worst = std::max(local.worst, e);
+        if (e > tolerance_) local.marks.push_back(longest_edge(f));
       }
     });
     double worst = 0;
-    for (double e : face_error) worst = std::max(worst, e);
     for (double e : error) worst = std::max(worst, e);
-    for (double e : edge_error) worst = std::max(worst, e);
-    m.max_error = worst / bounding_box_diagonal(tm);
     std::vector<std::uint64_t> marked;
     for (auto k : marks)
       if (k != ~0ull) marked.push_back(k);
-    for (auto k : edge_marks)
-      if (k != ~0ull) marked.push_back(k);
-    for (auto k : face_marks)
-      if (k != ~0ull) marked.push_back(k);
+    for (const Found& local : found) {
+      worst = std::max(worst, local.worst);
+      marked.insert(marked.end(), local.marks.begin(), local.marks.end());
+    }
+    m.max_error = worst / bounding_box_diagonal(tm);
     std::sort(marked.begin(), marked.end());
     marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
     return marked;
@@ -905,6 +936,7 @@ private:
   Metamesh result_;
   std::vector<TriangleLocator2> locators_;
   std::vector<char> stale_patch_;  // per patch: a face split since locators_ was built
+  std::vector<Index> built_faces_, built_vertices_;  // per patch: the counts at its locator's last full build
   void mark_stale(Index p) {
     if (p >= stale_patch_.size()) stale_patch_.resize(std::size_t(p) + 1, 1);
     stale_patch_[p] = 1;

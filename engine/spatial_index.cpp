@@ -152,11 +152,12 @@ double box_distance_squared(const Node& node, const Point& p) {
   return d2;
 }
 
-/// Depth-first nearest search, nearer child first, pruned by the best squared distance so far;
+/// Depth-first nearest search, nearer child first, pruned by the best squared distance so far
+/// (from `best`: what another search found);
 /// equal distances are still visited so that the leaf visitor can break ties by index whatever the
 /// tree's shape. leaf(node, best) scans a leaf and lowers `best` for what it finds.
 template <int Dim, class Node, class Point, class Leaf>
-double nearest_search(const std::vector<Node>& nodes, const Point& p, Leaf&& leaf) {
+double nearest_search(const std::vector<Node>& nodes, const Point& p, double best, Leaf&& leaf) {
   struct Entry {
     Index node;
     double d2;
@@ -164,7 +165,6 @@ double nearest_search(const std::vector<Node>& nodes, const Point& p, Leaf&& lea
   Entry queue[kStackSize];
   int top = 0;
   queue[top++] = {0, box_distance_squared<Dim>(nodes[0], p)};
-  double best = kInfinity;
   while (top > 0) {
     const Entry entry = queue[--top];
     if (entry.d2 > best) continue;
@@ -345,34 +345,50 @@ TriangleLocator2::TriangleLocator2(std::span<const Eigen::Vector2d> corner_uv)
 TriangleLocator2::Hit TriangleLocator2::locate(const Eigen::Vector2d& p, double tolerance) const {
   assert(tolerance >= 0);
   Hit hit;
-  if (nodes_.empty()) {
-    hit.distance = kInfinity;
-    return hit;
-  }
+  find_containing(p, tolerance, {}, hit);
+  if (overlay_) overlay_->find_containing(p, tolerance, overlay_ids_, hit);
+  if (hit.triangle != kInvalid) return hit;
+  double best = kInfinity;
+  find_nearest(p, {}, hit, best);
+  if (overlay_) overlay_->find_nearest(p, overlay_ids_, hit, best);
+  hit.distance = std::sqrt(best);
+  return hit;
+}
+
+void TriangleLocator2::find_containing(const Eigen::Vector2d& p, double tolerance, std::span<const Index> ids,
+                                       Hit& hit) const {
+  if (nodes_.empty()) return;
   // Every triangle containing p must be seen for the lowest-index rule, so no early exit.
   const double pad = box_pad(tolerance);
   for_each_leaf_containing(nodes_, p, pad, [&](const Node& node) {
   for (Index slot = node.index; slot < node.index + node.count; ++slot) {
-    if (order_[slot] >= hit.triangle) continue;
+    const Index local = order_[slot];
+    const Index id = ids.empty() ? local : ids[local];
+    if (id >= hit.triangle || (!replaced_.empty() && replaced_[local])) continue;
     const PlanarBarycentrics b = planar_barycentrics(&uv_[3 * std::size_t(slot)], p);
     if (!contains(b, tolerance)) continue;
-    hit.triangle = order_[slot];
+    hit.triangle = id;
     hit.bary = clamped_barycentrics(b);
   }
   });
-  if (hit.triangle != kInvalid) return hit;
+}
 
+void TriangleLocator2::find_nearest(const Eigen::Vector2d& p, std::span<const Index> ids, Hit& hit, double& best) const {
+  if (nodes_.empty()) return;
   // Outside every triangle: the nearest one, depth-first with the nearer child first, pruned by the
   // best squared distance so far (equal distances are still visited: ties go to the lower index).
-  const double best = nearest_search<2>(nodes_, p, [&](const Node& node, double& best) {
+  best = nearest_search<2>(nodes_, p, best, [&](const Node& node, double& best) {
     for (Index slot = node.index; slot < node.index + node.count; ++slot) {
+      const Index local = order_[slot];
+      if (!replaced_.empty() && replaced_[local]) continue;
+      const Index id = ids.empty() ? local : ids[local];
       const Vector2* t = &uv_[3 * std::size_t(slot)];
       for (int k = 0; k < 3; ++k) {
         const int i = (k + 1) % 3, j = (k + 2) % 3;  // the edge opposite corner k
         const SegmentPoint q = closest_on_segment(t[i], t[j], p);
-        if (q.distance_squared < best || (q.distance_squared == best && order_[slot] < hit.triangle)) {
+        if (q.distance_squared < best || (q.distance_squared == best && id < hit.triangle)) {
           best = q.distance_squared;
-          hit.triangle = order_[slot];
+          hit.triangle = id;
           hit.bary = Eigen::Vector3d::Zero();
           hit.bary[i] = 1 - q.t;
           hit.bary[j] = q.t;
@@ -380,16 +396,33 @@ TriangleLocator2::Hit TriangleLocator2::locate(const Eigen::Vector2d& p, double 
       }
     }
   });
-  hit.distance = std::sqrt(best);
-  return hit;
+}
+
+void TriangleLocator2::update(std::span<const Index> changed, std::span<const Eigen::Vector2d> changed_uv,
+                              std::size_t triangles) {
+  assert(changed_uv.size() == 3 * changed.size());
+  assert(std::is_sorted(changed.begin(), changed.end()));
+  const std::size_t own = order_.size();
+  assert(triangles >= own && triangles - own <= changed.size());
+  replaced_.assign(own, 0);
+  for (Index t : changed)
+    if (t < own) replaced_[t] = 1;
+  overlay_ids_.assign(changed.begin(), changed.end());
+  overlay_ = changed.empty() ? nullptr : std::make_shared<const TriangleLocator2>(changed_uv);
+  triangles_ = triangles;
 }
 
 std::size_t TriangleLocator2::count_strictly_containing(const Eigen::Vector2d& p, double margin) const {
+  return count_own(p, margin) + (overlay_ ? overlay_->count_own(p, margin) : 0);
+}
+
+std::size_t TriangleLocator2::count_own(const Eigen::Vector2d& p, double margin) const {
   if (nodes_.empty()) return 0;
   const double pad = box_pad(-margin);
   std::size_t count = 0;
   for_each_leaf_containing(nodes_, p, pad, [&](const Node& node) {
   for (Index slot = node.index; slot < node.index + node.count; ++slot) {
+    if (!replaced_.empty() && replaced_[order_[slot]]) continue;
     const PlanarBarycentrics b = planar_barycentrics(&uv_[3 * std::size_t(slot)], p);
     const double bound = margin * b.area;
     if (b.area > 0 && b.o[0] > bound && b.o[1] > bound && b.o[2] > bound) ++count;
@@ -441,7 +474,7 @@ TriangleTree3::Hit TriangleTree3::closest(const Eigen::Vector3d& p) const {
   }
   // Depth-first, nearer child first, pruned by the best squared distance so far; equal distances
   // are still visited so that ties go to the lowest mesh face index whatever the tree's shape.
-  const double best = nearest_search<3>(nodes_, p, [&](const Node& node, double& best) {
+  const double best = nearest_search<3>(nodes_, p, kInfinity, [&](const Node& node, double& best) {
     for (Index slot = node.index; slot < node.index + node.count; ++slot) {
       const Vector3* t = &corners_[3 * std::size_t(slot)];
       const Vector3 q = closest_on_triangle(p, t[0], t[1], t[2]);

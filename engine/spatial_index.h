@@ -3,6 +3,7 @@
 /// closest points on a surface in 3-D (distances between meshes). Bounding-volume hierarchies built
 /// once (TBB-parallel where it pays), queried concurrently from many tasks (const, no scratch state).
 #include <array>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -38,7 +39,22 @@ public:
 
   std::size_t size() const { return triangles_; }
 
+  /// After some triangles changed: `changed` (ascending) lists every triangle whose corners are
+  /// not those this locator was built with, and every triangle added since (the triangle count is
+  /// now `triangles`); `changed_uv` holds their corners, 3 per entry. Every query then answers
+  /// exactly as a locator built anew on all current triangles would. The unchanged triangles keep
+  /// their hierarchy (cheap when few changed); the changed ones get a hierarchy of their own, which
+  /// the next update replaces, so `changed` is always counted from the last full build.
+  void update(std::span<const Index> changed, std::span<const Eigen::Vector2d> changed_uv, std::size_t triangles);
+
 private:
+  /// Lowest-index triangle with p inside among those of this hierarchy that were not replaced
+  /// (triangle ids through `ids` when not empty), into `hit` when lower than its triangle.
+  void find_containing(const Eigen::Vector2d& p, double tolerance, std::span<const Index> ids, Hit& hit) const;
+  /// Nearest such triangle, into `hit` when nearer than `best` (squared; equal: lower id).
+  void find_nearest(const Eigen::Vector2d& p, std::span<const Index> ids, Hit& hit, double& best) const;
+  std::size_t count_own(const Eigen::Vector2d& p, double margin) const;
+
   /// Flat hierarchy in depth-first order: an interior node's children are the next node and node
   /// `index`; a leaf holds the leaf slots [index, index + count).
   struct Node {
@@ -50,6 +66,11 @@ private:
   std::vector<Node> nodes_;
   std::vector<Index> order_;         // leaf slot -> triangle index
   std::size_t triangles_ = 0;
+  // After update(): triangles of the hierarchy above that changed (skipped there), and a hierarchy
+  // of the changed and added ones with their ids (shared between copies: never modified).
+  std::vector<char> replaced_;
+  std::shared_ptr<const TriangleLocator2> overlay_;
+  std::vector<Index> overlay_ids_;
 };
 
 /// Closest point on a set of 3-D triangles (faces of a mesh, optionally a subset).

@@ -647,3 +647,97 @@ TEST_CASE("surface_samples: vertices, centroids and each edge's midpoint once", 
   CHECK(Vector3d(two[27], two[28], two[29]) == mid_01);
   CHECK(Vector3d(two[30], two[31], two[32]) == mid_40);
 }
+
+namespace {
+
+/// Splits the edge opposite corner k of triangle t at s (from corner k + 1), and its neighbour
+/// across it when there is one, as the metamesh refines: each split triangle keeps its index for
+/// one half, the other half is appended. Returns the triangles changed or added.
+std::vector<Index> split_edge(Triangulation& tri, Index t, int k, double s) {
+  const Index a = tri.triangles[3 * t + (k + 1) % 3], b = tri.triangles[3 * t + (k + 2) % 3];
+  const Index v = Index(tri.vertices.size());
+  tri.vertices.push_back((1 - s) * tri.vertices[a] + s * tri.vertices[b]);
+  std::vector<Index> changed;
+  auto halve = [&](Index u, Index from, Index to) {  // triangle u with edge from -> to
+    int j = 0;
+    while (!(tri.triangles[3 * u + (j + 1) % 3] == from && tri.triangles[3 * u + (j + 2) % 3] == to)) ++j;
+    const Index apex = tri.triangles[3 * u + j];
+    tri.triangles[3 * u] = apex, tri.triangles[3 * u + 1] = from, tri.triangles[3 * u + 2] = v;
+    changed.push_back(u);
+    changed.push_back(tri.size());
+    for (Index w : {apex, v, to}) tri.triangles.push_back(w);
+  };
+  Index neighbour = kInvalid;
+  for (Index u = 0; u < tri.size() && neighbour == kInvalid; ++u)
+    for (int j = 0; j < 3; ++j)
+      if (tri.triangles[3 * u + (j + 1) % 3] == b && tri.triangles[3 * u + (j + 2) % 3] == a) neighbour = u;
+  halve(t, a, b);
+  if (neighbour != kInvalid) halve(neighbour, b, a);
+  return changed;
+}
+
+/// Splits triangle t at an interior point into three (t keeps one of them).
+std::vector<Index> split_triangle(Triangulation& tri, Index t, const Vector3d& bary) {
+  const Index v = Index(tri.vertices.size());
+  tri.vertices.push_back(point_of(tri, t, bary));
+  const Index a = tri.triangles[3 * t], b = tri.triangles[3 * t + 1], c = tri.triangles[3 * t + 2];
+  tri.triangles[3 * t + 2] = v;
+  std::vector<Index> changed{t, tri.size(), tri.size() + 1};
+  for (Index w : {b, c, v, c, a, v}) tri.triangles.push_back(w);
+  return changed;
+}
+
+}  // namespace
+
+TEST_CASE("an updated locator answers as one built anew, after rounds of splits", "[spatial_index]") {
+  std::mt19937_64 rng(19);
+  std::uniform_real_distribution<double> unit(0, 1), coordinate(-1.2, 1.2);
+  for (const bool graded : {false, true}) {
+    CAPTURE(graded);
+    Triangulation tri = graded ? graded_disk(12, rng) : jittered_grid(16, rng);
+    TriangleLocator2 locator(tri.corner_uv());
+    std::vector<Index> changed;  // since the full build, ascending
+    for (int round = 0; round < 4; ++round) {
+      CAPTURE(round);
+      // Refinement concentrated in one corner of the domain, as in a distorted patch, plus a few
+      // splits anywhere.
+      for (int i = 0; i < 60; ++i) {
+        Index t = Index(rng() % tri.size());
+        if (i % 4 != 0)
+          for (int tries = 0; tries < 50 && (tri.corner(t, 0).x() < 0 || tri.corner(t, 0).y() < 0); ++tries)
+            t = Index(rng() % tri.size());
+        const std::vector<Index> now = i % 5 == 0 ? split_triangle(tri, t, Vector3d(1, 1, 1) / 3)
+                                                  : split_edge(tri, t, int(rng() % 3), i % 2 ? 0.5 : 0.2 + 0.6 * unit(rng));
+        changed.insert(changed.end(), now.begin(), now.end());
+      }
+      std::sort(changed.begin(), changed.end());
+      changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
+      std::vector<Vector2d> uv;
+      for (Index t : changed)
+        for (int k = 0; k < 3; ++k) uv.push_back(tri.corner(t, k));
+      locator.update(changed, uv, tri.size());
+      REQUIRE(locator.size() == tri.size());
+      const TriangleLocator2 fresh(tri.corner_uv());
+      const TriangleLocator2 copy = locator;
+      std::vector<Vector2d> points;
+      for (int i = 0; i < 1500; ++i) points.emplace_back(coordinate(rng), coordinate(rng));  // also outside
+      for (int i = 0; i < 1500; ++i) {
+        const Index t = changed[rng() % changed.size()];  // mostly in changed triangles and on their edges
+        Vector3d bary(unit(rng), unit(rng), unit(rng));
+        if (i % 3 == 0) bary[i % 2] = 0;
+        points.push_back(point_of(tri, t, bary / bary.sum()));
+      }
+      for (const Vector2d& v : tri.vertices) points.push_back(v);
+      std::size_t different = 0, miscounted = 0;
+      std::string first;
+      for (const Vector2d& p : points) {
+        different += !same_hit(locator.locate(p), fresh.locate(p)) || !same_hit(copy.locate(p), fresh.locate(p));
+        miscounted += locator.count_strictly_containing(p, 1e-9) != fresh.count_strictly_containing(p, 1e-9);
+      }
+      CHECK(different == 0);
+      CHECK(miscounted == 0);
+      for (std::size_t i = 0; i < points.size() && first.empty(); i += 97) first = check_point(tri, locator, points[i]);
+      CHECK(first == "");
+    }
+  }
+}
