@@ -19,8 +19,23 @@
 
 namespace genusmap::test {
 
+/// The folders scratch_folder made, removed when the test process ends; kept when the
+/// environment sets GENUSMAP_KEEP_TEST_FILES (to look at what a failing test wrote).
+struct ScratchFolders {
+  std::vector<std::filesystem::path> made;
+  ~ScratchFolders() {
+    if (std::getenv("GENUSMAP_KEEP_TEST_FILES")) return;
+    std::error_code ignored;
+    for (const auto& folder : made) std::filesystem::remove_all(folder, ignored);
+  }
+};
+inline ScratchFolders& scratch_folders() {
+  static ScratchFolders folders;
+  return folders;
+}
+
 /// A fresh empty folder under the system temporary folder, named after the test and this process
-/// (two test runs on one machine do not share it).
+/// (two test runs on one machine do not share it), removed at exit (see ScratchFolders).
 inline std::filesystem::path scratch_folder(const std::string& name) {
   std::string leaf = "genusmap-test-";
   leaf += name;
@@ -29,6 +44,7 @@ inline std::filesystem::path scratch_folder(const std::string& name) {
   const auto folder = std::filesystem::temp_directory_path() / leaf;
   std::filesystem::remove_all(folder);
   std::filesystem::create_directories(folder);
+  scratch_folders().made.push_back(folder);
   return folder;
 }
 
