@@ -18,6 +18,7 @@
 #include "landmark_file.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "procedural.h"
 #include "landmark_helpers.h"
 #include "test_helpers.h"
 
@@ -242,4 +243,30 @@ TEST_CASE("bad landmark files and configurations are refused in one line, no out
   const ToolRun missing = run_tool("map " + spot + " " + cow + " --landmarks " + (folder / "absent.json").string());
   CHECK(missing.exit_code == 3);
   CHECK_THAT(missing.err, Catch::Contains("absent.json: cannot read the landmark file"));
+}
+
+TEST_CASE("landmarks that cannot be connected consistently are refused, naming the pair", "[landmarks][cli]") {
+  // A sphere onto itself with the target's landmarks turned half round the view axis: for every
+  // landmark and every two corners of its patch, the paths leave another landmark in different
+  // halves on the two meshes, so the greedy insertion finds no choice it can keep.
+  const auto folder = scratch_folder("landmarks-inconsistent");
+  const std::string sphere = (folder / "sphere.obj").string();
+  io::write_mesh(make_sphere(3), sphere);
+  const std::vector<std::array<double, 3>> points = {
+      {-0.526, -0.851, 0}, {0.809, -0.5, -0.309}, {-0.213, -0.571, 0.793}, {0.132, -0.358, -0.924}};
+  nlohmann::json file;
+  for (const auto& p : points)
+    file["vertices"].push_back({{"src", {p[0], p[1], p[2]}}, {"dst", {-p[0], -p[1], p[2]}}});
+  require_landmarks_refused(folder, "inconsistent.json", file.dump(), sphere, sphere,
+                            "landmark 0 could not be connected consistently");
+  // Less its last landmark, the configuration is mapped, each pair exactly.
+  file["vertices"].erase(3);
+  write_text(folder / "three.json", file.dump());
+  const ToolRun map = run_tool("map " + sphere + " " + sphere + " --landmarks " + (folder / "three.json").string() + " --json");
+  INFO(map.err);
+  REQUIRE(map.exit_code == 0);
+  const auto report = nlohmann::json::parse(map.out);
+  CHECK(report["flipped"] == 0);
+  REQUIRE(report["landmarks"].size() == 3);
+  CHECK(report["landmark_max_error"].get<double>() <= 1e-12);
 }
