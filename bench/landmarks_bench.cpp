@@ -66,14 +66,17 @@ std::vector<LandmarkPair> spread_landmarks(const Mesh& source, const Mesh& targe
 struct Timing {
   double map = 0, landmarks = 0, morph = 0, total = 0;
   CrossParameterization::Seconds stages;
-  std::size_t patches = 0, metamesh_vertices = 0;
+  std::size_t patches = 0, metamesh_vertices = 0, merged = 0;
   int passes = 0;
 };
 
-Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& landmarks, int tunnels) {
+Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPair>& landmarks, int tunnels,
+            bool merge = true) {
   CrossParameterizationOptions options;
   options.landmarks = landmarks;
-  for (int k = 0; k < tunnels; ++k) options.tunnels.push_back({{Index(k), std::nullopt}, {Index(k), std::nullopt}});
+  options.merge_patches = merge;
+  for (int k = 0; k < tunnels; ++k)
+    options.tunnels.push_back({{Index(k), std::nullopt, std::nullopt}, {Index(k), std::nullopt, std::nullopt}});
   const auto start = bench::Clock::now();
   const CrossParameterization map = cross_parameterize(source, target, options);
   Timing t;
@@ -87,6 +90,7 @@ Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPa
   t.morph = bench::seconds_since(morph_start);
   t.total = bench::seconds_since(start);
   t.patches = map.source.partition.patches.size();
+  t.merged = map.merged_sides;
   return t;
 }
 
@@ -107,31 +111,36 @@ int main(int argc, char** argv) {
     bench::Report report("landmarks_bench", source.num_faces());
     for (const int threads : options.threads) {
       tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-      Timing with, vertices_only, without;
-      with.total = vertices_only.total = without.total = 1e30;
+      Timing with, unmerged, vertices_only, without;
+      with.total = unmerged.total = vertices_only.total = without.total = 1e30;
       for (int r = 0; r < repeats; ++r) {
         const Timing a = once(source, target, landmarks, tunnels), b = once(source, target, landmarks, 0),
-                     c = once(source, target, {}, 0);
+                     c = once(source, target, {}, 0), d = once(source, target, landmarks, tunnels, false);
         if (a.total < with.total) with = a;
         if (b.total < vertices_only.total) vertices_only = b;
         if (c.total < without.total) without = c;
+        if (d.total < unmerged.total) unmerged = d;
       }
       std::printf("genus %d (%u faces) -> genus 2 (%u faces), %d thread%s, %d landmark tunnels, %zu landmark vertex "
                   "pairs\n",
                   source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "", tunnels,
                   landmarks.size());
-      std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches), "
-                  "morph %.3f s\n",
-                  with.total, with.map, with.landmarks, with.patches, with.morph);
+      std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches after "
+                  "merging %zu sides), morph %.3f s\n",
+                  with.total, with.map, with.landmarks, with.patches, with.merged, with.morph);
       std::printf("  map stages: prepare %.3f s, landmarks %.3f s, align %.3f s, embedding %.3f s, metamesh %.3f s, map %.3f s; metamesh %zu vertices after %d passes (%zu, %d without landmarks)\n",
                   with.stages.prepare, with.stages.landmarks, with.stages.align, with.stages.embedding,
                   with.stages.metamesh, with.stages.map, with.metamesh_vertices, with.passes, without.metamesh_vertices,
                   without.passes);
+      std::printf("  without merging patches: %.3f s (%zu patches, metamesh %.3f s, %zu vertices after %d passes)\n",
+                  unmerged.total, unmerged.patches, unmerged.stages.metamesh, unmerged.metamesh_vertices, unmerged.passes);
       std::printf("  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f s)\n",
                   vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
       std::fflush(stdout);
       report.stage_seconds("landmarks (2 tunnels, 10 pairs)", source.num_faces(), threads, with.landmarks);
       report.stage_seconds("map + morph with 2 tunnels and 10 pairs", source.num_faces(), threads, with.total);
+      report.stage_seconds("map + morph with 2 tunnels and 10 pairs, unmerged", source.num_faces(), threads,
+                           unmerged.total);
       report.stage_seconds("map + morph with 10 pairs", source.num_faces(), threads, vertices_only.total);
       report.stage_seconds("map + morph without landmarks", source.num_faces(), threads, without.total);
     }

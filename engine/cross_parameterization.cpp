@@ -163,9 +163,11 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   if (!options.landmarks.empty() || !options.tunnels.empty()) {
     const auto stage = std::chrono::steady_clock::now();
     out.tunnels = resolve_landmark_tunnels(options.tunnels, out.source.reduction, out.target.reduction);
+    const std::size_t silhouette_sides = out.source.partition.sides.size();
     add_landmark_tunnels(out.source, out.target, out.tunnels, options.source_orientation, options.target_orientation,
                          options.landmarks);
     if (!options.landmarks.empty()) add_landmark_vertices(out.source, out.target, options.landmarks);
+    if (options.merge_patches) out.merged_sides = merge_landmark_patches(out.source, out.target, silhouette_sides);
     out.landmarks = options.landmarks;
     out.seconds.landmarks = seconds_since(stage);
   }

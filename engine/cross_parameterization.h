@@ -24,6 +24,9 @@ struct CrossParameterizationOptions {
   /// (base corners 4, 5, ...; each must fall between the same two silhouette corners, in the same
   /// order, on both).
   std::vector<LandmarkPair> silhouette_landmarks;
+  /// After the landmarks: merge adjacent patches where the union is a disk and every corner stays
+  /// one (merge_landmark_patches), to lower the constraint distortion.
+  bool merge_patches = true;
 };
 
 struct CrossParameterization {
@@ -37,6 +40,7 @@ struct CrossParameterization {
   std::vector<TunnelPair> tunnels;
   /// The silhouette landmarks as given; pair i is base corner 4 + i.
   std::vector<LandmarkPair> silhouette_landmarks;
+  std::size_t merged_sides = 0;  ///< sides removed by merging patches (0 without landmarks)
   Metamesh metamesh;
   /// The map in both directions: per vertex of source.mesh(), its image on target.mesh(), and the
   /// reverse. Input vertex v is vertex v of the prepared mesh.

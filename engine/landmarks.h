@@ -93,4 +93,14 @@ void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target, 
 /// layout), corner tables built, no embedding yet. \throw LandmarkError.
 void add_landmark_vertices(ParameterizedMesh& source, ParameterizedMesh& target, std::span<const LandmarkPair> pairs);
 
+/// Merges adjacent patches of both partitions where allowed (seed s.5: the base triangles are
+/// merged into larger disks to reduce the constraint distortion): a side is removed when it is not
+/// one of the first `fixed_sides` (the constrained silhouette's), not on a landmark tunnel's loop
+/// or disk, has two different patches on its sides that share no other side and no other corner
+/// (so their union is a disk), and leaves each of its end corners with two sides or more (every
+/// corner stays a corner, so every landmark still maps exactly). Longest sides (both meshes'
+/// lengths summed) first; the two layouts stay identical. Returns the number of sides removed.
+/// \pre the same layout on both, corner tables built, no embedding yet.
+std::size_t merge_landmark_patches(ParameterizedMesh& source, ParameterizedMesh& target, std::size_t fixed_sides);
+
 }  // namespace genusmap

@@ -22,6 +22,40 @@ inline Mesh load(const std::string& name) {
   return mesh;
 }
 
+/// Sides beyond the first `fixed_sides` (the silhouette's) that merge_landmark_patches could still
+/// remove, counted without its code: not a landmark tunnel's, not bordering a tunnel disk, both end
+/// corners on three sides or more, and patches on its two sides that share no other side and no
+/// other corner.
+inline std::size_t removable_sides(const BasePartition& p, std::size_t fixed_sides) {
+  std::vector<std::size_t> degree(p.corner_vertex.size(), 0);
+  for (const BaseSide& side : p.sides) ++degree[side.from], ++degree[side.to];
+  std::vector<std::vector<Index>> around(p.sides.size());  // from the patches' own side lists
+  for (Index q = 0; q < p.patches.size(); ++q)
+    for (Index s : p.patches[q].sides) around[s].push_back(q);
+  std::size_t removable = 0;
+  for (Index s = Index(fixed_sides); s < p.sides.size(); ++s) {
+    if (around[s].size() != 2) continue;  // base_partition_defect reports it
+    const BasePatch &a = p.patches[around[s][0]], &b = p.patches[around[s][1]];
+    std::size_t shared_sides = 0, shared_corners = 0;
+    for (Index t : a.sides) shared_sides += std::find(b.sides.begin(), b.sides.end(), t) != b.sides.end();
+    for (Index c : a.corners) shared_corners += std::find(b.corners.begin(), b.corners.end(), c) != b.corners.end();
+    removable += p.twin_of_side(s) == kInvalid && !p.is_tunnel_patch(around[s][0]) && !p.is_tunnel_patch(around[s][1]) &&
+                 degree[p.sides[s].from] >= 3 && degree[p.sides[s].to] >= 3 && shared_sides == 1 && shared_corners == 2;
+  }
+  return removable;
+}
+
+/// The layout after merge_landmark_patches: every corner on two sides or more, patches = sides -
+/// corners + 2 (disks on the genus-reduced sphere), and no side left that could still go.
+inline void require_merged_layout(const ParameterizedMesh& m, std::size_t fixed_sides) {
+  const BasePartition& p = m.partition;
+  std::vector<std::size_t> degree(p.corner_vertex.size(), 0);
+  for (const BaseSide& side : p.sides) ++degree[side.from], ++degree[side.to];
+  CHECK(*std::min_element(degree.begin(), degree.end()) >= 2);
+  CHECK(p.patches.size() + p.corner_vertex.size() == p.sides.size() + 2);
+  CHECK(removable_sides(p, fixed_sides) == 0);
+}
+
 /// The faces around vertex v.
 inline std::vector<Index> faces_at(const Mesh& mesh, Index v) {
   std::vector<Index> out;

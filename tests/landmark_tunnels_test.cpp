@@ -53,10 +53,12 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
     const BasePartition& p = m->partition;
     CHECK(base_partition_defect(m->mesh(), p).empty());
     // Per tunnel with m corners: 2 m corners, 2 m loop sides and 4 joining sides, 2 disks and 2
-    // patches from the joins. A silhouette landmark adds a corner and a side (it cuts a path).
+    // patches from the joins. A silhouette landmark adds a corner and a side (it cuts a path). Each
+    // merge of two patches takes a side and a patch.
     CHECK(p.corner_vertex.size() == 4 + waypoints + 2 * loop_corners * tunnels + pairs.size());
-    CHECK(p.sides.size() == 4 + waypoints + (2 * loop_corners + 4) * tunnels + 2 * pairs.size());
-    REQUIRE(p.patches.size() == 2 + 4 * tunnels + pairs.size());
+    CHECK(p.sides.size() == 4 + waypoints + (2 * loop_corners + 4) * tunnels + 2 * pairs.size() - map.merged_sides);
+    REQUIRE(p.patches.size() == 2 + 4 * tunnels + pairs.size() - map.merged_sides);
+    require_merged_layout(*m, 4 + waypoints);
     CHECK(std::size_t(std::count(p.tunnel_patch.begin(), p.tunnel_patch.end(), 1)) == 2 * tunnels);
     for (Index q = 0; q < p.patches.size(); ++q) {
       if (!p.is_tunnel_patch(q)) continue;
@@ -143,7 +145,7 @@ TEST_CASE("a generated genus-3 -> genus-1 pair keeps its landmark tunnel open (t
   source.build_corner_table();
   target.build_corner_table();
   CrossParameterizationOptions options;
-  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}};
   const CrossParameterization map = cross_parameterize(source, target, options);
   require_tunnel_map(map, 1, {});
   require_open_tunnels(map, 1, 12);
@@ -155,7 +157,7 @@ TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyfr
     return;
   }
   CrossParameterizationOptions options;
-  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}};
   const CrossParameterization map = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
   require_tunnel_map(map, 1, {});
   require_open_tunnels(map, 1, 9);
@@ -225,7 +227,7 @@ TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 thro
   for (Index k = 0; k < 3; ++k) {
     const Index on_loop = plain.source.reduction.patches[2 * k].boundary.front();
     const Eigen::Vector3d near = plain.source.mesh().position(on_loop) + Eigen::Vector3d(0.01, 0, 0) * diagonal;
-    options.tunnels.push_back({{kInvalid, near}, {k, std::nullopt}});
+    options.tunnels.push_back({{kInvalid, near, std::nullopt}, {k, std::nullopt, std::nullopt}});
   }
   const CrossParameterization map = cross_parameterize(load("fertility.off"), load("3holes.off"), options);
   for (Index k = 0; k < 3; ++k) CHECK(map.tunnels[k].source == k);
@@ -257,7 +259,7 @@ TEST_CASE("skull -> fertility: two landmark tunnels, their loop corners, five si
   CrossParameterizationOptions options;
   options.landmarks = pairs;
   options.silhouette_landmarks = on_silhouette;
-  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}, {{1, std::nullopt}, {1, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}, {{1, std::nullopt, std::nullopt}, {1, std::nullopt, std::nullopt}}};
   const CrossParameterization map = cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options);
   require_tunnel_map(map, 2, pairs, on_silhouette);
   require_open_tunnels(map, 2, 6);
@@ -351,10 +353,10 @@ TEST_CASE("bad landmark tunnels are refused in one line, no output", "[landmarks
   for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, b.source, torus, b.keyword);
   // The same loop twice (the resolution itself, on meshes of genus 2 and more).
   CrossParameterizationOptions options;
-  options.tunnels = {{{0, std::nullopt}, {0, std::nullopt}}, {{1, std::nullopt}, {0, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}, {{1, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}};
   CHECK_THROWS_WITH(cross_parameterize(load("fertility.off"), load("3holes.off"), options),
                     Catch::Contains("landmark tunnels 0 and 1: the same target loop 0 twice"));
-  options.tunnels = {{{0, std::nullopt}, {7, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {7, std::nullopt, std::nullopt}}};
   CHECK_THROWS_WITH(cross_parameterize(load("fertility.off"), load("3holes.off"), options),
                     Catch::Contains("landmark tunnel 0: target loop 7 is out of range (the target has 3 tunnel loops"));
 }

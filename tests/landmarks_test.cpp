@@ -59,10 +59,11 @@ void require_landmark_map(const Mesh& source, const Mesh& target, const std::vec
   for (const ParameterizedMesh* m : {&map.source, &map.target}) {
     INFO((m == &map.source ? "source" : "target"));
     CHECK(base_partition_defect(m->mesh(), m->partition).empty());
-    // Each landmark adds a corner, two sides and one patch.
+    // Each landmark adds a corner, two sides and one patch; each merge takes a side and a patch.
     REQUIRE(m->partition.corner_vertex.size() == 4 + n);
-    CHECK(m->partition.sides.size() == 4 + 2 * n);
-    REQUIRE(m->embedding.patches.size() == 2 + n);
+    CHECK(m->partition.sides.size() == 4 + 2 * n - map.merged_sides);
+    REQUIRE(m->embedding.patches.size() == 2 + n - map.merged_sides);
+    require_merged_layout(*m, 4);
     for (std::size_t k = 0; k < n; ++k)
       CHECK(m->partition.corner_vertex[4 + k] == (m == &map.source ? pairs[k].source : pairs[k].target));
     for (const PatchEmbedding& e : m->embedding.patches) {
@@ -95,6 +96,46 @@ TEST_CASE("landmark vertex pairs on spot -> cow map exactly onto their partners"
   const Mesh spot = load("spot.obj"), cow = load("cow.off");
   SECTION("six in front") { require_landmark_map(spot, cow, pairs_of("spot.obj", "cow.off", 6, 0)); }
   SECTION("ten, front and back") { require_landmark_map(spot, cow, pairs_of("spot.obj", "cow.off", 5, 5)); }
+}
+
+TEST_CASE("merging patches: fewer patches, the same exact landmarks, no flips", "[landmarks][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const Mesh spot = load("spot.obj"), cow = load("cow.off");
+  CrossParameterizationOptions options;
+  options.landmarks = pairs_of("spot.obj", "cow.off", 5, 5);
+  const std::size_t n = options.landmarks.size();
+  options.merge_patches = false;
+  const CrossParameterization unmerged = cross_parameterize(spot, cow, options);
+  options.merge_patches = true;
+  const CrossParameterization merged = cross_parameterize(spot, cow, options);
+  CHECK(unmerged.merged_sides == 0);
+  REQUIRE(unmerged.source.partition.patches.size() == 2 + n);
+  // Without merging, sides that could go are left; with it, none (one removal can rule out
+  // another, never allow a new one), and each one removed took a patch.
+  const std::size_t removable = removable_sides(unmerged.source.partition, 4);
+  CHECK(merged.merged_sides > 0);
+  CHECK(merged.merged_sides <= removable);
+  CHECK(merged.source.partition.patches.size() == 2 + n - merged.merged_sides);
+  REQUIRE(layout_mismatch(merged.source.partition, merged.target.partition).empty());
+  for (const ParameterizedMesh* m : {&merged.source, &merged.target}) {
+    INFO((m == &merged.source ? "source" : "target"));
+    CHECK(base_partition_defect(m->mesh(), m->partition).empty());
+    require_merged_layout(*m, 4);
+    REQUIRE(m->partition.corner_vertex.size() == 4 + n);  // every landmark is still a corner
+    for (const PatchEmbedding& e : m->embedding.patches) {
+      CHECK(e.flipped == 0);
+      CHECK(e.min_area > 0);
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    INFO("landmark " << k);
+    const LandmarkPair& pair = options.landmarks[k];
+    const Eigen::Vector3d image = surface_position(merged.target.mesh(), merged.source_to_target[pair.source]);
+    CHECK((image - cow.position(pair.target)).norm() <= 1e-12 * bounding_box_diagonal(cow));
+  }
 }
 
 TEST_CASE("silhouette corners as landmarks: kept when their labels agree, refused otherwise", "[landmarks][suite]") {
@@ -180,7 +221,7 @@ TEST_CASE("map and morph take --landmarks, and the report gives each landmark's 
   CHECK(report["flipped"] == 0);
   REQUIRE(report["landmarks"].size() == pairs.size());
   CHECK(report["landmark_max_error"].get<double>() <= 1e-12);
-  CHECK(report["embeddings"].size() == 2 * (2 + pairs.size()));
+  CHECK(report["embeddings"].size() == 2 * (2 + pairs.size() - report["merged_sides"].get<std::size_t>()));
 
   // The morph's bytes do not depend on the number of threads, landmarks or not (a genus-1 pair).
   const std::string kitten = (shared_meshes() / "kitten-750v.obj").string(),

@@ -277,6 +277,7 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
                               {"backward_error", backward}});
   }
   j["landmark_max_error"] = landmark_error;
+  j["merged_sides"] = map.merged_sides;
   j["tunnels"] = nlohmann::json::array();
   for (const gm::TunnelPair& tunnel : map.tunnels) j["tunnels"].push_back({{"src", tunnel.source}, {"dst", tunnel.target}});
   j["distortion"] = nlohmann::json::array();
