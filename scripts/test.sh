@@ -4,9 +4,19 @@
 # ASan + UBSan). The real clients (glTF-Validator, three.js in headless Chromium) are installed first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Each stage's wall time goes to standard error (what to trim when the whole run grows).
+start=$SECONDS
+took() { echo "genusmap test: $1 took $((SECONDS - start)) s" >&2; start=$SECONDS; }
 scripts/setup.sh build
+took "install and optimised build"
 scripts/clients.sh
+took "clients"
 (cd build && ctest --output-on-failure -j "$(nproc)")
+took "optimised tests"
 scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON -DGENUSMAP_BUILD_BENCH=OFF
+took "sanitizer build"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$(nproc)")
+took "sanitizer tests"
 GENUSMAP_FUZZ_SECONDS=${GENUSMAP_FUZZ_SECONDS:-60} scripts/fuzz.sh build-fuzz
+took "fuzzing"
+
