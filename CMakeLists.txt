@@ -47,12 +47,13 @@ if(GENUSMAP_FUZZ AND EXISTS ${PROJECT_SOURCE_DIR}/fuzz/CMakeLists.txt)
 endif()
 
 # The CMake package: `cmake --install build --prefix P`, then find_package(genusmap) in another
-# project gives genusmap::engine and genusmap::io (see tests/package/).
+# project gives genusmap::engine (all engine layers, or genusmap::core ... one by one) and genusmap::io
+# (see tests/package/).
 include(CMakePackageConfigHelpers)
 set(GENUSMAP_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/genusmap)
 # Relative RPATHs, so that an installed prefix can be moved and the tool still finds its libraries.
 file(RELATIVE_PATH genusmap_bin_to_lib ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
-set_target_properties(genusmap_engine genusmap_io PROPERTIES INSTALL_RPATH "$ORIGIN")
+set_target_properties(genusmap_io PROPERTIES INSTALL_RPATH "$ORIGIN")
 set_target_properties(genusmap PROPERTIES INSTALL_RPATH "$ORIGIN/${genusmap_bin_to_lib}")
 install(EXPORT genusmapTargets NAMESPACE genusmap:: DESTINATION ${GENUSMAP_CMAKE_DIR})
 configure_package_config_file(cmake/genusmapConfig.cmake.in

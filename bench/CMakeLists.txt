@@ -42,7 +42,7 @@ if(TARGET cholmod_baseline)
   target_link_libraries(morse_function_bench PRIVATE cholmod_baseline)
 endif()
 
-if(EXISTS ${PROJECT_SOURCE_DIR}/engine/cross_parameterization.cpp)
+if(EXISTS ${PROJECT_SOURCE_DIR}/engine/param/cross_parameterization.cpp)
   add_executable(map_bench map_bench.cpp)
   target_link_libraries(map_bench PRIVATE bench_laplacians genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
   if(TARGET cholmod_baseline)
@@ -103,7 +103,7 @@ else()
 endif()
 
 # The morph (map + implicit functions + keyframes + animated GLB), with the OpenVDB peer when found.
-if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph.cpp)
+if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph/morph.cpp)
   add_executable(morph_bench morph_bench.cpp)
   target_link_libraries(morph_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
   target_compile_definitions(morph_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")

@@ -30,7 +30,7 @@
 namespace genusmap::bench {
 
 class Report {
- public:
+public:
   explicit Report(std::string bench, double faces) {
     json_["bench"] = std::move(bench);
     json_["faces"] = faces;
@@ -82,7 +82,7 @@ class Report {
     if (!out) std::fprintf(stderr, "cannot write %s\n", path.string().c_str());
   }
 
- private:
+private:
   nlohmann::json json_;
 };
 

@@ -22,10 +22,12 @@ namespace {
 
 /// The input vertex furthest along `d` (bounding box scaled to [-1, 1]^3) strictly inside `patch`
 /// and off the cut loops, other than those in `taken`.
-Index extreme_in_patch(const ParameterizedMesh& m, const Eigen::Vector3d& d, Index patch, const std::vector<Index>& taken) {
+Index extreme_in_patch(const ParameterizedMesh& m, const Eigen::Vector3d& d, Index patch,
+                       const std::vector<Index>& taken) {
   const Mesh& mesh = m.mesh();
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (Index v = 0; v < m.input_vertices; ++v) lo = lo.cwiseMin(mesh.position(v)), hi = hi.cwiseMax(mesh.position(v));
+  for (Index v = 0; v < m.input_vertices; ++v)
+    lo = lo.cwiseMin(mesh.position(v)), hi = hi.cwiseMax(mesh.position(v));
   const Eigen::Vector3d centre = (lo + hi) / 2, half = (hi - lo) / 2;
   Index best = kInvalid;
   double best_value = -std::numeric_limits<double>::infinity();
@@ -48,13 +50,15 @@ Index extreme_in_patch(const ParameterizedMesh& m, const Eigen::Vector3d& d, Ind
 
 std::vector<LandmarkPair> spread_landmarks(const Mesh& source, const Mesh& target, int count) {
   const CrossParameterization plain = cross_parameterize(source, target);
-  const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0}, {-0.5, -0.5, 0}, {0, 0, 0}};
+  const std::vector<Eigen::Vector3d> spread = {
+      {0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0}, {-0.5, -0.5, 0}, {0, 0, 0}};
   std::vector<LandmarkPair> out;
   std::vector<Index> taken_s, taken_t;
   for (int k = 0; k < count; ++k) {
     const Index patch = Index(k % 2);
     const Eigen::Vector3d& d = spread[std::size_t(k / 2) % spread.size()];
-    const Index s = extreme_in_patch(plain.source, d, patch, taken_s), t = extreme_in_patch(plain.target, d, patch, taken_t);
+    const Index s = extreme_in_patch(plain.source, d, patch, taken_s),
+                t = extreme_in_patch(plain.target, d, patch, taken_t);
     if (s == kInvalid || t == kInvalid) continue;
     taken_s.push_back(s);
     taken_t.push_back(t);
@@ -76,7 +80,8 @@ Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPa
   options.landmarks = landmarks;
   options.merge_patches = merge;
   for (int k = 0; k < tunnels; ++k)
-    options.tunnels.push_back({{Index(k), std::nullopt, std::nullopt}, {Index(k), std::nullopt, std::nullopt}});
+    options.tunnels.push_back(
+        {{Index(k), std::nullopt, std::nullopt}, {Index(k), std::nullopt, std::nullopt}});
   const auto start = bench::Clock::now();
   const CrossParameterization map = cross_parameterize(source, target, options);
   Timing t;
@@ -121,24 +126,33 @@ int main(int argc, char** argv) {
         if (c.total < without.total) without = c;
         if (d.total < unmerged.total) unmerged = d;
       }
-      std::printf("genus %d (%u faces) -> genus 2 (%u faces), %d thread%s, %d landmark tunnels, %zu landmark vertex "
-                  "pairs\n",
-                  source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "", tunnels,
-                  landmarks.size());
-      std::printf("  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches after "
-                  "merging %zu sides), morph %.3f s\n",
-                  with.total, with.map, with.landmarks, with.patches, with.merged, with.morph);
-      std::printf("  map stages: prepare %.3f s, landmarks %.3f s, align %.3f s, embedding %.3f s, metamesh %.3f s, map %.3f s; metamesh %zu vertices after %d passes (%zu, %d without landmarks)\n",
-                  with.stages.prepare, with.stages.landmarks, with.stages.align, with.stages.embedding,
-                  with.stages.metamesh, with.stages.map, with.metamesh_vertices, with.passes, without.metamesh_vertices,
-                  without.passes);
-      std::printf("  without merging patches: %.3f s (%zu patches, metamesh %.3f s, %zu vertices after %d passes)\n",
-                  unmerged.total, unmerged.patches, unmerged.stages.metamesh, unmerged.metamesh_vertices, unmerged.passes);
-      std::printf("  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f s)\n",
-                  vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
+      std::printf(
+          "genus %d (%u faces) -> genus 2 (%u faces), %d thread%s, %d landmark tunnels, %zu landmark vertex "
+          "pairs\n",
+          source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "", tunnels,
+          landmarks.size());
+      std::printf(
+          "  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches after "
+          "merging %zu sides), morph %.3f s\n",
+          with.total, with.map, with.landmarks, with.patches, with.merged, with.morph);
+      std::printf(
+          "  map stages: prepare %.3f s, landmarks %.3f s, align %.3f s, embedding %.3f s, metamesh %.3f s, "
+          "map %.3f s; metamesh %zu vertices after %d passes (%zu, %d without landmarks)\n",
+          with.stages.prepare, with.stages.landmarks, with.stages.align, with.stages.embedding,
+          with.stages.metamesh, with.stages.map, with.metamesh_vertices, with.passes,
+          without.metamesh_vertices, without.passes);
+      std::printf(
+          "  without merging patches: %.3f s (%zu patches, metamesh %.3f s, %zu vertices after %d passes)\n",
+          unmerged.total, unmerged.patches, unmerged.stages.metamesh, unmerged.metamesh_vertices,
+          unmerged.passes);
+      std::printf(
+          "  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f "
+          "s)\n",
+          vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
       std::fflush(stdout);
       report.stage_seconds("landmarks (2 tunnels, 10 pairs)", source.num_faces(), threads, with.landmarks);
-      report.stage_seconds("map + morph with 2 tunnels and 10 pairs", source.num_faces(), threads, with.total);
+      report.stage_seconds("map + morph with 2 tunnels and 10 pairs", source.num_faces(), threads,
+                           with.total);
       report.stage_seconds("map + morph with 2 tunnels and 10 pairs, unmerged", source.num_faces(), threads,
                            unmerged.total);
       report.stage_seconds("map + morph with 10 pairs", source.num_faces(), threads, vertices_only.total);

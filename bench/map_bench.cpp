@@ -44,19 +44,21 @@ CrossParameterization best_map(const Mesh& source, const Mesh& target, int threa
   return best;
 }
 
-void print(const char* name, const CrossParameterization& best, int threads, int source_genus, int target_genus,
-           const Mesh& source, const Mesh& target) {
+void print(const char* name, const CrossParameterization& best, int threads, int source_genus,
+           int target_genus, const Mesh& source, const Mesh& target) {
   const auto& s = best.seconds;
-  std::printf("%s, %d thread%s: genus %d (%u faces) -> genus %d (%u faces)\n", name, threads, threads > 1 ? "s" : "",
-              source_genus, source.num_faces(), target_genus, target.num_faces());
+  std::printf("%s, %d thread%s: genus %d (%u faces) -> genus %d (%u faces)\n", name, threads,
+              threads > 1 ? "s" : "", source_genus, source.num_faces(), target_genus, target.num_faces());
   std::printf("  total %.3f s  [target 1 s for 100k faces on 2 cores]\n", s.total);
-  std::printf("  prepare both %.3f s (in parallel): source loops %.3f, reduction %.3f, silhouette %.3f; "
-              "target loops %.3f, reduction %.3f, silhouette %.3f\n",
-              s.prepare, s.source_loops, s.source_reduction, s.source_silhouette, s.target_loops, s.target_reduction,
-              s.target_silhouette);
-  std::printf("  align %.3f s, embedding %.3f s, metamesh %.3f s (%d passes, %u -> %u vertices), map %.3f s\n", s.align,
-              s.embedding, s.metamesh, best.metamesh.refinement_passes, best.metamesh.source_vertices,
-              best.metamesh.mesh.num_vertices(), s.map);
+  std::printf(
+      "  prepare both %.3f s (in parallel): source loops %.3f, reduction %.3f, silhouette %.3f; "
+      "target loops %.3f, reduction %.3f, silhouette %.3f\n",
+      s.prepare, s.source_loops, s.source_reduction, s.source_silhouette, s.target_loops, s.target_reduction,
+      s.target_silhouette);
+  std::printf(
+      "  align %.3f s, embedding %.3f s, metamesh %.3f s (%d passes, %u -> %u vertices), map %.3f s\n",
+      s.align, s.embedding, s.metamesh, best.metamesh.refinement_passes, best.metamesh.source_vertices,
+      best.metamesh.mesh.num_vertices(), s.map);
   std::fflush(stdout);
 }
 
@@ -68,10 +70,12 @@ void run(const char* name, int source_genus, int target_genus, Index faces, int 
   print(name, best, threads, source_genus, target_genus, source, target);
   const auto start = bench::Clock::now();
   const MetameshQuality q = measure_metamesh(best.metamesh, best.source, best.target);
-  std::printf("  quality (not in the total, %.3f s): Hausdorff t=1 %.3f%% / %.3f%% of the diagonal, max correspondence "
-              "error %.3f%%\n",
-              bench::seconds_since(start), 100 * q.target_to_metamesh, 100 * q.metamesh_to_target,
-              100 * best.metamesh.max_error);
+  std::printf(
+      "  quality (not in the total, %.3f s): Hausdorff t=1 %.3f%% / %.3f%% of the diagonal, max "
+      "correspondence "
+      "error %.3f%%\n",
+      bench::seconds_since(start), 100 * q.target_to_metamesh, 100 * q.metamesh_to_target,
+      100 * best.metamesh.max_error);
 }
 
 /// The embedding stage's baseline: CHOLMOD on the Tutte systems of `m`'s patches, against the
@@ -86,7 +90,8 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
       bench::best_seconds(repeats, [&] { (void)embed_patches(m.mesh(), m.partition); });
   const auto assembly_start = bench::Clock::now();
   std::vector<bench::LaplaceSystem> systems(patches);
-  tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) { systems[p] = bench::tutte_system(m.mesh(), m.partition, p); });
+  tbb::parallel_for(std::size_t(0), patches,
+                    [&](std::size_t p) { systems[p] = bench::tutte_system(m.mesh(), m.partition, p); });
   const double assembly_seconds = bench::seconds_since(assembly_start);
   std::vector<bench::CholmodSolve> solved(patches);
   const double cholmod_seconds = bench::best_seconds(repeats, [&] {
@@ -108,7 +113,8 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
     }
     for (std::size_t i = 0; solved[p].ok && i < systems[p].vertex.size(); ++i) {
       const Eigen::Vector2d engine = m.embedding.vertex_uv[systems[p].vertex[i]];
-      largest = std::max(largest, (engine - solved[p].x.row(Eigen::Index(i)).transpose()).cwiseAbs().maxCoeff());
+      largest =
+          std::max(largest, (engine - solved[p].x.row(Eigen::Index(i)).transpose()).cwiseAbs().maxCoeff());
     }
   }
   double analyze = 0, factorize = 0, solve = 0;
@@ -118,16 +124,20 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
     solve += s.solve_seconds;
   }
   char check[256];
-  std::snprintf(check, sizeof check, "%zu unknowns, %zu nonzeros in %zu patches; max |uv - uv_CHOLMOD| %.1e%s%s",
-                unknowns, nonzeros, patches, largest, mean_value_patches ? " (mean-value patches skipped)" : "",
+  std::snprintf(check, sizeof check,
+                "%zu unknowns, %zu nonzeros in %zu patches; max |uv - uv_CHOLMOD| %.1e%s%s", unknowns,
+                nonzeros, patches, largest, mean_value_patches ? " (mean-value patches skipped)" : "",
                 ok ? "" : "; CHOLMOD FAILED on a patch");
-  std::printf("  baseline, embedding of the source's %zu patches (2 threads): genusmap embed_patches %.3f s; CHOLMOD "
-              "supernodal %.3f s (analyze %.3f, factorize %.3f, solve %.3f, summed over patches), assembly %.3f s not "
-              "counted; CHOLMOD / genusmap = %.2fx\n    %s\n",
-              patches, genusmap_seconds, cholmod_seconds, analyze, factorize, solve, assembly_seconds,
-              cholmod_seconds / genusmap_seconds, check);
-  report.baseline("Tutte systems: CHOLMOD", "embed_patches of the source's prepared mesh, 2 threads (whole call)",
-                  genusmap_seconds, "CHOLMOD supernodal LL^T of the same systems, patches in parallel (assembly excluded)",
+  std::printf(
+      "  baseline, embedding of the source's %zu patches (2 threads): genusmap embed_patches %.3f s; CHOLMOD "
+      "supernodal %.3f s (analyze %.3f, factorize %.3f, solve %.3f, summed over patches), assembly %.3f s "
+      "not "
+      "counted; CHOLMOD / genusmap = %.2fx\n    %s\n",
+      patches, genusmap_seconds, cholmod_seconds, analyze, factorize, solve, assembly_seconds,
+      cholmod_seconds / genusmap_seconds, check);
+  report.baseline("Tutte systems: CHOLMOD",
+                  "embed_patches of the source's prepared mesh, 2 threads (whole call)", genusmap_seconds,
+                  "CHOLMOD supernodal LL^T of the same systems, patches in parallel (assembly excluded)",
                   cholmod_seconds, check);
 #else
   (void)m, (void)repeats;
@@ -139,7 +149,8 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
 void run_size(const bench::SuiteOptions& options) {
   const int source_genus = options.genus >= 0 ? options.genus : 3, target_genus = 1;
   const int repeats = options.repeats > 0 ? options.repeats : 3;
-  Mesh source = make_genus_surface(source_genus, options.faces), target = make_genus_surface(target_genus, options.faces);
+  Mesh source = make_genus_surface(source_genus, options.faces),
+       target = make_genus_surface(target_genus, options.faces);
   source.build_corner_table();
   target.build_corner_table();
   const std::string name = "pair of " + std::to_string(options.faces) + " faces";
@@ -156,9 +167,9 @@ void run_size(const bench::SuiteOptions& options) {
     report.stage_seconds("map both ways", faces, threads, t.map);
     report.stage_seconds("map total", faces, threads, t.total);
     report.json()["prepare"][std::to_string(threads)] = {
-        {"source_loops", t.source_loops}, {"source_reduction", t.source_reduction},
+        {"source_loops", t.source_loops},           {"source_reduction", t.source_reduction},
         {"source_silhouette", t.source_silhouette}, {"target_loops", t.target_loops},
-        {"target_reduction", t.target_reduction}, {"target_silhouette", t.target_silhouette}};
+        {"target_reduction", t.target_reduction},   {"target_silhouette", t.target_silhouette}};
     report.json()["metamesh"] = {{"vertices", best.metamesh.mesh.num_vertices()},
                                  {"faces", best.metamesh.mesh.num_faces()},
                                  {"refinement_passes", best.metamesh.refinement_passes}};

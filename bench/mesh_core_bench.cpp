@@ -28,8 +28,8 @@
 #include "procedural.h"
 
 using namespace genusmap;
-using bench::Clock;
 using bench::best_seconds;
+using bench::Clock;
 using bench::peak_rss_mib;
 using bench::seconds_since;
 
@@ -46,7 +46,8 @@ std::vector<Index> opposites_by_sorting(const Mesh& mesh) {
   tbb::parallel_sort(keys.begin(), keys.end());
   std::vector<Index> opposite(mesh.num_corners(), kInvalid);
   for (std::size_t i = 0; i + 1 < keys.size(); ++i)
-    if (std::get<0>(keys[i]) == std::get<0>(keys[i + 1]) && std::get<1>(keys[i]) == std::get<1>(keys[i + 1])) {
+    if (std::get<0>(keys[i]) == std::get<0>(keys[i + 1]) &&
+        std::get<1>(keys[i]) == std::get<1>(keys[i + 1])) {
       opposite[std::get<2>(keys[i])] = std::get<2>(keys[i + 1]);
       opposite[std::get<2>(keys[i + 1])] = std::get<2>(keys[i]);
       ++i;
@@ -97,8 +98,10 @@ void run_size(Index target_faces) {
   std::printf("  corner table, 2 threads     %8.3f s  %6.2f M faces/s\n", build_2, faces / build_2 / 1e6);
   std::printf("  corner table, 1 thread      %8.3f s  %6.2f M faces/s  (parallel speed-up %.2fx)\n", build_1,
               faces / build_1 / 1e6, build_1 / build_2);
-  std::printf("  baseline: sorted edge keys  %8.3f s  (corner table is %.1fx faster)\n", sort_s, sort_s / build_2);
-  std::printf("  validation report           %8.3f s  %6.2f M faces/s\n", validate_s, faces / validate_s / 1e6);
+  std::printf("  baseline: sorted edge keys  %8.3f s  (corner table is %.1fx faster)\n", sort_s,
+              sort_s / build_2);
+  std::printf("  validation report           %8.3f s  %6.2f M faces/s\n", validate_s,
+              faces / validate_s / 1e6);
   std::printf("  core arrays                 %8.1f bytes/face (target <= 100)\n",
               double(mesh.memory_bytes()) / faces);
   std::printf("  peak memory of this run     %8.1f MiB\n", peak_rss_mib());
@@ -119,8 +122,8 @@ void suite_size(const bench::SuiteOptions& options) {
     const double import_s = best_seconds(1, [&] { mesh = io::read_mesh(path).mesh; });
     const double build_s = best_seconds(std::max(repeats, 3), [&] { mesh.build_corner_table(); });
     const double validate_s = best_seconds(std::max(repeats, 3), [&] { validate_mesh(mesh); });
-    std::printf("%u faces, %d thread%s: import %.3f s, corner table %.4f s, validation %.4f s\n", faces, threads,
-                threads > 1 ? "s" : "", import_s, build_s, validate_s);
+    std::printf("%u faces, %d thread%s: import %.3f s, corner table %.4f s, validation %.4f s\n", faces,
+                threads, threads > 1 ? "s" : "", import_s, build_s, validate_s);
     report.stage_seconds("import (OBJ through Assimp, weld)", faces, threads, import_s);
     report.stage_seconds("corner table", faces, threads, build_s);
     report.stage_seconds("validation report", faces, threads, validate_s);
@@ -143,7 +146,8 @@ void suite_size(const bench::SuiteOptions& options) {
 int main(int argc, char** argv) {
   const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
   if (!options.error.empty()) return bench::suite_usage("mesh_core_bench", options.error);
-  std::printf("genusmap mesh core bench (%u hardware threads)\n", std::max(1u, std::thread::hardware_concurrency()));
+  std::printf("genusmap mesh core bench (%u hardware threads)\n",
+              std::max(1u, std::thread::hardware_concurrency()));
   if (options.faces > 0) {
     try {
       suite_size(options);

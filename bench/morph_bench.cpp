@@ -60,10 +60,10 @@ MorphTiming morph_once(const Mesh& source, const Mesh& target, const std::filesy
 }
 
 MorphTiming run(const char* name, const Mesh& source, const Mesh& target, int threads, int source_genus,
-               int target_genus, int repeats = 3) {
+                int target_genus, int repeats = 3) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-  const auto out = std::filesystem::temp_directory_path() /
-                   ("genusmap-morph-bench-" + std::to_string(getpid()) + ".glb");
+  const auto out =
+      std::filesystem::temp_directory_path() / ("genusmap-morph-bench-" + std::to_string(getpid()) + ".glb");
   MorphTiming best;
   best.total = 1e30;
   for (int i = 0; i < repeats; ++i) {
@@ -74,12 +74,14 @@ MorphTiming run(const char* name, const Mesh& source, const Mesh& target, int th
   std::printf("%s, %d thread%s: genus %d (%u faces) -> genus %d (%u faces), 30 keyframes\n", name, threads,
               threads > 1 ? "s" : "", source_genus, source.num_faces(), target_genus, target.num_faces());
   std::printf("  total %.3f s  [target 1 s for 100k faces on 2 cores]\n", best.total);
-  std::printf("  map %.3f s (prepare %.3f, embedding %.3f, metamesh %.3f), implicit fit %.3f s, keyframes %.3f s, "
-              "animation %.3f s, GLB write %.3f s\n",
-              best.map.total, best.map.prepare, best.map.embedding, best.map.metamesh, best.fit, best.keyframes,
-              best.animation, best.write);
+  std::printf(
+      "  map %.3f s (prepare %.3f, embedding %.3f, metamesh %.3f), implicit fit %.3f s, keyframes %.3f s, "
+      "animation %.3f s, GLB write %.3f s\n",
+      best.map.total, best.map.prepare, best.map.embedding, best.map.metamesh, best.fit, best.keyframes,
+      best.animation, best.write);
   std::printf("  metamesh %zu faces, %zu whole throughout, %zu parts with %zu triangles; GLB %.1f MiB\n",
-              best.metamesh_faces, best.fixed_faces, best.parts, best.part_triangles, double(best.bytes) / (1 << 20));
+              best.metamesh_faces, best.fixed_faces, best.parts, best.part_triangles,
+              double(best.bytes) / (1 << 20));
   std::fflush(stdout);
   return best;
 }
@@ -93,14 +95,18 @@ void peer(const char* name, const Mesh& source, const Mesh& target, double genus
     const LevelSetMorphTiming t = openvdb_level_set_morph(source, target, 10, 0.01);
     if (t.total_s < best.total_s) best = t;
   }
-  std::printf("  peer, OpenVDB level-set morph of %s (2 threads, voxel 1%%, 10 frames): %.3f s (level sets %.3f, "
-              "morph %.3f in %zu steps, meshing %.3f), %zu faces in all, no correspondence\n",
-              name, best.total_s, best.to_level_set_s, best.morph_s, best.cfl_steps, best.to_mesh_s, best.output_faces);
-  std::printf("  ratio: OpenVDB %.3f s / genusmap %.3f s = %.1fx (genusmap: 30 keyframes with a bijective map)\n",
-              best.total_s, genusmap_seconds, best.total_s / genusmap_seconds);
+  std::printf(
+      "  peer, OpenVDB level-set morph of %s (2 threads, voxel 1%%, 10 frames): %.3f s (level sets %.3f, "
+      "morph %.3f in %zu steps, meshing %.3f), %zu faces in all, no correspondence\n",
+      name, best.total_s, best.to_level_set_s, best.morph_s, best.cfl_steps, best.to_mesh_s,
+      best.output_faces);
+  std::printf(
+      "  ratio: OpenVDB %.3f s / genusmap %.3f s = %.1fx (genusmap: 30 keyframes with a bijective map)\n",
+      best.total_s, genusmap_seconds, best.total_s / genusmap_seconds);
 #else
   (void)source, (void)target, (void)genusmap_seconds;
-  std::printf("  peer for %s: OpenVDB not found at configure time (libopenvdb-dev), ratio not measured\n", name);
+  std::printf("  peer for %s: OpenVDB not found at configure time (libopenvdb-dev), ratio not measured\n",
+              name);
 #endif
 }
 
@@ -108,7 +114,8 @@ void peer(const char* name, const Mesh& source, const Mesh& target, double genus
 void run_size(const bench::SuiteOptions& options) {
   const int source_genus = options.genus >= 0 ? options.genus : 3, target_genus = 1;
   const int repeats = options.repeats > 0 ? options.repeats : 3;
-  Mesh source = make_genus_surface(source_genus, options.faces), target = make_genus_surface(target_genus, options.faces);
+  Mesh source = make_genus_surface(source_genus, options.faces),
+       target = make_genus_surface(target_genus, options.faces);
   source.build_corner_table();
   target.build_corner_table();
   const std::string name = "pair of " + std::to_string(options.faces) + " faces";
@@ -122,11 +129,16 @@ void run_size(const bench::SuiteOptions& options) {
     report.stage_seconds("animation layout", faces, threads, t.animation);
     report.stage_seconds("GLB write", faces, threads, t.write);
     report.stage_seconds("end to end (map + morph + GLB)", faces, threads, t.total);
-    report.json()["output"] = {{"metamesh_faces", t.metamesh_faces}, {"fixed_faces", t.fixed_faces},
-                               {"parts", t.parts}, {"part_triangles", t.part_triangles}, {"glb_bytes", t.bytes}};
+    report.json()["output"] = {{"metamesh_faces", t.metamesh_faces},
+                               {"fixed_faces", t.fixed_faces},
+                               {"parts", t.parts},
+                               {"part_triangles", t.part_triangles},
+                               {"glb_bytes", t.bytes}};
   }
-  report.json()["input"] = {{"source_genus", source_genus}, {"target_genus", target_genus},
-                            {"source_faces", source.num_faces()}, {"target_faces", target.num_faces()}};
+  report.json()["input"] = {{"source_genus", source_genus},
+                            {"target_genus", target_genus},
+                            {"source_faces", source.num_faces()},
+                            {"target_faces", target.num_faces()}};
   report.json()["repeats"] = repeats;
   report.write(options.json);
 }
@@ -162,8 +174,10 @@ int main(int argc, char** argv) {
   }
 #ifdef GENUSMAP_SHARED_MESHES
   const std::filesystem::path folder = GENUSMAP_SHARED_MESHES;
-  if (std::filesystem::exists(folder / "fertility.off") && std::filesystem::exists(folder / "kitten-750v.obj")) {
-    Mesh source = io::read_mesh(folder / "fertility.off").mesh, target = io::read_mesh(folder / "kitten-750v.obj").mesh;
+  if (std::filesystem::exists(folder / "fertility.off") &&
+      std::filesystem::exists(folder / "kitten-750v.obj")) {
+    Mesh source = io::read_mesh(folder / "fertility.off").mesh,
+         target = io::read_mesh(folder / "kitten-750v.obj").mesh;
     source.build_corner_table();
     target.build_corner_table();
     const double seconds = run("fertility -> kitten", source, target, 2, 4, 1).total;

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/SparseCholesky>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <Eigen/SparseCholesky>
 
 #include "bench_report.h"
 #include "bench_timing.h"
@@ -31,8 +31,8 @@
 #include "procedural.h"
 
 using namespace genusmap;
-using bench::Clock;
 using bench::best_seconds;
+using bench::Clock;
 using bench::peak_rss_mib;
 using bench::seconds_since;
 
@@ -126,8 +126,8 @@ void print_timed(const Timed& t, int repeats) {
   std::printf("  fair_morse_function   cold %.3f s, best of %d %.3f s\n", t.cold, repeats, t.best);
   std::printf("    assembly            %.3f s\n", s.assembly_seconds);
   std::printf("    multigrid setup     %.3f s\n", s.setup_seconds);
-  std::printf("    solve (with setup)  %.3f s, %d CG iterations, residual %.1e, %d attempt(s)%s\n", s.solve_seconds,
-              s.iterations, s.residual, s.attempts, s.direct ? ", direct" : "");
+  std::printf("    solve (with setup)  %.3f s, %d CG iterations, residual %.1e, %d attempt(s)%s\n",
+              s.solve_seconds, s.iterations, s.residual, s.attempts, s.direct ? ", direct" : "");
   std::printf("    verification, sort  %.3f s (the rest)\n", t.best - s.assembly_seconds - s.solve_seconds);
 }
 
@@ -135,10 +135,10 @@ void print_timed(const Timed& t, int repeats) {
 /// (for the suite) when there is one. Returns the SimplicialLDLT time (0 when it failed).
 double direct_baselines(const Mesh& mesh, const Timed& t, int repeats, bench::Report* report) {
   double ldlt_seconds = 0;
-  const std::string genusmap_solve =
-      std::string("fair_morse_function's solve (") +
-      (t.stats.direct ? "SimplicialLDLT: the engine solves this size directly" : "multigrid-preconditioned CG") +
-      ", verification included, assembly excluded), 2 threads";
+  const std::string genusmap_solve = std::string("fair_morse_function's solve (") +
+                                     (t.stats.direct ? "SimplicialLDLT: the engine solves this size directly"
+                                                     : "multigrid-preconditioned CG") +
+                                     ", verification included, assembly excluded), 2 threads";
   for (const bool cholmod : {false, true}) {
 #ifndef GENUSMAP_HAVE_CHOLMOD
     if (cholmod) {
@@ -162,16 +162,19 @@ double direct_baselines(const Mesh& mesh, const Timed& t, int repeats, bench::Re
     for (Index v = 0; v < mesh.num_vertices(); ++v)
       largest = std::max(largest, std::abs(base.value[v] - t.f.value[v]));
     const CriticalPoints base_cp = classify_critical_points(mesh, ranks_of(base.value));
-    std::printf("  baseline: assembly %.3f s, %s %.3f s (%u minima, %u maxima)\n", base.assembly_seconds, peer,
-                base.solve_seconds, base_cp.minima, base_cp.maxima);
-    std::printf("  solve / %s %.3f%s; max |f - f_%s| = %.1e\n", peer, t.stats.solve_seconds / base.solve_seconds,
-                cholmod ? "" : " (target <= 0.5)", cholmod ? "CHOLMOD" : "LDLT", largest);
+    std::printf("  baseline: assembly %.3f s, %s %.3f s (%u minima, %u maxima)\n", base.assembly_seconds,
+                peer, base.solve_seconds, base_cp.minima, base_cp.maxima);
+    std::printf("  solve / %s %.3f%s; max |f - f_%s| = %.1e\n", peer,
+                t.stats.solve_seconds / base.solve_seconds, cholmod ? "" : " (target <= 0.5)",
+                cholmod ? "CHOLMOD" : "LDLT", largest);
     if (report) {
       char check[160];
-      std::snprintf(check, sizeof check, "%zu unknowns; max |f - f_peer| %.1e; peer's f: %u minima, %u maxima, %u saddles",
-                    std::size_t(mesh.num_vertices()) - 2, largest, base_cp.minima, base_cp.maxima, base_cp.saddles);
-      report->baseline(std::string("Morse Laplacian: ") + (cholmod ? "CHOLMOD" : "SimplicialLDLT"), genusmap_solve,
-                       t.stats.solve_seconds,
+      std::snprintf(check, sizeof check,
+                    "%zu unknowns; max |f - f_peer| %.1e; peer's f: %u minima, %u maxima, %u saddles",
+                    std::size_t(mesh.num_vertices()) - 2, largest, base_cp.minima, base_cp.maxima,
+                    base_cp.saddles);
+      report->baseline(std::string("Morse Laplacian: ") + (cholmod ? "CHOLMOD" : "SimplicialLDLT"),
+                       genusmap_solve, t.stats.solve_seconds,
                        std::string(peer) + " of the same Dirichlet system (ordering, factorisation, solve)",
                        base.solve_seconds, check);
     }
@@ -224,9 +227,9 @@ void run_size(const bench::SuiteOptions& options) {
     report.stage_seconds("Morse solve (AMG + CG, verified)", faces, threads, t.stats.solve_seconds);
     report.stage_seconds("classify critical points", faces, threads, classify);
     report.json()["solver"][std::to_string(threads)] = {
-        {"iterations", t.stats.iterations}, {"residual", t.stats.residual}, {"attempts", t.stats.attempts},
-        {"direct", t.stats.direct}, {"setup_seconds", t.stats.setup_seconds},
-        {"assembly_seconds", t.stats.assembly_seconds}};
+        {"iterations", t.stats.iterations},       {"residual", t.stats.residual},
+        {"attempts", t.stats.attempts},           {"direct", t.stats.direct},
+        {"setup_seconds", t.stats.setup_seconds}, {"assembly_seconds", t.stats.assembly_seconds}};
     if (threads == 2) direct_baselines(mesh, t, repeats, &report);
   }
   report.json()["genus"] = genus;

@@ -72,8 +72,8 @@ LevelSetMorphTiming report(const char* name, const Mesh& source, const Mesh& tar
   return t;
 }
 
-void write_json(const std::filesystem::path& path, const Mesh& source, const LevelSetMorphTiming& t, int threads,
-                double voxel_fraction, int repeats) {
+void write_json(const std::filesystem::path& path, const Mesh& source, const LevelSetMorphTiming& t,
+                int threads, double voxel_fraction, int repeats) {
   bench::Report out("openvdb_peer_bench", source.num_faces());
   const double faces = source.num_faces();
   out.stage_seconds("level sets of both meshes", faces, threads, t.to_level_set_s);
@@ -81,11 +81,12 @@ void write_json(const std::filesystem::path& path, const Mesh& source, const Lev
   out.stage_seconds("meshing every frame", faces, threads, t.to_mesh_s);
   out.stage_seconds("OpenVDB morph total", faces, threads, t.total_s);
   char check[256];
-  std::snprintf(check, sizeof check,
-                "%d frames, voxel %.3g%% of the box, %zu CFL steps, last frame %zu faces, Euler characteristic %ld, "
-                "mismatch %.2f voxels; no correspondence",
-                t.frames, 100 * voxel_fraction, t.cfl_steps, t.faces_per_frame.empty() ? 0 : t.faces_per_frame.back(),
-                t.final_euler_characteristic, t.final_mismatch_voxels);
+  std::snprintf(
+      check, sizeof check,
+      "%d frames, voxel %.3g%% of the box, %zu CFL steps, last frame %zu faces, Euler characteristic %ld, "
+      "mismatch %.2f voxels; no correspondence",
+      t.frames, 100 * voxel_fraction, t.cfl_steps, t.faces_per_frame.empty() ? 0 : t.faces_per_frame.back(),
+      t.final_euler_characteristic, t.final_mismatch_voxels);
   out.json()["baselines"].push_back(
       {{"name", "morph: OpenVDB level-set morph"},
        {"genusmap", "morph_bench end to end: map, implicit fit, 30 keyframes with a bijective map, GLB; " +
@@ -93,7 +94,8 @@ void write_json(const std::filesystem::path& path, const Mesh& source, const Lev
        {"peer", "OpenVDB 10 level sets, LevelSetMorphing and volumeToMesh of the same pair, " +
                     std::to_string(threads) + " threads"},
        {"peer_seconds", t.total_s},
-       {"versus", {{"bench", "morph_bench"}, {"stage", "end to end (map + morph + GLB)"}, {"threads", threads}}},
+       {"versus",
+        {{"bench", "morph_bench"}, {"stage", "end to end (map + morph + GLB)"}, {"threads", threads}}},
        {"check", check}});
   out.json()["repeats"] = repeats;
   out.json()["cfl_steps_per_frame"] = t.cfl_steps_per_frame;

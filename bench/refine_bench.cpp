@@ -64,11 +64,13 @@ int main(int argc, char** argv) {
   for (const Case& c : {Case{"loop level 1", {1, SubdivisionScheme::loop, true}},
                         Case{"loop level 2", {2, SubdivisionScheme::loop, true}},
                         Case{"catmark level 1", {1, SubdivisionScheme::catmark, true}}}) {
-    const Timing one = time_static(mesh, c.options, 1, repeats), two = time_static(mesh, c.options, 2, repeats);
+    const Timing one = time_static(mesh, c.options, 1, repeats),
+                 two = time_static(mesh, c.options, 2, repeats);
     const double total1 = one.build + one.apply, total2 = two.build + two.apply;
-    std::printf("  %-16s -> %zu faces: 2 threads %.3f s (stencils %.3f, apply %.3f), %.3g refined faces/s; "
-                "1 thread %.3f s (speed-up %.2fx)\n",
-                c.name, two.faces, total2, two.build, two.apply, double(two.faces) / total2, total1, total1 / total2);
+    std::printf(
+        "  %-16s -> %zu faces: 2 threads %.3f s (stencils %.3f, apply %.3f), %.3g refined faces/s; "
+        "1 thread %.3f s (speed-up %.2fx)\n",
+        c.name, two.faces, total2, two.build, two.apply, double(two.faces) / total2, total1, total1 / total2);
     report.stage(std::string(c.name) + ": topology + stencils", mesh.num_faces(), one.build, two.build);
     report.stage(std::string(c.name) + ": stencils applied", mesh.num_faces(), one.apply, two.apply);
     if (c.options.level == 1 && c.options.scheme == SubdivisionScheme::loop) {
@@ -98,12 +100,13 @@ int main(int argc, char** argv) {
       (void)io::refine_morph_animation(animation, {1, SubdivisionScheme::loop, true});
     });
   }
-  std::printf("  morph animation of a %u-face pair (%zu triangles in %zu parts) -> %zu: 2 threads %.3f s, %.3g "
-              "refined faces/s; 1 thread %.3f s (speed-up %.2fx)\n",
-              pair_faces, animation_faces, animation.parts.size() + 1, 4 * animation_faces, seconds[2],
-              4.0 * double(animation_faces) / seconds[2], seconds[1], seconds[1] / seconds[2]);
-  report.stage("morph animation loop level 1 (all parts, both ends, normals)", double(animation_faces), seconds[1],
-               seconds[2]);
+  std::printf(
+      "  morph animation of a %u-face pair (%zu triangles in %zu parts) -> %zu: 2 threads %.3f s, %.3g "
+      "refined faces/s; 1 thread %.3f s (speed-up %.2fx)\n",
+      pair_faces, animation_faces, animation.parts.size() + 1, 4 * animation_faces, seconds[2],
+      4.0 * double(animation_faces) / seconds[2], seconds[1], seconds[1] / seconds[2]);
+  report.stage("morph animation loop level 1 (all parts, both ends, normals)", double(animation_faces),
+               seconds[1], seconds[2]);
   report.json()["refined_faces_per_second"] = headline;
   std::printf("refined faces per second (loop level 1, 2 threads): %.3g\n", headline);
   report.write(options.json);

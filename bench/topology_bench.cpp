@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
+#include <tbb/global_control.h>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
-#include <tbb/global_control.h>
 
 #include "bench_report.h"
 #include "bench_timing.h"
@@ -25,8 +25,8 @@
 #include "procedural.h"
 
 using namespace genusmap;
-using bench::Clock;
 using bench::best_seconds;
+using bench::Clock;
 using bench::peak_rss_mib;
 using bench::seconds_since;
 
@@ -64,24 +64,28 @@ Figures run(const std::string& name, const Mesh& input, bool with_baseline, int 
     std::vector<std::vector<Index>> loops;
     for (const auto& loop : found.loops.loops) loops.push_back(loop.vertices);
     reduced = reduce_genus(found.loops.mesh, loops);
-    const Figures f{seconds_since(start), found.solve_seconds, found.classify_seconds, found.reeb_seconds,
-                    found.pairing_seconds, found.trace_seconds, seconds_since(reduce_start)};
+    const Figures f{seconds_since(start),       found.solve_seconds,   found.classify_seconds,
+                    found.reeb_seconds,         found.pairing_seconds, found.trace_seconds,
+                    seconds_since(reduce_start)};
     if (f.total < best.total) {
       best = f;
       stats = last_morse_solve_stats();
     }
   }
-  std::printf("%s: %u faces, genus %d -> %zu loops, reduced genus %d\n", name.c_str(), mesh.num_faces(), genus,
-              found.loops.loops.size(), validate_mesh(reduced.mesh).genus.value_or(-1));
-  std::printf("  solve %.3f s (%d iterations, residual %.1e, %d attempts)  classify %.3f  reeb %.3f  pairing %.4f"
-              "  loops %.3f  reduction %.3f\n",
-              best.solve, stats.iterations, stats.residual, stats.attempts, best.classify, best.reeb, best.pairing,
-              best.loops, best.reduction);
-  std::printf("  whole topology stage %.3f s (%.2f M faces/s)\n", best.total, mesh.num_faces() / best.total / 1e6);
+  std::printf("%s: %u faces, genus %d -> %zu loops, reduced genus %d\n", name.c_str(), mesh.num_faces(),
+              genus, found.loops.loops.size(), validate_mesh(reduced.mesh).genus.value_or(-1));
+  std::printf(
+      "  solve %.3f s (%d iterations, residual %.1e, %d attempts)  classify %.3f  reeb %.3f  pairing %.4f"
+      "  loops %.3f  reduction %.3f\n",
+      best.solve, stats.iterations, stats.residual, stats.attempts, best.classify, best.reeb, best.pairing,
+      best.loops, best.reduction);
+  std::printf("  whole topology stage %.3f s (%.2f M faces/s)\n", best.total,
+              mesh.num_faces() / best.total / 1e6);
   if (with_baseline) {
     const double direct = direct_solve_seconds(mesh, found.function.minimum, found.function.maximum);
-    std::printf("  baseline: one SimplicialLDLT solve %.3f s; topology stage / direct solve = %.2f (target <= 0.5)\n",
-                direct, best.total / direct);
+    std::printf(
+        "  baseline: one SimplicialLDLT solve %.3f s; topology stage / direct solve = %.2f (target <= 0.5)\n",
+        direct, best.total / direct);
   }
   std::fflush(stdout);
   return best;
@@ -134,8 +138,8 @@ int main(int argc, char** argv) {
   std::printf("100k -> 1M faces: %.1fx (target <= 11x)\n", large.total / small.total);
   const std::filesystem::path shared = GENUSMAP_SHARED_MESHES;
   if (std::filesystem::is_directory(shared)) {
-    for (const char* file : {"torus-25v.obj", "kitten-750v.obj", "skull-5k.obj", "3holes.off", "fertility.off",
-                             "bunny-30k.obj", "armadillo-14k.obj"})
+    for (const char* file : {"torus-25v.obj", "kitten-750v.obj", "skull-5k.obj", "3holes.off",
+                             "fertility.off", "bunny-30k.obj", "armadillo-14k.obj"})
       run(file, io::read_mesh(shared / file).mesh, false);
   } else {
     std::printf("shared meshes: skipped (../shared/meshes is absent)\n");

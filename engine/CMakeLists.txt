@@ -1,38 +1,61 @@
-# The engine: mesh core and the paper's stages. Depends on Eigen and oneTBB (and OpenSubdiv, privately).
-add_library(genusmap_engine SHARED
-  mesh.cpp
-  mesh_validation.cpp
-  weld.cpp
-  geometry.cpp
-  procedural.cpp
-  orientation.cpp
-  morse_function.cpp
-  reeb_graph.cpp
-  saddle_pairing.cpp
-  jacobi_loops.cpp
-  genus_reduction.cpp
-)
-# Cross-parameterization stages (each added as its file lands).
-foreach(stage silhouette base_partition landmarks patch_embedding spatial_index metamesh cross_parameterization implicit_morph morph subdivision)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}.cpp)
-    target_sources(genusmap_engine PRIVATE ${stage}.cpp)
+# The engine, in layers that follow the paper's pipeline. Each folder is one shared library whose
+# include directory is the folder itself; a layer links only the layers below it, so a header
+# that points up the pipeline is not on the include path and fails to compile.
+#
+#   core      mesh, validation, weld, geometry, exact predicates, spatial index, orientation,
+#             procedural shapes, errors, parallel helpers              (Eigen, oneTBB)
+#   numeric   cotangent weights, Laplacian assembly, sparse kernels and solvers      <- core
+#   topology  Morse function, Reeb graph, saddle pairing, Jacobi loops, genus reduction
+#                                                                        <- numeric, core
+#   param     silhouette, base partition, landmarks, patch embedding, metamesh,
+#             cross-parameterization                                       <- topology
+#   morph     implicit functions, morph frames, subdivision (OpenSubdiv, privately) <- param
+#
+# genusmap::engine is all of them (what io/, tools/ and an installed consumer link).
+
+# genusmap_engine_layer(NAME DEPENDS layer...): the library genusmap_NAME from NAME/*.cpp, its
+# headers installed under include/genusmap/engine.
+function(genusmap_engine_layer name)
+  cmake_parse_arguments(PARSE_ARGV 1 layer "" "" "DEPENDS")
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.h)
+  set(target genusmap_${name})
+  # A layer of headers alone (inline numerics) is an interface library.
+  if(sources)
+    add_library(${target} SHARED ${sources} ${headers})
+    set(scope PUBLIC)
+    set_target_properties(${target} PROPERTIES INSTALL_RPATH "$ORIGIN")
+  else()
+    add_library(${target} INTERFACE ${headers})
+    set(scope INTERFACE)
   endif()
-endforeach()
-add_library(genusmap::engine ALIAS genusmap_engine)
-target_include_directories(genusmap_engine PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:include/genusmap/engine>)
-target_link_libraries(genusmap_engine PUBLIC Eigen3::Eigen TBB::tbb)
+  add_library(genusmap::${name} ALIAS ${target})
+  target_include_directories(${target} ${scope}
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${name}>
+    $<INSTALL_INTERFACE:include/genusmap/engine>)
+  target_link_libraries(${target} ${scope} ${layer_DEPENDS})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  install(TARGETS ${target} EXPORT genusmapTargets)
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/engine)
+endfunction()
+
+genusmap_engine_layer(core DEPENDS Eigen3::Eigen TBB::tbb)
+genusmap_engine_layer(numeric DEPENDS genusmap_core)
+genusmap_engine_layer(topology DEPENDS genusmap_numeric genusmap_core)
+genusmap_engine_layer(param DEPENDS genusmap_topology)
+genusmap_engine_layer(morph DEPENDS genusmap_param)
 # OpenSubdiv (Debian libosd-dev) for subdivision.cpp. Its CMake package config names a static
 # libosdCPU.a that Debian does not ship, so the shared library is found directly.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/subdivision.cpp)
-  find_library(GENUSMAP_OSD_CPU osdCPU REQUIRED)
-  find_path(GENUSMAP_OSD_INCLUDE opensubdiv/far/topologyRefiner.h REQUIRED)
-  target_include_directories(genusmap_engine PRIVATE ${GENUSMAP_OSD_INCLUDE})
-  target_link_libraries(genusmap_engine PRIVATE ${GENUSMAP_OSD_CPU})
-endif()
+find_library(GENUSMAP_OSD_CPU osdCPU REQUIRED)
+find_path(GENUSMAP_OSD_INCLUDE opensubdiv/far/topologyRefiner.h REQUIRED)
+target_include_directories(genusmap_morph PRIVATE ${GENUSMAP_OSD_INCLUDE})
+target_link_libraries(genusmap_morph PRIVATE ${GENUSMAP_OSD_CPU})
+
+set(GENUSMAP_ENGINE_LAYERS genusmap_core genusmap_numeric genusmap_topology genusmap_param genusmap_morph
+    PARENT_SCOPE)
+add_library(genusmap_engine INTERFACE)
+add_library(genusmap::engine ALIAS genusmap_engine)
+target_link_libraries(genusmap_engine INTERFACE genusmap_morph genusmap_param genusmap_topology genusmap_numeric
+                      genusmap_core)
 set_target_properties(genusmap_engine PROPERTIES EXPORT_NAME engine)
 install(TARGETS genusmap_engine EXPORT genusmapTargets)
-# Every engine header is public: the stage headers include one another and the helpers.
-file(GLOB genusmap_engine_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
-install(FILES ${genusmap_engine_headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/engine)

@@ -10,7 +10,7 @@ if(GENUSMAP_BUILD_TESTS OR GENUSMAP_BUILD_BENCH)
 endif()
 
 set(genusmap_fuzz_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-foreach(library genusmap_engine genusmap_io)
+foreach(library ${GENUSMAP_ENGINE_LAYERS} genusmap_io)
   target_compile_options(${library} PRIVATE -fsanitize=fuzzer-no-link ${genusmap_fuzz_sanitizers})
   target_link_options(${library} PRIVATE -fsanitize=address,undefined)
 endforeach()

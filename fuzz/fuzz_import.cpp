@@ -12,7 +12,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string broken = genusmap::fuzz::import_one({data, size}, genusmap::fuzz::fuzz_setup("fuzz_import"));
+  const std::string broken =
+      genusmap::fuzz::import_one({data, size}, genusmap::fuzz::fuzz_setup("fuzz_import"));
   if (!broken.empty()) {
     std::fprintf(stderr, "fuzz_import: %s\n", broken.c_str());
     std::abort();

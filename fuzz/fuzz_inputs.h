@@ -28,7 +28,8 @@
 namespace genusmap::fuzz {
 
 /// The reader extensions the import target chooses from with the input's first byte.
-inline constexpr std::array<const char*, 8> kImportExtensions = {"obj", "off", "ply", "stl", "glb", "gltf", "fbx", "dae"};
+inline constexpr std::array<const char*, 8> kImportExtensions = {"obj", "off",  "ply", "stl",
+                                                                 "glb", "gltf", "fbx", "dae"};
 
 /// The largest mesh the loop target hands to the loop search: small meshes keep it fast.
 inline constexpr Index kMaxLoopFaces = 2000;
@@ -41,7 +42,8 @@ inline void write_bytes(const std::filesystem::path& path, std::span<const std::
 /// An error a user reads must be one line that names the file.
 inline std::string message_defect(const std::filesystem::path& file, const char* what) {
   const std::string message = what;
-  if (message.rfind(file.string() + ": ", 0) != 0) return "error does not start with the file name: " + message;
+  if (message.rfind(file.string() + ": ", 0) != 0)
+    return "error does not start with the file name: " + message;
   if (message.find('\n') != std::string::npos || message.find('\r') != std::string::npos)
     return "error is not one line: " + message;
   if (message.size() <= file.string().size() + 2) return "error names no defect: " + message;
@@ -75,7 +77,8 @@ inline ClosedSurface prepare_closed_surface(Mesh mesh) {
   out.genus = *report.genus;
   if (report.unreferenced_vertices) {
     std::vector<double> positions;
-    for (Index v = 0; v < mesh.num_vertices(); ++v) positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+    for (Index v = 0; v < mesh.num_vertices(); ++v)
+      positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
     std::vector<Index> triangles(mesh.triangles().begin(), mesh.triangles().end());
     remove_unreferenced_vertices(positions, triangles);
     mesh = Mesh(positions, triangles);
@@ -95,7 +98,8 @@ inline ClosedSurface prepare_closed_surface(Mesh mesh) {
 /// line naming the file) and that validation and the corner table agree.
 inline std::string import_one(std::span<const std::uint8_t> data, const std::filesystem::path& folder) {
   if (data.empty()) return {};
-  const std::filesystem::path file = folder / (std::string("input.") + kImportExtensions[data[0] % kImportExtensions.size()]);
+  const std::filesystem::path file =
+      folder / (std::string("input.") + kImportExtensions[data[0] % kImportExtensions.size()]);
   write_bytes(file, data.subspan(1));
   io::ImportedMesh imported;
   try {
@@ -115,7 +119,8 @@ inline std::string import_one(std::span<const std::uint8_t> data, const std::fil
   // `genusmap info`: the report of any readable mesh.
   const TopologyReport report = validate_mesh(mesh);
   if (report.vertices != nv || report.faces != mesh.num_faces()) return "validate_mesh miscounts";
-  if (report.unreferenced_vertices > nv || report.boundary_edges > report.edges) return "validate_mesh counts are inconsistent";
+  if (report.unreferenced_vertices > nv || report.boundary_edges > report.edges)
+    return "validate_mesh counts are inconsistent";
   for (int k = 0; k < 3; ++k)
     if (!(report.bbox_min[k] <= report.bbox_max[k])) return "validate_mesh gives an empty bounding box";
 
@@ -196,7 +201,8 @@ inline LoopInput decode_loop_input(std::span<const std::uint8_t> data) {
     Mesh base = shape % 4 == 0   ? make_sphere(a % 3)
                 : shape % 4 == 1 ? make_torus(1.0, 0.2 + 0.6 * (b % 8) / 8.0, 3 + a % 12, 3 + b % 12)
                                  : make_genus_surface(1 + a % 3, 250 * (2 + a % 3));
-    for (Index v = 0; v < base.num_vertices(); ++v) p.insert(p.end(), {base.x()[v], base.y()[v], base.z()[v]});
+    for (Index v = 0; v < base.num_vertices(); ++v)
+      p.insert(p.end(), {base.x()[v], base.y()[v], base.z()[v]});
     t.assign(base.triangles().begin(), base.triangles().end());
   }
   const Index nv = Index(p.size() / 3), nf = Index(t.size() / 3);
@@ -234,10 +240,12 @@ inline LoopInput decode_loop_input(std::span<const std::uint8_t> data) {
         std::swap(t[3 * (v % nf) + 1], t[3 * (v % nf) + 2]);
         break;
       case 4:  // flatten the whole shape along one axis, or scale it to tiny or huge sizes
-        for (Index u = 0; u < nv; ++u) p[3 * u + arg % 3] *= arg < 128 ? 0.0 : std::ldexp(1.0, (arg % 64) - 32);
+        for (Index u = 0; u < nv; ++u)
+          p[3 * u + arg % 3] *= arg < 128 ? 0.0 : std::ldexp(1.0, (arg % 64) - 32);
         break;
       default:  // move a vertex to the midpoint of two others (collinear corners)
-        for (int k = 0; k < 3; ++k) p[3 * v + k] = 0.5 * (p[3 * ((v + arg) % nv) + k] + p[3 * ((v + 2 * arg + 1) % nv) + k]);
+        for (int k = 0; k < 3; ++k)
+          p[3 * v + k] = 0.5 * (p[3 * ((v + arg) % nv) + k] + p[3 * ((v + 2 * arg + 1) % nv) + k]);
         break;
     }
   }

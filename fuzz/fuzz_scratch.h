@@ -18,8 +18,9 @@ inline const std::filesystem::path& fuzz_setup(const char* target) {
       new tbb::global_control(tbb::global_control::max_allowed_parallelism, 1);
   (void)one_thread;
   static const std::filesystem::path folder = [target] {
-    const std::filesystem::path base =
-        std::filesystem::is_directory("/dev/shm") ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
+    const std::filesystem::path base = std::filesystem::is_directory("/dev/shm")
+                                           ? std::filesystem::path("/dev/shm")
+                                           : std::filesystem::temp_directory_path();
     auto path = base / ("genusmap-" + std::string(target) + "-" + std::to_string(::getpid()));
     std::filesystem::create_directories(path);
     return path;

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
+#include <assimp/Exporter.hpp>
 
 #include "fuzz_inputs.h"
 
@@ -63,9 +63,9 @@ std::string assimp_export(const gm::Mesh& mesh, const char* format, const std::f
   scene.mRootNode->mNumMeshes = 1;
   scene.mRootNode->mMeshes = new unsigned[1]{0};
   scene.mNumMaterials = 1;
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMeshes = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mMeshes = new aiMesh* [1] { new aiMesh() };
   aiMesh& out = *scene.mMeshes[0];
   out.mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
   out.mNumVertices = mesh.num_vertices();
@@ -76,7 +76,8 @@ std::string assimp_export(const gm::Mesh& mesh, const char* format, const std::f
   out.mFaces = new aiFace[mesh.num_faces()];
   for (gm::Index f = 0; f < mesh.num_faces(); ++f) {
     out.mFaces[f].mNumIndices = 3;
-    out.mFaces[f].mIndices = new unsigned[3]{mesh.vertex(3 * f), mesh.vertex(3 * f + 1), mesh.vertex(3 * f + 2)};
+    out.mFaces[f].mIndices =
+        new unsigned[3]{mesh.vertex(3 * f), mesh.vertex(3 * f + 1), mesh.vertex(3 * f + 2)};
   }
   Assimp::Exporter exporter;
   if (exporter.Export(&scene, format, file.string()) != aiReturn_SUCCESS) return {};
@@ -110,9 +111,11 @@ int main(int argc, char** argv) {
       write_seed(import_dir / (name + "." + ext), extension_byte(ext), read_all(file));
     }
     write_seed(import_dir / (name + ".stl"), extension_byte("stl"), binary_stl(mesh));
-    for (const auto& [format, ext] : {std::pair{"collada", "dae"}, {"fbx", "fbx"}, {"fbxa", "fbx"}, {"stl", "stl"}}) {
+    for (const auto& [format, ext] :
+         {std::pair{"collada", "dae"}, {"fbx", "fbx"}, {"fbxa", "fbx"}, {"stl", "stl"}}) {
       const std::string bytes = assimp_export(mesh, format, scratch / (std::string("export.") + ext));
-      if (!bytes.empty()) write_seed(import_dir / (name + "-" + format + "." + ext), extension_byte(ext), bytes);
+      if (!bytes.empty())
+        write_seed(import_dir / (name + "-" + format + "." + ext), extension_byte(ext), bytes);
     }
   }
   // An OBJ with `l` lines, as `genusmap loops -o` writes it.
@@ -134,7 +137,8 @@ int main(int argc, char** argv) {
       {2, 1, 0, 1},
       {2, 2, 0, 0, 1, 1, 0, 1, 0, 1},
       {1, 3, 3, 0, 0, 0, 0, 0, 0, 0, 2, 7, 0, 1, 2, 9, 0, 2, 0, 3, 0, 40, 5, 12, 0, 3},
-      {3, 0, 0, 0, 0, 0, 0, 16, 0, 0, 0, 16, 0, 0, 0, 16, 0, 2, 1, 0, 1, 3, 1, 2, 3, 2, 0, 3},  // a tetrahedron
+      {3, 0,  0, 0, 0, 0, 0, 16, 0, 0, 0, 16, 0, 0,
+       0, 16, 0, 2, 1, 0, 1, 3,  1, 2, 3, 2,  0, 3},  // a tetrahedron
   };
   for (std::size_t k = 0; k < loop_seeds.size(); ++k) {
     std::ofstream out(loops_dir / ("seed-" + std::to_string(k)), std::ios::binary);

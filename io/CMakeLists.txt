@@ -1,6 +1,7 @@
 # File-format plugins. A shared library, so that every plugin's self-registration runs at load
 # time (a static archive would let the linker drop plugin objects nothing refers to by name).
 add_library(genusmap_io SHARED
+  files.cpp
   mesh_io.cpp
   assimp_reader.cpp
   obj_writer.cpp
@@ -40,5 +41,5 @@ set_target_properties(genusmap_import PROPERTIES
   INSTALL_RPATH "$ORIGIN/${genusmap_libexec_to_lib}")
 install(TARGETS genusmap_import RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR})
 # Public headers only: gltf_buffer.h (includes tiny_gltf.h) and text_output.h are internal.
-install(FILES mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h landmark_file.h
+install(FILES files.h mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h landmark_file.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/io)

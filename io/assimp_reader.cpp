@@ -24,13 +24,13 @@
 #include <tuple>
 
 #include <assimp/BaseImporter.h>
-#include <assimp/DefaultLogger.hpp>
-#include <assimp/Importer.hpp>
-#include <assimp/LogStream.hpp>
 #include <assimp/fast_atof.h>
 #include <assimp/importerdesc.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/DefaultLogger.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/LogStream.hpp>
 
 #include "errors.h"
 #include "import_helper.h"
@@ -53,7 +53,8 @@ public:
     // The glTF loader drops faces with out-of-range indices with only a warning.
     const std::string text = message;
     const bool repaired = text.find("out of range") != std::string::npos ||
-                          text.find("out-of-range") != std::string::npos || text.find("overflow") != std::string::npos;
+                          text.find("out-of-range") != std::string::npos ||
+                          text.find("overflow") != std::string::npos;
     if (repaired && tls_errors && tls_errors->empty()) *tls_errors = text;
   }
 };
@@ -62,7 +63,8 @@ void install_error_collector() {
   static std::once_flag once;
   std::call_once(once, [] {
     Assimp::DefaultLogger::create(nullptr, Assimp::Logger::NORMAL, 0);
-    Assimp::DefaultLogger::get()->attachStream(new ErrorCollector, Assimp::Logger::Err | Assimp::Logger::Warn);
+    Assimp::DefaultLogger::get()->attachStream(new ErrorCollector,
+                                               Assimp::Logger::Err | Assimp::Logger::Warn);
   });
 }
 
@@ -138,14 +140,15 @@ Index restore_obj_vertex_order(const std::filesystem::path& path, std::vector<do
   for (Index v = 0; v < n; ++v) {
     const Key probe{float(positions[3 * v]), float(positions[3 * v + 1]), float(positions[3 * v + 2]), 0};
     const auto it = std::lower_bound(sorted.begin(), sorted.end(), probe);
-    if (it == sorted.end() || std::get<0>(*it) != std::get<0>(probe) || std::get<1>(*it) != std::get<1>(probe) ||
-        std::get<2>(*it) != std::get<2>(probe))
+    if (it == sorted.end() || std::get<0>(*it) != std::get<0>(probe) ||
+        std::get<1>(*it) != std::get<1>(probe) || std::get<2>(*it) != std::get<2>(probe))
       return kInvalid;  // not a plain OBJ vertex list: keep Assimp's order
     file_index[v] = std::get<3>(*it);
   }
   std::vector<Index> order(n);
   std::iota(order.begin(), order.end(), Index{0});
-  std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return file_index[a] < file_index[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](Index a, Index b) { return file_index[a] < file_index[b]; });
   std::vector<double> reordered(positions.size());
   std::vector<Index> new_index(n);
   for (Index k = 0; k < n; ++k) {
@@ -212,10 +215,23 @@ struct PlyElement {
 
 /// Bytes of a PLY scalar type as Assimp names them; 0 when unknown.
 int ply_type_size(std::string_view type) {
-  for (auto [name, size] : {std::pair<std::string_view, int>{"char", 1}, {"int8", 1}, {"uchar", 1}, {"uint8", 1},
-                            {"short", 2}, {"int16", 2}, {"ushort", 2}, {"uint16", 2}, {"int", 4}, {"int32", 4},
-                            {"uint", 4}, {"uint32", 4}, {"float", 4}, {"float32", 4}, {"double", 8},
-                            {"float64", 8}, {"double64", 8}})
+  for (auto [name, size] : {std::pair<std::string_view, int>{"char", 1},
+                            {"int8", 1},
+                            {"uchar", 1},
+                            {"uint8", 1},
+                            {"short", 2},
+                            {"int16", 2},
+                            {"ushort", 2},
+                            {"uint16", 2},
+                            {"int", 4},
+                            {"int32", 4},
+                            {"uint", 4},
+                            {"uint32", 4},
+                            {"float", 4},
+                            {"float32", 4},
+                            {"double", 8},
+                            {"float64", 8},
+                            {"double64", 8}})
     if (type == name) return size;
   return 0;
 }
@@ -346,7 +362,9 @@ std::string ply_defect(std::string_view text) {
         }
         if (left < std::size_t(p.count_size)) return truncated(e.count, printable(e.name) + " element", i);
         const long long n = read_count(pos, p);
-        if (n < 0) return "corrupt: " + printable(e.name) + " element " + std::to_string(i) + " has a negative list length";
+        if (n < 0)
+          return "corrupt: " + printable(e.name) + " element " + std::to_string(i) +
+                 " has a negative list length";
         pos += p.count_size;
         if (std::uint64_t(n) > (text.size() - pos) / std::uint64_t(p.size))
           return truncated(e.count, printable(e.name) + " element", i);
@@ -364,8 +382,8 @@ std::string off_defect(std::string_view text) {
   std::size_t at = 0;
   auto next_token = [&] {
     for (;;) {
-      while (at < text.size() && (text[at] == ' ' || text[at] == '\t' || text[at] == '\n' || text[at] == '\r' ||
-                                  text[at] == '\f'))
+      while (at < text.size() && (text[at] == ' ' || text[at] == '\t' || text[at] == '\n' ||
+                                  text[at] == '\r' || text[at] == '\f'))
         ++at;
       if (at < text.size() && text[at] == '#') {
         while (at < text.size() && text[at] != '\n' && text[at] != '\r') ++at;
@@ -377,7 +395,8 @@ std::string off_defect(std::string_view text) {
   auto number = [&]() -> std::optional<std::uint32_t> {
     if (at >= text.size() || text[at] < '0' || text[at] > '9') return std::nullopt;
     std::uint32_t v = 0;  // wraps like Assimp's parser, so the check sees the counts Assimp will use
-    while (at < text.size() && text[at] >= '0' && text[at] <= '9') v = v * 10 + std::uint32_t(text[at++] - '0');
+    while (at < text.size() && text[at] >= '0' && text[at] <= '9')
+      v = v * 10 + std::uint32_t(text[at++] - '0');
     return v;
   };
   auto prefix = [&](std::string_view word) {
@@ -403,13 +422,13 @@ std::string off_defect(std::string_view text) {
   const auto faces = number();
   next_token();
   if (!vertices || !faces || !*vertices || !*faces) return {};  // Assimp names these itself
-  number();  // edges, unused
+  number();                                                     // edges, unused
   next_token();
   const std::uint64_t needed = std::uint64_t(*vertices) + *faces;
   const std::uint64_t lines = count_lines(text, at, needed);
   if (lines < needed)
-    return "truncated: the header declares " + plural(*vertices, "vertex") + " and " + plural(*faces, "face") +
-           ", one line each, but the file holds only " + plural(lines, "line");
+    return "truncated: the header declares " + plural(*vertices, "vertex") + " and " +
+           plural(*faces, "face") + ", one line each, but the file holds only " + plural(lines, "line");
 
   // Assimp's OFF loader reads a negative index as 0, clamps one out of range and drops a face of
   // more than 9 corners, each with only a log message: the faces are checked here.
@@ -436,7 +455,8 @@ std::string off_defect(std::string_view text) {
       return "corrupt: vertex " + std::to_string(v) + " has fewer than 3 coordinates";
   }
   auto digits = [](std::string_view word) {
-    return !word.empty() && std::all_of(word.begin(), word.end(), [](char c) { return c >= '0' && c <= '9'; });
+    return !word.empty() &&
+           std::all_of(word.begin(), word.end(), [](char c) { return c >= '0' && c <= '9'; });
   };
   for (std::uint32_t f = 0; f < *faces; ++f) {
     const auto w = words(next_line());
@@ -445,10 +465,12 @@ std::string off_defect(std::string_view text) {
     const std::size_t corners = w[0].size() > 2 ? 100 : std::stoul(std::string(w[0]));
     if (corners == 0 || corners > 9)
       return "corrupt: " + face + " has " + std::string(w[0]) + " corners (Assimp's OFF reader takes 1 to 9)";
-    if (w.size() < 1 + corners) return "corrupt: " + face + " lists fewer than its " + std::string(w[0]) + " corners";
+    if (w.size() < 1 + corners)
+      return "corrupt: " + face + " lists fewer than its " + std::string(w[0]) + " corners";
     for (std::size_t k = 1; k <= corners; ++k) {
       if (w[k][0] == '-') return "corrupt: " + face + " has a negative vertex index " + printable(w[k]);
-      if (!digits(w[k])) return "corrupt: " + face + " has a vertex index that is not a number: " + printable(w[k]);
+      if (!digits(w[k]))
+        return "corrupt: " + face + " has a vertex index that is not a number: " + printable(w[k]);
       if (w[k].size() > 10 || std::stoull(std::string(w[k])) >= *vertices)
         return "corrupt: " + face + " refers to vertex " + printable(w[k]) + ", out of range for " +
                plural(*vertices, "vertex");
@@ -498,7 +520,8 @@ std::string nonfinite_vertex(const std::filesystem::path& path, std::size_t v) {
     const auto file = obj_file_vertices(path);
     for (std::size_t k = 0; k < file.size(); ++k)
       if (!std::isfinite(file[k][0]) || !std::isfinite(file[k][1]) || !std::isfinite(file[k][2]))
-        return "vertex " + std::to_string(k + 1) + " (counting v lines from 1) has a NaN or infinite coordinate";
+        return "vertex " + std::to_string(k + 1) +
+               " (counting v lines from 1) has a NaN or infinite coordinate";
   }
   if (ext == ".stl") return "triangle " + std::to_string(v / 3) + " has a NaN or infinite coordinate";
   return "vertex " + std::to_string(v) + " has a NaN or infinite coordinate";
@@ -526,7 +549,8 @@ void keep_loaders_for(Assimp::Importer& importer, const std::string& extension) 
     if (!ours) others.push_back(importer.GetImporter(i));
   }
   for (Assimp::BaseImporter* loader : others)
-    if (importer.UnregisterLoader(loader) == aiReturn_SUCCESS) delete loader;  // unregistering does not free it
+    if (importer.UnregisterLoader(loader) == aiReturn_SUCCESS)
+      delete loader;  // unregistering does not free it
 }
 
 /// Assimp's reason for refusing a file, in the words of genusmap's other messages where Assimp
@@ -534,14 +558,17 @@ void keep_loaders_for(Assimp::Importer& importer, const std::string& extension) 
 std::string assimp_error(const std::filesystem::path& path, std::string error) {
   // Assimp catches its own allocation failures and reports only the exception's name.
   if (error.find("bad_alloc") != std::string::npos)
-    return "cannot read: out of memory (the file declares more data than it holds, or more than this machine can load)";
+    return "cannot read: out of memory (the file declares more data than it holds, or more than this machine "
+           "can load)";
   if (error.find("No suitable reader found") != std::string::npos)
-    return "cannot read: not a valid " + path.extension().string() + " file (no reader recognises its contents)";
+    return "cannot read: not a valid " + path.extension().string() +
+           " file (no reader recognises its contents)";
   if (error.find("contains no faces") != std::string::npos) return "has no faces";
   if (error.find("exceeds size of actual data") != std::string::npos)
     return "truncated: the glTF buffer declares more bytes than the file holds";
   // "Validation failed: aiMesh::mFaces[3]::mIndices[2] is out of range"
-  if (const auto at = error.find("aiMesh::mFaces["); at != std::string::npos && error.find("out of range") != std::string::npos) {
+  if (const auto at = error.find("aiMesh::mFaces[");
+      at != std::string::npos && error.find("out of range") != std::string::npos) {
     const auto end = error.find(']', at);
     return "corrupt: face " + error.substr(at + 15, end - at - 15) + " refers to a vertex index out of range";
   }
@@ -560,14 +587,15 @@ SceneArrays import_scene(const std::filesystem::path& path) {
 
   Assimp::Importer importer;
   keep_loaders_for(importer, lower_extension(path).substr(1));
-  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
-                              aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS | aiComponent_TEXTURES |
-                                  aiComponent_LIGHTS | aiComponent_CAMERAS | aiComponent_MATERIALS);
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
+                                                          aiComponent_TEXTURES | aiComponent_LIGHTS |
+                                                          aiComponent_CAMERAS | aiComponent_MATERIALS);
   const unsigned flags = aiProcess_Triangulate | aiProcess_RemoveComponent | aiProcess_PreTransformVertices |
                          aiProcess_ValidateDataStructure;
   const aiScene* scene = importer.ReadFile(path.string(), flags);
   if (!scene) throw IoError(file_message(path, assimp_error(path, importer.GetErrorString())));
-  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) throw IoError(file_message(path, "cannot read: the file is incomplete"));
+  if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
+    throw IoError(file_message(path, "cannot read: the file is incomplete"));
   if (!logged_error.empty()) {
     // "Some faces had out-of-range indices. Those faces were dropped." (glTF)
     const bool dropped = logged_error.find("out-of-range") != std::string::npos;
@@ -636,7 +664,8 @@ public:
   template <class T>
   void put_array(const std::vector<T>& values) {
     put(std::uint64_t(values.size()));
-    if (!values.empty()) bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+    if (!values.empty())
+      bytes_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
   }
   void put_text(const std::string& text) {
     put(std::uint64_t(text.size()));
@@ -698,8 +727,9 @@ std::string packet_of(const std::filesystem::path& path) {
     packet.put_array(scene.triangles);
   } catch (const std::exception& e) {
     packet.put(std::uint8_t{0});
-    packet.put_text(dynamic_cast<const IoError*>(&e) ? std::string(e.what())
-                                                      : file_message(path, std::string("cannot read: ") + e.what()));
+    packet.put_text(dynamic_cast<const IoError*>(&e)
+                        ? std::string(e.what())
+                        : file_message(path, std::string("cannot read: ") + e.what()));
   } catch (...) {
     packet.put(std::uint8_t{0});
     packet.put_text(file_message(path, "cannot read: the importer failed"));
@@ -727,7 +757,8 @@ std::optional<std::filesystem::path> helper_program() {
     if (!::dladdr(reinterpret_cast<const void*>(&helper_program), &info) || !info.dli_fname)
       return std::optional<std::filesystem::path>();
     std::error_code ignored;
-    const std::filesystem::path library_dir = std::filesystem::canonical(info.dli_fname, ignored).parent_path();
+    const std::filesystem::path library_dir =
+        std::filesystem::canonical(info.dli_fname, ignored).parent_path();
     for (const std::filesystem::path& candidate :
          {library_dir / "genusmap-import", library_dir / GENUSMAP_LIB_TO_LIBEXEC / "genusmap-import"})
       if (::access(candidate.c_str(), X_OK) == 0) return std::optional<std::filesystem::path>(candidate);
@@ -768,7 +799,8 @@ SceneArrays import_isolated(const std::filesystem::path& path) {
   std::vector<char> buffer(1 << 16);
   bool late = false;
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       late = true;
       ::kill(child, SIGKILL);
@@ -804,13 +836,14 @@ SceneArrays import_isolated(const std::filesystem::path& path) {
   }
   whole = whole && in.get(end) && end == kPacketEnd && in.at_end();
   if (late)
-    throw IoError(file_message(path, "cannot read: the importer did not finish within " + std::to_string(limit_seconds) +
+    throw IoError(file_message(path, "cannot read: the importer did not finish within " +
+                                         std::to_string(limit_seconds) +
                                          " s (does the file declare far more data than it holds?)"));
   if (!whole) {
     if (WIFEXITED(status) && WEXITSTATUS(status) == kHelperCannotStart)
       throw IoError(file_message(path, "cannot read: the import helper " + program + " did not start"));
-    const std::string how = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) + ": " +
-                                                      ::strsignal(WTERMSIG(status))
+    const std::string how = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) +
+                                                      ": " + ::strsignal(WTERMSIG(status))
                                                 : "exit status " + std::to_string(WEXITSTATUS(status));
     throw IoError(file_message(path, "corrupt: the importer crashed on this file (" + how + ")"));
   }
@@ -826,7 +859,8 @@ ImportedMesh read_with_assimp(const std::filesystem::path& path) {
   std::vector<double>& positions = scene.positions;
   std::vector<Index>& triangles = scene.triangles;
   if (triangles.empty())
-    throw IoError(file_message(path, scene.skipped_primitives ? "has only points or lines, no triangles" : "has no faces"));
+    throw IoError(file_message(
+        path, scene.skipped_primitives ? "has only points or lines, no triangles" : "has no faces"));
 
   const Index repeated_obj_positions =
       ext == ".obj" && scene.per_corner ? restore_obj_vertex_order(path, positions, triangles) : kInvalid;

@@ -38,8 +38,8 @@ public:
   }
 
   int add_scalars(const std::vector<float>& values, bool with_bounds) {
-    const int accessor = add_accessor(values.data(), values.size() * sizeof(float), 0, TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                      TINYGLTF_TYPE_SCALAR, values.size());
+    const int accessor = add_accessor(values.data(), values.size() * sizeof(float), 0,
+                                      TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, values.size());
     if (with_bounds && !values.empty()) {
       double lo = values[0], hi = values[0];
       for (float x : values) lo = std::min(lo, double(x)), hi = std::max(hi, double(x));
@@ -55,7 +55,8 @@ public:
   }
 
 private:
-  int add_accessor(const void* data, std::size_t bytes, int target, int component, int type, std::size_t count) {
+  int add_accessor(const void* data, std::size_t bytes, int target, int component, int type,
+                   std::size_t count) {
     auto& buffer = model_.buffers[0].data;
     while (buffer.size() % 4) buffer.push_back(0);
     tinygltf::BufferView view;

@@ -13,9 +13,9 @@
 #include <iterator>
 #include <optional>
 
+#include <tiny_gltf.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <tiny_gltf.h>
 
 #include "errors.h"
 #include "geometry.h"
@@ -454,7 +454,8 @@ void write_morph_animation_gltf(const MorphAnimation& animation, const std::file
   }
   for (const auto& [part, node] : part_nodes) {
     std::vector<float> scale(3 * keys, 0.0f);
-    std::fill(scale.begin() + std::ptrdiff_t(3 * part->first), scale.begin() + std::ptrdiff_t(3 * part->last + 3), 1.0f);
+    std::fill(scale.begin() + std::ptrdiff_t(3 * part->first),
+              scale.begin() + std::ptrdiff_t(3 * part->last + 3), 1.0f);
     tinygltf::AnimationSampler step;
     step.input = input;
     step.output = builder.add_vec3(scale, /*target=*/0, /*with_bounds=*/false);
@@ -524,7 +525,6 @@ PlayedSurface play_gltf_animation(const std::filesystem::path& path, double time
   return surface;
 }
 
-
 std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::path& path) {
   const tinygltf::Model model = load_model(path);
   const bool morphs = std::any_of(model.meshes.begin(), model.meshes.end(), [](const tinygltf::Mesh& m) {
@@ -553,20 +553,25 @@ std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::p
   auto keyframes_of = [&](const std::string& name) -> std::optional<std::pair<std::size_t, std::size_t>> {
     unsigned long a = 0, b = 0;
     int used = 0;
-    if (std::sscanf(name.c_str(), "keyframes_%lu_%lu%n", &a, &b, &used) == 2 && std::size_t(used) == name.size())
+    if (std::sscanf(name.c_str(), "keyframes_%lu_%lu%n", &a, &b, &used) == 2 &&
+        std::size_t(used) == name.size())
       return std::make_pair(std::size_t(a), std::size_t(b));
     if (std::sscanf(name.c_str(), "keyframe_%lu%n", &a, &used) == 1 && std::size_t(used) == name.size())
       return std::make_pair(std::size_t(a), std::size_t(a));
     return std::nullopt;
   };
   if (model.scenes.empty()) not_ours("no scene");
-  const int scene = model.defaultScene >= 0 && std::size_t(model.defaultScene) < model.scenes.size() ? model.defaultScene : 0;
+  const int scene = model.defaultScene >= 0 && std::size_t(model.defaultScene) < model.scenes.size()
+                        ? model.defaultScene
+                        : 0;
   bool have_fixed = false;
   for (int n : model.scenes[scene].nodes) {
     if (n < 0 || std::size_t(n) >= model.nodes.size()) corrupt(path, "node index out of range");
     const tinygltf::Node& node = model.nodes[n];
-    if (node.mesh < 0 || std::size_t(node.mesh) >= model.meshes.size()) not_ours("node '" + node.name + "' has no mesh");
-    if (!node.children.empty() || node.matrix.size() == 16 || !node.translation.empty() || !node.rotation.empty())
+    if (node.mesh < 0 || std::size_t(node.mesh) >= model.meshes.size())
+      not_ours("node '" + node.name + "' has no mesh");
+    if (!node.children.empty() || node.matrix.size() == 16 || !node.translation.empty() ||
+        !node.rotation.empty())
       not_ours("node '" + node.name + "' is transformed");
     const tinygltf::Mesh& mesh = model.meshes[node.mesh];
     if (mesh.primitives.size() != 1) not_ours("mesh '" + mesh.name + "' has not one primitive");

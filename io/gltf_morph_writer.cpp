@@ -19,7 +19,8 @@ std::vector<float> as_floats(std::span<const double> values) { return {values.be
 }  // namespace
 
 void write_morph_target_gltf(const Mesh& base, std::span<const double> target_positions,
-                             const std::filesystem::path& path, const std::string& target_name, double weight) {
+                             const std::filesystem::path& path, const std::string& target_name,
+                             double weight) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
   if (ext != ".glb" && ext != ".gltf")
@@ -30,7 +31,8 @@ void write_morph_target_gltf(const Mesh& base, std::span<const double> target_po
 
   Mesh target_shape = base;
   for (Index v = 0; v < base.num_vertices(); ++v)
-    target_shape.set_position(v, {target_positions[3 * v], target_positions[3 * v + 1], target_positions[3 * v + 2]});
+    target_shape.set_position(
+        v, {target_positions[3 * v], target_positions[3 * v + 1], target_positions[3 * v + 2]});
   const std::vector<double> normals = vertex_normals(base), target_normals = vertex_normals(target_shape);
 
   // Float positions are rounded once; deltas are taken between the rounded values so that base +
@@ -54,8 +56,9 @@ void write_morph_target_gltf(const Mesh& base, std::span<const double> target_po
   primitive.attributes["POSITION"] = builder.add_vec3(positions, TINYGLTF_TARGET_ARRAY_BUFFER, true);
   primitive.attributes["NORMAL"] = builder.add_vec3(as_floats(normals), TINYGLTF_TARGET_ARRAY_BUFFER, false);
   primitive.indices = builder.add_indices(base.triangles());
-  primitive.targets.push_back({{"POSITION", builder.add_vec3(delta, TINYGLTF_TARGET_ARRAY_BUFFER, true)},
-                               {"NORMAL", builder.add_vec3(normal_delta, TINYGLTF_TARGET_ARRAY_BUFFER, false)}});
+  primitive.targets.push_back(
+      {{"POSITION", builder.add_vec3(delta, TINYGLTF_TARGET_ARRAY_BUFFER, true)},
+       {"NORMAL", builder.add_vec3(normal_delta, TINYGLTF_TARGET_ARRAY_BUFFER, false)}});
 
   tinygltf::Mesh mesh;
   mesh.name = "genusmap metamesh";
@@ -65,7 +68,9 @@ void write_morph_target_gltf(const Mesh& base, std::span<const double> target_po
   tinygltf::Value::Object extras{{"targetNames", tinygltf::Value(names)}};
   mesh.extras = tinygltf::Value(extras);
   add_mesh_scene(model, std::move(mesh));
-  write_atomically(path, [&](const std::filesystem::path& temporary) { write_gltf_model(model, temporary, path, ext == ".glb"); });
+  write_atomically(path, [&](const std::filesystem::path& temporary) {
+    write_gltf_model(model, temporary, path, ext == ".glb");
+  });
 }
 
 }  // namespace genusmap::io

@@ -15,7 +15,8 @@ namespace genusmap::io {
 
 namespace {
 
-void write_gltf(const Mesh& mesh, Polylines polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_gltf(const Mesh& mesh, Polylines polylines, const std::filesystem::path& temporary,
+                const std::filesystem::path& target) {
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "genusmap";

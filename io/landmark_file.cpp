@@ -21,17 +21,20 @@ LandmarkVertex parse_vertex(const std::filesystem::path& path, const nlohmann::j
                             const char* key) {
   if (value.is_number_integer()) {
     if (value.get<long long>() < 0 || value.get<long long>() > std::numeric_limits<Index>::max())
-      throw IoError(file_message(path, entry_name(k, key) + ": vertex index " + value.dump() + " is out of range"));
+      throw IoError(
+          file_message(path, entry_name(k, key) + ": vertex index " + value.dump() + " is out of range"));
     return Index(value.get<long long>());
   }
-  if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() && value[2].is_number()) {
+  if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() &&
+      value[2].is_number()) {
     const std::array<double, 3> p{value[0].get<double>(), value[1].get<double>(), value[2].get<double>()};
     for (double x : p)
-      if (!std::isfinite(x)) throw IoError(file_message(path, entry_name(k, key) + ": the point is not finite"));
+      if (!std::isfinite(x))
+        throw IoError(file_message(path, entry_name(k, key) + ": the point is not finite"));
     return p;
   }
-  throw IoError(file_message(path, entry_name(k, key) + ": expected a vertex index or a point [x, y, z], got " +
-                                       value.dump()));
+  throw IoError(file_message(
+      path, entry_name(k, key) + ": expected a vertex index or a point [x, y, z], got " + value.dump()));
 }
 
 Index nearest_vertex(const Mesh& mesh, const std::array<double, 3>& p) {
@@ -52,7 +55,8 @@ Index nearest_vertex(const Mesh& mesh, const std::array<double, 3>& p) {
 
 LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path)) throw IoError(file_message(path, "cannot read the landmark file"));
+  if (!in || std::filesystem::is_directory(path))
+    throw IoError(file_message(path, "cannot read the landmark file"));
   std::ostringstream text;
   text << in.rdbuf();
   nlohmann::json j;
@@ -66,8 +70,9 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
     if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "silhouette")
       throw IoError(file_message(path, "unknown key '" + item.key() + "' (vertices, tunnels, silhouette)"));
   if (j.contains("silhouette") && j["silhouette"] != true)
-    throw IoError(file_message(path, "only partitions with the constrained silhouette are supported: 'silhouette' "
-                                     "must be true or absent"));
+    throw IoError(file_message(path,
+                               "only partitions with the constrained silhouette are supported: 'silhouette' "
+                               "must be true or absent"));
   LandmarkFile out;
   out.path = path;
   if (j.contains("tunnels")) {
@@ -81,19 +86,23 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
       for (const auto& item : entry.items()) {
         if (item.key() == "src" || item.key() == "dst") continue;
         if (item.key() != "src_corners" && item.key() != "dst_corners")
-          throw IoError(file_message(path, name + ": unknown key '" + item.key() + "' (src, dst, src_corners, dst_corners)"));
+          throw IoError(file_message(
+              path, name + ": unknown key '" + item.key() + "' (src, dst, src_corners, dst_corners)"));
         const nlohmann::json& value = item.value();
         std::vector<Eigen::Vector3d> corners;
         bool ok = value.is_array() && value.size() >= 2;
         for (std::size_t i = 0; ok && i < value.size(); ++i) {
-          ok = value[i].is_array() && value[i].size() == 3 && value[i][0].is_number() && value[i][1].is_number() &&
-               value[i][2].is_number();
-          if (ok) corners.emplace_back(value[i][0].get<double>(), value[i][1].get<double>(), value[i][2].get<double>());
+          ok = value[i].is_array() && value[i].size() == 3 && value[i][0].is_number() &&
+               value[i][1].is_number() && value[i][2].is_number();
+          if (ok)
+            corners.emplace_back(value[i][0].get<double>(), value[i][1].get<double>(),
+                                 value[i][2].get<double>());
           ok = ok && corners.back().allFinite();
         }
         if (!ok)
-          throw IoError(file_message(path, name + "." + item.key() +
-                                               ": expected two or more finite points [[x, y, z], [x, y, z], ...]"));
+          throw IoError(file_message(
+              path,
+              name + "." + item.key() + ": expected two or more finite points [[x, y, z], [x, y, z], ...]"));
         (item.key() == "src_corners" ? tunnel.source : tunnel.target).corners = corners;
       }
       for (const char* key : {"src", "dst"}) {
@@ -101,16 +110,18 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
         TunnelRef& ref = key[0] == 's' ? tunnel.source : tunnel.target;
         if (value.is_number_integer()) {
           if (value.get<long long>() < 0 || value.get<long long>() > std::numeric_limits<Index>::max())
-            throw IoError(file_message(path, name + "." + key + ": loop index " + value.dump() + " is out of range"));
+            throw IoError(
+                file_message(path, name + "." + key + ": loop index " + value.dump() + " is out of range"));
           ref.loop = Index(value.get<long long>());
         } else if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() &&
                    value[2].is_number()) {
           const Eigen::Vector3d p(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
-          if (!p.allFinite()) throw IoError(file_message(path, name + "." + key + ": the point is not finite"));
+          if (!p.allFinite())
+            throw IoError(file_message(path, name + "." + key + ": the point is not finite"));
           ref.point = p;
         } else {
-          throw IoError(file_message(path, name + "." + key + ": expected a loop index or a point [x, y, z], got " +
-                                               value.dump()));
+          throw IoError(file_message(
+              path, name + "." + key + ": expected a loop index or a point [x, y, z], got " + value.dump()));
         }
       }
       out.tunnels.push_back(tunnel);
@@ -121,20 +132,24 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   for (std::size_t k = 0; k < j["vertices"].size(); ++k) {
     const nlohmann::json& entry = j["vertices"][k];
     if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst"))
-      throw IoError(file_message(path, "vertices[" + std::to_string(k) + "]: expected {\"src\": ..., \"dst\": ...}"));
+      throw IoError(
+          file_message(path, "vertices[" + std::to_string(k) + "]: expected {\"src\": ..., \"dst\": ...}"));
     for (const auto& item : entry.items())
       if (item.key() != "src" && item.key() != "dst" && item.key() != "on_silhouette")
         throw IoError(file_message(path, "vertices[" + std::to_string(k) + "]: unknown key '" + item.key() +
                                              "' (src, dst, on_silhouette)"));
     if (entry.contains("on_silhouette") && !entry["on_silhouette"].is_boolean())
-      throw IoError(file_message(path, "vertices[" + std::to_string(k) + "].on_silhouette: expected true or false"));
-    out.vertices.push_back({parse_vertex(path, entry["src"], k, "src"), parse_vertex(path, entry["dst"], k, "dst")});
+      throw IoError(
+          file_message(path, "vertices[" + std::to_string(k) + "].on_silhouette: expected true or false"));
+    out.vertices.push_back(
+        {parse_vertex(path, entry["src"], k, "src"), parse_vertex(path, entry["dst"], k, "dst")});
     out.on_silhouette.push_back(entry.value("on_silhouette", false));
   }
   return out;
 }
 
-std::vector<LandmarkPair> resolve_landmarks(const LandmarkFile& file, const Mesh& source, const Mesh& target) {
+std::vector<LandmarkPair> resolve_landmarks(const LandmarkFile& file, const Mesh& source,
+                                            const Mesh& target) {
   std::vector<LandmarkPair> out;
   for (std::size_t k = 0; k < file.vertices.size(); ++k) {
     Index ids[2];

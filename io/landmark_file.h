@@ -7,12 +7,12 @@
 ///
 /// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
 /// to the nearest vertex of that mesh; `"on_silhouette": true` makes a pair a silhouette landmark
-/// (the constrained silhouette passes through both vertices). A tunnel is a loop index (as `genusmap loops --json` numbers
-/// them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
+/// (the constrained silhouette passes through both vertices). A tunnel is a loop index (as `genusmap loops
+/// --json` numbers them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
 /// diagonal); `src_corners` / `dst_corners` ([[x, y, z], [x, y, z], ...], optional) choose the
 /// tunnel's landmark vertices (two or more, as many on both meshes, in the same order round the
-/// tunnel), snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the constrained silhouette
-/// are not implemented); the file is refused otherwise, as it is for unknown keys.
+/// tunnel), snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the
+/// constrained silhouette are not implemented); the file is refused otherwise, as it is for unknown keys.
 #include <array>
 #include <filesystem>
 #include <variant>
@@ -29,8 +29,8 @@ using LandmarkVertex = std::variant<Index, std::array<double, 3>>;
 struct LandmarkFile {
   std::filesystem::path path;
   std::vector<std::array<LandmarkVertex, 2>> vertices;  ///< {src, dst} per pair, in file order
-  std::vector<char> on_silhouette;                       ///< per pair: the silhouette passes through it
-  std::vector<LandmarkTunnel> tunnels;                   ///< in file order
+  std::vector<char> on_silhouette;                      ///< per pair: the silhouette passes through it
+  std::vector<LandmarkTunnel> tunnels;                  ///< in file order
 };
 
 /// \throw IoError naming the file and the defect (unreadable, not JSON, wrong schema).

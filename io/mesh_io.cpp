@@ -1,11 +1,11 @@
 #include "mesh_io.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <unistd.h>
 
 #include "errors.h"
 
@@ -62,7 +62,8 @@ PluginRegistry& plugins() {
 
 std::string file_message(const std::filesystem::path& path, const std::string& message) {
   std::string line = path.string() + ": " + message;
-  std::replace_if(line.begin(), line.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+  std::replace_if(
+      line.begin(), line.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
   while (!line.empty() && line.back() == ' ') line.pop_back();
   return line;
 }
@@ -71,7 +72,8 @@ ImportedMesh read_mesh(const std::filesystem::path& path) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(status)) throw IoError(file_message(path, "no such file"));
-  if (std::filesystem::is_directory(status)) throw IoError(file_message(path, "is a directory, not a mesh file"));
+  if (std::filesystem::is_directory(status))
+    throw IoError(file_message(path, "is a directory, not a mesh file"));
   {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) throw IoError(file_message(path, std::string("cannot open: ") + std::strerror(errno)));
@@ -100,9 +102,9 @@ void write_atomically(const std::filesystem::path& target,
   const std::filesystem::path temporary = pattern;
   try {
     write(temporary);
-    std::filesystem::permissions(temporary,
-                                 std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
-                                     std::filesystem::perms::group_read | std::filesystem::perms::others_read);
+    std::filesystem::permissions(
+        temporary, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+                       std::filesystem::perms::group_read | std::filesystem::perms::others_read);
     std::filesystem::rename(temporary, target);
   } catch (const std::filesystem::filesystem_error& e) {
     std::error_code ignored;
@@ -121,8 +123,10 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path, Polylines p
     throw IoError(file_message(path, "unknown output format '" + path.extension().string() +
                                          "' (writable: " + joined(plugins().writer_extensions()) + ")"));
   if (!polylines.empty() && !writer->stores_polylines)
-    throw IoError(file_message(path, "the " + writer->name + " format cannot store loops (use obj, gltf or glb)"));
-  write_atomically(path, [&](const std::filesystem::path& temporary) { writer->write(mesh, polylines, temporary, path); });
+    throw IoError(
+        file_message(path, "the " + writer->name + " format cannot store loops (use obj, gltf or glb)"));
+  write_atomically(
+      path, [&](const std::filesystem::path& temporary) { writer->write(mesh, polylines, temporary, path); });
 }
 
 }  // namespace genusmap::io

@@ -32,19 +32,19 @@ struct MorphPart {
 };
 
 struct MorphAnimation {
-  std::string name = "morph";           ///< the animation's and the target's name
-  MorphPart fixed;                      ///< shown at all times (may have no faces: then no node)
-  std::vector<MorphPart> parts;         ///< each shown over its keyframes first..last
-  std::vector<double> times;            ///< seconds, one per keyframe, times[0] = 0 (any >= 0 is taken),
-                                        ///< strictly increasing also once rounded to float
-  std::vector<double> weights;          ///< morph weight at each time (LINEAR in between), in [0, 1]
+  std::string name = "morph";    ///< the animation's and the target's name
+  MorphPart fixed;               ///< shown at all times (may have no faces: then no node)
+  std::vector<MorphPart> parts;  ///< each shown over its keyframes first..last
+  std::vector<double> times;     ///< seconds, one per keyframe, times[0] = 0 (any >= 0 is taken),
+                                 ///< strictly increasing also once rounded to float
+  std::vector<double> weights;   ///< morph weight at each time (LINEAR in between), in [0, 1]
 };
 
 /// Writes GLB for .glb, embedded-buffer .gltf for .gltf, atomically (temporary file renamed); the
 /// same animation gives the same bytes. Parts without triangles get no node.
 /// \throw IoError on another extension, inconsistent sizes (times and weights differ in number or
-///        are none, a part's keyframes out of order or range; a part's arrays disagree or index out of range; no triangles at all),
-///        non-finite values, or a failed write. Nothing is written then.
+///        are none, a part's keyframes out of order or range; a part's arrays disagree or index out of range;
+///        no triangles at all), non-finite values, or a failed write. Nothing is written then.
 void write_morph_animation_gltf(const MorphAnimation& animation, const std::filesystem::path& path);
 
 /// The surface a glTF file shows at `time` seconds of its first animation (or its rest pose when it

@@ -15,6 +15,7 @@ namespace genusmap::io {
 /// `mesh.extras.targetNames`. target_positions: 3 per vertex. Written atomically.
 /// \throw IoError on another extension, a size mismatch or a failed write.
 void write_morph_target_gltf(const Mesh& base, std::span<const double> target_positions,
-                             const std::filesystem::path& path, const std::string& target_name, double weight = 0);
+                             const std::filesystem::path& path, const std::string& target_name,
+                             double weight = 0);
 
 }  // namespace genusmap::io

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <numeric>
 
+#include <tbb/parallel_for.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <tbb/parallel_for.h>
 
 #include "parallel_tasks.h"
 
@@ -75,7 +75,9 @@ void shared_normals(std::vector<MorphPart*>& parts) {
     for (std::uint32_t p = 0; p < parts.size(); ++p) {
       const std::vector<double>& x = end ? parts[p]->target : parts[p]->base;
       const std::vector<Index>& t = parts[p]->triangles;
-      auto at = [&](Index v) { return Eigen::Vector3d(x[3 * std::size_t(v)], x[3 * std::size_t(v) + 1], x[3 * std::size_t(v) + 2]); };
+      auto at = [&](Index v) {
+        return Eigen::Vector3d(x[3 * std::size_t(v)], x[3 * std::size_t(v) + 1], x[3 * std::size_t(v) + 2]);
+      };
       for (std::size_t f = 0; f + 2 < t.size(); f += 3) {
         const Eigen::Vector3d n = (at(t[f + 1]) - at(t[f])).cross(at(t[f + 2]) - at(t[f]));  // twice the area
         for (int k = 0; k < 3; ++k) sum[group[p][t[f + k]]] += n;
@@ -87,7 +89,8 @@ void shared_normals(std::vector<MorphPart*>& parts) {
       for (Index v = 0; v < group[p].size(); ++v) {
         const Eigen::Vector3d& s = sum[group[p][v]];
         const double length = s.norm();
-        const Eigen::Vector3d n = length > 0 && std::isfinite(length) ? Eigen::Vector3d(s / length) : Eigen::Vector3d::UnitZ();
+        const Eigen::Vector3d n =
+            length > 0 && std::isfinite(length) ? Eigen::Vector3d(s / length) : Eigen::Vector3d::UnitZ();
         for (int k = 0; k < 3; ++k) normals[3 * std::size_t(v) + k] = n[k];
       }
     }

@@ -38,7 +38,8 @@ private:
 
 }  // namespace
 
-MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, double duration, const std::string& name) {
+MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, double duration,
+                               const std::string& name) {
   MorphAnimation animation;
   animation.name = name;
   const auto normals = end_normals(metamesh);

@@ -6,7 +6,8 @@ namespace genusmap::io {
 
 namespace {
 
-void write_obj(const Mesh& mesh, Polylines polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_obj(const Mesh& mesh, Polylines polylines, const std::filesystem::path& temporary,
+               const std::filesystem::path& target) {
   std::string out = "# genusmap\n";
   out.reserve(std::size_t(mesh.num_vertices()) * 40 + std::size_t(mesh.num_faces()) * 24);
   for (Index v = 0; v < mesh.num_vertices(); ++v) {

@@ -6,7 +6,8 @@ namespace genusmap::io {
 
 namespace {
 
-void write_off(const Mesh& mesh, Polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
+void write_off(const Mesh& mesh, Polylines, const std::filesystem::path& temporary,
+               const std::filesystem::path& target) {
   std::string out = "OFF\n";
   detail::append_number(out, mesh.num_vertices());
   out += ' ';

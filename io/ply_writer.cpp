@@ -18,9 +18,9 @@ void append_raw(std::string& out, T value) {
   out.append(bytes, sizeof(T));
 }
 
-void write_ply(const Mesh& mesh, Polylines, const std::filesystem::path& temporary, const std::filesystem::path& target) {
-  std::string out =
-      "ply\nformat binary_little_endian 1.0\ncomment genusmap\nelement vertex ";
+void write_ply(const Mesh& mesh, Polylines, const std::filesystem::path& temporary,
+               const std::filesystem::path& target) {
+  std::string out = "ply\nformat binary_little_endian 1.0\ncomment genusmap\nelement vertex ";
   detail::append_number(out, mesh.num_vertices());
   out += "\nproperty double x\nproperty double y\nproperty double z\nelement face ";
   detail::append_number(out, mesh.num_faces());

@@ -177,7 +177,7 @@ std::uint8_t shaded(std::uint8_t channel, double shade) {
 }
 
 class TileCanvas {
- public:
+public:
   TileCanvas(PreviewImage& image, int column, int row, int tile)
       : image_(image), left_(column * tile), top_(row * tile), tile_(tile) {}
 
@@ -192,7 +192,7 @@ class TileCanvas {
   }
   int tile() const { return tile_; }
 
- private:
+private:
   PreviewImage& image_;
   int left_, top_, tile_;
 };

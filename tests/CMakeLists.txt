@@ -1,25 +1,9 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-add_executable(genusmap_tests
-  test_main.cpp
-  mesh_test.cpp
-  mesh_validation_test.cpp
-  mesh_io_test.cpp
-  cli_test.cpp
-  reeb_graph_test.cpp
-  saddle_pairing_test.cpp
-  jacobi_loops_test.cpp
-  loops_cli_test.cpp
-  genus_reduction_test.cpp
-  orientation_test.cpp
-  morse_function_test.cpp
-)
-foreach(test parallel_tasks procedural silhouette base_partition patch_embedding spatial_index metamesh map_cli gltf_validator implicit_morph morph_animation morph morph_cli batch_cli determinism subdivision refine_cli preview preview_cli malformed_input fuzz_regression landmarks landmark_tunnels)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}_test.cpp)
-    target_sources(genusmap_tests PRIVATE ${test}_test.cpp)
-  endif()
-endforeach()
+# Every *_test.cpp here is part of the suite: adding a test file is adding it.
+file(GLOB genusmap_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(genusmap_tests test_main.cpp ${genusmap_test_sources})
 target_link_libraries(genusmap_tests PRIVATE genusmap::engine genusmap::io assimp::assimp Catch2::Catch2
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(genusmap_tests PRIVATE

@@ -21,11 +21,14 @@ std::vector<nlohmann::json> summary_lines(const std::string& text) {
 
 }  // namespace
 
-TEST_CASE("batch runs every job, reports the broken one and skips up-to-date outputs on a rerun", "[batch_cli]") {
+TEST_CASE("batch runs every job, reports the broken one and skips up-to-date outputs on a rerun",
+          "[batch_cli]") {
   const auto folder = scratch_folder("batch");
   std::filesystem::create_directories(folder / "in");
-  REQUIRE(run_tool("generate --genus 2 --faces 2000 -o " + (folder / "in" / "a.obj").string()).exit_code == 0);
-  REQUIRE(run_tool("generate --genus 1 --faces 1500 -o " + (folder / "in" / "b.obj").string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 2 --faces 2000 -o " + (folder / "in" / "a.obj").string()).exit_code ==
+          0);
+  REQUIRE(run_tool("generate --genus 1 --faces 1500 -o " + (folder / "in" / "b.obj").string()).exit_code ==
+          0);
   write_text(folder / "in" / "open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   write_text(folder / "farm.json", R"({"jobs": [
     {"src": "in/a.obj", "dst": "in/b.obj", "out": "out/ab.glb", "frames": 4},
@@ -36,7 +39,8 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
   ]})");
   std::filesystem::create_directories(folder / "out");
   const auto summary = folder / "summary.jsonl";
-  const ToolRun run = run_tool("batch " + (folder / "farm.json").string() + " -j 2 --summary " + summary.string());
+  const ToolRun run =
+      run_tool("batch " + (folder / "farm.json").string() + " -j 2 --summary " + summary.string());
   INFO(run.err);
   CHECK(run.exit_code == 1);  // one job failed
   const auto lines = summary_lines(read_text(summary));
@@ -56,8 +60,10 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
   CHECK_THAT(lines[3]["error"].get<std::string>(), Catch::Contains("colour"));
   CHECK(lines[4]["status"] == "failed");
   // A landmark file the manifest names but that is missing: named, relative to the manifest.
-  CHECK_THAT(lines[4]["error"].get<std::string>(), Catch::Contains((folder / "l.json").string() + ": cannot read the landmark file"));
-  for (std::size_t i = 0; i < lines.size(); ++i) CHECK(lines[i]["src"].get<std::string>().find("in/") != std::string::npos);
+  CHECK_THAT(lines[4]["error"].get<std::string>(),
+             Catch::Contains((folder / "l.json").string() + ": cannot read the landmark file"));
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    CHECK(lines[i]["src"].get<std::string>().find("in/") != std::string::npos);
 
   // A rerun does only new work: the good jobs are up to date; after an input changes, its job runs.
   const std::string before = read_text(folder / "out" / "ab.glb");
@@ -69,7 +75,8 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
   CHECK(rerun[2]["status"] == "skipped");
   CHECK(rerun[1]["status"] == "failed");
   CHECK(read_text(folder / "out" / "ab.glb") == before);
-  REQUIRE(run_tool("generate --genus 3 --faces 2000 -o " + (folder / "in" / "a.obj").string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 3 --faces 2000 -o " + (folder / "in" / "a.obj").string()).exit_code ==
+          0);
   rerun = summary_lines(run_tool("batch " + (folder / "farm.json").string()).out);
   REQUIRE(rerun.size() == 5);
   CHECK(rerun[0]["status"] == "ok");

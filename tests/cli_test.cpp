@@ -39,7 +39,8 @@ TEST_CASE("generate then info --json reports the genus", "[cli]") {
     char name[32];  // snprintf, not "g" + to_string(): GCC 12 warns falsely (-Wrestrict) on that
     std::snprintf(name, sizeof name, "g%d.glb", genus);
     const auto path = folder / name;
-    const Run gen = run_tool("generate --genus " + std::to_string(genus) + " --faces 3000 -o " + path.string());
+    const Run gen =
+        run_tool("generate --genus " + std::to_string(genus) + " --faces 3000 -o " + path.string());
     INFO(gen.err);
     REQUIRE(gen.exit_code == 0);
     const Run info = run_tool("info --json " + path.string());
@@ -49,8 +50,8 @@ TEST_CASE("generate then info --json reports the genus", "[cli]") {
     for (const auto& item : report.items()) keys.push_back(item.key());
     std::sort(keys.begin(), keys.end());
     REQUIRE(keys == std::vector<std::string>{"bbox_max", "bbox_min", "boundary_loops", "closed", "components",
-                                             "duplicate_faces", "faces", "genus", "manifold", "nonmanifold_edges",
-                                             "nonmanifold_vertices", "vertices"});
+                                             "duplicate_faces", "faces", "genus", "manifold",
+                                             "nonmanifold_edges", "nonmanifold_vertices", "vertices"});
     REQUIRE(report["genus"] == genus);
     REQUIRE(report["closed"] == true);
     REQUIRE(report["manifold"] == true);
@@ -73,7 +74,8 @@ TEST_CASE("info reports open meshes and refuses unreadable ones", "[cli]") {
   REQUIRE(report["boundary_loops"] == 1);
   REQUIRE(report["genus"] == 0);
 
-  write_text(folder / "nonmanifold.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n");
+  write_text(folder / "nonmanifold.obj",
+             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n");
   const auto nm = nlohmann::json::parse(run_tool("info --json " + (folder / "nonmanifold.obj").string()).out);
   REQUIRE(nm["nonmanifold_edges"] == 1);
   REQUIRE(nm["genus"].is_null());
@@ -96,7 +98,8 @@ TEST_CASE("generate refuses bad options without writing", "[cli]") {
   REQUIRE(run_tool("generate --genus 33 -o " + (folder / "x.obj").string()).exit_code == 2);
   REQUIRE(run_tool("generate --genus 2 -o " + (folder / "x.xyz").string()).exit_code == 2);
   REQUIRE(run_tool("generate --genus 2 --faces 10 -o " + (folder / "y.obj").string()).exit_code == 2);
-  const Run no_folder = run_tool("generate --genus 1 --faces 2000 -o " + (folder / "nope" / "z.obj").string());
+  const Run no_folder =
+      run_tool("generate --genus 1 --faces 2000 -o " + (folder / "nope" / "z.obj").string());
   REQUIRE(no_folder.exit_code == 1);
   REQUIRE(lines(no_folder.err) == 1);
   REQUIRE(std::filesystem::is_empty(folder));

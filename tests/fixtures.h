@@ -30,7 +30,8 @@ inline Mesh grid_torus(Index nu, Index nv, double R = 2.0, double r = 0.7) {
   for (Index i = 0; i < nu; ++i)
     for (Index j = 0; j < nv; ++j) {
       const double u = 2 * std::numbers::pi * i / nu, v = 2 * std::numbers::pi * j / nv;
-      p.insert(p.end(), {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+      p.insert(p.end(),
+               {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
     }
   auto id = [&](Index i, Index j) { return (i % nu) * nv + (j % nv); };
   for (Index i = 0; i < nu; ++i)

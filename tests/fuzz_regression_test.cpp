@@ -69,7 +69,8 @@ TEST_CASE("the fuzz targets' own decoders: every shape decodes to a closed surfa
   // Without edits, each shape byte gives a mesh the loop search accepts, so the fuzzer starts from
   // valid surfaces and its edits explore from there.
   const auto folder = scratch_folder("fuzz-shapes");
-  for (const std::vector<std::uint8_t>& input : {std::vector<std::uint8_t>{0, 1, 0, 1}, {1, 4, 2, 1}, {2, 0, 0, 1}, {2, 2, 0, 0}}) {
+  for (const std::vector<std::uint8_t>& input :
+       {std::vector<std::uint8_t>{0, 1, 0, 1}, {1, 4, 2, 1}, {2, 0, 0, 1}, {2, 2, 0, 0}}) {
     fuzz::LoopInput decoded = fuzz::decode_loop_input(input);
     const fuzz::ClosedSurface surface = fuzz::prepare_closed_surface(decoded.mesh);
     INFO("shape " << int(input[0]));
@@ -84,10 +85,13 @@ TEST_CASE("a PLY header that sends Assimp's parser past its buffer is refused in
   // The first crash fuzz_import found: a binary PLY whose format line is cut short. Assimp's parser
   // then reads beyond the file and dies; genusmap refuses the header before Assimp sees it.
   const auto folder = scratch_folder("fuzz-ply-header");
-  const std::string file = "ply\nformat binary_little_e\xc6\xc2\xbe" + std::string(40, '\0') + "\x02" "eK?";
+  const std::string file = "ply\nformat binary_little_e\xc6\xc2\xbe" + std::string(40, '\0') +
+                           "\x02"
+                           "eK?";
   CHECK(fuzz::import_one(with_extension("ply", file), folder) == "");
   write_text(folder / "cut.ply", file);
-  REQUIRE_THROWS_WITH(io::read_mesh(folder / "cut.ply"), Catch::Contains("cut.ply: corrupt: unknown PLY format"));
+  REQUIRE_THROWS_WITH(io::read_mesh(folder / "cut.ply"),
+                      Catch::Contains("cut.ply: corrupt: unknown PLY format"));
 }
 
 TEST_CASE("a torus whose only saddle is 2-fold is refused, not given fewer loops than its genus", "[fuzz]") {
@@ -103,8 +107,9 @@ TEST_CASE("a torus whose only saddle is 2-fold is refused, not given fewer loops
   REQUIRE(surface.defect.empty());
   REQUIRE(surface.genus == 1);
   REQUIRE_THROWS_AS(find_tunnel_loops(surface.mesh, decoded.orientation), TopologyError);
-  REQUIRE_THROWS_WITH(find_tunnel_loops(surface.mesh, decoded.orientation),
-                      Catch::Contains("0 cycles on a surface of genus 1") && Catch::Contains("2-fold saddle"));
+  REQUIRE_THROWS_WITH(
+      find_tunnel_loops(surface.mesh, decoded.orientation),
+      Catch::Contains("0 cycles on a surface of genus 1") && Catch::Contains("2-fold saddle"));
 }
 
 TEST_CASE("a mesh file Assimp would crash or hang on is refused in one line", "[fuzz]") {

@@ -29,8 +29,8 @@ namespace {
 
 // Smallest angle of a scaffold triangle closing a round loop: the patches are laid out like a
 // triangular lattice; the worst measured over loops of 3 to 700 vertices is 28.9 degrees.
-constexpr double kMinScaffoldAngleDegrees = 15.0;  // loops up to 96 vertices; longer loops trade angle for linear patch size
-
+constexpr double kMinScaffoldAngleDegrees =
+    15.0;  // loops up to 96 vertices; longer loops trade angle for linear patch size
 
 Eigen::Vector3d area_vector(const Mesh& mesh, Index f) {
   const Eigen::Vector3d a = mesh.position(mesh.vertex(3 * f)), b = mesh.position(mesh.vertex(3 * f + 1)),

@@ -9,10 +9,7 @@
 using namespace genusmap;
 using namespace genusmap::test;
 
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 TEST_CASE("the glTF-Validator passes every kind of glTF file genusmap writes", "[gltf_validator]") {
   const std::filesystem::path clients = GENUSMAP_CLIENTS;
@@ -22,8 +19,9 @@ TEST_CASE("the glTF-Validator passes every kind of glTF file genusmap writes", "
   const auto g2 = folder / "g2.obj", g1 = folder / "g1.obj";
   REQUIRE(run_tool("generate --genus 2 --faces 2000 -o " + g2.string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 1 --faces 1500 -o " + g1.string()).exit_code == 0);
-  const std::vector<std::filesystem::path> files = {folder / "static.glb", folder / "static.gltf", folder / "loops.glb",
-                                                    folder / "loops.gltf", folder / "map.glb", folder / "map.gltf"};
+  const std::vector<std::filesystem::path> files = {folder / "static.glb", folder / "static.gltf",
+                                                    folder / "loops.glb",  folder / "loops.gltf",
+                                                    folder / "map.glb",    folder / "map.gltf"};
   REQUIRE(run_tool("generate --genus 3 --faces 3000 -o " + files[0].string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 0 --faces 3000 -o " + files[1].string()).exit_code == 0);
   REQUIRE(run_tool("loops " + g2.string() + " -o " + files[2].string()).exit_code == 0);

@@ -23,7 +23,8 @@ CrossParameterization map_of(int source_genus, int target_genus) {
 
 }  // namespace
 
-TEST_CASE("patch implicit functions interpolate their constraints and clip the scaffold disks", "[implicit_morph]") {
+TEST_CASE("patch implicit functions interpolate their constraints and clip the scaffold disks",
+          "[implicit_morph]") {
   for (auto [g, h] : {std::pair{2, 1}, std::pair{3, 0}, std::pair{0, 2}, std::pair{5, 3}}) {
     INFO("genus " << g << " -> " << h);
     const CrossParameterization map = map_of(g, h);
@@ -38,7 +39,8 @@ TEST_CASE("patch implicit functions interpolate their constraints and clip the s
 
     for (const PatchImplicit& f : implicits) {
       REQUIRE(f.time_scale > 0);
-      for (const auto& c : f.constraints) CHECK(std::abs(f({c.point.x(), c.point.y()}, c.point.z() / f.time_scale) - c.value) < 1e-8);
+      for (const auto& c : f.constraints)
+        CHECK(std::abs(f({c.point.x(), c.point.y()}, c.point.z() / f.time_scale) - c.value) < 1e-8);
       const auto& corners = map.source.partition.patches[f.patch].corners;
       for (std::size_t k = 0; k < corners.size(); ++k)
         for (double s : {0.0, 1.0}) CHECK(f(patch_boundary_point(corners.size(), k, 0), s) > 0);
@@ -71,4 +73,3 @@ TEST_CASE("a patch without loops has no implicit function and is never clipped",
   const std::vector<Eigen::Vector2d> uv{{0, 0}, {0.5, 0.1}};
   for (double psi : evaluate_implicits(implicits, 2, patches, uv, 0.5)) CHECK(psi == 1.0);
 }
-

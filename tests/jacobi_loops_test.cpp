@@ -45,7 +45,8 @@ TEST_CASE("generated surfaces get g loops, coarse and dense", "[loops]") {
     for (Index faces : {Index(250 * (genus + 1)), Index(3000 + 500 * genus)}) {
       INFO("genus " << genus << ", faces " << faces);
       const Mesh mesh = make_genus_surface(genus, faces);
-      for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.3, 0.2).normalized()})
+      for (const Eigen::Vector3d& up :
+           std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.3, 0.2).normalized()})
         require_good_loops(mesh, loops_of(mesh, up), genus);
     }
   }
@@ -55,8 +56,9 @@ TEST_CASE("the coarsest tori still get their loop", "[loops]") {
   for (auto [nu, nv] : {std::pair<Index, Index>{3, 3}, {4, 3}, {5, 3}, {6, 4}}) {
     INFO(nu << " x " << nv);
     const Mesh torus = grid_torus(nu, nv);
-    for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ(),
-                                      Eigen::Vector3d(0.3, 0.8, 0.5).normalized()})
+    for (const Eigen::Vector3d& up :
+         std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(),
+                                      Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0.3, 0.8, 0.5).normalized()})
       require_good_loops(torus, loops_of(torus, up), 1);
   }
 }
@@ -72,14 +74,17 @@ TEST_CASE("shared meshes of genus > 0 get g loops", "[loops][suite]") {
     INFO(name);
     const Mesh mesh = io::read_mesh(folder / name).mesh;
     const int genus = *validate_mesh(mesh).genus;
-    for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()})
+    for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{
+             Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()})
       require_good_loops(mesh, loops_of(mesh, up), genus);
   }
 }
 
-TEST_CASE("genus reduction along the Jacobi loops leaves a closed genus-0 surface", "[loops][genus_reduction]") {
+TEST_CASE("genus reduction along the Jacobi loops leaves a closed genus-0 surface",
+          "[loops][genus_reduction]") {
   std::vector<std::pair<std::string, Mesh>> cases;
-  for (int genus : {1, 2, 3, 8, 32}) cases.emplace_back("plate " + std::to_string(genus), make_genus_surface(genus, 250 * (genus + 1)));
+  for (int genus : {1, 2, 3, 8, 32})
+    cases.emplace_back("plate " + std::to_string(genus), make_genus_surface(genus, 250 * (genus + 1)));
   cases.emplace_back("torus 3x3", grid_torus(3, 3));
   if (const auto folder = shared_meshes(); !folder.empty())
     for (const char* name : {"torus-25v.obj", "kitten-750v.obj", "3holes.off", "fertility.off"})
@@ -104,7 +109,8 @@ TEST_CASE("fair-function loops hold under arbitrary orientations", "[loops]") {
   std::mt19937 rng(20261214);
   std::normal_distribution<double> normal(0, 1);
   std::vector<std::pair<std::string, Mesh>> cases;
-  for (int genus : {1, 3, 9, 32}) cases.emplace_back("plate " + std::to_string(genus), make_genus_surface(genus, 250 * (genus + 1)));
+  for (int genus : {1, 3, 9, 32})
+    cases.emplace_back("plate " + std::to_string(genus), make_genus_surface(genus, 250 * (genus + 1)));
   cases.emplace_back("torus 3x3", grid_torus(3, 3));
   if (const auto folder = shared_meshes(); !folder.empty())
     for (const char* name : {"torus-25v.obj", "kitten-750v.obj", "skull-5k.obj", "fertility.off"})
@@ -113,7 +119,8 @@ TEST_CASE("fair-function loops hold under arbitrary orientations", "[loops]") {
     mesh.build_corner_table();
     const int genus = *validate_mesh(mesh).genus;
     for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d up(normal(rng), normal(rng), normal(rng)), view(normal(rng), normal(rng), normal(rng));
+      const Eigen::Vector3d up(normal(rng), normal(rng), normal(rng)),
+          view(normal(rng), normal(rng), normal(rng));
       INFO(name << ", up " << up.transpose() << ", view " << view.transpose());
       const TunnelLoops found = find_tunnel_loops(mesh, Orientation::from_up_view(up, view));
       REQUIRE(found.critical.minima == 1);

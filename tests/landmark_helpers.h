@@ -38,9 +38,11 @@ inline std::size_t removable_sides(const BasePartition& p, std::size_t fixed_sid
     const BasePatch &a = p.patches[around[s][0]], &b = p.patches[around[s][1]];
     std::size_t shared_sides = 0, shared_corners = 0;
     for (Index t : a.sides) shared_sides += std::find(b.sides.begin(), b.sides.end(), t) != b.sides.end();
-    for (Index c : a.corners) shared_corners += std::find(b.corners.begin(), b.corners.end(), c) != b.corners.end();
-    removable += p.twin_of_side(s) == kInvalid && !p.is_tunnel_patch(around[s][0]) && !p.is_tunnel_patch(around[s][1]) &&
-                 degree[p.sides[s].from] >= 3 && degree[p.sides[s].to] >= 3 && shared_sides == 1 && shared_corners == 2;
+    for (Index c : a.corners)
+      shared_corners += std::find(b.corners.begin(), b.corners.end(), c) != b.corners.end();
+    removable += p.twin_of_side(s) == kInvalid && !p.is_tunnel_patch(around[s][0]) &&
+                 !p.is_tunnel_patch(around[s][1]) && degree[p.sides[s].from] >= 3 &&
+                 degree[p.sides[s].to] >= 3 && shared_sides == 1 && shared_corners == 2;
   }
   return removable;
 }
@@ -72,8 +74,8 @@ inline std::vector<Index> faces_at(const Mesh& mesh, Index v) {
 /// [-1, 1]^3) among those strictly inside base patch `patch` of the landmark-free partition (0:
 /// front, 1: back) and off every cut loop: landmarks at corresponding places of two shapes, in the
 /// same region of both.
-inline std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std::vector<Eigen::Vector3d>& directions,
-                                    Index patch) {
+inline std::vector<Index> extreme_vertices(const ParameterizedMesh& m,
+                                           const std::vector<Eigen::Vector3d>& directions, Index patch) {
   const Mesh& mesh = m.mesh();
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (Index v = 0; v < m.input_vertices; ++v) {
@@ -93,7 +95,8 @@ inline std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std
           }))
         continue;
       const double value = d.dot((mesh.position(v) - centre).cwiseQuotient(half));
-      if (value > best_value && std::find(out.begin(), out.end(), v) == out.end()) best_value = value, best = v;
+      if (value > best_value && std::find(out.begin(), out.end(), v) == out.end())
+        best_value = value, best = v;
     }
     REQUIRE(best != kInvalid);
     out.push_back(best);
@@ -103,14 +106,16 @@ inline std::vector<Index> extreme_vertices(const ParameterizedMesh& m, const std
 
 /// Input vertices of `m` off every loop and scaffold, not a silhouette corner, furthest along each
 /// screen direction (default view: screen x, y = x, y): where the silhouette passes on both shapes.
-inline std::vector<Index> screen_extremes(const ParameterizedMesh& m, const std::vector<Eigen::Vector2d>& directions) {
+inline std::vector<Index> screen_extremes(const ParameterizedMesh& m,
+                                          const std::vector<Eigen::Vector2d>& directions) {
   std::vector<Index> out;
   for (const Eigen::Vector2d& d : directions) {
     Index best = kInvalid;
     for (Index v = 0; v < m.input_vertices; ++v) {
       if (m.partition.vertex_corner[v] != kInvalid) continue;
       const auto faces = faces_at(m.mesh(), v);
-      if (std::any_of(faces.begin(), faces.end(), [&](Index f) { return m.reduction.scaffold_face[f] != 0; })) continue;
+      if (std::any_of(faces.begin(), faces.end(), [&](Index f) { return m.reduction.scaffold_face[f] != 0; }))
+        continue;
       const double value = d.dot(m.mesh().position(v).head<2>());
       if (best == kInvalid || value > d.dot(m.mesh().position(best).head<2>())) best = v;
     }
@@ -125,23 +130,23 @@ inline std::vector<Index> screen_extremes(const ParameterizedMesh& m, const std:
 inline const CrossParameterization& plain_map(const std::string& from, const std::string& to) {
   static std::map<std::pair<std::string, std::string>, CrossParameterization> plain_maps;
   auto it = plain_maps.find({from, to});
-  if (it == plain_maps.end()) it = plain_maps.emplace(std::pair{from, to}, cross_parameterize(load(from), load(to))).first;
+  if (it == plain_maps.end())
+    it = plain_maps.emplace(std::pair{from, to}, cross_parameterize(load(from), load(to))).first;
   return it->second;
 }
-
 
 /// `genusmap morph SOURCE TARGET --frames N --landmarks FILE` on 1 and 2 threads: the same bytes,
 /// validator-clean. Returns them; with `json`, each run's report goes to the callback.
 template <class Report>
 std::string require_same_landmark_morph(const std::filesystem::path& folder, const std::string& source,
-                                        const std::string& target, int frames, const std::filesystem::path& landmarks,
-                                        Report&& report) {
+                                        const std::string& target, int frames,
+                                        const std::filesystem::path& landmarks, Report&& report) {
   std::string first;
   for (const int threads : {1, 2}) {
     const auto out = folder / ("morph-" + std::to_string(threads) + ".glb");
-    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + source + " " + target +
-                                   " --frames " + std::to_string(frames) + " --landmarks " + landmarks.string() +
-                                   " -o " + out.string() + " --json -");
+    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + source + " " +
+                                   target + " --frames " + std::to_string(frames) + " --landmarks " +
+                                   landmarks.string() + " -o " + out.string() + " --json -");
     INFO(morph.err);
     REQUIRE(morph.exit_code == 0);
     report(morph.out);
@@ -154,8 +159,9 @@ std::string require_same_landmark_morph(const std::filesystem::path& folder, con
 }
 
 /// A batch job with `landmarks` (relative to the manifest) gives `expected`, the command's bytes.
-inline void require_batch_bytes(const std::filesystem::path& folder, const std::string& source, const std::string& target,
-                                int frames, const std::string& landmarks_name, const std::string& expected) {
+inline void require_batch_bytes(const std::filesystem::path& folder, const std::string& source,
+                                const std::string& target, int frames, const std::string& landmarks_name,
+                                const std::string& expected) {
   write_text(folder / "manifest.json", R"({"jobs": [{"src": ")" + source + R"(", "dst": ")" + target +
                                            R"(", "out": "batch.glb", "frames": )" + std::to_string(frames) +
                                            R"(, "landmarks": ")" + landmarks_name + R"("}]})");
@@ -167,14 +173,16 @@ inline void require_batch_bytes(const std::filesystem::path& folder, const std::
 
 /// `map` and `morph` of SOURCE TARGET with landmark file `text` refuse it: exit 3, one line naming
 /// the file and holding `keyword`, no output.
-inline void require_landmarks_refused(const std::filesystem::path& folder, const std::string& name, const std::string& text,
-                                      const std::string& source, const std::string& target, const std::string& keyword) {
+inline void require_landmarks_refused(const std::filesystem::path& folder, const std::string& name,
+                                      const std::string& text, const std::string& source,
+                                      const std::string& target, const std::string& keyword) {
   INFO(name);
   const auto path = folder / name;
   write_text(path, text);
   for (const std::string command : {"map", "morph"}) {
     const auto out = folder / "out.glb";
-    const ToolRun run = run_tool(command + " " + source + " " + target + " --landmarks " + path.string() + " -o " + out.string());
+    const ToolRun run = run_tool(command + " " + source + " " + target + " --landmarks " + path.string() +
+                                 " -o " + out.string());
     INFO(command << ": " << run.err);
     CHECK(run.exit_code == 3);
     CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);

@@ -15,11 +15,11 @@
 #include "cross_parameterization.h"
 #include "geometry.h"
 #include "landmark_file.h"
+#include "landmark_helpers.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
 #include "morph.h"
 #include "procedural.h"
-#include "landmark_helpers.h"
 #include "test_helpers.h"
 
 using namespace genusmap;
@@ -43,7 +43,8 @@ double distance_to_tunnel_loops(const ParameterizedMesh& m, const Eigen::Vector3
 }
 
 /// Checks the partitions, the embeddings, the twin sides and the map of the tunnels and vertices.
-void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, const std::vector<LandmarkPair>& pairs,
+void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels,
+                        const std::vector<LandmarkPair>& pairs,
                         const std::vector<LandmarkPair>& on_silhouette = {}, std::size_t loop_corners = 2) {
   const std::size_t waypoints = on_silhouette.size();
   REQUIRE(map.tunnels.size() == tunnels);
@@ -56,7 +57,8 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
     // patches from the joins. A silhouette landmark adds a corner and a side (it cuts a path). Each
     // merge of two patches takes a side and a patch.
     CHECK(p.corner_vertex.size() == 4 + waypoints + 2 * loop_corners * tunnels + pairs.size());
-    CHECK(p.sides.size() == 4 + waypoints + (2 * loop_corners + 4) * tunnels + 2 * pairs.size() - map.merged_sides);
+    CHECK(p.sides.size() ==
+          4 + waypoints + (2 * loop_corners + 4) * tunnels + 2 * pairs.size() - map.merged_sides);
     REQUIRE(p.patches.size() == 2 + 4 * tunnels + pairs.size() - map.merged_sides);
     require_merged_layout(*m, 4 + waypoints);
     CHECK(std::size_t(std::count(p.tunnel_patch.begin(), p.tunnel_patch.end(), 1)) == 2 * tunnels);
@@ -88,14 +90,17 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
   for (Index s = 0; s < map.source.partition.sides.size(); ++s)
     if (map.source.partition.twin_of_side(s) != kInvalid)
       for (Index v : map.source.partition.sides[s].vertices)
-        worst = std::max(worst, distance_to_tunnel_loops(map.target, surface_position(map.target.mesh(), map.source_to_target[v])));
+        worst =
+            std::max(worst, distance_to_tunnel_loops(
+                                map.target, surface_position(map.target.mesh(), map.source_to_target[v])));
   CHECK(worst <= 1e-9 * diagonal);
   // The tunnels' corners (their landmark vertices) map exactly onto each other.
   for (Index c = 4 + Index(waypoints); c < 4 + waypoints + 2 * loop_corners * tunnels; ++c) {
     INFO("corner " << c);
     const Eigen::Vector3d image =
         surface_position(map.target.mesh(), map.source_to_target[map.source.partition.corner_vertex[c]]);
-    CHECK((image - map.target.mesh().position(map.target.partition.corner_vertex[c])).norm() <= 1e-12 * diagonal);
+    CHECK((image - map.target.mesh().position(map.target.partition.corner_vertex[c])).norm() <=
+          1e-12 * diagonal);
   }
   // Silhouette landmarks: corners 4 + i on both meshes, on the front's boundary, exact.
   for (std::size_t i = 0; i < waypoints; ++i) {
@@ -103,9 +108,12 @@ void require_tunnel_map(const CrossParameterization& map, std::size_t tunnels, c
     CHECK(map.source.partition.corner_vertex[4 + i] == on_silhouette[i].source);
     CHECK(map.target.partition.corner_vertex[4 + i] == on_silhouette[i].target);
     const auto around = faces_at(map.source.mesh(), on_silhouette[i].source);
-    CHECK(std::count_if(around.begin(), around.end(), [&](Index f) { return map.source.silhouette.front_face[f] != 0; }) > 0);
-    CHECK(std::count_if(around.begin(), around.end(), [&](Index f) { return map.source.silhouette.front_face[f] == 0; }) > 0);
-    const Eigen::Vector3d image = surface_position(map.target.mesh(), map.source_to_target[on_silhouette[i].source]);
+    CHECK(std::count_if(around.begin(), around.end(),
+                        [&](Index f) { return map.source.silhouette.front_face[f] != 0; }) > 0);
+    CHECK(std::count_if(around.begin(), around.end(),
+                        [&](Index f) { return map.source.silhouette.front_face[f] == 0; }) > 0);
+    const Eigen::Vector3d image =
+        surface_position(map.target.mesh(), map.source_to_target[on_silhouette[i].source]);
     CHECK((image - map.target.mesh().position(on_silhouette[i].target)).norm() <= 1e-12 * diagonal);
   }
   for (std::size_t k = 0; k < pairs.size(); ++k) {
@@ -140,7 +148,8 @@ void require_open_tunnels(const CrossParameterization& map, int open, int frames
 
 }  // namespace
 
-TEST_CASE("a generated genus-3 -> genus-1 pair keeps its landmark tunnel open (the demo's set-up)", "[landmarks][tunnels]") {
+TEST_CASE("a generated genus-3 -> genus-1 pair keeps its landmark tunnel open (the demo's set-up)",
+          "[landmarks][tunnels]") {
   Mesh source = make_genus_surface(3, 6000), target = make_genus_surface(1, 4000);
   source.build_corner_table();
   target.build_corner_table();
@@ -151,14 +160,16 @@ TEST_CASE("a generated genus-3 -> genus-1 pair keeps its landmark tunnel open (t
   require_open_tunnels(map, 1, 12);
 }
 
-TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyframe", "[landmarks][tunnels][suite]") {
+TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyframe",
+          "[landmarks][tunnels][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
   CrossParameterizationOptions options;
   options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}};
-  const CrossParameterization map = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
+  const CrossParameterization map =
+      cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
   require_tunnel_map(map, 1, {});
   require_open_tunnels(map, 1, 9);
 
@@ -172,11 +183,13 @@ TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyfr
     std::vector<Eigen::Vector3d> points(2);
     for (int i = 0; i < 2; ++i) {
       chosen[side][i] = loop[(1 + 2 * i) * loop.size() / 4];
-      points[i] = m.mesh().position(chosen[side][i]) + Eigen::Vector3d(1e-4, 0, 0) * bounding_box_diagonal(m.mesh());
+      points[i] =
+          m.mesh().position(chosen[side][i]) + Eigen::Vector3d(1e-4, 0, 0) * bounding_box_diagonal(m.mesh());
     }
     (side == 0 ? options.tunnels[0].source : options.tunnels[0].target).corners = points;
   }
-  const CrossParameterization picked = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
+  const CrossParameterization picked =
+      cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options);
   for (int side = 0; side < 2; ++side) {
     const ParameterizedMesh& m = side == 0 ? picked.source : picked.target;
     const ParameterizedMesh& p = side == 0 ? plain.source : plain.target;
@@ -190,32 +203,38 @@ TEST_CASE("kitten -> torus with its tunnel as a landmark: genus 1 at every keyfr
     auto thirds = [&](const ParameterizedMesh& m, bool reversed) {
       const std::vector<Index>& loop = m.reduction.patches[0].boundary;
       std::vector<Eigen::Vector3d> points;
-      for (int i = 0; i < 3; ++i) points.push_back(m.mesh().position(loop[(reversed ? (3 - i) % 3 : i) * loop.size() / 3]));
+      for (int i = 0; i < 3; ++i)
+        points.push_back(m.mesh().position(loop[(reversed ? (3 - i) % 3 : i) * loop.size() / 3]));
       return points;
     };
     CrossParameterizationOptions three;
-    three.tunnels = {{{0, std::nullopt, thirds(plain.source, false)}, {0, std::nullopt, thirds(plain.target, false)}}};
+    three.tunnels = {
+        {{0, std::nullopt, thirds(plain.source, false)}, {0, std::nullopt, thirds(plain.target, false)}}};
     int accepted = 0;
     for (const bool reversed : {false, true}) {
       three.tunnels[0].target.corners = thirds(plain.target, reversed);
       try {
-        const CrossParameterization map3 = cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), three);
+        const CrossParameterization map3 =
+            cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), three);
         ++accepted;
         require_tunnel_map(map3, 1, {}, {}, 3);
         require_open_tunnels(map3, 1, 4);
       } catch (const LandmarkError& e) {
-        CHECK_THAT(e.what(), Catch::Contains("landmark tunnel 0: its corners run round the tunnel in a different order"));
+        CHECK_THAT(e.what(), Catch::Contains(
+                                 "landmark tunnel 0: its corners run round the tunnel in a different order"));
       }
     }
     CHECK(accepted == 1);
   }
   options.tunnels[0].source.corners = std::vector<Eigen::Vector3d>{
       plain.source.mesh().position(chosen[0][0]), plain.source.mesh().position(chosen[0][0])};
-  CHECK_THROWS_WITH(cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options),
-                    Catch::Contains("landmark tunnel 0: two source corners snap to the same vertex of the loop"));
+  CHECK_THROWS_WITH(
+      cross_parameterize(load("kitten-750v.obj"), load("torus-1600v.obj"), options),
+      Catch::Contains("landmark tunnel 0: two source corners snap to the same vertex of the loop"));
 }
 
-TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 throughout", "[landmarks][tunnels][suite]") {
+TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 throughout",
+          "[landmarks][tunnels][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
@@ -226,7 +245,8 @@ TEST_CASE("fertility -> 3holes with three landmark tunnels keeps genus >= 3 thro
   const double diagonal = bounding_box_diagonal(plain.source.mesh());
   for (Index k = 0; k < 3; ++k) {
     const Index on_loop = plain.source.reduction.patches[2 * k].boundary.front();
-    const Eigen::Vector3d near = plain.source.mesh().position(on_loop) + Eigen::Vector3d(0.01, 0, 0) * diagonal;
+    const Eigen::Vector3d near =
+        plain.source.mesh().position(on_loop) + Eigen::Vector3d(0.01, 0, 0) * diagonal;
     options.tunnels.push_back({{kInvalid, near, std::nullopt}, {k, std::nullopt, std::nullopt}});
   }
   const CrossParameterization map = cross_parameterize(load("fertility.off"), load("3holes.off"), options);
@@ -259,7 +279,8 @@ TEST_CASE("skull -> fertility: two landmark tunnels, their loop corners, five si
   CrossParameterizationOptions options;
   options.landmarks = pairs;
   options.silhouette_landmarks = on_silhouette;
-  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}, {{1, std::nullopt, std::nullopt}, {1, std::nullopt, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}},
+                     {{1, std::nullopt, std::nullopt}, {1, std::nullopt, std::nullopt}}};
   const CrossParameterization map = cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options);
   require_tunnel_map(map, 2, pairs, on_silhouette);
   require_open_tunnels(map, 2, 6);
@@ -267,18 +288,21 @@ TEST_CASE("skull -> fertility: two landmark tunnels, their loop corners, five si
   // A silhouette landmark whose vertices lie between different corners on the two meshes.
   options.silhouette_landmarks = {{ss[0], st[2]}};
   options.landmarks.clear();
-  CHECK_THROWS_WITH(cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options),
-                    Catch::Contains("silhouette landmark 0: between x_min and y_max on the source but between x_max "
-                                    "and y_min on the target"));
+  CHECK_THROWS_WITH(
+      cross_parameterize(load("skull-5k.obj"), load("fertility.off"), options),
+      Catch::Contains("silhouette landmark 0: between x_min and y_max on the source but between x_max "
+                      "and y_min on the target"));
 }
 
-TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread count and in batch", "[landmarks][tunnels][cli][suite]") {
+TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread count and in batch",
+          "[landmarks][tunnels][cli][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
   const auto folder = scratch_folder("landmark-tunnels-cli");
-  const std::string fertility = (shared_meshes() / "fertility.off").string(), holes = (shared_meshes() / "3holes.off").string();
+  const std::string fertility = (shared_meshes() / "fertility.off").string(),
+                    holes = (shared_meshes() / "3holes.off").string();
   const auto file = folder / "tunnels.json";
   // Two tunnels and two silhouette landmarks (the outline's upper corners on screen).
   const CrossParameterization& plain = plain_map("fertility.off", "3holes.off");
@@ -287,12 +311,20 @@ TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread co
   REQUIRE(loops.exit_code == 0);
   const auto listed = nlohmann::json::parse(loops.out)["loops"];
   REQUIRE(listed.size() == plain.source_loops.size());
-  for (std::size_t k = 0; k < listed.size(); ++k) CHECK(listed[k]["vertices"] == plain.source_loops[k].vertices.size());
-  const auto ss = screen_extremes(plain.source, {{-1, 1}, {1, 1}}), st = screen_extremes(plain.target, {{-1, 1}, {1, 1}});
-  write_text(file, R"({"tunnels": [{"src": 0, "dst": 1}, {"src": 2, "dst": 0}], "silhouette": true, "vertices": [)"
-                   R"({"src": )" + std::to_string(ss[0]) + R"(, "dst": )" + std::to_string(st[0]) + R"(, "on_silhouette": true},)"
-                   R"({"src": )" + std::to_string(ss[1]) + R"(, "dst": )" + std::to_string(st[1]) + R"(, "on_silhouette": true}]})");
-  const ToolRun map = run_tool("map " + fertility + " " + holes + " --landmarks " + file.string() + " --json");
+  for (std::size_t k = 0; k < listed.size(); ++k)
+    CHECK(listed[k]["vertices"] == plain.source_loops[k].vertices.size());
+  const auto ss = screen_extremes(plain.source, {{-1, 1}, {1, 1}}),
+             st = screen_extremes(plain.target, {{-1, 1}, {1, 1}});
+  write_text(file,
+             R"({"tunnels": [{"src": 0, "dst": 1}, {"src": 2, "dst": 0}], "silhouette": true, "vertices": [)"
+             R"({"src": )" +
+                 std::to_string(ss[0]) + R"(, "dst": )" + std::to_string(st[0]) +
+                 R"(, "on_silhouette": true},)"
+                 R"({"src": )" +
+                 std::to_string(ss[1]) + R"(, "dst": )" + std::to_string(st[1]) +
+                 R"(, "on_silhouette": true}]})");
+  const ToolRun map =
+      run_tool("map " + fertility + " " + holes + " --landmarks " + file.string() + " --json");
   INFO(map.err);
   REQUIRE(map.exit_code == 0);
   const auto report = nlohmann::json::parse(map.out);
@@ -309,12 +341,13 @@ TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread co
   }
   CHECK(report["landmarks"][1]["src"] == ss[1]);
 
-  const std::string first = require_same_landmark_morph(folder, fertility, holes, 5, file, [](const std::string& out) {
-    const auto checks = nlohmann::json::parse(out)["checks"];
-    CHECK(checks["start_genus"] == 4);
-    CHECK(checks["end_genus"] == 3);
-    CHECK(checks["nonmanifold_edges"] == 0);
-  });
+  const std::string first =
+      require_same_landmark_morph(folder, fertility, holes, 5, file, [](const std::string& out) {
+        const auto checks = nlohmann::json::parse(out)["checks"];
+        CHECK(checks["start_genus"] == 4);
+        CHECK(checks["end_genus"] == 3);
+        CHECK(checks["nonmanifold_edges"] == 0);
+      });
   require_batch_bytes(folder, fertility, holes, 5, "tunnels.json", first);
 }
 
@@ -337,26 +370,32 @@ TEST_CASE("bad landmark tunnels are refused in one line, no output", "[landmarks
       {"genus-0.json", sphere, R"({"tunnels": [{"src": 0, "dst": 0}]})", "the source has 0 tunnel loops"},
       {"far.json", kitten, R"({"tunnels": [{"src": [1000, 1000, 1000], "dst": 0}]})",
        "landmark tunnel 0: the source point is"},
-      {"negative.json", kitten, R"({"tunnels": [{"src": -1, "dst": 0}]})", "tunnels[0].src: loop index -1 is out of range"},
+      {"negative.json", kitten, R"({"tunnels": [{"src": -1, "dst": 0}]})",
+       "tunnels[0].src: loop index -1 is out of range"},
       {"not-array.json", kitten, R"({"tunnels": {"src": 0, "dst": 0}})", "'tunnels' must be an array"},
       {"no-dst.json", kitten, R"({"tunnels": [{"src": 0}]})", "tunnels[0]: expected"},
-      {"wrong-value.json", kitten, R"({"tunnels": [{"src": "handle", "dst": 0}]})", "expected a loop index or a point"},
+      {"wrong-value.json", kitten, R"({"tunnels": [{"src": "handle", "dst": 0}]})",
+       "expected a loop index or a point"},
       {"one-corner.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "src_corners": [[0, 0, 0]]}]})",
        "tunnels[0].src_corners: expected two or more finite points"},
-      {"tunnel-key.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "corners": []}]})", "unknown key 'corners'"},
+      {"tunnel-key.json", kitten, R"({"tunnels": [{"src": 0, "dst": 0, "corners": []}]})",
+       "unknown key 'corners'"},
       // Seen along (1, 1, 1) both copies of the kitten's cut loop lie behind its silhouette; the
       // torus seen from the front has one in each region: no consistent layout.
       {"regions.json", kitten + " --src-view 1,1,1", R"({"tunnels": [{"src": 0, "dst": 0}]})",
-       "landmark tunnel 0: the two sides of the cut loop lie both in the back region on the source but one in "
+       "landmark tunnel 0: the two sides of the cut loop lie both in the back region on the source but one "
+       "in "
        "each region on the target"},
   };
   for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, b.source, torus, b.keyword);
   // The same loop twice (the resolution itself, on meshes of genus 2 and more).
   CrossParameterizationOptions options;
-  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}, {{1, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}};
+  options.tunnels = {{{0, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}},
+                     {{1, std::nullopt, std::nullopt}, {0, std::nullopt, std::nullopt}}};
   CHECK_THROWS_WITH(cross_parameterize(load("fertility.off"), load("3holes.off"), options),
                     Catch::Contains("landmark tunnels 0 and 1: the same target loop 0 twice"));
   options.tunnels = {{{0, std::nullopt, std::nullopt}, {7, std::nullopt, std::nullopt}}};
-  CHECK_THROWS_WITH(cross_parameterize(load("fertility.off"), load("3holes.off"), options),
-                    Catch::Contains("landmark tunnel 0: target loop 7 is out of range (the target has 3 tunnel loops"));
+  CHECK_THROWS_WITH(
+      cross_parameterize(load("fertility.off"), load("3holes.off"), options),
+      Catch::Contains("landmark tunnel 0: target loop 7 is out of range (the target has 3 tunnel loops"));
 }

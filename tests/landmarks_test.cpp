@@ -16,10 +16,10 @@
 #include "cross_parameterization.h"
 #include "geometry.h"
 #include "landmark_file.h"
+#include "landmark_helpers.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
 #include "procedural.h"
-#include "landmark_helpers.h"
 #include "test_helpers.h"
 
 using namespace genusmap;
@@ -31,8 +31,8 @@ namespace {
 /// spread over each region. The landmark-free map that tells the regions is made once per pair.
 std::vector<LandmarkPair> pairs_of(const std::string& from, const std::string& to, int front, int back) {
   const CrossParameterization& plain = plain_map(from, to);
-  const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0}, {-0.5, 0.5, 0}, {0.5, -0.5, 0},
-                                               {-0.5, -0.5, 0}, {0, 0, 0.1}, {0.8, 0, 0}};
+  const std::vector<Eigen::Vector3d> spread = {{0.5, 0.5, 0},   {-0.5, 0.5, 0}, {0.5, -0.5, 0},
+                                               {-0.5, -0.5, 0}, {0, 0, 0.1},    {0.8, 0, 0}};
   std::vector<LandmarkPair> out;
   for (const auto& [patch, count] : {std::pair{Index(0), front}, std::pair{Index(1), back}}) {
     const std::vector<Eigen::Vector3d> directions(spread.begin(), spread.begin() + count);
@@ -133,12 +133,14 @@ TEST_CASE("merging patches: fewer patches, the same exact landmarks, no flips", 
   for (std::size_t k = 0; k < n; ++k) {
     INFO("landmark " << k);
     const LandmarkPair& pair = options.landmarks[k];
-    const Eigen::Vector3d image = surface_position(merged.target.mesh(), merged.source_to_target[pair.source]);
+    const Eigen::Vector3d image =
+        surface_position(merged.target.mesh(), merged.source_to_target[pair.source]);
     CHECK((image - cow.position(pair.target)).norm() <= 1e-12 * bounding_box_diagonal(cow));
   }
 }
 
-TEST_CASE("silhouette corners as landmarks: kept when their labels agree, refused otherwise", "[landmarks][suite]") {
+TEST_CASE("silhouette corners as landmarks: kept when their labels agree, refused otherwise",
+          "[landmarks][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
@@ -156,16 +158,17 @@ TEST_CASE("silhouette corners as landmarks: kept when their labels agree, refuse
   CHECK(map.source.partition.corner_vertex[4] == options.landmarks[1].source);
   CHECK(map.target.partition.corner_vertex[4] == options.landmarks[1].target);
   for (const LandmarkPair& pair : options.landmarks)
-    CHECK((surface_position(map.target.mesh(), map.source_to_target[pair.source]) - sphere.position(pair.target)).norm() <=
-          1e-12 * bounding_box_diagonal(sphere));
+    CHECK((surface_position(map.target.mesh(), map.source_to_target[pair.source]) -
+           sphere.position(pair.target))
+              .norm() <= 1e-12 * bounding_box_diagonal(sphere));
   for (const ParameterizedMesh* m : {&map.source, &map.target})
     for (const PatchEmbedding& e : m->embedding.patches) CHECK(e.flipped == 0);
 
   options.landmarks = {{sc[0], tc[1]}};
   CHECK_THROWS_WITH(cross_parameterize(cube, sphere, options),
                     Catch::Contains("landmark 0: the source vertex " + std::to_string(sc[0]) +
-                                    " is silhouette corner x_min but the target vertex " + std::to_string(tc[1]) +
-                                    " is silhouette corner y_max"));
+                                    " is silhouette corner x_min but the target vertex " +
+                                    std::to_string(tc[1]) + " is silhouette corner y_max"));
   options.landmarks = {{sc[2], pairs_of("cube-26v.obj", "sphere-382v.obj", 1, 0)[0].target}};
   CHECK_THROWS_WITH(cross_parameterize(cube, sphere, options), Catch::Contains("is not a silhouette corner"));
 }
@@ -177,14 +180,16 @@ TEST_CASE("landmark vertices on pairs with tunnels stay off the cut loops", "[la
   }
   // Genus 1 -> 1 and 4 -> 3: the landmark paths enter no scaffold, so every loop stays whole in
   // one patch.
-  for (const auto& [from, to] : {std::pair{"kitten-750v.obj", "torus-1600v.obj"}, std::pair{"fertility.off", "3holes.off"}}) {
+  for (const auto& [from, to] :
+       {std::pair{"kitten-750v.obj", "torus-1600v.obj"}, std::pair{"fertility.off", "3holes.off"}}) {
     INFO(from << " -> " << to);
     const Mesh source = load(from), target = load(to);
     require_landmark_map(source, target, pairs_of(from, to, 3, 2));
   }
 }
 
-TEST_CASE("a landmark file names vertices by index or by a point snapped to the nearest vertex", "[landmarks]") {
+TEST_CASE("a landmark file names vertices by index or by a point snapped to the nearest vertex",
+          "[landmarks]") {
   const auto folder = scratch_folder("landmark-file");
   const std::vector<double> p = {1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1};
   const Mesh tet(p, std::vector<Index>{0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3});
@@ -203,13 +208,15 @@ TEST_CASE("a landmark file names vertices by index or by a point snapped to the 
                     Catch::StartsWith(path.string() + ": vertices[0].src: vertex 4 is out of range"));
 }
 
-TEST_CASE("map and morph take --landmarks, and the report gives each landmark's error", "[landmarks][cli][suite]") {
+TEST_CASE("map and morph take --landmarks, and the report gives each landmark's error",
+          "[landmarks][cli][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
   const auto folder = scratch_folder("landmarks-cli");
-  const std::string spot = (shared_meshes() / "spot.obj").string(), cow = (shared_meshes() / "cow.off").string();
+  const std::string spot = (shared_meshes() / "spot.obj").string(),
+                    cow = (shared_meshes() / "cow.off").string();
   const auto pairs = pairs_of("spot.obj", "cow.off", 4, 3);
   const auto landmarks = folder / "spot-cow.json";
   write_text(landmarks, landmark_json(pairs));
@@ -226,9 +233,10 @@ TEST_CASE("map and morph take --landmarks, and the report gives each landmark's 
   // The morph's bytes do not depend on the number of threads, landmarks or not (a genus-1 pair).
   const std::string kitten = (shared_meshes() / "kitten-750v.obj").string(),
                     torus = (shared_meshes() / "torus-1600v.obj").string();
-  write_text(folder / "kitten-torus.json", landmark_json(pairs_of("kitten-750v.obj", "torus-1600v.obj", 3, 2)));
-  const std::string first = require_same_landmark_morph(folder, kitten, torus, 4, folder / "kitten-torus.json",
-                                                         [](const std::string&) {});
+  write_text(folder / "kitten-torus.json",
+             landmark_json(pairs_of("kitten-750v.obj", "torus-1600v.obj", 3, 2)));
+  const std::string first = require_same_landmark_morph(
+      folder, kitten, torus, 4, folder / "kitten-torus.json", [](const std::string&) {});
 
   // A morph of different genus with landmarks: its ends are closed with each input's genus.
   {
@@ -236,8 +244,8 @@ TEST_CASE("map and morph take --landmarks, and the report gives each landmark's 
                       holes = (shared_meshes() / "3holes.off").string();
     const auto lm = folder / "fertility-3holes.json";
     write_text(lm, landmark_json(pairs_of("fertility.off", "3holes.off", 3, 2)));
-    const ToolRun morph = run_tool("morph " + fertility + " " + holes + " --frames 5 --landmarks " + lm.string() +
-                                   " -o " + (folder / "fertility.glb").string() + " --json -");
+    const ToolRun morph = run_tool("morph " + fertility + " " + holes + " --frames 5 --landmarks " +
+                                   lm.string() + " -o " + (folder / "fertility.glb").string() + " --json -");
     INFO(morph.err);
     REQUIRE(morph.exit_code == 0);
     const auto checks = nlohmann::json::parse(morph.out)["checks"];
@@ -252,13 +260,15 @@ TEST_CASE("map and morph take --landmarks, and the report gives each landmark's 
   require_batch_bytes(folder, kitten, torus, 4, "kitten-torus.json", first);
 }
 
-TEST_CASE("bad landmark files and configurations are refused in one line, no output", "[landmarks][cli][suite]") {
+TEST_CASE("bad landmark files and configurations are refused in one line, no output",
+          "[landmarks][cli][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
   const auto folder = scratch_folder("landmarks-bad");
-  const std::string spot = (shared_meshes() / "spot.obj").string(), cow = (shared_meshes() / "cow.off").string();
+  const std::string spot = (shared_meshes() / "spot.obj").string(),
+                    cow = (shared_meshes() / "cow.off").string();
   const auto front = pairs_of("spot.obj", "cow.off", 2, 0);
   const auto back = pairs_of("spot.obj", "cow.off", 0, 1);
   struct Bad {
@@ -270,23 +280,30 @@ TEST_CASE("bad landmark files and configurations are refused in one line, no out
       {"out-of-range.json", R"({"vertices": [{"src": 999999, "dst": 0}]})", "vertex 999999 is out of range"},
       {"negative.json", R"({"vertices": [{"src": -1, "dst": 0}]})", "out of range"},
       {"twice.json", landmark_json({front[0], {front[0].source, front[1].target}}), "the same source vertex"},
-      {"regions.json", landmark_json({{front[0].source, back[0].target}}), "in the front region on the source but the back"},
+      {"regions.json", landmark_json({{front[0].source, back[0].target}}),
+       "in the front region on the source but the back"},
       {"tunnels.json", R"({"tunnels": [{"src": 0, "dst": 0}]})", "the source has 0 tunnel loops"},
       {"no-silhouette.json", R"({"silhouette": false})", "'silhouette'"},
       {"unknown-key.json", R"({"vertex": []})", "unknown key 'vertex'"},
       {"not-json.json", "{vertices: [", "not valid JSON"},
-      {"wrong-entry.json", R"({"vertices": [{"src": "head", "dst": 0}]})", "expected a vertex index or a point"},
-      {"vertex-key.json", R"({"vertices": [{"src": 1, "dst": 2, "silhouette": true}]})", "unknown key 'silhouette'"},
-      {"on-silhouette.json", R"({"vertices": [{"src": 1, "dst": 2, "on_silhouette": 1}]})", "expected true or false"},
-      {"silhouette-range.json", R"({"vertices": [{"src": 99999, "dst": 2, "on_silhouette": true}]})", "out of range"},
+      {"wrong-entry.json", R"({"vertices": [{"src": "head", "dst": 0}]})",
+       "expected a vertex index or a point"},
+      {"vertex-key.json", R"({"vertices": [{"src": 1, "dst": 2, "silhouette": true}]})",
+       "unknown key 'silhouette'"},
+      {"on-silhouette.json", R"({"vertices": [{"src": 1, "dst": 2, "on_silhouette": 1}]})",
+       "expected true or false"},
+      {"silhouette-range.json", R"({"vertices": [{"src": 99999, "dst": 2, "on_silhouette": true}]})",
+       "out of range"},
   };
   for (const Bad& b : bad) require_landmarks_refused(folder, b.name, b.text, spot, cow, b.keyword);
-  const ToolRun missing = run_tool("map " + spot + " " + cow + " --landmarks " + (folder / "absent.json").string());
+  const ToolRun missing =
+      run_tool("map " + spot + " " + cow + " --landmarks " + (folder / "absent.json").string());
   CHECK(missing.exit_code == 3);
   CHECK_THAT(missing.err, Catch::Contains("absent.json: cannot read the landmark file"));
 }
 
-TEST_CASE("landmarks that cannot be connected consistently are refused, naming the pair", "[landmarks][cli]") {
+TEST_CASE("landmarks that cannot be connected consistently are refused, naming the pair",
+          "[landmarks][cli]") {
   // A sphere onto itself with the target's landmarks turned half round the view axis: for every
   // landmark and every two corners of its patch, the paths leave another landmark in different
   // halves on the two meshes, so the greedy insertion finds no choice it can keep.
@@ -303,7 +320,8 @@ TEST_CASE("landmarks that cannot be connected consistently are refused, naming t
   // Less its last landmark, the configuration is mapped, each pair exactly.
   file["vertices"].erase(3);
   write_text(folder / "three.json", file.dump());
-  const ToolRun map = run_tool("map " + sphere + " " + sphere + " --landmarks " + (folder / "three.json").string() + " --json");
+  const ToolRun map = run_tool("map " + sphere + " " + sphere + " --landmarks " +
+                               (folder / "three.json").string() + " --json");
   INFO(map.err);
   REQUIRE(map.exit_code == 0);
   const auto report = nlohmann::json::parse(map.out);

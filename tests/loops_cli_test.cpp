@@ -75,7 +75,8 @@ TEST_CASE("genusmap loops on generated surfaces", "[cli][loops]") {
     INFO("genus " << genus);
     char name[32];
     std::snprintf(name, sizeof name, "plate%d.obj", genus);
-    const Run gen = run_tool("generate --genus " + std::to_string(genus) + " --faces 4000 -o " + (folder / name).string());
+    const Run gen = run_tool("generate --genus " + std::to_string(genus) + " --faces 4000 -o " +
+                             (folder / name).string());
     REQUIRE(gen.exit_code == 0);
     require_loop_output(folder / name, folder / "loops.obj", genus);
   }
@@ -106,8 +107,10 @@ TEST_CASE("genusmap loops --tunnel-orientation picks another homotopy type for o
   const std::string defect = loop_defect(mesh, loops, 3);
   INFO(defect);
   REQUIRE(defect.empty());
-  REQUIRE(run_tool("loops " + (folder / "plate3.obj").string() + " --tunnel-orientation 7:0,0,1:1,0,0").exit_code == 2);
-  REQUIRE(run_tool("loops " + (folder / "plate3.obj").string() + " --tunnel-orientation 1:0,0,1").exit_code == 2);
+  REQUIRE(run_tool("loops " + (folder / "plate3.obj").string() + " --tunnel-orientation 7:0,0,1:1,0,0")
+              .exit_code == 2);
+  REQUIRE(run_tool("loops " + (folder / "plate3.obj").string() + " --tunnel-orientation 1:0,0,1").exit_code ==
+          2);
 }
 
 TEST_CASE("genusmap loops on the shared meshes of genus > 0", "[cli][loops][suite]") {
@@ -117,9 +120,14 @@ TEST_CASE("genusmap loops on the shared meshes of genus > 0", "[cli][loops][suit
     return;
   }
   const auto out = scratch_folder("cli-loops-suite");
-  for (auto [name, genus] : {std::pair{"torus-25v.obj", 1}, {"torus-100v.obj", 1}, {"torus-1600v.obj", 1},
-                             {"torus-2304v.obj", 1}, {"kitten-750v.obj", 1}, {"skull-5k.obj", 2},
-                             {"3holes.off", 3}, {"fertility.off", 4}}) {
+  for (auto [name, genus] : {std::pair{"torus-25v.obj", 1},
+                             {"torus-100v.obj", 1},
+                             {"torus-1600v.obj", 1},
+                             {"torus-2304v.obj", 1},
+                             {"kitten-750v.obj", 1},
+                             {"skull-5k.obj", 2},
+                             {"3holes.off", 3},
+                             {"fertility.off", 4}}) {
     INFO(name);
     require_loop_output(folder / name, out / "loops.obj", genus);
   }
@@ -142,7 +150,8 @@ TEST_CASE("genusmap loops refuses what is not one closed manifold surface", "[cl
   REQUIRE(run_tool("loops --up 0,0,1 --view 0,0,2 " + (folder / "open.obj").string()).exit_code == 2);
   const auto suite = shared_meshes();
   if (!suite.empty()) {
-    for (const char* bad : {"bad/hand-open-boundary.obj", "bad/beetle-nonmanifold.obj", "bad/teapot-open-multicomponent.obj"}) {
+    for (const char* bad :
+         {"bad/hand-open-boundary.obj", "bad/beetle-nonmanifold.obj", "bad/teapot-open-multicomponent.obj"}) {
       const Run r = run_tool("loops " + (suite / bad).string());
       INFO(bad << ": " << r.err);
       REQUIRE(r.exit_code == 3);

@@ -5,14 +5,14 @@
 // large the counts the file declares.
 #include <catch2/catch.hpp>
 
+#include <fcntl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdint>
-#include <cerrno>
 #include <cstring>
 #include <limits>
 
@@ -119,7 +119,8 @@ std::string glb(const std::vector<float>& positions, const std::vector<std::uint
           std::to_string(bin.size() - index_offset) + "}],";
   json += R"("accessors":[{"bufferView":0,"componentType":5126,"type":"VEC3","count":)" +
           std::to_string(position_count) + R"(,"min":[0,0,0],"max":[1,1,1]},)";
-  json += R"({"bufferView":1,"componentType":5125,"type":"SCALAR","count":)" + std::to_string(index_count) + "}]}";
+  json += R"({"bufferView":1,"componentType":5125,"type":"SCALAR","count":)" + std::to_string(index_count) +
+          "}]}";
   while (json.size() % 4) json += ' ';
   std::string out = "glTF";
   append(out, std::uint32_t{2});
@@ -139,7 +140,8 @@ const std::vector<std::uint32_t> kTetrahedronIndices = {0, 2, 1, 0, 1, 3, 1, 2, 
 const std::string kTetrahedronVertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
 const std::string kTetrahedronFaces = "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
 
-std::string ascii_ply(const std::string& vertex_count, const std::string& face_count, const std::string& body) {
+std::string ascii_ply(const std::string& vertex_count, const std::string& face_count,
+                      const std::string& body) {
   return "ply\nformat ascii 1.0\nelement vertex " + vertex_count +
          "\nproperty float x\nproperty float y\nproperty float z\nelement face " + face_count +
          "\nproperty list uchar int vertex_indices\nend_header\n" + body;
@@ -164,7 +166,9 @@ struct BadFile {
   bool unreadable = true;  ///< read_mesh refuses it (else it reads, but is no closed surface)
 };
 
-std::string cut(const std::string& bytes, double fraction) { return bytes.substr(0, std::size_t(bytes.size() * fraction)); }
+std::string cut(const std::string& bytes, double fraction) {
+  return bytes.substr(0, std::size_t(bytes.size() * fraction));
+}
 
 /// Every regular file in the folder, and everything else in it, by name.
 std::vector<std::string> listing(const std::filesystem::path& folder) {
@@ -186,7 +190,8 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
   // Good meshes: the partner of a morph, and the files the truncated cases are cut from.
   const auto good = folder / "good.obj";
   for (const char* ext : {"obj", "ply", "off", "glb"}) {
-    const ToolRun made = run_tool("generate --genus 1 --faces 500 -o " + (folder / ("good." + std::string(ext))).string());
+    const ToolRun made =
+        run_tool("generate --genus 1 --faces 500 -o " + (folder / ("good." + std::string(ext))).string());
     REQUIRE(made.exit_code == 0);
   }
   const std::string good_obj = read_text(good), good_ply = read_text(folder / "good.ply"),
@@ -210,7 +215,8 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
   std::vector<std::uint32_t> far_index = kTetrahedronIndices;
   far_index[5] = 7;
   const std::size_t first_face = good_obj.find("\nf ");
-  const std::string cut_in_faces = good_obj.substr(0, good_obj.find("\nf ", (first_face + good_obj.size()) / 2));
+  const std::string cut_in_faces =
+      good_obj.substr(0, good_obj.find("\nf ", (first_face + good_obj.size()) / 2));
   // Every corner on one line: four faces of zero area closing up like a tetrahedron.
   const std::string flat = "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\n" + kTetrahedronFaces;
 
@@ -234,11 +240,14 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
       {"inf.glb", glb(inf_glb, kTetrahedronIndices, 4, 12), "infinite"},
       // Face indices out of range, and negative ones.
       {"out-of-range.obj", kTetrahedronVertices + "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 9\n", "out of range"},
-      {"out-of-range.ply", ascii_ply("4", "4", kPlyVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 7\n"), "out of range"},
-      {"out-of-range.off", "OFF\n4 4 0\n" + kOffVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 7\n", "out of range"},
+      {"out-of-range.ply", ascii_ply("4", "4", kPlyVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 7\n"),
+       "out of range"},
+      {"out-of-range.off", "OFF\n4 4 0\n" + kOffVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 7\n",
+       "out of range"},
       {"out-of-range.glb", glb(kTetrahedronPositions, far_index, 4, 12), "out of range"},
       {"negative.obj", kTetrahedronVertices + "f 1 3 2\nf 1 2 4\nf 2 3 4\nf -1 -2 -9\n", "out of range"},
-      {"negative.ply", ascii_ply("4", "4", kPlyVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 -1\n"), "out of range"},
+      {"negative.ply", ascii_ply("4", "4", kPlyVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 -1\n"),
+       "out of range"},
       {"negative.off", "OFF\n4 4 0\n" + kOffVertices + "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 2 0 -3\n", "negative"},
       // Headers declaring 10^9 elements in files of a few hundred bytes.
       {"billion.obj", kTetrahedronVertices + "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 1000000000\n", "out of range"},
@@ -257,8 +266,10 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
       {"empty.glb", "", "empty"},
       // Zero-area faces only; duplicated faces.
       {"zero-area.obj", flat, "zero area", false},
-      {"duplicated-face.obj", kTetrahedronVertices + kTetrahedronFaces + "f 2 3 4\n", "1 face repeats the three vertices", false},
-      {"duplicated-all.obj", kTetrahedronVertices + kTetrahedronFaces + kTetrahedronFaces, "4 faces repeat the three vertices", false},
+      {"duplicated-face.obj", kTetrahedronVertices + kTetrahedronFaces + "f 2 3 4\n",
+       "1 face repeats the three vertices", false},
+      {"duplicated-all.obj", kTetrahedronVertices + kTetrahedronFaces + kTetrahedronFaces,
+       "4 faces repeat the three vertices", false},
       {"duplicated-pair.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n", "at least 4", false},
   };
 
@@ -282,7 +293,8 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
     const std::string path = (bad_folder / bad.name).string();
     std::vector<std::vector<std::string>> commands = {
         {"loops", path, "-o", out_obj.string()},
-        {"morph", path, good.string(), "-o", out_glb.string(), "--frames", "3", "--frames-dir", (out_folder / "frames").string()},
+        {"morph", path, good.string(), "-o", out_glb.string(), "--frames", "3", "--frames-dir",
+         (out_folder / "frames").string()},
         {"morph", good.string(), path, "-o", out_glb.string(), "--frames", "3"},
     };
     if (bad.unreadable) commands.push_back({"info", path});

@@ -2,9 +2,9 @@
 // on the source, one morph target onto the target), and refusals of bad input.
 #include <catch2/catch.hpp>
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 #include <nlohmann/json.hpp>
 
 #include "test_helpers.h"
@@ -12,13 +12,14 @@
 using namespace genusmap;
 using namespace genusmap::test;
 
-TEST_CASE("map writes a metamesh GLB with the target as a morph target and reports its quality", "[map_cli]") {
+TEST_CASE("map writes a metamesh GLB with the target as a morph target and reports its quality",
+          "[map_cli]") {
   const auto folder = scratch_folder("map-cli");
   REQUIRE(run_tool("generate --genus 2 --faces 3000 -o " + (folder / "g2.obj").string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 1 --faces 2000 -o " + (folder / "g1.obj").string()).exit_code == 0);
   const auto glb = folder / "map.glb";
-  const ToolRun run = run_tool("map " + (folder / "g2.obj").string() + " " + (folder / "g1.obj").string() + " -o " +
-                               glb.string() + " --json");
+  const ToolRun run = run_tool("map " + (folder / "g2.obj").string() + " " + (folder / "g1.obj").string() +
+                               " -o " + glb.string() + " --json");
   INFO(run.err);
   REQUIRE(run.exit_code == 0);
   const auto report = nlohmann::json::parse(run.out);
@@ -61,26 +62,27 @@ TEST_CASE("map refuses bad input with one line and writes nothing", "[map_cli]")
   REQUIRE(run_tool("generate --genus 1 --faces 1000 -o " + (folder / "good.obj").string()).exit_code == 0);
   write_text(folder / "open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const auto out = folder / "out.glb";
-  const ToolRun open = run_tool("map " + (folder / "open.obj").string() + " " + (folder / "good.obj").string() +
-                                " -o " + out.string());
+  const ToolRun open = run_tool("map " + (folder / "open.obj").string() + " " +
+                                (folder / "good.obj").string() + " -o " + out.string());
   CHECK(open.exit_code == 3);
   CHECK_THAT(open.err, Catch::Contains("open.obj"));
   CHECK(std::count(open.err.begin(), open.err.end(), '\n') == 1);
   CHECK(!std::filesystem::exists(out));
 
-  const ToolRun missing = run_tool("map " + (folder / "good.obj").string() + " " + (folder / "nope.obj").string() +
-                                   " -o " + out.string());
+  const ToolRun missing = run_tool("map " + (folder / "good.obj").string() + " " +
+                                   (folder / "nope.obj").string() + " -o " + out.string());
   CHECK(missing.exit_code == 3);
   CHECK_THAT(missing.err, Catch::Contains("nope.obj"));
   CHECK(!std::filesystem::exists(out));
 
-  const ToolRun wrong_format = run_tool("map " + (folder / "good.obj").string() + " " + (folder / "good.obj").string() +
-                                        " -o " + (folder / "out.obj").string());
+  const ToolRun wrong_format =
+      run_tool("map " + (folder / "good.obj").string() + " " + (folder / "good.obj").string() + " -o " +
+               (folder / "out.obj").string());
   CHECK(wrong_format.exit_code == 2);
   CHECK(!std::filesystem::exists(folder / "out.obj"));
 
-  const ToolRun bad_view = run_tool("map " + (folder / "good.obj").string() + " " + (folder / "good.obj").string() +
-                                    " --src-view 0,0");
+  const ToolRun bad_view = run_tool("map " + (folder / "good.obj").string() + " " +
+                                    (folder / "good.obj").string() + " --src-view 0,0");
   CHECK(bad_view.exit_code == 2);
   CHECK_THAT(bad_view.err, Catch::Contains("--src-view"));
 }

@@ -2,8 +2,8 @@
 // corrupt files that must give one clear error and no output.
 #include <catch2/catch.hpp>
 
-#include <assimp/Exporter.hpp>
 #include <assimp/scene.h>
+#include <assimp/Exporter.hpp>
 
 #include "errors.h"
 #include "mesh_io.h"
@@ -26,9 +26,9 @@ void require_same_surface(const Mesh& a, const Mesh& b, double tolerance) {
 void export_with_assimp(const Mesh& mesh, const std::string& format, const std::filesystem::path& path) {
   aiScene scene;
   scene.mRootNode = new aiNode();
-  scene.mMaterials = new aiMaterial*[1]{new aiMaterial()};
+  scene.mMaterials = new aiMaterial* [1] { new aiMaterial() };
   scene.mNumMaterials = 1;
-  scene.mMeshes = new aiMesh*[1]{new aiMesh()};
+  scene.mMeshes = new aiMesh* [1] { new aiMesh() };
   scene.mNumMeshes = 1;
   scene.mRootNode->mMeshes = new unsigned[1]{0};
   scene.mRootNode->mNumMeshes = 1;
@@ -42,7 +42,8 @@ void export_with_assimp(const Mesh& mesh, const std::string& format, const std::
   m->mFaces = new aiFace[mesh.num_faces()];
   for (Index f = 0; f < mesh.num_faces(); ++f) {
     m->mFaces[f].mNumIndices = 3;
-    m->mFaces[f].mIndices = new unsigned[3]{mesh.vertex(3 * f), mesh.vertex(3 * f + 1), mesh.vertex(3 * f + 2)};
+    m->mFaces[f].mIndices =
+        new unsigned[3]{mesh.vertex(3 * f), mesh.vertex(3 * f + 1), mesh.vertex(3 * f + 2)};
   }
   Assimp::Exporter exporter;
   REQUIRE(exporter.Export(&scene, format, path.string()) == aiReturn_SUCCESS);
@@ -66,7 +67,8 @@ void require_read_error(const std::filesystem::path& path, const std::string& ex
 TEST_CASE("plugins are registered by extension", "[io]") {
   for (const char* ext : {"obj", "ply", "stl", "off", "gltf", "glb", "fbx", "dae"})
     REQUIRE(io::plugins().reader_for(ext) != nullptr);
-  for (const char* ext : {"obj", "ply", "off", "gltf", "glb"}) REQUIRE(io::plugins().writer_for(ext) != nullptr);
+  for (const char* ext : {"obj", "ply", "off", "gltf", "glb"})
+    REQUIRE(io::plugins().writer_for(ext) != nullptr);
   REQUIRE(io::plugins().reader_for(".OBJ") == io::plugins().reader_for("obj"));
   REQUIRE(io::plugins().writer_for("xyz") == nullptr);
 }
@@ -85,14 +87,20 @@ TEST_CASE("every writer round-trips through the reader", "[io]") {
   }
   REQUIRE(read_text(folder / "torus.obj").rfind("# genusmap\nv ", 0) == 0);
   // Nothing but the outputs: no temporary files left behind.
-  REQUIRE(std::distance(std::filesystem::directory_iterator(folder), std::filesystem::directory_iterator()) == 5);
+  REQUIRE(std::distance(std::filesystem::directory_iterator(folder), std::filesystem::directory_iterator()) ==
+          5);
 }
 
 TEST_CASE("formats written by Assimp import with the right topology", "[io]") {
   const auto folder = scratch_folder("assimp-formats");
   const Mesh torus = grid_torus(14, 7);
-  for (auto [format, ext] : {std::pair{"collada", "dae"}, {"fbxa", "fbx"}, {"stl", "stl"},
-                             {"stlb", "stl"}, {"glb2", "glb"}, {"ply", "ply"}, {"obj", "obj"}}) {
+  for (auto [format, ext] : {std::pair{"collada", "dae"},
+                             {"fbxa", "fbx"},
+                             {"stl", "stl"},
+                             {"stlb", "stl"},
+                             {"glb2", "glb"},
+                             {"ply", "ply"},
+                             {"obj", "obj"}}) {
     INFO(format);
     const auto path = folder / (std::string("torus-") + format + "." + ext);
     export_with_assimp(torus, format, path);
@@ -164,7 +172,8 @@ TEST_CASE("failed writes leave no file behind", "[io]") {
     throw IoError("simulated failure");
   }));
   REQUIRE(read_text(folder / "keep.obj") == "previous contents");
-  REQUIRE(std::distance(std::filesystem::directory_iterator(folder), std::filesystem::directory_iterator()) == 1);
+  REQUIRE(std::distance(std::filesystem::directory_iterator(folder), std::filesystem::directory_iterator()) ==
+          1);
 }
 
 TEST_CASE("written files are the same bytes every time", "[io]") {

@@ -216,7 +216,8 @@ TEST_CASE("cut and fill refuse paths and patches that do not fit", "[mesh][edit]
   const auto loops = mesh.boundary_loops();
   // Patch with the loop's orientation instead of its reverse.
   Mesh::FillPatch wrong = Mesh::fan_patch(mesh, loops[0]);
-  for (std::size_t t = 0; t < wrong.triangles.size(); t += 3) std::swap(wrong.triangles[t], wrong.triangles[t + 1]);
+  for (std::size_t t = 0; t < wrong.triangles.size(); t += 3)
+    std::swap(wrong.triangles[t], wrong.triangles[t + 1]);
   REQUIRE_THROWS_AS(mesh.fill_boundary_loop(loops[0], wrong), TopologyError);
   // A loop that is not a boundary.
   REQUIRE_THROWS_WITH(mesh.fill_boundary_loop(std::vector<Index>{7, 8, 14}, Mesh::fan_patch(mesh, loops[0])),

@@ -62,7 +62,8 @@ TEST_CASE("non-manifold edges and vertices", "[validation]") {
   r = validate_mesh(Mesh(std::vector<double>{1, 1, 1, -1, -1, 1, -1, 1, -1, 1, -1, -1}, twice));
   CHECK(r.duplicate_faces == 2);
   CHECK(r.nonmanifold_edges == 5);
-  CHECK_THAT(closed_surface_defect(r), Catch::StartsWith("is not manifold: 2 faces repeat the three vertices"));
+  CHECK_THAT(closed_surface_defect(r),
+             Catch::StartsWith("is not manifold: 2 faces repeat the three vertices"));
 
   std::vector<double> q = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0, 0, 0, -1};
   std::vector<Index> t = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3, 0, 4, 5, 0, 6, 4, 0, 5, 6, 4, 6, 5};
@@ -149,7 +150,8 @@ std::vector<SuiteEntry> suite_entries(const std::filesystem::path& folder) {
       return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
     };
     if (mesh_file && is_number(cells[2]) && is_number(cells[3]) && is_number(cells[4]))
-      entries.push_back({file, Index(std::stoul(cells[2])), Index(std::stoul(cells[3])), std::stoi(cells[4])});
+      entries.push_back(
+          {file, Index(std::stoul(cells[2])), Index(std::stoul(cells[3])), std::stoi(cells[4])});
   }
   return entries;
 }

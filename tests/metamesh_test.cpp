@@ -27,7 +27,8 @@ Mesh load(const std::string& name) {
 
 /// Composes the map with its inverse at every vertex of `from` and returns the largest distance
 /// from a vertex to its round trip, relative to `from`'s diagonal.
-double round_trip_error(const ParameterizedMesh& from, const ParameterizedMesh& to, std::span<const SurfacePoint> map) {
+double round_trip_error(const ParameterizedMesh& from, const ParameterizedMesh& to,
+                        std::span<const SurfacePoint> map) {
   double worst = 0;
   for (Index v = 0; v < from.mesh().num_vertices(); ++v) {
     const SurfacePoint back = locate(from, domain_point(to, map[v]));
@@ -62,14 +63,17 @@ void require_seams(const Metamesh& meta, int source_genus, int target_genus) {
     for (Index v = 0; v < meta.mesh.num_vertices(); ++v)
       if ((*twins)[v] != kInvalid) REQUIRE((*twins)[(*twins)[v]] == v);
   for (Index v = 0; v < meta.mesh.num_vertices(); ++v) {
-    if (const Index w = meta.source_twin[v]; w != kInvalid) REQUIRE(meta.mesh.position(v) == meta.mesh.position(w));
+    if (const Index w = meta.source_twin[v]; w != kInvalid)
+      REQUIRE(meta.mesh.position(v) == meta.mesh.position(w));
     if (const Index w = meta.target_twin[v]; w != kInvalid)
-      for (int k = 0; k < 3; ++k) REQUIRE(meta.target[3 * std::size_t(v) + k] == meta.target[3 * std::size_t(w) + k]);
+      for (int k = 0; k < 3; ++k)
+        REQUIRE(meta.target[3 * std::size_t(v) + k] == meta.target[3 * std::size_t(w) + k]);
   }
   for (const bool at_target : {false, true}) {
     INFO((at_target ? "t = 1" : "t = 0"));
     const TopologyReport r = welded_end(meta, at_target);
-    CAPTURE(r.nonmanifold_edges, r.nonmanifold_vertices, r.boundary_edges, r.components, r.euler_characteristic);
+    CAPTURE(r.nonmanifold_edges, r.nonmanifold_vertices, r.boundary_edges, r.components,
+            r.euler_characteristic);
     CHECK(r.boundary_edges == 0);
     CHECK(r.manifold());
     CHECK(r.components == 1);
@@ -110,8 +114,10 @@ void require_good_map(const Mesh& source, const Mesh& target, CrossParameterizat
   for (std::size_t k = 0; k < map.source.partition.corner_vertex.size(); ++k) {
     const Index v = map.source.partition.corner_vertex[k];
     const Index partner = map.target.partition.corner_vertex[k];
-    REQUIRE(surface_position(map.target.mesh(), map.source_to_target[v]) == map.target.mesh().position(partner));
-    REQUIRE(surface_position(map.source.mesh(), map.target_to_source[partner]) == map.source.mesh().position(v));
+    REQUIRE(surface_position(map.target.mesh(), map.source_to_target[v]) ==
+            map.target.mesh().position(partner));
+    REQUIRE(surface_position(map.source.mesh(), map.target_to_source[partner]) ==
+            map.source.mesh().position(v));
   }
   // Composing the two maps returns every vertex of either mesh to itself.
   CHECK(round_trip_error(map.source, map.target, map.source_to_target) <= 1e-6);

@@ -5,9 +5,9 @@
 
 #include <limits>
 
-#include <assimp/Importer.hpp>
 #include <assimp/anim.h>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
@@ -115,7 +115,6 @@ void require_plays_back(const std::filesystem::path& file, const io::MorphAnimat
   require_keyframe(io::play_gltf_animation(file, t[n - 1] + 10), animation, n - 1, w[n - 1]);
 }
 
-
 }  // namespace
 
 TEST_CASE("an animated morph is valid glTF that plays back every keyframe", "[morph_animation]") {
@@ -138,8 +137,9 @@ TEST_CASE("an animated morph is valid glTF that plays back every keyframe", "[mo
   runs.parts.push_back(grid_part(0, 2, 2, 6, 3, 2));
   runs.parts.back().first = 0, runs.parts.back().last = 4;
 
-  const std::vector<std::filesystem::path> files = {folder / "grow.glb", folder / "grow.gltf", folder / "gap.glb",
-                                                    folder / "no-fixed.gltf", folder / "runs.glb"};
+  const std::vector<std::filesystem::path> files = {folder / "grow.glb", folder / "grow.gltf",
+                                                    folder / "gap.glb", folder / "no-fixed.gltf",
+                                                    folder / "runs.glb"};
   io::write_morph_animation_gltf(animation, files[0]);
   io::write_morph_animation_gltf(animation, files[1]);
   io::write_morph_animation_gltf(gap, files[2]);
@@ -227,7 +227,9 @@ TEST_CASE("an inconsistent animated morph is refused and nothing is written", "[
   refused(bad, "fixed: NaN or infinite", out);
   bad = good;
   bad.fixed = io::MorphPart();
-  for (auto& part : bad.parts) part.triangles.clear(), part.base.clear(), part.target.clear(), part.base_normals.clear(), part.target_normals.clear();
+  for (auto& part : bad.parts)
+    part.triangles.clear(), part.base.clear(), part.target.clear(), part.base_normals.clear(),
+        part.target_normals.clear();
   refused(bad, "no triangles", out);
 
   // An existing file is left as it was.

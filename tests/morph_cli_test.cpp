@@ -7,8 +7,8 @@
 
 #include <cstdio>
 
-#include <assimp/Importer.hpp>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 #include <nlohmann/json.hpp>
 
 #include "geometry.h"
@@ -32,7 +32,8 @@ std::string frame_name(std::size_t k) {
 /// Sampled Hausdorff distance between two meshes, both ways, relative to b's diagonal.
 double distance(const Mesh& a, const Mesh& b) {
   const TriangleTree3 to_a(a), to_b(b);
-  return std::max(max_distance(surface_samples(a), to_b), max_distance(surface_samples(b), to_a)) / bounding_box_diagonal(b);
+  return std::max(max_distance(surface_samples(a), to_b), max_distance(surface_samples(b), to_a)) /
+         bounding_box_diagonal(b);
 }
 
 struct Morphed {
@@ -41,13 +42,14 @@ struct Morphed {
 };
 
 /// Runs `genusmap morph SRC DST` with a keyframe folder and a JSON report.
-Morphed morph(const std::filesystem::path& folder, const std::filesystem::path& src, const std::filesystem::path& dst,
-              const std::string& options) {
+Morphed morph(const std::filesystem::path& folder, const std::filesystem::path& src,
+              const std::filesystem::path& dst, const std::string& options) {
   Morphed m{folder / "morph.glb", folder / "frames", {}};
   // Appended piece by piece: `"literal" + std::string` trips a false -Wrestrict in GCC 12.
   std::string arguments = "morph ";
-  for (const std::string& word : {src.string(), dst.string(), std::string("-o"), m.glb.string(), std::string("--frames-dir"),
-                                  m.frames.string(), std::string("--json"), (folder / "report.json").string(), options}) {
+  for (const std::string& word :
+       {src.string(), dst.string(), std::string("-o"), m.glb.string(), std::string("--frames-dir"),
+        m.frames.string(), std::string("--json"), (folder / "report.json").string(), options}) {
     arguments += word;
     arguments += ' ';
   }
@@ -85,7 +87,6 @@ void require_keyframes(const Morphed& m, const Mesh& src, const Mesh& dst, int s
   }
   CHECK(!std::filesystem::exists(m.frames / frame_name(frames)));
 }
-
 
 bool has_clients() {
   const std::filesystem::path clients = GENUSMAP_CLIENTS;
@@ -133,15 +134,16 @@ TEST_CASE("morph writes an animated GLB that plays the keyframes it writes", "[m
   CHECK(scene->mAnimations[0]->mNumMorphMeshChannels == scene->mNumMeshes);
   CHECK(scene->mAnimations[0]->mNumChannels == scene->mNumMeshes - 1);  // the scale (visibility) channels
 
-  if (!has_clients()) FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
+  if (!has_clients())
+    FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
   const ToolRun validator = run_client("validate_gltf.js", m.glb.string());
   INFO(validator.out);
   CHECK(validator.exit_code == 0);
   CHECK_THAT(validator.out, Catch::Contains(": 0 errors, 0 warnings"));
 
   // The same bytes on one thread as on all of them.
-  REQUIRE(run_tool("--threads 1 morph " + src.string() + " " + dst.string() + " --frames 8 --duration 1.5 -o " +
-                   (folder / "one-thread.glb").string())
+  REQUIRE(run_tool("--threads 1 morph " + src.string() + " " + dst.string() +
+                   " --frames 8 --duration 1.5 -o " + (folder / "one-thread.glb").string())
               .exit_code == 0);
   CHECK(read_text(folder / "one-thread.glb") == read_text(m.glb));
 
@@ -158,11 +160,11 @@ TEST_CASE("morph keyframes written for generated pairs of genus 0 to 8", "[morph
     INFO("genus " << g << " -> genus " << h);
     const auto folder = scratch_folder("morph-cli-genus-" + std::to_string(g));
     const auto src = folder / "src.obj", dst = folder / "dst.obj";
-    REQUIRE(run_tool("generate --genus " + std::to_string(g) + " --faces " + std::to_string(400 * (g + 1)) + " -o " +
-                     src.string())
+    REQUIRE(run_tool("generate --genus " + std::to_string(g) + " --faces " + std::to_string(400 * (g + 1)) +
+                     " -o " + src.string())
                 .exit_code == 0);
-    REQUIRE(run_tool("generate --genus " + std::to_string(h) + " --faces " + std::to_string(300 * (h + 1)) + " -o " +
-                     dst.string())
+    REQUIRE(run_tool("generate --genus " + std::to_string(h) + " --faces " + std::to_string(300 * (h + 1)) +
+                     " -o " + dst.string())
                 .exit_code == 0);
     const Morphed m = morph(folder, src, dst, "--frames 4");
     CHECK(m.report["source"]["loops"] == g);
@@ -176,35 +178,41 @@ TEST_CASE("morph keyframes written for shared mesh pairs of different genus", "[
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
-  const std::pair<const char*, const char*> pairs[] = {
-      {"fertility.off", "3holes.off"}, {"skull-5k.obj", "bunny-3k.off"}, {"cube-26v.obj", "torus-1600v.obj"},
-      {"kitten-750v.obj", "spot.obj"}};
+  const std::pair<const char*, const char*> pairs[] = {{"fertility.off", "3holes.off"},
+                                                       {"skull-5k.obj", "bunny-3k.off"},
+                                                       {"cube-26v.obj", "torus-1600v.obj"},
+                                                       {"kitten-750v.obj", "spot.obj"}};
   for (const auto& [from, to] : pairs) {
     INFO(from << " -> " << to);
     const auto folder = scratch_folder(std::string("morph-cli-") + from);
     const Morphed m = morph(folder, shared_meshes() / from, shared_meshes() / to, "--frames 6");
-    const Mesh source = io::read_mesh(shared_meshes() / from).mesh, target = io::read_mesh(shared_meshes() / to).mesh;
+    const Mesh source = io::read_mesh(shared_meshes() / from).mesh,
+               target = io::read_mesh(shared_meshes() / to).mesh;
     require_keyframes(m, source, target, m.report["source"]["genus"], m.report["target"]["genus"], 6, 2.0);
     if (has_clients()) CHECK(run_client("validate_gltf.js", m.glb.string()).exit_code == 0);
   }
 }
 
 TEST_CASE("three.js plays the morph: SRC at the start, DST at the end", "[morph_cli][threejs]") {
-  if (!has_clients()) FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
+  if (!has_clients())
+    FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
   const auto folder = scratch_folder("morph-threejs");
   const auto src = folder / "src.glb", dst = folder / "dst.glb", glb = folder / "morph.glb";
   REQUIRE(run_tool("generate --genus 2 --faces 4000 -o " + src.string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 1 --faces 4000 -o " + dst.string()).exit_code == 0);
-  REQUIRE(run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() + " --frames 10 --duration 2")
+  REQUIRE(run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+                   " --frames 10 --duration 2")
               .exit_code == 0);
   // One camera for every picture: the union of both inputs' boxes.
   const TopologyReport a = validate_mesh(io::read_mesh(src).mesh), b = validate_mesh(io::read_mesh(dst).mesh);
   std::string box;
   for (int k = 0; k < 3; ++k) box += std::to_string(std::min(a.bbox_min[k], b.bbox_min[k])) + ",";
-  for (int k = 0; k < 3; ++k) box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
+  for (int k = 0; k < 3; ++k)
+    box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
   const auto shots = folder / "shots";
-  const ToolRun render = run_client("render_gltf.js", "--out " + shots.string() + " --box " + box + " " + src.string() +
-                                                           " " + dst.string() + " " + glb.string() + ":0,1,end");
+  const ToolRun render =
+      run_client("render_gltf.js", "--out " + shots.string() + " --box " + box + " " + src.string() + " " +
+                                       dst.string() + " " + glb.string() + ":0,1,end");
   INFO(render.out << render.err);
   REQUIRE(render.exit_code == 0);
   const auto frames = nlohmann::json::parse(render.out);
@@ -227,7 +235,8 @@ TEST_CASE("three.js plays the morph: SRC at the start, DST at the end", "[morph_
     REQUIRE(run.exit_code == 0);
     return nlohmann::json::parse(run.out);
   };
-  const std::string start = png[std::to_string(0.0)], middle = png[std::to_string(1.0)], end = png[std::to_string(2.0)];
+  const std::string start = png[std::to_string(0.0)], middle = png[std::to_string(1.0)],
+                    end = png[std::to_string(2.0)];
   // Threshold: pixels differing by more than 16 of 255 in some channel, and silhouette pixels
   // (background in one picture only), as fractions of the picture.
   const auto at_start = compare(start, png["src.glb"]), at_end = compare(end, png["dst.glb"]);
@@ -270,7 +279,8 @@ TEST_CASE("morph of a genus-0 pair has no loops and one morph target", "[morph_c
   CHECK(quiet.out.empty());
   CHECK(quiet.err.empty());
   CHECK(std::filesystem::file_size(folder / "quiet.glb") > 0);
-  const ToolRun text = run_tool("morph " + src.string() + " " + dst.string() + " --frames 3 -o " + (folder / "text.glb").string());
+  const ToolRun text = run_tool("morph " + src.string() + " " + dst.string() + " --frames 3 -o " +
+                                (folder / "text.glb").string());
   CHECK_THAT(text.out, Catch::Contains("wrote"));
   CHECK(text.err.empty());
 }
@@ -287,14 +297,18 @@ TEST_CASE("morph refuses bad input with one line and writes nothing", "[morph_cl
   write_text(folder / "two.obj",
              "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 5 0 0\nv 6 0 0\nv 5 1 0\nv 5 0 1\n"
              "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\nf 5 7 6\nf 5 6 8\nf 6 7 8\nf 7 5 8\n");
-  write_text(folder / "nan.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
+  write_text(folder / "nan.obj",
+             "v 0 0 0\nv 1 0 0\nv 0 nan 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
   write_text(folder / "garbage.obj", "this is not a mesh\n");
-  for (const char* bad : {"open.obj", "nonmanifold.obj", "two.obj", "nan.obj", "garbage.obj", "missing.obj"}) {
+  for (const char* bad :
+       {"open.obj", "nonmanifold.obj", "two.obj", "nan.obj", "garbage.obj", "missing.obj"}) {
     for (const bool as_source : {true, false}) {
       INFO(bad << (as_source ? " as SRC" : " as DST"));
       const auto path = folder / bad;
-      const std::string pair = as_source ? path.string() + " " + good.string() : good.string() + " " + path.string();
-      const ToolRun run = run_tool("morph " + pair + " -o " + out.string() + " --frames-dir " + (folder / "f").string());
+      const std::string pair =
+          as_source ? path.string() + " " + good.string() : good.string() + " " + path.string();
+      const ToolRun run =
+          run_tool("morph " + pair + " -o " + out.string() + " --frames-dir " + (folder / "f").string());
       CHECK(run.exit_code == 3);
       CHECK_THAT(run.err, Catch::Contains(bad));
       CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
@@ -302,10 +316,12 @@ TEST_CASE("morph refuses bad input with one line and writes nothing", "[morph_cl
       CHECK(!std::filesystem::exists(folder / "f"));
     }
   }
-  const ToolRun wrong = run_tool("morph " + good.string() + " " + good.string() + " -o " + (folder / "x.obj").string());
+  const ToolRun wrong =
+      run_tool("morph " + good.string() + " " + good.string() + " -o " + (folder / "x.obj").string());
   CHECK(wrong.exit_code == 2);
   CHECK(!std::filesystem::exists(folder / "x.obj"));
-  const ToolRun one_frame = run_tool("morph " + good.string() + " " + good.string() + " -o " + out.string() + " --frames 1");
+  const ToolRun one_frame =
+      run_tool("morph " + good.string() + " " + good.string() + " -o " + out.string() + " --frames 1");
   CHECK(one_frame.exit_code == 2);
   CHECK(!std::filesystem::exists(out));
 }

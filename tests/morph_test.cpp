@@ -29,7 +29,8 @@ Mesh load(const std::string& name) {
 double distance_to(const FrameSurface& frame, const Mesh& mesh) {
   const Mesh surface(frame.positions, frame.triangles);
   const TriangleTree3 to_mesh(mesh), to_frame(surface);
-  return std::max(max_distance(surface_samples(surface), to_mesh), max_distance(surface_samples(mesh), to_frame)) /
+  return std::max(max_distance(surface_samples(surface), to_mesh),
+                  max_distance(surface_samples(mesh), to_frame)) /
          bounding_box_diagonal(mesh);
 }
 

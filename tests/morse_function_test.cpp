@@ -14,8 +14,8 @@
 #include <thread>
 #include <vector>
 
-#include <Eigen/SparseCholesky>
 #include <tbb/task_arena.h>
+#include <Eigen/SparseCholesky>
 
 #include "errors.h"
 #include "mesh_io.h"

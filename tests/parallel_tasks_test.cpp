@@ -44,7 +44,8 @@ TEST_CASE("a failing stage leaves the other stage's nested loops whole", "[paral
     thrown = true;
     throw std::runtime_error("source refused");
   };
-  CHECK_THROWS_WITH(genusmap::detail::invoke_both(fail, [&] { ran = nested_loop_after(thrown); }), "source refused");
+  CHECK_THROWS_WITH(genusmap::detail::invoke_both(fail, [&] { ran = nested_loop_after(thrown); }),
+                    "source refused");
   CHECK(ran == kIterations);
 }
 

@@ -30,7 +30,9 @@ using namespace genusmap;
 
 namespace {
 
-bool same_bits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 bool same_bits(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y());
 }
@@ -45,7 +47,8 @@ Eigen::Vector2d expected_point(std::size_t n, std::size_t k, double param) {
 /// faces holding the half-edges loop[i] -> loop[i + 1]), patch 1 right of it. Corner k is
 /// loop[corner_at[k]] (corner_at ascending); side k runs along the loop from corner k to corner
 /// k + 1, its parameters by arc length. Every field filled as base_partition.h documents it.
-BasePartition partition_along_loop(const Mesh& mesh, std::span<const Index> loop, std::span<const std::size_t> corner_at) {
+BasePartition partition_along_loop(const Mesh& mesh, std::span<const Index> loop,
+                                   std::span<const std::size_t> corner_at) {
   REQUIRE(mesh.has_corner_table());
   const std::size_t n = corner_at.size(), length = loop.size();
   REQUIRE(n >= 1);
@@ -195,7 +198,8 @@ double signed_area(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eig
 }
 
 /// Everything a valid embedding promises, patch by patch.
-void require_valid_embedding(const Mesh& mesh, const BasePartition& partition, const MeshEmbedding& embedding) {
+void require_valid_embedding(const Mesh& mesh, const BasePartition& partition,
+                             const MeshEmbedding& embedding) {
   REQUIRE(embedding.patches.size() == partition.patches.size());
   REQUIRE(embedding.vertex_patch.size() == mesh.num_vertices());
   REQUIRE(embedding.vertex_uv.size() == mesh.num_vertices());
@@ -222,7 +226,8 @@ void require_valid_embedding(const Mesh& mesh, const BasePartition& partition, c
         REQUIRE(same_bits(uv, Eigen::Vector2d(std::cos(angle), std::sin(angle))));
       }
       fixed[walk[i].vertex] = uv;
-      const Eigen::Vector2d next = expected_point(n, walk[(i + 1) % walk.size()].k, walk[(i + 1) % walk.size()].param);
+      const Eigen::Vector2d next =
+          expected_point(n, walk[(i + 1) % walk.size()].k, walk[(i + 1) % walk.size()].param);
       polygon += 0.5 * (uv.x() * next.y() - uv.y() * next.x());
     }
 
@@ -278,7 +283,8 @@ Case sphere_case(int subdivisions, std::size_t corners, int axis = 2, double str
 /// Largest |sum_j w_ij (x_i - x_j)| over the interior vertices of patch p, relative to
 /// sum_j w_ij, with the documented weights recomputed here: (cot alpha + cot beta) / 2 at least
 /// kCotangentWeightFloor times the mean over the patch's edges (a boundary edge has one half).
-double tutte_residual(const Mesh& mesh, const BasePartition& partition, const MeshEmbedding& embedding, Index p) {
+double tutte_residual(const Mesh& mesh, const BasePartition& partition, const MeshEmbedding& embedding,
+                      Index p) {
   const BasePatch& patch = partition.patches[p];
   std::map<std::pair<Index, Index>, double> weight;
   for (const Index f : patch.faces)
@@ -297,7 +303,8 @@ double tutte_residual(const Mesh& mesh, const BasePartition& partition, const Me
   for (const auto& [edge, raw] : weight) {
     const double w = std::max(raw, kCotangentWeightFloor * mean);
     for (const auto& [i, j] : {edge, std::pair{edge.second, edge.first}}) {
-      if (embedding.vertex_patch[i] != p || partition.vertex_corner[i] != kInvalid || partition.vertex_side[i] != kInvalid)
+      if (embedding.vertex_patch[i] != p || partition.vertex_corner[i] != kInvalid ||
+          partition.vertex_side[i] != kInvalid)
         continue;
       auto& [sum, total] = sums.try_emplace(i, Eigen::Vector2d::Zero(), 0.0).first->second;
       sum += w * (domain_uv(partition, embedding, i, p) - domain_uv(partition, embedding, j, p));
@@ -400,7 +407,8 @@ TEST_CASE("octahedron cut at its equator: two patches around one interior vertex
     // angle pi + 2 pi (1 + 0.5) / 2 = 5 pi / 2.
     REQUIRE(partition.vertex_side[1] == 0);
     REQUIRE(partition.vertex_param[1] == 0.5);
-    const Eigen::Vector2d in0 = domain_uv(partition, embedding, 1, 0), in1 = domain_uv(partition, embedding, 1, 1);
+    const Eigen::Vector2d in0 = domain_uv(partition, embedding, 1, 0),
+                          in1 = domain_uv(partition, embedding, 1, 1);
     CHECK(std::abs(in0.x()) < 1e-15);
     CHECK(in0.y() == Approx(-1).epsilon(1e-15));
     CHECK(std::abs(in1.x()) < 1e-15);
@@ -443,7 +451,8 @@ TEST_CASE("a patch without interior vertices is all boundary", "[patch_embedding
 
 TEST_CASE("a patch whose interior falls apart into components", "[patch_embedding]") {
   const DumbbellTent tent = dumbbell_tent();
-  const BasePartition partition = partition_along_loop(tent.mesh, tent.outline, evenly_spaced(tent.outline.size(), 5));
+  const BasePartition partition =
+      partition_along_loop(tent.mesh, tent.outline, evenly_spaced(tent.outline.size(), 5));
   REQUIRE(partition.patches[0].faces.size() == tent.top_faces);
   const MeshEmbedding embedding = embed_patches(tent.mesh, partition);
   require_valid_embedding(tent.mesh, partition, embedding);
@@ -473,7 +482,8 @@ TEST_CASE("a long capsule (icosphere stretched 10x) compresses but does not fold
     // The far ends of the cups are squeezed towards a point: the smallest face has well under a
     // hundredth of the mean domain area (measured: 0.006).
     for (std::size_t p = 0; p < 2; ++p)
-      CHECK(embedding.patches[p].min_area < 0.01 * std::numbers::pi / double(c.partition.patches[p].faces.size()));
+      CHECK(embedding.patches[p].min_area <
+            0.01 * std::numbers::pi / double(c.partition.patches[p].faces.size()));
   }
   SECTION("cut along the long axis: two long half shells") {
     const Case c = sphere_case(4, 4, 2, 10.0);
@@ -511,7 +521,8 @@ TEST_CASE("mean-value weights give a valid embedding too", "[patch_embedding]") 
   CHECK(interior_differs);
 }
 
-TEST_CASE("identical side parameters give bit-identical boundary points on different meshes", "[patch_embedding]") {
+TEST_CASE("identical side parameters give bit-identical boundary points on different meshes",
+          "[patch_embedding]") {
   // Mesh b: the same sphere with every vertex off the loop moved and some faces split. The loop's
   // vertices keep their positions, so arc-length parameters agree bit for bit.
   Case a = sphere_case(3, 4);
@@ -546,7 +557,8 @@ TEST_CASE("side vertices sit at the same parameter, mirrored, in the two patches
     if (s == kInvalid) continue;
     const double p = c.partition.vertex_param[v];
     // Patch 0 runs side s forwards as its side s; patch 1 backwards as its side 3 - s.
-    const Eigen::Vector2d in0 = domain_uv(c.partition, embedding, v, 0), in1 = domain_uv(c.partition, embedding, v, 1);
+    const Eigen::Vector2d in0 = domain_uv(c.partition, embedding, v, 0),
+                          in1 = domain_uv(c.partition, embedding, v, 1);
     REQUIRE(same_bits(in0, expected_point(4, s, p)));
     REQUIRE(same_bits(in1, expected_point(4, 3 - s, 1 - p)));
     // Reversing the direction reflects the circle in the u axis (see the two angles above).
@@ -587,8 +599,9 @@ TEST_CASE("embed_patches refuses a patch that is not a disk bounded by its sides
     partition.face_patch[4] = 0;
     partition.patches[0].faces.push_back(4);
     std::erase(partition.patches[1].faces, Index(4));
-    REQUIRE_THROWS_WITH(embed_patches(mesh, partition),
-                        Catch::StartsWith("patch 0 is not bounded by its sides") && Catch::Contains("vertex 5"));
+    REQUIRE_THROWS_WITH(
+        embed_patches(mesh, partition),
+        Catch::StartsWith("patch 0 is not bounded by its sides") && Catch::Contains("vertex 5"));
   }
   SECTION("an annulus") {
     // A grid torus cut at two meridians: two annuli, Euler characteristic 0.
@@ -635,7 +648,8 @@ TEST_CASE("embed_patches refuses a patch that is not a disk bounded by its sides
 
 TEST_CASE("symmetric_dirichlet", "[patch_embedding]") {
   const Eigen::Vector3d a(0.3, -0.2, 1.1), b(1.7, 0.4, 0.9), c(0.1, 1.3, -0.5);
-  const Eigen::Matrix3d rotation = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d rotation =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   const Eigen::Vector3d shift(5, -3, 2);
   const auto moved = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return rotation * p + shift; };
   SECTION("4 for rigid motions") {
@@ -664,10 +678,11 @@ TEST_CASE("symmetric_dirichlet", "[patch_embedding]") {
     CHECK(symmetric_dirichlet(lift(p0), lift(q0), lift(r0), lift(p1), lift(q1), lift(r1)) ==
           Approx(expected).epsilon(1e-13));
     // Moving either triangle rigidly in space, or scaling both together, changes nothing.
-    CHECK(symmetric_dirichlet(moved(lift(p0)), moved(lift(q0)), moved(lift(r0)), lift(p1), lift(q1), lift(r1)) ==
-          Approx(expected).epsilon(1e-12));
+    CHECK(symmetric_dirichlet(moved(lift(p0)), moved(lift(q0)), moved(lift(r0)), lift(p1), lift(q1),
+                              lift(r1)) == Approx(expected).epsilon(1e-12));
     CHECK(symmetric_dirichlet(1e3 * lift(p0), 1e3 * lift(q0), 1e3 * lift(r0), 1e3 * moved(lift(p1)),
-                              1e3 * moved(lift(q1)), 1e3 * moved(lift(r1))) == Approx(expected).epsilon(1e-12));
+                              1e3 * moved(lift(q1)),
+                              1e3 * moved(lift(r1))) == Approx(expected).epsilon(1e-12));
     // The other direction is the inverse map: the same energy.
     CHECK(symmetric_dirichlet(lift(p1), lift(q1), lift(r1), lift(p0), lift(q0), lift(r0)) ==
           Approx(expected).epsilon(1e-13));
@@ -705,9 +720,10 @@ TEST_CASE("embedding time of large meshes", "[.][patch_embedding_timing]") {
     for (auto* v : {&seconds, &cpu, &serial}) std::sort(v->begin(), v->end());
     const MeshEmbedding e = embed_patches(c.mesh, c.partition);
     WARN(c.mesh.num_faces() << " faces, patches of " << e.patches[0].interior_vertices << " and "
-                            << e.patches[1].interior_vertices << " interior vertices: wall best " << seconds[0] * 1e3
-                            << " ms, median " << seconds[3] * 1e3 << " ms; CPU of all threads, median "
-                            << cpu[3] * 1e3 << " ms; one thread, median " << serial[3] * 1e3 << " ms");
+                            << e.patches[1].interior_vertices << " interior vertices: wall best "
+                            << seconds[0] * 1e3 << " ms, median " << seconds[3] * 1e3
+                            << " ms; CPU of all threads, median " << cpu[3] * 1e3
+                            << " ms; one thread, median " << serial[3] * 1e3 << " ms");
     CHECK(e.patches[0].flipped + e.patches[1].flipped == 0);
   }
 }

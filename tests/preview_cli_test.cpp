@@ -33,12 +33,15 @@ Png read_png(const std::filesystem::path& path) {
 /// A tile's pixels as background (the colour of its top-left corner) or not.
 std::vector<char> background_mask(const Png& png, int tile, int column, int row) {
   std::vector<char> mask(std::size_t(tile) * tile);
-  const auto at = [&](int i, int j) { return &png.rgb[3 * (std::size_t(row * tile + j) * png.width + column * tile + i)]; };
+  const auto at = [&](int i, int j) {
+    return &png.rgb[3 * (std::size_t(row * tile + j) * png.width + column * tile + i)];
+  };
   const std::uint8_t* corner = at(2, 2);
   for (int j = 0; j < tile; ++j)
     for (int i = 0; i < tile; ++i) {
       const std::uint8_t* p = at(i, j);
-      mask[std::size_t(j) * tile + i] = std::abs(p[0] - corner[0]) + std::abs(p[1] - corner[1]) + std::abs(p[2] - corner[2]) < 12;
+      mask[std::size_t(j) * tile + i] =
+          std::abs(p[0] - corner[0]) + std::abs(p[1] - corner[1]) + std::abs(p[2] - corner[2]) < 12;
     }
   return mask;
 }
@@ -85,8 +88,9 @@ TEST_CASE("morph --preview writes a contact sheet from SRC's holes to DST's", "[
   REQUIRE(run_tool(std::string("generate --genus 2 --faces 3000 -o ") += src.string()).exit_code == 0);
   REQUIRE(run_tool(std::string("generate --genus 1 --faces 2500 -o ") += dst.string()).exit_code == 0);
   std::string arguments = "morph ";
-  for (const std::string& w : {src.string(), dst.string(), std::string("-o"), (folder / "m.glb").string(),
-                               std::string("--frames 12 --preview"), sheet.string(), std::string("--json -")}) {
+  for (const std::string& w :
+       {src.string(), dst.string(), std::string("-o"), (folder / "m.glb").string(),
+        std::string("--frames 12 --preview"), sheet.string(), std::string("--json -")}) {
     arguments += w;
     arguments += ' ';
   }
@@ -117,7 +121,8 @@ TEST_CASE("morph --preview writes a contact sheet from SRC's holes to DST's", "[
   base += dst.string();
   base += " --frames 12 --preview-frames 3 -o ";
   REQUIRE(run_tool(base + (folder / "m3.glb").string() + " --preview " + three.string()).exit_code == 0);
-  REQUIRE(run_tool(std::string("--threads 1 ") + base + (folder / "m3-1.glb").string() + " --preview " + three_one_thread.string())
+  REQUIRE(run_tool(std::string("--threads 1 ") + base + (folder / "m3-1.glb").string() + " --preview " +
+                   three_one_thread.string())
               .exit_code == 0);
   const Png row = read_png(three);
   CHECK(row.width == 3 * tile);
@@ -131,7 +136,8 @@ TEST_CASE("morph --preview writes a contact sheet from SRC's holes to DST's", "[
   CHECK(read_text(folder / "b.png") == read_text(sheet));
 
   // A preview that is not PNG is refused before any output.
-  const ToolRun bad = run_tool(base + (folder / "bad.glb").string() + " --preview " + (folder / "sheet.jpg").string());
+  const ToolRun bad =
+      run_tool(base + (folder / "bad.glb").string() + " --preview " + (folder / "sheet.jpg").string());
   CHECK(bad.exit_code == 2);
   CHECK_THAT(bad.err, Catch::Contains(".png"));
   CHECK(!std::filesystem::exists(folder / "bad.glb"));

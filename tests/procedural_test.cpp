@@ -6,8 +6,8 @@
 #include <utility>
 #include <vector>
 
-#include <catch2/catch.hpp>
 #include <tbb/task_arena.h>
+#include <catch2/catch.hpp>
 
 #include "errors.h"
 #include "mesh.h"

@@ -49,7 +49,8 @@ TEST_CASE("Reeb graph of a sphere is a tree", "[reeb]") {
   Mesh sphere = make_sphere(3);
   sphere.build_corner_table();
   // A wavy height creates extra extrema and saddles; the graph must stay a tree.
-  const ReebGraph g = build_reeb_graph(sphere, height_ranks(sphere, Eigen::Vector3d(0.3, 1, 0.2).normalized()));
+  const ReebGraph g =
+      build_reeb_graph(sphere, height_ranks(sphere, Eigen::Vector3d(0.3, 1, 0.2).normalized()));
   require_consistent_graph(sphere, g, 0);
 }
 
@@ -59,7 +60,8 @@ TEST_CASE("Reeb graphs of generated surfaces have g loops", "[reeb]") {
       INFO("genus " << genus << ", faces " << faces);
       Mesh mesh = make_genus_surface(genus, faces);
       mesh.build_corner_table();
-      for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.2, 0.1).normalized()}) {
+      for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{
+               Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.2, 0.1).normalized()}) {
         const ReebGraph g = build_reeb_graph(mesh, height_ranks(mesh, up));
         require_consistent_graph(mesh, g, genus);
       }

@@ -7,8 +7,8 @@
 
 #include <numeric>
 
-#include <assimp/Importer.hpp>
 #include <assimp/scene.h>
+#include <assimp/Importer.hpp>
 #include <nlohmann/json.hpp>
 
 #include "geometry.h"
@@ -88,8 +88,9 @@ struct MorphFixture {
     src = folder / "g2.obj", dst = folder / "g1.obj", glb = folder / "morph.glb";
     REQUIRE(run_tool(words({"generate --genus 2 --faces 2500 -o", src.string()})).exit_code == 0);
     REQUIRE(run_tool(words({"generate --genus 1 --faces 2000 -o", dst.string()})).exit_code == 0);
-    REQUIRE(run_tool(words({"morph", src.string(), dst.string(), "-o", glb.string(), "--frames 6 --duration 2"}))
-                .exit_code == 0);
+    REQUIRE(
+        run_tool(words({"morph", src.string(), dst.string(), "-o", glb.string(), "--frames 6 --duration 2"}))
+            .exit_code == 0);
   }
   /// Keyframe k's time as the file stores it (float), where its part starts exactly.
   static double time(int k) { return double(float(2.0 * k / (frames - 1))); }
@@ -110,14 +111,14 @@ TEST_CASE("refine multiplies a static mesh's faces as documented and keeps its t
   const Index f = input.num_faces();
   double longest_edge = 0;
   for (Index c = 0; c < input.num_corners(); ++c)
-    longest_edge = std::max(longest_edge, (input.position(input.vertex(c)) -
-                                           input.position(input.vertex(Mesh::next(c)))).norm());
+    longest_edge = std::max(
+        longest_edge, (input.position(input.vertex(c)) - input.position(input.vertex(Mesh::next(c)))).norm());
   for (const Case c : {Case{"loop", 1, 4 * f}, Case{"loop", 2, 16 * f}, Case{"catmark", 1, 6 * f},
                        Case{"catmark", 2, 24 * f}, Case{"bilinear", 2, 24 * f}}) {
     INFO(c.scheme << " level " << c.level);
     const auto out = folder / (std::string(c.scheme) + std::to_string(c.level) + ".ply");
-    const ToolRun run = run_tool(words({"refine", in.string(), "-o", out.string(), "--level", std::to_string(c.level),
-                                        "--scheme", c.scheme, "--json -"}));
+    const ToolRun run = run_tool(words({"refine", in.string(), "-o", out.string(), "--level",
+                                        std::to_string(c.level), "--scheme", c.scheme, "--json -"}));
     INFO(run.err);
     REQUIRE(run.exit_code == 0);
     const auto report = nlohmann::json::parse(run.out);
@@ -150,8 +151,8 @@ TEST_CASE("refine of a morph GLB plays the same morph with 4^N the triangles, wa
   for (int level : {1, 2}) {
     INFO("level " << level);
     const auto refined = m.folder / ("level" + std::to_string(level) + ".glb");
-    const ToolRun run = run_tool(words({"refine", m.glb.string(), "-o", refined.string(), "--level",
-                                        std::to_string(level), "--json -"}));
+    const ToolRun run = run_tool(words(
+        {"refine", m.glb.string(), "-o", refined.string(), "--level", std::to_string(level), "--json -"}));
     INFO(run.err);
     REQUIRE(run.exit_code == 0);
     const auto report = nlohmann::json::parse(run.out);
@@ -204,7 +205,9 @@ TEST_CASE("refine of a morph GLB plays the same morph with 4^N the triangles, wa
   }
   // The same bytes on one thread as on all of them.
   const auto one = m.folder / "one.glb", all = m.folder / "all.glb";
-  REQUIRE(run_tool(words({"--threads 1 refine", m.glb.string(), "-o", one.string(), "--level 2"})).exit_code == 0);
+  REQUIRE(
+      run_tool(words({"--threads 1 refine", m.glb.string(), "-o", one.string(), "--level 2"})).exit_code ==
+      0);
   REQUIRE(run_tool(words({"refine", m.glb.string(), "-o", all.string(), "--level 2"})).exit_code == 0);
   CHECK(read_text(one) == read_text(all));
 }
@@ -245,16 +248,20 @@ TEST_CASE("morph --subdiv writes the refined morph directly", "[refine_cli]") {
 }
 
 TEST_CASE("three.js plays a refined morph like the unrefined one", "[refine_cli][threejs]") {
-  if (!has_clients()) FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
+  if (!has_clients())
+    FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
   const MorphFixture m("refine-threejs");
   const auto refined = m.folder / "refined.glb";
   REQUIRE(run_tool(words({"refine", m.glb.string(), "-o", refined.string(), "--level 1"})).exit_code == 0);
-  const TopologyReport a = validate_mesh(io::read_mesh(m.src).mesh), b = validate_mesh(io::read_mesh(m.dst).mesh);
+  const TopologyReport a = validate_mesh(io::read_mesh(m.src).mesh),
+                       b = validate_mesh(io::read_mesh(m.dst).mesh);
   std::string box;
   for (int k = 0; k < 3; ++k) box += std::to_string(std::min(a.bbox_min[k], b.bbox_min[k])) + ",";
-  for (int k = 0; k < 3; ++k) box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
-  const ToolRun render = run_client("render_gltf.js", words({"--out", (m.folder / "shots").string(), "--box", box,
-                                                             m.glb.string() + ":0,1,end", refined.string() + ":0,1,end"}));
+  for (int k = 0; k < 3; ++k)
+    box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
+  const ToolRun render =
+      run_client("render_gltf.js", words({"--out", (m.folder / "shots").string(), "--box", box,
+                                          m.glb.string() + ":0,1,end", refined.string() + ":0,1,end"}));
   INFO(render.out << render.err);
   REQUIRE(render.exit_code == 0);
   const auto shots = nlohmann::json::parse(render.out);
@@ -263,8 +270,9 @@ TEST_CASE("three.js plays a refined morph like the unrefined one", "[refine_cli]
     INFO("time " << shots[i]["appliedTime"]);
     CHECK(shots[i]["nonWhitePixels"].get<int>() > 1000);
     CHECK(shots[i + 3]["visibleMeshes"].get<int>() == shots[i]["visibleMeshes"].get<int>());
-    const ToolRun compare = run_client("compare_png.js", words({"--tolerance 16", shots[i]["png"].get<std::string>(),
-                                                                shots[i + 3]["png"].get<std::string>()}));
+    const ToolRun compare =
+        run_client("compare_png.js", words({"--tolerance 16", shots[i]["png"].get<std::string>(),
+                                            shots[i + 3]["png"].get<std::string>()}));
     REQUIRE(compare.exit_code == 0);
     const auto diff = nlohmann::json::parse(compare.out);
     INFO(diff.dump());
@@ -282,7 +290,8 @@ TEST_CASE("refine refuses bad input and options with one line and writes nothing
     const ToolRun run = run_tool(words({"refine", in, "-o", out.string(), options}));
     CHECK(run.exit_code == code);
     CHECK_THAT(run.err, Catch::Contains(says));
-    if (code == 3) CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);  // usage errors add CLI11's hint
+    if (code == 3)
+      CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);  // usage errors add CLI11's hint
     CHECK(!std::filesystem::exists(out));
   };
   const auto good = folder / "good.obj";

@@ -83,7 +83,8 @@ TEST_CASE("pairings of generated surfaces agree with the matrix reduction", "[pa
     INFO("genus " << genus);
     Mesh mesh = make_genus_surface(genus, 300 * (genus + 1));
     mesh.build_corner_table();
-    for (const Eigen::Vector3d& up : std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.3, 0.2).normalized(),
+    for (const Eigen::Vector3d& up :
+         std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 0.3, 0.2).normalized(),
                                       Eigen::Vector3d(-0.4, 1, 0.5).normalized()}) {
       const ReebGraph g = build_reeb_graph(mesh, height_ranks(mesh, up));
       require_valid_pairs(g, pair_saddles(g));

@@ -2,8 +2,8 @@
 // Jacobi set of screen x and y, and the four paths x_min -> y_max -> x_max -> y_min on reduced
 // meshes of genus 0..8, coarse fixtures and the shared suite: corners extremal and admissible,
 // one simple loop off every cut loop, two regions, the front facing the viewer.
-#include "base_partition.h"
 #include "silhouette.h"
+#include "base_partition.h"
 
 #include <algorithm>
 #include <array>
@@ -600,7 +600,8 @@ TEST_CASE("trace_constrained_silhouette refuses what it cannot trace", "[silhoue
   }
 }
 
-TEST_CASE("a constrained silhouette through waypoints: each on the path between its corners", "[silhouette]") {
+TEST_CASE("a constrained silhouette through waypoints: each on the path between its corners",
+          "[silhouette]") {
   // A genus-2 plate seen from the front: its rim's diagonal extremes, one per path, and one more
   // on the first path; the two on the first path in clockwise order from x_min.
   const GenusReduction plate = reduced(make_genus_surface(2, 3000));
@@ -613,7 +614,8 @@ TEST_CASE("a constrained silhouette through waypoints: each on the path between 
     }
     return best;
   };
-  const std::vector<Index> waypoints = {extreme(1, 1), extreme(-1, 1), extreme(1, -1), extreme(-1, -1), extreme(-1, 0.3)};
+  const std::vector<Index> waypoints = {extreme(1, 1), extreme(-1, 1), extreme(1, -1), extreme(-1, -1),
+                                        extreme(-1, 0.3)};
   GenusReduction work = plate;
   const ConstrainedSilhouette s = trace_constrained_silhouette(work, Orientation::standard(), waypoints);
   REQUIRE(s.waypoints == waypoints);
@@ -632,7 +634,11 @@ TEST_CASE("a constrained silhouette through waypoints: each on the path between 
 
   // Refused: a waypoint given twice, out of range.
   GenusReduction again = plate;
-  CHECK_THROWS_WITH(trace_constrained_silhouette(again, Orientation::standard(), std::vector<Index>{waypoints[0], waypoints[0]}),
-                    Catch::Contains("silhouette landmark 1: vertex " + std::to_string(waypoints[0]) + " is given twice"));
-  CHECK_THROWS_AS(trace_constrained_silhouette(again, Orientation::standard(), std::vector<Index>{m.num_vertices()}), WaypointError);
+  CHECK_THROWS_WITH(
+      trace_constrained_silhouette(again, Orientation::standard(),
+                                   std::vector<Index>{waypoints[0], waypoints[0]}),
+      Catch::Contains("silhouette landmark 1: vertex " + std::to_string(waypoints[0]) + " is given twice"));
+  CHECK_THROWS_AS(
+      trace_constrained_silhouette(again, Orientation::standard(), std::vector<Index>{m.num_vertices()}),
+      WaypointError);
 }

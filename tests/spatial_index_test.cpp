@@ -706,8 +706,9 @@ TEST_CASE("an updated locator answers as one built anew, after rounds of splits"
         if (i % 4 != 0)
           for (int tries = 0; tries < 50 && (tri.corner(t, 0).x() < 0 || tri.corner(t, 0).y() < 0); ++tries)
             t = Index(rng() % tri.size());
-        const std::vector<Index> now = i % 5 == 0 ? split_triangle(tri, t, Vector3d(1, 1, 1) / 3)
-                                                  : split_edge(tri, t, int(rng() % 3), i % 2 ? 0.5 : 0.2 + 0.6 * unit(rng));
+        const std::vector<Index> now =
+            i % 5 == 0 ? split_triangle(tri, t, Vector3d(1, 1, 1) / 3)
+                       : split_edge(tri, t, int(rng() % 3), i % 2 ? 0.5 : 0.2 + 0.6 * unit(rng));
         changed.insert(changed.end(), now.begin(), now.end());
       }
       std::sort(changed.begin(), changed.end());
@@ -731,12 +732,14 @@ TEST_CASE("an updated locator answers as one built anew, after rounds of splits"
       std::size_t different = 0, miscounted = 0;
       std::string first;
       for (const Vector2d& p : points) {
-        different += !same_hit(locator.locate(p), fresh.locate(p)) || !same_hit(copy.locate(p), fresh.locate(p));
+        different +=
+            !same_hit(locator.locate(p), fresh.locate(p)) || !same_hit(copy.locate(p), fresh.locate(p));
         miscounted += locator.count_strictly_containing(p, 1e-9) != fresh.count_strictly_containing(p, 1e-9);
       }
       CHECK(different == 0);
       CHECK(miscounted == 0);
-      for (std::size_t i = 0; i < points.size() && first.empty(); i += 97) first = check_point(tri, locator, points[i]);
+      for (std::size_t i = 0; i < points.size() && first.empty(); i += 97)
+        first = check_point(tri, locator, points[i]);
       CHECK(first == "");
     }
   }

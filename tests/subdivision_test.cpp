@@ -71,8 +71,8 @@ Mesh welded_union(const Mesh& a, const Mesh& b) {
 double signed_volume(const Mesh& mesh) {
   double six = 0;
   for (Index f = 0; f < mesh.num_faces(); ++f)
-    six += mesh.position(mesh.vertex(3 * f)).dot(
-        mesh.position(mesh.vertex(3 * f + 1)).cross(mesh.position(mesh.vertex(3 * f + 2))));
+    six += mesh.position(mesh.vertex(3 * f))
+               .dot(mesh.position(mesh.vertex(3 * f + 1)).cross(mesh.position(mesh.vertex(3 * f + 2))));
   return six / 6;
 }
 
@@ -116,7 +116,8 @@ TEST_CASE("Loop edge points follow the Loop rule 3/8 (a + b) + 1/8 (c + d)", "[s
     const Eigen::Vector3d d1 = m.position(m.vertex(c)), d2 = m.position(m.vertex(o));
     const Eigen::Vector3d expected = 0.375 * (a + b) + 0.125 * (d1 + d2);
     double nearest = 1e9;
-    for (Index v = 0; v < refined.num_vertices(); ++v) nearest = std::min(nearest, (refined.position(v) - expected).norm());
+    for (Index v = 0; v < refined.num_vertices(); ++v)
+      nearest = std::min(nearest, (refined.position(v) - expected).norm());
     CHECK(nearest < 1e-12);
     ++checked;
   }
@@ -156,12 +157,14 @@ TEST_CASE("Bilinear refinement keeps the input vertices and puts every new point
   const Mesh refined = subdivide(input, {2, SubdivisionScheme::bilinear, true});
   for (Index v = 0; v < input.num_vertices(); ++v) {
     double nearest = 1e9;
-    for (Index w = 0; w < refined.num_vertices(); ++w) nearest = std::min(nearest, (refined.position(w) - input.position(v)).norm());
+    for (Index w = 0; w < refined.num_vertices(); ++w)
+      nearest = std::min(nearest, (refined.position(w) - input.position(v)).norm());
     CHECK(nearest == 0.0);
   }
   const TriangleTree3 surface(input);
   double worst = 0;
-  for (Index w = 0; w < refined.num_vertices(); ++w) worst = std::max(worst, surface.closest(refined.position(w)).distance);
+  for (Index w = 0; w < refined.num_vertices(); ++w)
+    worst = std::max(worst, surface.closest(refined.position(w)).distance);
   CHECK(worst < 1e-12);
 }
 
@@ -199,7 +202,8 @@ TEST_CASE("Pinned boundaries keep open parts of a surface watertight after refin
     REQUIRE(joined.genus);
     CHECK(*joined.genus == 0);
     // A pinned boundary is the input polyline split into 2^level equal pieces.
-    CHECK(validate_mesh(subdivide(parts[0], {level, scheme, true})).boundary_edges == sector.boundary_edges * 4);
+    CHECK(validate_mesh(subdivide(parts[0], {level, scheme, true})).boundary_edges ==
+          sector.boundary_edges * 4);
 
     // Smoothed as creases instead, each part moves the poles (where three parts meet) its own way
     // and the seams part there: the check above can fail.
@@ -209,7 +213,8 @@ TEST_CASE("Pinned boundaries keep open parts of a surface watertight after refin
 
 TEST_CASE("Refined values do not depend on the number of threads", "[subdivision]") {
   const Mesh input = make_genus_surface(2, 4000);
-  const Subdivision s = build_subdivision(input.triangles(), input.num_vertices(), {2, SubdivisionScheme::loop, true});
+  const Subdivision s =
+      build_subdivision(input.triangles(), input.num_vertices(), {2, SubdivisionScheme::loop, true});
   const std::vector<double> positions = packed_positions(input);
   std::vector<double> one, two;
   {
@@ -240,7 +245,9 @@ TEST_CASE("Subdivision refuses bad levels, schemes and topology", "[subdivision]
   CHECK_THROWS_WITH(build_subdivision(out_of_range, 3, {1, SubdivisionScheme::loop, true}),
                     Catch::Contains("out of range"));
   const std::vector<Index> unused{0, 1, 2};
-  CHECK_THROWS_WITH(build_subdivision(unused, 4, {1, SubdivisionScheme::loop, true}), Catch::Contains("no triangle"));
-  const Subdivision s = build_subdivision(input.triangles(), input.num_vertices(), {1, SubdivisionScheme::loop, true});
+  CHECK_THROWS_WITH(build_subdivision(unused, 4, {1, SubdivisionScheme::loop, true}),
+                    Catch::Contains("no triangle"));
+  const Subdivision s =
+      build_subdivision(input.triangles(), input.num_vertices(), {1, SubdivisionScheme::loop, true});
   CHECK_THROWS_AS(s.apply(std::vector<double>(5)), InvalidInput);
 }

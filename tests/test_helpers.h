@@ -115,8 +115,9 @@ inline ToolRun validate_gltf(const std::vector<std::filesystem::path>& files) {
 /// Pairs of the shared meshes of different genus every map and morph test runs on.
 inline const std::vector<std::pair<const char*, const char*>>& shared_pairs_of_different_genus() {
   static const std::vector<std::pair<const char*, const char*>> pairs = {
-      {"torus-25v.obj", "sphere-382v.obj"},   {"kitten-750v.obj", "spot.obj"},     {"fertility.off", "3holes.off"},
-      {"skull-5k.obj", "bunny-3k.off"},       {"cube-26v.obj", "torus-1600v.obj"}, {"fandisk.off", "torus-2304v.obj"},
+      {"torus-25v.obj", "sphere-382v.obj"},   {"kitten-750v.obj", "spot.obj"},
+      {"fertility.off", "3holes.off"},        {"skull-5k.obj", "bunny-3k.off"},
+      {"cube-26v.obj", "torus-1600v.obj"},    {"fandisk.off", "torus-2304v.obj"},
       {"armadillo-14k.obj", "fertility.off"}, {"torus-25v.obj", "bunny-30k.obj"},
   };
   return pairs;

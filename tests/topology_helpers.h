@@ -14,12 +14,14 @@
 namespace genusmap::test {
 
 /// Ranks of the height function h = dot(direction, p), ties by vertex index.
-inline std::vector<Index> height_ranks(const Mesh& mesh, const Eigen::Vector3d& direction = Eigen::Vector3d::UnitY()) {
+inline std::vector<Index> height_ranks(const Mesh& mesh,
+                                       const Eigen::Vector3d& direction = Eigen::Vector3d::UnitY()) {
   std::vector<Index> order(mesh.num_vertices());
   std::iota(order.begin(), order.end(), Index{0});
   std::vector<double> h(mesh.num_vertices());
   for (Index v = 0; v < mesh.num_vertices(); ++v) h[v] = direction.dot(mesh.position(v));
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) { return std::pair(h[a], a) < std::pair(h[b], b); });
+  std::sort(order.begin(), order.end(),
+            [&](Index a, Index b) { return std::pair(h[a], a) < std::pair(h[b], b); });
   std::vector<Index> rank(mesh.num_vertices());
   for (Index i = 0; i < order.size(); ++i) rank[order[i]] = i;
   return rank;
@@ -29,7 +31,8 @@ inline std::vector<Index> height_ranks(const Mesh& mesh, const Eigen::Vector3d& 
 /// vertex-disjoint, and cutting along all of them leaves one connected surface of genus 0 with two
 /// boundary loops per loop (counted by validate_mesh, not read from the tracer's bookkeeping).
 inline std::string loop_defect(const Mesh& mesh, const std::vector<std::vector<Index>>& loops, int genus) {
-  if (int(loops.size()) != genus) return "expected " + std::to_string(genus) + " loops, got " + std::to_string(loops.size());
+  if (int(loops.size()) != genus)
+    return "expected " + std::to_string(genus) + " loops, got " + std::to_string(loops.size());
   std::set<Index> used;
   for (std::size_t l = 0; l < loops.size(); ++l) {
     const auto& loop = loops[l];
@@ -44,8 +47,10 @@ inline std::string loop_defect(const Mesh& mesh, const std::vector<std::vector<I
   Mesh cut = mesh;
   for (const auto& loop : loops) cut.cut_along_loop(loop);
   const TopologyReport r = validate_mesh(cut);
-  if (r.components != 1) return "cutting along the loops separates the surface into " + std::to_string(r.components);
-  if (r.boundary_loops != 2 * loops.size()) return "cut has " + std::to_string(r.boundary_loops) + " boundary loops";
+  if (r.components != 1)
+    return "cutting along the loops separates the surface into " + std::to_string(r.components);
+  if (r.boundary_loops != 2 * loops.size())
+    return "cut has " + std::to_string(r.boundary_loops) + " boundary loops";
   if (r.genus != 0) return "cut surface has genus " + std::to_string(r.genus.value_or(-1));
   return {};
 }

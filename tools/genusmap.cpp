@@ -10,11 +10,11 @@
 
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "cross_parameterization.h"
 #include "errors.h"
@@ -85,12 +85,14 @@ gm::Mesh load_closed_surface(const std::string& path) {
 /// one line naming the landmark file.
 gm::CrossParameterization cross_parameterize_files(const gm::Mesh& source, const gm::Mesh& target,
                                                    const gm::CrossParameterizationOptions& options,
-                                                   const std::string& source_path, const std::string& target_path,
+                                                   const std::string& source_path,
+                                                   const std::string& target_path,
                                                    const std::string& landmarks_path) {
   try {
     return gm::cross_parameterize(source, target, options);
   } catch (const gm::InputGeometryError& e) {
-    throw CommandError{kExitInvalidInput, gm::io::file_message(e.input() == 0 ? source_path : target_path, e.defect())};
+    throw CommandError{kExitInvalidInput,
+                       gm::io::file_message(e.input() == 0 ? source_path : target_path, e.defect())};
   } catch (const gm::LandmarkError& e) {
     throw CommandError{kExitInvalidInput, gm::io::file_message(landmarks_path, e.what())};
   }
@@ -113,7 +115,8 @@ void load_landmarks(const std::string& path, const gm::Mesh& source, const gm::M
 }
 
 /// --up / --view values: "X,Y,Z". Empty for the default.
-Eigen::Vector3d parse_direction(const std::string& option, const std::string& text, const Eigen::Vector3d& fallback) {
+Eigen::Vector3d parse_direction(const std::string& option, const std::string& text,
+                                const Eigen::Vector3d& fallback) {
   if (text.empty()) return fallback;
   Eigen::Vector3d d;
   std::istringstream in(text);
@@ -124,7 +127,8 @@ Eigen::Vector3d parse_direction(const std::string& option, const std::string& te
   return d;
 }
 
-gm::Orientation orientation_from(const std::string& up, const std::string& view, const std::string& prefix = "") {
+gm::Orientation orientation_from(const std::string& up, const std::string& view,
+                                 const std::string& prefix = "") {
   const Eigen::Vector3d u = parse_direction("--" + prefix + "up", up, Eigen::Vector3d::UnitY());
   const Eigen::Vector3d w = parse_direction("--" + prefix + "view", view, -Eigen::Vector3d::UnitZ());
   try {
@@ -147,8 +151,8 @@ gm::CrossParameterizationOptions pair_options(const std::string& src_up, const s
   return options;
 }
 
-void add_pair_orientation_options(CLI::App* command, std::string& src_up, std::string& src_view, std::string& dst_up,
-                                  std::string& dst_view) {
+void add_pair_orientation_options(CLI::App* command, std::string& src_up, std::string& src_view,
+                                  std::string& dst_up, std::string& dst_view) {
   command->add_option("--src-up", src_up, "Source screen up X,Y,Z (default 0,1,0)");
   command->add_option("--src-view", src_view, "Source viewing direction X,Y,Z (default 0,0,-1)");
   command->add_option("--dst-up", dst_up, "Target screen up X,Y,Z (default 0,1,0)");
@@ -208,7 +212,8 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
     std::printf("orientation        %u edges with inconsistently oriented faces\n", r.inconsistent_edges);
   else
     std::printf("orientation        consistent\n");
-  std::printf("degenerate faces   %u repeat a vertex, %u have zero area\n", r.degenerate_faces, r.zero_area_faces);
+  std::printf("degenerate faces   %u repeat a vertex, %u have zero area\n", r.degenerate_faces,
+              r.zero_area_faces);
   std::printf("unreferenced       %u vertices\n", r.unreferenced_vertices);
   std::printf("welded on import   %u vertices at exactly the same position\n", in.welded_vertices);
   std::printf("euler              %lld\n", r.euler_characteristic);
@@ -218,8 +223,8 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
     std::printf("genus              undefined (non-manifold or non-orientable)\n");
   std::printf("closed             %s\n", yes(r.closed()));
   std::printf("manifold           %s\n", yes(r.manifold()));
-  std::printf("bbox               [%g, %g, %g] .. [%g, %g, %g]\n", r.bbox_min[0], r.bbox_min[1], r.bbox_min[2],
-              r.bbox_max[0], r.bbox_max[1], r.bbox_max[2]);
+  std::printf("bbox               [%g, %g, %g] .. [%g, %g, %g]\n", r.bbox_min[0], r.bbox_min[1],
+              r.bbox_min[2], r.bbox_max[0], r.bbox_max[1], r.bbox_max[2]);
 }
 
 nlohmann::json map_report(const std::string& source_path, const std::string& target_path,
@@ -279,7 +284,8 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
   j["landmark_max_error"] = landmark_error;
   j["merged_sides"] = map.merged_sides;
   j["tunnels"] = nlohmann::json::array();
-  for (const gm::TunnelPair& tunnel : map.tunnels) j["tunnels"].push_back({{"src", tunnel.source}, {"dst", tunnel.target}});
+  for (const gm::TunnelPair& tunnel : map.tunnels)
+    j["tunnels"].push_back({{"src", tunnel.source}, {"dst", tunnel.target}});
   j["distortion"] = nlohmann::json::array();
   for (std::size_t p = 0; p < quality.patches.size(); ++p)
     j["distortion"].push_back({{"patch", p},
@@ -291,13 +297,19 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
                     {"max", std::max(quality.target_to_metamesh, quality.metamesh_to_target)},
                     {"source_distance", quality.source_distance}};
   const auto& t = map.seconds;
-  j["seconds"] = {{"source_loops", t.source_loops},       {"source_reduction", t.source_reduction},
-                  {"source_silhouette", t.source_silhouette}, {"target_loops", t.target_loops},
-                  {"target_reduction", t.target_reduction}, {"target_silhouette", t.target_silhouette},
-                  {"prepare", t.prepare},                 {"landmarks", t.landmarks},
+  j["seconds"] = {{"source_loops", t.source_loops},
+                  {"source_reduction", t.source_reduction},
+                  {"source_silhouette", t.source_silhouette},
+                  {"target_loops", t.target_loops},
+                  {"target_reduction", t.target_reduction},
+                  {"target_silhouette", t.target_silhouette},
+                  {"prepare", t.prepare},
+                  {"landmarks", t.landmarks},
                   {"align", t.align},
-                  {"embedding", t.embedding},             {"metamesh", t.metamesh},
-                  {"map", t.map},                         {"total", t.total}};
+                  {"embedding", t.embedding},
+                  {"metamesh", t.metamesh},
+                  {"map", t.map},
+                  {"total", t.total}};
   return j;
 }
 
@@ -306,7 +318,8 @@ void print_map_text(const nlohmann::json& j) {
     const auto& m = j[role];
     std::printf("%-9s %s: genus %d, %u vertices, %zu loops; prepared %u vertices, %u faces\n", role,
                 m["file"].get<std::string>().c_str(), m["genus"].get<int>(), m["vertices"].get<unsigned>(),
-                m["loops"].get<std::size_t>(), m["prepared_vertices"].get<unsigned>(), m["prepared_faces"].get<unsigned>());
+                m["loops"].get<std::size_t>(), m["prepared_vertices"].get<unsigned>(),
+                m["prepared_faces"].get<unsigned>());
   }
   const auto& meta = j["metamesh"];
   std::printf("metamesh  %u vertices, %u faces, %d refinement passes%s\n", meta["vertices"].get<unsigned>(),
@@ -314,15 +327,18 @@ void print_map_text(const nlohmann::json& j) {
               meta["converged"].get<bool>() ? "" : " (tolerance not reached)");
   for (const auto& e : j["embeddings"])
     std::printf("embedding %s patch %zu: %zu faces, %zu flipped\n", e["mesh"].get<std::string>().c_str(),
-                e["patch"].get<std::size_t>(), e["faces"].get<std::size_t>(), e["flipped"].get<std::size_t>());
+                e["patch"].get<std::size_t>(), e["faces"].get<std::size_t>(),
+                e["flipped"].get<std::size_t>());
   for (const auto& d : j["distortion"])
     std::printf("distortion patch %zu: symmetric Dirichlet mean %.3f, max %.3g, %zu degenerate\n",
                 d["patch"].get<std::size_t>(), d["symmetric_dirichlet_mean"].get<double>(),
                 d["symmetric_dirichlet_max"].get<double>(), d["degenerate_faces"].get<std::size_t>());
   const auto& h = j["hausdorff"];
-  std::printf("hausdorff at t=1: %.4f%% of the target's diagonal (target->metamesh %.4f%%, metamesh->target %.4f%%)\n",
-              100 * h["max"].get<double>(), 100 * h["target_to_metamesh"].get<double>(),
-              100 * h["metamesh_to_target"].get<double>());
+  std::printf(
+      "hausdorff at t=1: %.4f%% of the target's diagonal (target->metamesh %.4f%%, metamesh->target "
+      "%.4f%%)\n",
+      100 * h["max"].get<double>(), 100 * h["target_to_metamesh"].get<double>(),
+      100 * h["metamesh_to_target"].get<double>());
   std::printf("at t=0: %.2e of the source's diagonal from the source\n", h["source_distance"].get<double>());
   std::printf("seconds   %.3f total (prepare %.3f, embedding %.3f, metamesh %.3f, map %.3f)\n",
               j["seconds"]["total"].get<double>(), j["seconds"]["prepare"].get<double>(),
@@ -335,9 +351,9 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 }
 
 nlohmann::json morph_report(const std::string& source_path, const std::string& target_path,
-                            const gm::CrossParameterization& map, const gm::Morph& morph, const gm::MorphChecks& checks,
-                            const std::string& out, std::uintmax_t bytes, double duration, double export_seconds,
-                            double check_seconds) {
+                            const gm::CrossParameterization& map, const gm::Morph& morph,
+                            const gm::MorphChecks& checks, const std::string& out, std::uintmax_t bytes,
+                            double duration, double export_seconds, double check_seconds) {
   nlohmann::json j;
   auto input = [](const std::string& path, const gm::ParameterizedMesh& m, int genus, std::size_t loops) {
     return nlohmann::json{{"file", path}, {"genus", genus}, {"vertices", m.input_vertices}, {"loops", loops}};
@@ -348,8 +364,10 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
   std::size_t flipped = 0;
   for (const auto* m : {&map.source, &map.target})
     for (const auto& e : m->embedding.patches) flipped += e.flipped;
-  j["metamesh"] = {{"vertices", meta.mesh.num_vertices()}, {"faces", meta.mesh.num_faces()},
-                   {"refinement_passes", meta.refinement_passes}, {"converged", meta.converged},
+  j["metamesh"] = {{"vertices", meta.mesh.num_vertices()},
+                   {"faces", meta.mesh.num_faces()},
+                   {"refinement_passes", meta.refinement_passes},
+                   {"converged", meta.converged},
                    {"flipped", flipped}};
   std::size_t part_triangles = 0;
   for (const auto& part : morph.parts) part_triangles += part.triangles.size() / 3;
@@ -358,8 +376,11 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
                    {"fitted_constraints", morph.fitted_constraints},
                    {"fit_rounds", morph.fit_rounds},
                    {"sign_mismatches", morph.sign_mismatches}};
-  j["animation"] = {{"keyframes", morph.times.size()}, {"parts", morph.parts.size()}, {"duration", duration},
-                    {"fixed_faces", morph.fixed_faces.size()}, {"keyframe_triangles", part_triangles}};
+  j["animation"] = {{"keyframes", morph.times.size()},
+                    {"parts", morph.parts.size()},
+                    {"duration", duration},
+                    {"fixed_faces", morph.fixed_faces.size()},
+                    {"keyframe_triangles", part_triangles}};
   j["checks"] = {{"start_genus", checks.start_genus},
                  {"end_genus", checks.end_genus},
                  {"start_hausdorff", checks.start_distance},
@@ -369,9 +390,13 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
                  {"end_ok", checks.end_genus == map.target_genus && checks.end_distance <= 0.01}};
   j["output"] = {{"file", out}, {"bytes", bytes}};
   const auto& t = map.seconds;
-  j["seconds"] = {{"prepare", t.prepare},     {"embedding", t.embedding}, {"metamesh", t.metamesh},
-                  {"map", t.total},           {"implicit_fit", morph.seconds.fit},
-                  {"keyframes", morph.seconds.frames}, {"export", export_seconds},
+  j["seconds"] = {{"prepare", t.prepare},
+                  {"embedding", t.embedding},
+                  {"metamesh", t.metamesh},
+                  {"map", t.total},
+                  {"implicit_fit", morph.seconds.fit},
+                  {"keyframes", morph.seconds.frames},
+                  {"export", export_seconds},
                   {"total", t.total + morph.seconds.fit + morph.seconds.frames + export_seconds},
                   {"checks", check_seconds}};
   return j;
@@ -387,9 +412,11 @@ void print_morph_text(const nlohmann::json& j) {
   const auto& c = j["checks"];
   std::printf("metamesh  %u vertices, %u faces\n", j["metamesh"]["vertices"].get<unsigned>(),
               j["metamesh"]["faces"].get<unsigned>());
-  std::printf("morph     %zu keyframes over %g s; %zu faces whole throughout, %zu triangles in parts shown part of the time\n",
-              a["keyframes"].get<std::size_t>(), a["duration"].get<double>(), a["fixed_faces"].get<std::size_t>(),
-              a["keyframe_triangles"].get<std::size_t>());
+  std::printf(
+      "morph     %zu keyframes over %g s; %zu faces whole throughout, %zu triangles in parts shown part of "
+      "the time\n",
+      a["keyframes"].get<std::size_t>(), a["duration"].get<double>(), a["fixed_faces"].get<std::size_t>(),
+      a["keyframe_triangles"].get<std::size_t>());
   std::printf("start     genus %d, %.2e of the source's diagonal from it%s\n", c["start_genus"].get<int>(),
               c["start_hausdorff"].get<double>(), c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
   std::printf("end       genus %d, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
@@ -397,9 +424,10 @@ void print_morph_text(const nlohmann::json& j) {
   std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
               j["output"]["bytes"].get<std::uintmax_t>());
   const auto& t = j["seconds"];
-  std::printf("seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f\n",
-              t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
-              t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
+  std::printf(
+      "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f\n",
+      t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
+      t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
 }
 
 /// Stage progress on standard error, only when it is a terminal (a build farm's logs stay clean)
@@ -420,11 +448,11 @@ struct MorphJob {
   std::string src_up, src_view, dst_up, dst_view;
   int frames = gm::MorphOptions{}.frames;
   double duration = 2.0, time_scale = 1.0;
-  int subdiv = 0;                    ///< OpenSubdiv levels applied to the animation (0: none)
+  int subdiv = 0;  ///< OpenSubdiv levels applied to the animation (0: none)
   std::string subdiv_scheme = "loop";
-  std::string preview;               ///< contact sheet PNG of a few keyframes ("" for none)
+  std::string preview;  ///< contact sheet PNG of a few keyframes ("" for none)
   int preview_frames = 6;
-  std::string landmarks;             ///< landmark file ("" for none)
+  std::string landmarks;  ///< landmark file ("" for none)
 };
 
 /// --scheme / --subdiv-scheme values, refused as a usage error.
@@ -484,7 +512,8 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
       const gm::FrameSurface frame = gm::frame_surface(result, map.metamesh, k);
       char name[32];
       std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
-      gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(job.frames_dir) / name);
+      gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles),
+                         std::filesystem::path(job.frames_dir) / name);
     }
   }
   double preview_seconds = 0;
@@ -510,9 +539,9 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
   const auto check_start = std::chrono::steady_clock::now();
   const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
   progress.done();
-  nlohmann::json report = morph_report(job.source, job.target, map, result, checks, job.out,
-                                       std::filesystem::file_size(job.out), job.duration, export_seconds,
-                                       seconds_since(check_start));
+  nlohmann::json report =
+      morph_report(job.source, job.target, map, result, checks, job.out, std::filesystem::file_size(job.out),
+                   job.duration, export_seconds, seconds_since(check_start));
   report["animation"]["subdivision"] = {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}};
   report["animation"]["glb_faces"] = animation_faces;
   report["seconds"]["subdivision"] = subdivision_seconds;
@@ -528,7 +557,8 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {})
 
 /// `genusmap refine`: a static mesh (any readable format) or genusmap's morph GLB, refined with
 /// OpenSubdiv. Returns the report. \throw CommandError on bad input or options.
-nlohmann::json run_refine(const std::string& in, const std::string& out, int level, const std::string& scheme_name) {
+nlohmann::json run_refine(const std::string& in, const std::string& out, int level,
+                          const std::string& scheme_name) {
   const gm::SubdivisionScheme scheme = scheme_option(scheme_name);
   const auto start = std::chrono::steady_clock::now();
   const std::string in_ext = lower_extension(in);
@@ -564,7 +594,10 @@ nlohmann::json run_refine(const std::string& in, const std::string& out, int lev
       faces_out += part.triangles.size() / 3;
       vertices_out += part.base.size() / 3;
     }
-    j["input"] = {{"file", in}, {"faces", faces_in}, {"animated", true}, {"keyframes", animation->times.size()},
+    j["input"] = {{"file", in},
+                  {"faces", faces_in},
+                  {"animated", true},
+                  {"keyframes", animation->times.size()},
                   {"parts", animation->parts.size() + (animation->fixed.triangles.empty() ? 0 : 1)}};
     gm::io::write_morph_animation_gltf(*animation, out);
   } else {
@@ -573,10 +606,14 @@ nlohmann::json run_refine(const std::string& in, const std::string& out, int lev
     auto refuse = [&](const std::string& defect) {
       throw CommandError{kExitInvalidInput, gm::io::file_message(in, defect)};
     };
-    if (report.nonfinite_vertices) refuse("has " + std::to_string(report.nonfinite_vertices) + " vertices with NaN or infinite coordinates");
-    if (report.degenerate_faces) refuse("has " + std::to_string(report.degenerate_faces) + " faces that repeat a vertex");
+    if (report.nonfinite_vertices)
+      refuse("has " + std::to_string(report.nonfinite_vertices) +
+             " vertices with NaN or infinite coordinates");
+    if (report.degenerate_faces)
+      refuse("has " + std::to_string(report.degenerate_faces) + " faces that repeat a vertex");
     if (report.nonmanifold_edges)
-      refuse("has " + std::to_string(report.nonmanifold_edges) + " edges with more than two faces; subdivision needs a manifold mesh");
+      refuse("has " + std::to_string(report.nonmanifold_edges) +
+             " edges with more than two faces; subdivision needs a manifold mesh");
     if (!report.orientable) refuse("is not orientable; subdivision needs consistently oriented faces");
     if (report.inconsistent_edges) {
       gm::orient_consistently(mesh);
@@ -603,14 +640,23 @@ nlohmann::json run_refine(const std::string& in, const std::string& out, int lev
     refine_seconds = seconds_since(refine_start);
     faces_out = refined.num_faces();
     vertices_out = refined.num_vertices();
-    j["input"] = {{"file", in}, {"faces", faces_in}, {"animated", false}, {"genus", report.genus ? nlohmann::json(*report.genus) : nlohmann::json()}};
+    j["input"] = {{"file", in},
+                  {"faces", faces_in},
+                  {"animated", false},
+                  {"genus", report.genus ? nlohmann::json(*report.genus) : nlohmann::json()}};
     gm::io::write_mesh(refined, out);
   }
   j["level"] = level;
   j["scheme"] = gm::to_string(scheme);
-  j["output"] = {{"file", out}, {"faces", faces_out}, {"vertices", vertices_out}, {"bytes", std::filesystem::file_size(out)}};
+  j["output"] = {{"file", out},
+                 {"faces", faces_out},
+                 {"vertices", vertices_out},
+                 {"bytes", std::filesystem::file_size(out)}};
   const double total = seconds_since(start);
-  j["seconds"] = {{"read", read_seconds}, {"refine", refine_seconds}, {"write", total - read_seconds - refine_seconds}, {"total", total}};
+  j["seconds"] = {{"read", read_seconds},
+                  {"refine", refine_seconds},
+                  {"write", total - read_seconds - refine_seconds},
+                  {"total", total}};
   j["refined_faces_per_second"] = refine_seconds > 0 ? double(faces_out) / refine_seconds : 0.0;
   return j;
 }
@@ -655,7 +701,8 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
   try {
     manifest = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    throw CommandError{kExitInvalidInput, gm::io::file_message(path, std::string("not valid JSON: ") + e.what())};
+    throw CommandError{kExitInvalidInput,
+                       gm::io::file_message(path, std::string("not valid JSON: ") + e.what())};
   }
   if (!manifest.is_object() || !manifest.contains("jobs") || !manifest["jobs"].is_array())
     throw CommandError{kExitInvalidInput, gm::io::file_message(path, "expected {\"jobs\": [...]}")};
@@ -670,7 +717,8 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
     try {
       if (!j.is_object()) throw std::invalid_argument("a job is not an object");
       for (const char* key : {"src", "dst", "out"})
-        if (!j.contains(key) || !j[key].is_string()) throw std::invalid_argument(std::string("'") + key + "' must be a path");
+        if (!j.contains(key) || !j[key].is_string())
+          throw std::invalid_argument(std::string("'") + key + "' must be a path");
       e.job.source = resolve(j["src"]);
       e.job.target = resolve(j["dst"]);
       e.job.out = resolve(j["out"]);
@@ -693,8 +741,10 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
               direction += std::to_string(value[k].get<double>());
             }
           }
-          (key == "src_up" ? e.job.src_up : key == "src_view" ? e.job.src_view : key == "dst_up" ? e.job.dst_up : e.job.dst_view) =
-              direction;
+          (key == "src_up"     ? e.job.src_up
+           : key == "src_view" ? e.job.src_view
+           : key == "dst_up"   ? e.job.dst_up
+                               : e.job.dst_view) = direction;
         } else if (key == "subdiv" && value.is_number_integer()) {
           e.job.subdiv = value.get<int>();
         } else if (key == "subdiv_scheme" && value.is_string()) {
@@ -719,7 +769,8 @@ std::vector<BatchEntry> read_manifest(const std::string& path) {
 /// stages share the same threads); returns the summary lines in manifest order.
 std::vector<nlohmann::json> run_batch(std::vector<BatchEntry>& entries, int parallel_jobs) {
   std::vector<nlohmann::json> lines(entries.size());
-  const std::size_t lanes = std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(parallel_jobs), entries.size()));
+  const std::size_t lanes =
+      std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(parallel_jobs), entries.size()));
   tbb::parallel_for(std::size_t(0), lanes, [&](std::size_t lane) {
     for (std::size_t i = lane; i < entries.size(); i += lanes) {
       BatchEntry& e = entries[i];
@@ -742,7 +793,8 @@ std::vector<nlohmann::json> run_batch(std::vector<BatchEntry>& entries, int para
           line["source_genus"] = report["source"]["genus"];
           line["target_genus"] = report["target"]["genus"];
           line["bytes"] = report["output"]["bytes"];
-          line["checks_ok"] = report["checks"]["start_ok"].get<bool>() && report["checks"]["end_ok"].get<bool>();
+          line["checks_ok"] =
+              report["checks"]["start_ok"].get<bool>() && report["checks"]["end_ok"].get<bool>();
           line["stage_seconds"] = report["seconds"];
           const std::string temporary = stamp + ".partial";
           std::ofstream(temporary) << hash.hex() << '\n';
@@ -765,7 +817,8 @@ std::vector<nlohmann::json> run_batch(std::vector<BatchEntry>& entries, int para
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"genusmap: bijective maps between closed triangle meshes of any genus, and glTF morphs between them"};
+  CLI::App app{
+      "genusmap: bijective maps between closed triangle meshes of any genus, and glTF morphs between them"};
   app.set_version_flag("--version", std::string("genusmap ") + GENUSMAP_VERSION);
   app.require_subcommand(1);
   int threads = 0;
@@ -788,7 +841,8 @@ int main(int argc, char** argv) {
   std::string generate_out;
   auto* generate = app.add_subcommand("generate", "Write a procedural closed surface of a given genus");
   generate->add_option("--genus", genus, "Genus, 0 to 32")->check(CLI::Range(0, 32));
-  generate->add_option("--faces", faces, "Approximate face count (default 20000)")->check(CLI::PositiveNumber);
+  generate->add_option("--faces", faces, "Approximate face count (default 20000)")
+      ->check(CLI::PositiveNumber);
   generate->add_option("-o,--output", generate_out, "Output file (obj, ply, off, gltf, glb)")->required();
   generate->footer("Example:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb");
 
@@ -817,20 +871,28 @@ int main(int argc, char** argv) {
   auto* map = app.add_subcommand("map", "Build the bijective map between two closed meshes and its metamesh");
   map->add_option("SRC", map_source, "Source mesh (closed, manifold, any genus)")->required();
   map->add_option("DST", map_target, "Target mesh (closed, manifold, any genus)")->required();
-  map->add_option("-o,--output", map_out, "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
+  map->add_option("-o,--output", map_out,
+                  "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
   map->add_flag("--json", map_as_json, "Print the report as one JSON object");
-  map->add_option("--landmarks", map_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark tunnels it maps loop to loop and keeps open");
+  map->add_option("--landmarks", map_landmarks,
+                  "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark "
+                  "tunnels it maps loop to loop and keeps open");
   add_pair_orientation_options(map, src_up, src_view, dst_up, dst_view);
-  map->add_option("--refine", refine_passes, "Refinement passes at most (default 48; 0 keeps the source connectivity)")
+  map->add_option("--refine", refine_passes,
+                  "Refinement passes at most (default 48; 0 keeps the source connectivity)")
       ->check(CLI::Range(0, 1000));
   map->add_option("--tolerance", tolerance,
-                  "Refine until the metamesh at t=1 is this close to DST, as a fraction of its diagonal (default 0.0025)")
+                  "Refine until the metamesh at t=1 is this close to DST, as a fraction of its diagonal "
+                  "(default 0.0025)")
       ->check(CLI::Range(1e-6, 1.0));
   map->footer(
       "Example:\n  genusmap map kitten.off torus.off -o kitten-torus.glb --json\n"
-      "Both meshes are cut along their tunnel loops to genus 0, split by their silhouettes into a front and a\n"
-      "back patch, and each patch is embedded bijectively in the unit disk; the metamesh is SRC refined until\n"
-      "DST is resolved. The report lists flipped triangles per embedding (always 0), distortion per patch and\n"
+      "Both meshes are cut along their tunnel loops to genus 0, split by their silhouettes into a front and "
+      "a\n"
+      "back patch, and each patch is embedded bijectively in the unit disk; the metamesh is SRC refined "
+      "until\n"
+      "DST is resolved. The report lists flipped triangles per embedding (always 0), distortion per patch "
+      "and\n"
       "the Hausdorff distance of the metamesh at t=1 to DST.");
 
   std::string morph_source, morph_target, morph_out, morph_json, frames_dir, morph_landmarks;
@@ -839,25 +901,37 @@ int main(int argc, char** argv) {
   double duration = 2.0, time_scale = 1.0;
   int subdiv = 0, preview_frames = 6;
   std::string subdiv_scheme = "loop", preview;
-  auto* morph = app.add_subcommand("morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
+  auto* morph = app.add_subcommand(
+      "morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
   morph->add_option("SRC", morph_source, "Source mesh (closed, manifold, any genus)")->required();
   morph->add_option("DST", morph_target, "Target mesh (closed, manifold, any genus)")->required();
-  morph->add_option("-o,--output", morph_out, "Animated glTF to write: .glb (binary) or .gltf (embedded buffer)")->required();
+  morph
+      ->add_option("-o,--output", morph_out,
+                   "Animated glTF to write: .glb (binary) or .gltf (embedded buffer)")
+      ->required();
   morph->add_option("--frames", frames, "Keyframes, SRC at the first and DST at the last (default 30)")
       ->check(CLI::Range(2, 10000));
-  morph->add_option("--duration", duration, "Seconds from SRC to DST (default 2)")->check(CLI::Range(1e-3, 1e6));
+  morph->add_option("--duration", duration, "Seconds from SRC to DST (default 2)")
+      ->check(CLI::Range(1e-3, 1e6));
   morph->add_option("--frames-dir", frames_dir, "Also write each keyframe as DIR/frame_0000.obj ...");
   morph->add_option("--json", morph_json, "Write the report as JSON to this file ('-': standard output)");
-  morph->add_option("--landmarks", morph_landmarks, "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark tunnels it maps loop to loop and keeps open");
+  morph->add_option("--landmarks", morph_landmarks,
+                    "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark "
+                    "tunnels it maps loop to loop and keeps open");
   add_pair_orientation_options(morph, m_src_up, m_src_view, m_dst_up, m_dst_view);
-  morph->add_option("--time-scale", time_scale,
-                    "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
+  morph
+      ->add_option(
+          "--time-scale", time_scale,
+          "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
       ->check(CLI::Range(1e-3, 1e3));
   morph->footer(
-      "Example:\n  genusmap morph fertility.off 3holes.off -o fertility-3holes.glb --frames 30 --json report.json\n"
-      "The GLB plays the morph in three.js, Blender, Unity (glTFast) and Babylon: one morph target with a LINEAR\n"
+      "Example:\n  genusmap morph fertility.off 3holes.off -o fertility-3holes.glb --frames 30 --json "
+      "report.json\n"
+      "The GLB plays the morph in three.js, Blender, Unity (glTFast) and Babylon: one morph target with a "
+      "LINEAR\n"
       "weights animation moves the surface; the parts that are clipped at some time (where tunnels close or\n"
-      "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus at\n"
+      "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus "
+      "at\n"
       "both ends of the animation and its distance to SRC and DST.");
 
   morph->add_option("--subdiv", subdiv, "Refine the animation with OpenSubdiv this many levels (default 0)")
@@ -871,29 +945,39 @@ int main(int argc, char** argv) {
   int refine_level = 1;
   auto* refine = app.add_subcommand("refine", "Refine a mesh or a genusmap morph GLB with OpenSubdiv");
   refine->add_option("IN", refine_in, "Mesh file, or a GLB/glTF written by genusmap morph")->required();
-  refine->add_option("-o,--output", refine_out, "File to write (a morph is written as .glb or .gltf)")->required();
+  refine->add_option("-o,--output", refine_out, "File to write (a morph is written as .glb or .gltf)")
+      ->required();
   refine->add_option("--level", refine_level, "Uniform refinement levels (default 1)")
       ->check(CLI::Range(1, gm::kMaxSubdivisionLevel));
   refine->add_option("--scheme", refine_scheme, "loop (default), catmark or bilinear");
   refine->add_option("--json", refine_json, "Write the report as JSON to this file ('-': standard output)");
   refine->footer(
       "Example:\n  genusmap refine morph.glb -o morph-smooth.glb --level 2\n"
-      "Loop multiplies the triangles by 4 per level; catmark and bilinear make 3 quads of a triangle, then 4 per\n"
-      "level, written as 2 triangles each. On a morph GLB every part is refined at both ends of its morph target\n"
-      "with the same stencils, keyframes and animation are kept, part boundaries stay straight (so the parts stay\n"
+      "Loop multiplies the triangles by 4 per level; catmark and bilinear make 3 quads of a triangle, then 4 "
+      "per\n"
+      "level, written as 2 triangles each. On a morph GLB every part is refined at both ends of its morph "
+      "target\n"
+      "with the same stencils, keyframes and animation are kept, part boundaries stay straight (so the parts "
+      "stay\n"
       "watertight) and normals are recomputed. A static mesh's open boundary is smoothed as a crease.");
 
   std::string manifest_path, summary_path;
   int parallel_jobs = 1;
   auto* batch = app.add_subcommand("batch", "Run many morphs from a JSON manifest, one summary line per job");
-  batch->add_option("MANIFEST", manifest_path, "{\"jobs\":[{\"src\":PATH,\"dst\":PATH,\"out\":PATH, ...}]}")->required();
-  batch->add_option("-j,--jobs", parallel_jobs, "Jobs run at the same time (default 1)")->check(CLI::Range(1, 1024));
-  batch->add_option("--summary", summary_path, "Write the summary (JSON lines) to this file instead of standard output");
+  batch->add_option("MANIFEST", manifest_path, "{\"jobs\":[{\"src\":PATH,\"dst\":PATH,\"out\":PATH, ...}]}")
+      ->required();
+  batch->add_option("-j,--jobs", parallel_jobs, "Jobs run at the same time (default 1)")
+      ->check(CLI::Range(1, 1024));
+  batch->add_option("--summary", summary_path,
+                    "Write the summary (JSON lines) to this file instead of standard output");
   batch->footer(
       "Example:\n  genusmap batch farm.json -j 2 --summary farm.jsonl\n"
-      "Optional job keys mirror `morph`: frames, duration, subdiv, subdiv_scheme, preview, src_up, src_view,\n"
-      "dst_up, dst_view (\"X,Y,Z\" or [x,y,z]); relative paths are relative to the manifest. A failing job does\n"
-      "not stop the others; the exit code is 1 when any failed. A job whose output exists from the same input bytes and options (hash in\n"
+      "Optional job keys mirror `morph`: frames, duration, subdiv, subdiv_scheme, preview, src_up, "
+      "src_view,\n"
+      "dst_up, dst_view (\"X,Y,Z\" or [x,y,z]); relative paths are relative to the manifest. A failing job "
+      "does\n"
+      "not stop the others; the exit code is 1 when any failed. A job whose output exists from the same "
+      "input bytes and options (hash in\n"
       "OUT.genusmap-hash) is skipped.");
 
   try {
@@ -903,7 +987,8 @@ int main(int argc, char** argv) {
   }
   std::unique_ptr<tbb::global_control> thread_limit;
   if (threads > 0)
-    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+    thread_limit =
+        std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
 
   try {
     if (*info) {
@@ -933,9 +1018,11 @@ int main(int argc, char** argv) {
           if (first == std::string::npos || second == std::string::npos) throw std::invalid_argument(choice);
           k = std::stoul(choice.substr(0, first));
         } catch (const std::exception&) {
-          throw CommandError{kExitUsage, "--tunnel-orientation: expected K:UX,UY,UZ:VX,VY,VZ, got '" + choice + "'"};
+          throw CommandError{kExitUsage,
+                             "--tunnel-orientation: expected K:UX,UY,UZ:VX,VY,VZ, got '" + choice + "'"};
         }
-        const gm::Orientation other = orientation_from(choice.substr(first + 1, second - first - 1), choice.substr(second + 1));
+        const gm::Orientation other =
+            orientation_from(choice.substr(first + 1, second - first - 1), choice.substr(second + 1));
         const gm::MorseFunction f = gm::fair_morse_function(mesh, other);
         const gm::ReebGraph graph = gm::build_reeb_graph(mesh, f.rank);
         const auto pairs = gm::pair_saddles(graph);
@@ -944,8 +1031,10 @@ int main(int argc, char** argv) {
         found.loops = gm::retrace_loop(found.loops, k, graph, pairs[k]);
       }
       if (!tunnel_orientations.empty())
-        if (const std::string defect = gm::independent_loops_defect(found.loops.mesh, found.loops.loops); !defect.empty())
-          throw CommandError{kExitFailed, "--tunnel-orientation: the chosen loops are not independent: " + defect};
+        if (const std::string defect = gm::independent_loops_defect(found.loops.mesh, found.loops.loops);
+            !defect.empty())
+          throw CommandError{kExitFailed,
+                             "--tunnel-orientation: the chosen loops are not independent: " + defect};
       std::vector<std::vector<gm::Index>> polylines;
       for (const auto& loop : found.loops.loops) polylines.push_back(loop.vertices);
       if (!loops_out.empty()) gm::io::write_mesh(found.loops.mesh, loops_out, polylines);
@@ -964,12 +1053,12 @@ int main(int argc, char** argv) {
         std::cout << j.dump(2) << '\n';
       } else {
         std::printf("genus     %d\n", genus);
-        std::printf("critical  %u minima, %u maxima, %u saddles\n", found.critical.minima, found.critical.maxima,
-                    found.critical.saddles);
+        std::printf("critical  %u minima, %u maxima, %u saddles\n", found.critical.minima,
+                    found.critical.maxima, found.critical.saddles);
         for (std::size_t i = 0; i < found.loops.loops.size(); ++i) {
           const auto& loop = found.loops.loops[i];
-          std::printf("loop %-4zu %zu vertices, length %g, saddles %u -> %u\n", i, loop.vertices.size(), loop.length,
-                      loop.split_saddle, loop.merge_saddle);
+          std::printf("loop %-4zu %zu vertices, length %g, saddles %u -> %u\n", i, loop.vertices.size(),
+                      loop.length, loop.split_saddle, loop.merge_saddle);
         }
       }
     } else if (*map) {
@@ -1025,12 +1114,13 @@ int main(int argc, char** argv) {
           std::filesystem::rename(temporary, refine_json);
         }
         if (!quiet)
-          std::printf("refined   %s: %zu -> %zu faces (%s, level %d) in %.3f s, %.3g faces/s; wrote %s (%ju bytes)\n",
-                      refine_in.c_str(), report["input"]["faces"].get<std::size_t>(),
-                      report["output"]["faces"].get<std::size_t>(), report["scheme"].get<std::string>().c_str(),
-                      refine_level, report["seconds"]["refine"].get<double>(),
-                      report["refined_faces_per_second"].get<double>(), refine_out.c_str(),
-                      report["output"]["bytes"].get<std::uintmax_t>());
+          std::printf(
+              "refined   %s: %zu -> %zu faces (%s, level %d) in %.3f s, %.3g faces/s; wrote %s (%ju bytes)\n",
+              refine_in.c_str(), report["input"]["faces"].get<std::size_t>(),
+              report["output"]["faces"].get<std::size_t>(), report["scheme"].get<std::string>().c_str(),
+              refine_level, report["seconds"]["refine"].get<double>(),
+              report["refined_faces_per_second"].get<double>(), refine_out.c_str(),
+              report["output"]["bytes"].get<std::uintmax_t>());
       }
     } else if (*batch) {
       std::vector<BatchEntry> entries = read_manifest(manifest_path);

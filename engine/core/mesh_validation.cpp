@@ -1,0 +1,327 @@
+#include "mesh_validation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include "disjoint_sets.h"
+#include "half_edge_buckets.h"
+
+namespace genusmap {
+
+namespace {
+
+using detail::DisjointSets;
+
+/// Per corner: the undirected edge opposite it, classified.
+struct EdgeUse {
+  Index same = 0;               ///< half-edges with this corner's direction (itself included)
+  Index reverse = 0;            ///< half-edges in the other direction
+  Index partner = kInvalid;     ///< the other corner when the edge has exactly two faces
+  bool representative = false;  ///< smallest corner on the edge: counts the edge once
+};
+
+std::vector<EdgeUse> classify_edges(std::span<const Index> tri, const detail::HalfEdgeBuckets& b,
+                                    std::span<const char> skip) {
+  const Index nc = static_cast<Index>(tri.size());
+  std::vector<EdgeUse> uses(nc);
+  tbb::parallel_for(tbb::blocked_range<Index>(0, nc, 4096), [&](const tbb::blocked_range<Index>& r) {
+    for (Index c = r.begin(); c != r.end(); ++c) {
+      if (skip[c / 3]) continue;
+      const Index a = tri[Mesh::next(c)], z = tri[Mesh::prev(c)];
+      EdgeUse& u = uses[c];
+      Index smallest = c;
+      for (Index o : b.leaving(a))
+        if (tri[Mesh::prev(o)] == z) {
+          ++u.same;
+          smallest = std::min(smallest, o);
+          if (o != c) u.partner = o;
+        }
+      for (Index o : b.leaving(z))
+        if (tri[Mesh::prev(o)] == a) {
+          ++u.reverse;
+          smallest = std::min(smallest, o);
+          u.partner = o;
+        }
+      if (u.same + u.reverse != 2) u.partner = kInvalid;
+      u.representative = smallest == c;
+    }
+  });
+  return uses;
+}
+
+}  // namespace
+
+TopologyReport validate_mesh(const Mesh& mesh) {
+  TopologyReport r;
+  const Index nv = mesh.num_vertices(), nf = mesh.num_faces(), nc = mesh.num_corners();
+  const auto tri = mesh.triangles();
+  const auto X = mesh.x(), Y = mesh.y(), Z = mesh.z();
+  r.vertices = nv;
+  r.faces = nf;
+
+  std::vector<char> skip(nf, 0);
+  for (Index f = 0; f < nf; ++f) {
+    const Index a = tri[3 * f], b = tri[3 * f + 1], c = tri[3 * f + 2];
+    if (a >= nv || b >= nv || c >= nv || a == b || b == c || c == a) {
+      skip[f] = 1;
+      ++r.degenerate_faces;
+    }
+  }
+  std::vector<char> referenced(nv, 0);
+  for (Index c = 0; c < nc; ++c)
+    if (!skip[c / 3]) referenced[tri[c]] = 1;
+
+  r.bbox_min.fill(std::numeric_limits<double>::infinity());
+  r.bbox_max.fill(-std::numeric_limits<double>::infinity());
+  Index referenced_count = 0;
+  for (Index v = 0; v < nv; ++v) {
+    const double p[3] = {X[v], Y[v], Z[v]};
+    const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+    r.nonfinite_vertices += !finite;
+    if (!referenced[v]) {
+      ++r.unreferenced_vertices;
+      continue;
+    }
+    ++referenced_count;
+    if (!finite) continue;
+    for (int k = 0; k < 3; ++k) {
+      r.bbox_min[k] = std::min(r.bbox_min[k], p[k]);
+      r.bbox_max[k] = std::max(r.bbox_max[k], p[k]);
+    }
+  }
+  if (!(r.bbox_min[0] <= r.bbox_max[0])) r.bbox_min = r.bbox_max = {0, 0, 0};
+
+  r.zero_area_faces = tbb::parallel_reduce(
+      tbb::blocked_range<Index>(0, nf, 4096), Index{0},
+      [&](const tbb::blocked_range<Index>& range, Index count) {
+        for (Index f = range.begin(); f != range.end(); ++f) {
+          if (skip[f]) continue;
+          const Eigen::Vector3d a = mesh.position(tri[3 * f]), b = mesh.position(tri[3 * f + 1]),
+                                c = mesh.position(tri[3 * f + 2]);
+          const double longest =
+              std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+          // Relative to the longest edge, so the test does not depend on the model's scale.
+          count += (b - a).cross(c - a).norm() <= 1e-12 * longest;
+        }
+        return count;
+      },
+      std::plus<>());
+
+  const auto buckets = detail::bucket_half_edges(tri, nv, [&](Index f) { return skip[f] != 0; });
+  const auto uses = classify_edges(tri, buckets, skip);
+
+  DisjointSets vertex_sets(nv);
+  for (Index c = 0; c < nc; ++c)
+    if (!skip[c / 3]) vertex_sets.unite(tri[c], tri[Mesh::next(c)]);
+
+  // Fans: corners at one vertex are joined across each two-face edge at that vertex.
+  DisjointSets corner_sets(nc);
+  DisjointSets boundary_sets(nc);
+  std::vector<char> parity(nf, 0), parity_known(nf, 0);
+  for (Index c = 0; c < nc; ++c) {
+    if (skip[c / 3]) continue;
+    const EdgeUse& u = uses[c];
+    const Index total = u.same + u.reverse;
+    if (u.representative) {
+      ++r.edges;
+      r.boundary_edges += total == 1;
+      r.nonmanifold_edges += total > 2;
+      r.inconsistent_edges += total == 2 && u.same == 2;
+    }
+    if (total == 2) {
+      const Index o = u.partner;
+      // Corner c's edge is vertex(next(c)) -> vertex(prev(c)). In o's face, the same two vertices
+      // sit at next(o)/prev(o) in either order.
+      const Index a = tri[Mesh::next(c)];
+      const Index o_at_a = tri[Mesh::next(o)] == a ? Mesh::next(o) : Mesh::prev(o);
+      const Index o_at_b = tri[Mesh::next(o)] == a ? Mesh::prev(o) : Mesh::next(o);
+      corner_sets.unite(Mesh::next(c), o_at_a);
+      corner_sets.unite(Mesh::prev(c), o_at_b);
+    } else if (total == 1) {
+      // Chain each boundary half-edge a -> b to the boundary half-edges leaving b.
+      for (Index o : buckets.leaving(tri[Mesh::prev(c)]))
+        if (uses[o].same + uses[o].reverse == 1) boundary_sets.unite(c, o);
+    }
+  }
+
+  // Orientability: breadth-first two-colouring of faces; a face reached with both colours means
+  // a Moebius-like band.
+  {
+    std::vector<Index> queue;
+    for (Index seed = 0; seed < nf; ++seed) {
+      if (skip[seed] || parity_known[seed]) continue;
+      parity_known[seed] = 1;
+      queue.assign(1, seed);
+      for (std::size_t head = 0; head < queue.size(); ++head) {
+        const Index f = queue[head];
+        for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+          const EdgeUse& u = uses[c];
+          if (u.partner == kInvalid) continue;
+          const Index g = u.partner / 3;
+          const char want = parity[f] ^ char(u.same == 2);
+          if (!parity_known[g]) {
+            parity_known[g] = 1;
+            parity[g] = want;
+            queue.push_back(g);
+          } else if (parity[g] != want) {
+            r.orientable = false;
+          }
+        }
+      }
+    }
+  }
+
+  // Non-manifold vertices: more than one fan among a vertex's corners.
+  std::vector<Index> fan_root(nv, kInvalid);
+  std::vector<char> multiple_fans(nv, 0);
+  for (Index c = 0; c < nc; ++c) {
+    if (skip[c / 3]) continue;
+    const Index v = tri[c], root = corner_sets.find(c);
+    if (fan_root[v] == kInvalid)
+      fan_root[v] = root;
+    else if (fan_root[v] != root)
+      multiple_fans[v] = 1;
+  }
+  r.nonmanifold_vertices = static_cast<Index>(std::count(multiple_fans.begin(), multiple_fans.end(), 1));
+
+  // Components and their Euler characteristics and boundary loops.
+  std::vector<Index> component_of(nv, kInvalid);
+  std::vector<long long> chi;
+  std::vector<long long> loops_in;
+  for (Index v = 0; v < nv; ++v) {
+    if (!referenced[v]) continue;
+    const Index root = vertex_sets.find(v);
+    if (component_of[root] == kInvalid) {
+      component_of[root] = static_cast<Index>(chi.size());
+      chi.push_back(0);
+      loops_in.push_back(0);
+    }
+    component_of[v] = component_of[root];
+    ++chi[component_of[v]];
+  }
+  r.components = static_cast<Index>(chi.size());
+  for (Index c = 0; c < nc; ++c) {
+    if (skip[c / 3]) continue;
+    const Index comp = component_of[tri[c]];
+    if (c % 3 == 0) ++chi[comp];
+    if (uses[c].representative) --chi[comp];
+    if (uses[c].same + uses[c].reverse == 1 && boundary_sets.find(c) == c) {
+      ++r.boundary_loops;
+      ++loops_in[comp];
+    }
+  }
+  r.euler_characteristic = static_cast<long long>(referenced_count) - r.edges + (nf - r.degenerate_faces);
+
+  if (r.manifold() && r.orientable && r.nonfinite_vertices == 0 && r.degenerate_faces == 0) {
+    long long genus = 0;
+    for (std::size_t i = 0; i < chi.size(); ++i) genus += (2 - chi[i] - loops_in[i]) / 2;
+    r.genus = static_cast<int>(genus);
+  }
+  // A repeated face is the usual cause of an edge with more than two faces; it gets its own name.
+  // Only looked for then: every repeated face on a surface makes such edges.
+  if (r.nonmanifold_edges) {
+    std::vector<std::array<Index, 3>> keys;
+    keys.reserve(nf);
+    for (Index f = 0; f < nf; ++f) {
+      if (skip[f]) continue;
+      std::array<Index, 3> k{tri[3 * f], tri[3 * f + 1], tri[3 * f + 2]};
+      std::sort(k.begin(), k.end());
+      keys.push_back(k);
+    }
+    tbb::parallel_sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i) r.duplicate_faces += keys[i] == keys[i - 1];
+  }
+  return r;
+}
+
+std::string closed_surface_defect(const TopologyReport& r) {
+  auto n = [](Index v, const char* one, const char* many) {
+    return std::to_string(v) + " " + (v == 1 ? one : many);
+  };
+  if (r.nonfinite_vertices)
+    return "has " + n(r.nonfinite_vertices, "vertex", "vertices") + " with NaN or infinite coordinates";
+  if (r.faces == 0) return "has no faces";
+  if (r.degenerate_faces)
+    return "has " + n(r.degenerate_faces, "face that repeats a vertex", "faces that repeat a vertex");
+  // A surface without area has no screen height to speak of: every later stage would work on noise.
+  if (r.zero_area_faces == r.faces)
+    return "has zero area: " + std::string(r.faces == 1 ? "its face has" : "all its faces have") +
+           " collinear corners";
+  if (r.duplicate_faces)
+    return "is not manifold: " + n(r.duplicate_faces, "face repeats", "faces repeat") +
+           " the three vertices of another face (" + n(r.nonmanifold_edges, "edge is", "edges are") +
+           " shared by more than two faces)";
+  if (r.nonmanifold_edges)
+    return "is not manifold: " + n(r.nonmanifold_edges, "edge is", "edges are") +
+           " shared by more than two faces";
+  if (r.nonmanifold_vertices)
+    return "is not manifold: " + n(r.nonmanifold_vertices, "vertex joins", "vertices join") +
+           " separate fans of faces";
+  if (r.boundary_edges)
+    return "is not closed: " + n(r.boundary_edges, "boundary edge", "boundary edges") + " in " +
+           n(r.boundary_loops, "open boundary loop", "open boundary loops");
+  // Closed and manifold on three vertices is one triangle twice, front and back.
+  if (r.vertices - r.unreferenced_vertices < 4)
+    return "is one triangle seen from both sides (two faces on 3 vertices): a closed surface needs at least "
+           "4 "
+           "vertices";
+  if (r.components > 1) return "has " + std::to_string(r.components) + " components (one surface expected)";
+  if (!r.orientable) return "is not orientable";
+  if (r.inconsistent_edges)
+    return "is inconsistently oriented: " + n(r.inconsistent_edges, "edge has", "edges have") +
+           " faces facing opposite ways";
+  return {};
+}
+
+Index orient_consistently(Mesh& mesh) {
+  const Index nv = mesh.num_vertices(), nf = mesh.num_faces();
+  const auto tri = mesh.triangles();
+  std::vector<char> skip(nf, 0);
+  const auto buckets = detail::bucket_half_edges(tri, nv, [](Index) { return false; });
+  const auto uses = classify_edges(tri, buckets, skip);
+
+  std::vector<char> flip(nf, 0), seen(nf, 0);
+  std::vector<Index> queue;
+  for (Index seed = 0; seed < nf; ++seed) {
+    if (seen[seed]) continue;
+    seen[seed] = 1;
+    queue.assign(1, seed);
+    bool closed = true;
+    double volume = 0;
+    for (std::size_t head = 0; head < queue.size(); ++head) {
+      const Index f = queue[head];
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const EdgeUse& u = uses[c];
+        closed = closed && u.same + u.reverse == 2;
+        if (u.partner == kInvalid) continue;
+        const Index g = u.partner / 3;
+        if (!seen[g]) {
+          seen[g] = 1;
+          flip[g] = flip[f] ^ char(u.same == 2);
+          queue.push_back(g);
+        }
+      }
+      const Eigen::Vector3d a = mesh.position(tri[3 * f]), b = mesh.position(tri[3 * f + 1]),
+                            c = mesh.position(tri[3 * f + 2]);
+      volume += (flip[f] ? -1.0 : 1.0) * a.dot(b.cross(c));
+    }
+    if (closed && volume < 0)
+      for (Index f : queue) flip[f] ^= 1;
+  }
+  Index flipped = 0;
+  for (Index f = 0; f < nf; ++f)
+    if (flip[f]) {
+      mesh.flip_face(f);
+      ++flipped;
+    }
+  return flipped;
+}
+
+}  // namespace genusmap

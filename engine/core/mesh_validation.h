@@ -1,0 +1,52 @@
+#pragma once
+/// Validation and topology report of a triangle soup: what `genusmap info` prints and what every
+/// pipeline command checks before it trusts a mesh. Works on any input, manifold or not; it never
+/// needs (and never builds) the corner table.
+#include <array>
+#include <optional>
+#include <string>
+
+#include "mesh.h"
+
+namespace genusmap {
+
+struct TopologyReport {
+  Index vertices = 0;  ///< all vertices, referenced or not
+  Index faces = 0;
+  Index edges = 0;                  ///< undirected edges
+  Index unreferenced_vertices = 0;  ///< vertices no face uses
+  Index components = 0;             ///< edge-connected components of faces
+  Index boundary_edges = 0;
+  Index boundary_loops = 0;
+  Index nonmanifold_edges = 0;     ///< edges with more than two faces
+  Index duplicate_faces = 0;       ///< faces on the same three vertices as an earlier face (either way round)
+  Index nonmanifold_vertices = 0;  ///< vertices whose faces form more than one fan
+  Index inconsistent_edges = 0;    ///< two-face edges whose faces disagree on orientation
+  Index degenerate_faces = 0;      ///< faces that repeat a vertex or index out of range
+  Index zero_area_faces = 0;
+  Index nonfinite_vertices = 0;  ///< NaN or infinite coordinates
+  bool orientable = true;
+  long long euler_characteristic = 0;  ///< V - E + F over referenced vertices
+  /// Sum of the component genera, g_i = (2 - chi_i - b_i) / 2; set only for a manifold,
+  /// orientable mesh with finite coordinates.
+  std::optional<int> genus;
+  std::array<double, 3> bbox_min{0, 0, 0}, bbox_max{0, 0, 0};
+
+  bool closed() const { return boundary_edges == 0; }
+  bool manifold() const { return nonmanifold_edges == 0 && nonmanifold_vertices == 0; }
+};
+
+/// O(#F) report over the raw arrays; TBB-parallel where it pays.
+TopologyReport validate_mesh(const Mesh& mesh);
+
+/// What a closed-surface stage demands: finite coordinates, at least one face, closed, manifold,
+/// orientable, consistently oriented, one component. Returns an empty string when acceptable,
+/// otherwise one sentence naming the defect ("has 16 boundary edges in 1 open boundary loop").
+std::string closed_surface_defect(const TopologyReport& report);
+
+/// Flips faces so that every component is consistently oriented (breadth-first over two-face
+/// edges) and, for closed components, so that the enclosed volume is positive (normals outward).
+/// Returns the number of faces flipped. \pre the mesh is edge-manifold and orientable.
+Index orient_consistently(Mesh& mesh);
+
+}  // namespace genusmap

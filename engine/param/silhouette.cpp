@@ -1,0 +1,475 @@
+#include "silhouette.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <span>
+#include <string>
+#include <unordered_set>
+#include <utility>
+
+#include "errors.h"
+#include "face_paths.h"
+
+namespace genusmap {
+
+// ---- Exact orientation ---------------------------------------------------------------------
+//
+// Shewchuk, "Adaptive precision floating-point arithmetic and fast robust geometric predicates"
+// (1997): a floating-point filter, then the six products of the determinant as two-doubles
+// (TwoProduct, exact with a fused multiply-add) summed into a nonoverlapping expansion. Exact
+// unless a product overflows or underflows (coordinates within 2^+-480 of 1, or zero, are safe).
+
+namespace {
+
+/// Shewchuk's ccwerrboundA: |det - exact| <= kOrientErrorBound * (|detleft| + |detright|).
+constexpr double kEpsilon = 0x1p-53;
+constexpr double kOrientErrorBound = (3.0 + 16.0 * kEpsilon) * kEpsilon;
+
+/// x + y == a + b exactly, x = fl(a + b) (Knuth's TwoSum).
+void two_sum(double a, double b, double& x, double& y) {
+  x = a + b;
+  const double b_virtual = x - a;
+  const double a_virtual = x - b_virtual;
+  y = (a - a_virtual) + (b - b_virtual);
+}
+
+/// Sign of a sum of doubles, exactly: Shewchuk's Grow-Expansion keeps the partial sum as a
+/// nonoverlapping expansion (components increasing in magnitude), whose sign is that of its most
+/// significant nonzero component.
+template <std::size_t N>
+int exact_sign_of_sum(const std::array<double, N>& terms) {
+  std::array<double, N> expansion{};
+  std::size_t length = 0;
+  for (double q : terms) {
+    for (std::size_t i = 0; i < length; ++i) {
+      double sum, error;
+      two_sum(q, expansion[i], sum, error);
+      expansion[i] = error;
+      q = sum;
+    }
+    expansion[length++] = q;
+  }
+  for (std::size_t i = length; i-- > 0;)
+    if (expansion[i] != 0) return expansion[i] > 0 ? 1 : -1;
+  return 0;
+}
+
+/// Exact sign of ax by - ax cy + bx cy - bx ay + cx ay - cx by.
+int exact_orient2d_sign(const double* a, const double* b, const double* c) {
+  const std::array<std::pair<double, double>, 6> products = {
+      {{a[0], b[1]}, {-a[0], c[1]}, {b[0], c[1]}, {-b[0], a[1]}, {c[0], a[1]}, {-c[0], b[1]}}};
+  std::array<double, 12> terms;
+  for (std::size_t i = 0; i < products.size(); ++i) {
+    const auto [u, v] = products[i];
+    const double p = u * v;
+    terms[2 * i] = p;
+    terms[2 * i + 1] = std::fma(u, v, -p);  // TwoProduct: p + error == u v exactly
+  }
+  return exact_sign_of_sum(terms);
+}
+
+int compare(double u, double v) { return u < v ? -1 : (u > v ? 1 : 0); }
+
+}  // namespace
+
+int orient2d_exact(const double* a, const double* b, const double* c) {
+  const double detleft = (a[0] - c[0]) * (b[1] - c[1]);
+  const double detright = (a[1] - c[1]) * (b[0] - c[0]);
+  const double det = detleft - detright;
+  const double bound = kOrientErrorBound * (std::abs(detleft) + std::abs(detright));
+  if (det > bound) return 1;
+  if (-det > bound) return -1;
+  return exact_orient2d_sign(a, b, c);
+}
+
+int orient2d_sos(const double* a, Index ia, const double* b, Index ib, const double* c, Index ic) {
+  assert(ia != ib && ib != ic && ia != ic);
+  if (const int s = orient2d_exact(a, b, c); s != 0) return s;
+
+  // Simulation of Simplicity (Edelsbrunner-Muecke): rows (x, y, 1) sorted by vertex index
+  // i < j < k, perturbed by x_i >> y_i >> x_j >> y_j >> x_k >> y_k. The perturbed determinant's
+  // leading coefficients are its partial derivatives by x_i, y_i, x_j, then the mixed
+  // derivative by y_i and x_j (the terms of x_i y_i and x_i x_j vanish): y_j - y_k, x_k - x_j,
+  // y_k - y_i, then -1.
+  std::array<std::pair<Index, const double*>, 3> rows = {{{ia, a}, {ib, b}, {ic, c}}};
+  int parity = 1;
+  auto order = [&](std::size_t u, std::size_t v) {
+    if (rows[u].first > rows[v].first) {
+      std::swap(rows[u], rows[v]);
+      parity = -parity;
+    }
+  };
+  order(0, 1);
+  order(1, 2);
+  order(0, 1);
+  const double *pi = rows[0].second, *pj = rows[1].second, *pk = rows[2].second;
+  int s = compare(pj[1], pk[1]);
+  if (s == 0) s = compare(pk[0], pj[0]);
+  if (s == 0) s = compare(pk[1], pi[1]);
+  if (s == 0) s = -1;
+  return parity * s;
+}
+
+// ---- Jacobi set ----------------------------------------------------------------------------
+
+namespace {
+
+/// +1 when face f is counter-clockwise on screen (faces the viewer), -1 otherwise; never 0.
+int screen_facing(const Mesh& mesh, const ScreenCoordinates& screen, Index f) {
+  const Index u = mesh.vertex(3 * f), v = mesh.vertex(3 * f + 1), w = mesh.vertex(3 * f + 2);
+  const double pu[2] = {screen.x[u], screen.y[u]}, pv[2] = {screen.x[v], screen.y[v]},
+               pw[2] = {screen.x[w], screen.y[w]};
+  return orient2d_sos(pu, u, pv, v, pw, w);
+}
+
+}  // namespace
+
+std::vector<char> jacobi_set_corners(const Mesh& mesh, const ScreenCoordinates& screen) {
+  assert(mesh.has_corner_table());
+  assert(screen.x.size() == mesh.num_vertices() && screen.y.size() == mesh.num_vertices());
+  // For edge u -> v of face (w, u, v) and its neighbour (d, v, u): orient(u, v, w) is the facing of
+  // the first face and orient(u, v, d) minus that of the second (an odd permutation), so the
+  // Edelsbrunner-Harer rule "w and d on the same side of uv" is "the two faces face opposite
+  // ways". Both are the same symbolically perturbed determinants, so the rule holds exactly.
+  const Index nf = mesh.num_faces();
+  std::vector<signed char> facing(nf);
+  tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 4096), [&](const tbb::blocked_range<Index>& r) {
+    for (Index f = r.begin(); f != r.end(); ++f)
+      facing[f] = static_cast<signed char>(screen_facing(mesh, screen, f));
+  });
+  std::vector<char> jacobi(mesh.num_corners(), 0);
+  tbb::parallel_for(tbb::blocked_range<Index>(0, mesh.num_corners(), 4096),
+                    [&](const tbb::blocked_range<Index>& r) {
+                      for (Index c = r.begin(); c != r.end(); ++c) {
+                        const Index o = mesh.opposite(c);
+                        assert(o != kInvalid);
+                        jacobi[c] = facing[Mesh::face(c)] != facing[Mesh::face(o)];
+                      }
+                    });
+  return jacobi;
+}
+
+// ---- Constrained silhouette ----------------------------------------------------------------
+
+namespace {
+
+using detail::centroid;
+using detail::extract_edge_path;
+using detail::FacePath;
+using detail::Refinement;
+using detail::shortest_face_path;
+
+std::uint64_t edge_key(Index a, Index b) {
+  return a < b ? (std::uint64_t{a} << 32 | b) : (std::uint64_t{b} << 32 | a);
+}
+
+template <class F>
+void for_each_face_around(const Mesh& mesh, Index v, F&& visit) {
+  const Index start = mesh.vertex_corner(v);
+  if (start == kInvalid) return;
+  Index c = start;
+  do {
+    visit(Mesh::face(c));
+    c = mesh.swing_next(c);
+  } while (c != start && c != kInvalid);
+}
+
+/// Corner labels in the order they are chosen, each the extreme of one screen coordinate.
+struct CornerRule {
+  ScreenCorner label;
+  const char* name;
+  bool use_x;    ///< compare screen x (else y)
+  bool largest;  ///< the largest value wins (else the smallest)
+};
+constexpr std::array<CornerRule, 4> kCornerRules = {{{kXMin, "x_min", true, false},
+                                                     {kYMax, "y_max", false, true},
+                                                     {kXMax, "x_max", true, true},
+                                                     {kYMin, "y_min", false, false}}};
+
+/// Closed, connected and V - E + F = 2, or a TopologyError naming what is wrong.
+void require_sphere(const Mesh& mesh) {
+  const Index nf = mesh.num_faces();
+  if (nf == 0) throw TopologyError("the reduced mesh has no faces");
+  for (Index c = 0; c < mesh.num_corners(); ++c)
+    if (mesh.opposite(c) == kInvalid)
+      throw TopologyError(
+          "the reduced mesh is not closed: a constrained silhouette needs a closed genus-0 surface");
+  long long vertices = 0;
+  for (Index v = 0; v < mesh.num_vertices(); ++v) vertices += mesh.vertex_corner(v) != kInvalid;
+  const long long chi = vertices - 3LL * nf / 2 + nf;
+  // One component: flood fill across edges.
+  std::vector<char> seen(nf, 0);
+  std::vector<Index> stack{0};
+  seen[0] = 1;
+  Index reached = 1;
+  while (!stack.empty()) {
+    const Index f = stack.back();
+    stack.pop_back();
+    for (Index c = 3 * f; c < 3 * f + 3; ++c)
+      if (const Index g = Mesh::face(mesh.opposite(c)); !seen[g]) {
+        seen[g] = 1;
+        ++reached;
+        stack.push_back(g);
+      }
+  }
+  if (reached != nf)
+    throw TopologyError(
+        "the reduced mesh has more than one component: a constrained silhouette needs one genus-0 surface");
+  if (chi != 2) {
+    std::string message = "the reduced mesh is not genus 0 (V - E + F = ";
+    message += std::to_string(chi);
+    message += ", genus ";
+    message += std::to_string((2 - chi) / 2);
+    message += "): reduce every tunnel before tracing the constrained silhouette";
+    throw TopologyError(message);
+  }
+}
+
+/// The four refined paths and the bookkeeping that tracing them keeps in sync.
+class SilhouetteTracer {
+public:
+  SilhouetteTracer(GenusReduction& reduction, std::vector<char> near_jacobi)
+      : r_(reduction), mesh_(reduction.mesh), near_jacobi_(std::move(near_jacobi)) {}
+
+  /// Path from -> to (vertex list), or empty when none crosses only admissible edges.
+  std::vector<Index> trace(Index from, Index to, bool restricted) {
+    std::vector<Index> starts;
+    for_each_face_around(mesh_, from, [&](Index f) {
+      if (!r_.scaffold_face[f]) starts.push_back(f);
+    });
+    std::vector<char> target(mesh_.num_faces(), 0);
+    for_each_face_around(mesh_, to, [&](Index f) { target[f] = 1; });
+    const auto crossable = [&](Index c) {
+      const Index a = mesh_.vertex(Mesh::next(c)), b = mesh_.vertex(Mesh::prev(c));
+      if (cut_loop_edge(c) || blocked_.count(edge_key(a, b)) != 0) return false;
+      return !restricted || near_jacobi_[a] || near_jacobi_[b];
+    };
+    const FacePath face_path = shortest_face_path(mesh_, starts, target, crossable);
+    if (face_path.reached == kInvalid) return {};
+    std::vector<Index> path = extract_edge_path(mesh_, from, to, face_path, [&](const Refinement& step) {
+      r_.scaffold_vertex.push_back(0);
+      r_.original_vertex.push_back(kInvalid);
+      // A new vertex is near the Jacobi set when the edge (or face) it splits was crossable in the
+      // restricted phase, so that later paths may still follow the refined band.
+      bool near = false;
+      if (step.split[0] != kInvalid) {
+        near = near_jacobi_[step.split[0]] || near_jacobi_[step.split[1]];
+      } else {
+        // The split face's three vertices are those of its pieces other than the new one.
+        for (const auto& piece : step.faces)
+          for (Index k = 0; k < 3; ++k)
+            if (const Index v = mesh_.vertex(3 * piece.first + k); v != step.vertex)
+              near = near || near_jacobi_[v];
+      }
+      near_jacobi_.push_back(near);
+      for (const auto& [face, parent] : step.faces) {
+        assert(face == r_.scaffold_face.size());
+        r_.scaffold_face.push_back(r_.scaffold_face[parent]);
+      }
+    });
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      if (mesh_.find_half_edge(path[i], path[i + 1]) == kInvalid &&
+          mesh_.find_half_edge(path[i + 1], path[i]) == kInvalid)
+        throw TopologyError("internal error: an extracted silhouette path is not an edge path");
+      blocked_.insert(edge_key(path[i], path[i + 1]));
+    }
+    return path;
+  }
+
+private:
+  /// E_T: the edges of cut loops, the only ones with a scaffold face on exactly one side.
+  bool cut_loop_edge(Index c) const {
+    return r_.scaffold_face[Mesh::face(c)] != r_.scaffold_face[Mesh::face(mesh_.opposite(c))];
+  }
+
+  GenusReduction& r_;
+  Mesh& mesh_;
+  std::vector<char> near_jacobi_;              // per vertex: touches a Jacobi edge; E_J = edges touching one
+  std::unordered_set<std::uint64_t> blocked_;  // edges of the paths extracted so far
+};
+
+std::string vertex_pair_text(const char* what, Index a, Index b) {
+  std::string s = what;
+  s += " from vertex ";
+  s += std::to_string(a);
+  s += " to vertex ";
+  s += std::to_string(b);
+  return s;
+}
+
+}  // namespace
+
+ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, const Orientation& orientation,
+                                                   std::span<const Index> waypoints) {
+  Mesh& mesh = reduction.mesh;
+  if (!mesh.has_corner_table()) mesh.build_corner_table();
+  assert(reduction.scaffold_face.size() == mesh.num_faces());
+  assert(reduction.scaffold_vertex.size() == mesh.num_vertices());
+  assert(reduction.original_vertex.size() == mesh.num_vertices());
+  require_sphere(mesh);
+
+  ConstrainedSilhouette out;
+  const ScreenCoordinates screen = screen_coordinates(mesh, orientation);
+
+  // Corners: extremal original vertices on no cut loop, chosen in label order, each distinct.
+  const Index nv = mesh.num_vertices();
+  std::vector<char> admissible(nv, 0);
+  for (Index v = 0; v < nv; ++v)
+    admissible[v] = !reduction.scaffold_vertex[v] && reduction.original_vertex[v] != kInvalid &&
+                    mesh.vertex_corner(v) != kInvalid;
+  for (const ScaffoldPatch& patch : reduction.patches)
+    for (Index v : patch.boundary) admissible[v] = 0;
+  out.waypoints.assign(waypoints.begin(), waypoints.end());
+  for (std::size_t i = 0; i < waypoints.size(); ++i) {
+    const Index w = waypoints[i];
+    const std::string who = "silhouette landmark " + std::to_string(i) + ": vertex " + std::to_string(w);
+    if (w >= nv || !admissible[w]) {
+      const bool twice =
+          w < nv && std::find(waypoints.begin(), waypoints.begin() + i, w) != waypoints.begin() + i;
+      throw WaypointError(
+          who + (w >= nv ? " is out of range"
+                 : twice
+                     ? " is given twice"
+                     : " lies on a tunnel loop that is cut, or on its scaffold; choose a vertex next to it"));
+    }
+    admissible[w] = 0;  // never a corner
+  }
+  for (const CornerRule& rule : kCornerRules) {
+    const std::vector<double>& value = rule.use_x ? screen.x : screen.y;
+    Index best = kInvalid;
+    for (Index v = 0; v < nv; ++v) {
+      if (!admissible[v]) continue;
+      if (best == kInvalid || (rule.largest ? value[v] > value[best] : value[v] < value[best])) best = v;
+    }
+    if (best == kInvalid) {
+      std::string message =
+          "the reduced mesh has fewer than four vertices that are neither scaffold nor on a cut loop (none "
+          "left for ";
+      message += rule.name;
+      message += "): a constrained silhouette needs four distinct extremal vertices";
+      throw TopologyError(message);
+    }
+    out.corners[rule.label] = best;
+    admissible[best] = 0;
+  }
+
+  // E_J: the Jacobi set of screen x and y and every edge sharing a vertex with it.
+  const std::vector<char> jacobi = jacobi_set_corners(mesh, screen);
+  std::vector<char> near_jacobi(nv, 0);
+  for (Index c = 0; c < mesh.num_corners(); ++c) {
+    if (!jacobi[c]) continue;
+    near_jacobi[mesh.vertex(Mesh::next(c))] = 1;
+    near_jacobi[mesh.vertex(Mesh::prev(c))] = 1;
+    out.jacobi_edges += c < mesh.opposite(c);
+  }
+
+  // Waypoints into the paths: by clockwise screen angle about the corners' centroid, from x_min.
+  {
+    double cx = 0, cy = 0;
+    for (Index c : out.corners) cx += screen.x[c] / 4, cy += screen.y[c] / 4;
+    const double start = std::atan2(screen.y[out.corners[0]] - cy, screen.x[out.corners[0]] - cx);
+    auto clockwise = [&](Index v) {
+      double a = start - std::atan2(screen.y[v] - cy, screen.x[v] - cx);
+      while (a < 0) a += 2 * M_PI;
+      while (a >= 2 * M_PI) a -= 2 * M_PI;
+      return a;
+    };
+    std::array<double, 5> corner_angle{};
+    for (int k = 1; k < 4; ++k) corner_angle[k] = std::max(corner_angle[k - 1], clockwise(out.corners[k]));
+    corner_angle[4] = 2 * M_PI;
+    std::vector<std::pair<double, std::size_t>> order;
+    for (std::size_t i = 0; i < waypoints.size(); ++i) order.emplace_back(clockwise(waypoints[i]), i);
+    std::sort(order.begin(), order.end());
+    out.waypoint_segment.assign(waypoints.size(), 0);
+    for (const auto& [angle, i] : order) {
+      int k = 0;
+      while (k < 3 && angle >= corner_angle[k + 1]) ++k;
+      out.waypoint_segment[i] = k;
+      out.segment_waypoints[k].push_back(i);
+    }
+  }
+
+  SilhouetteTracer tracer(reduction, std::move(near_jacobi));
+  for (int k = 0; k < 4; ++k) {
+    std::vector<Index> stops{out.corners[k]};
+    for (std::size_t i : out.segment_waypoints[k]) stops.push_back(waypoints[i]);
+    stops.push_back(out.corners[(k + 1) % 4]);
+    out.restricted[k] = true;
+    for (std::size_t j = 0; j + 1 < stops.size(); ++j) {
+      const Index from = stops[j], to = stops[j + 1];
+      std::vector<Index> piece = tracer.trace(from, to, true);
+      if (piece.empty()) {
+        out.restricted[k] = false;
+        piece = tracer.trace(from, to, false);
+      }
+      if (piece.empty())
+        throw TopologyError(vertex_pair_text("no constrained silhouette path", from, to) +
+                            " avoids the cut loops and the paths traced before it");
+      out.paths[k].insert(out.paths[k].end(), piece.begin() + (out.paths[k].empty() ? 0 : 1), piece.end());
+    }
+  }
+
+  // Front and back: the two sides of the closed loop.
+  const Index nf = mesh.num_faces();
+  std::vector<char> on_silhouette(mesh.num_corners(), 0);
+  for (const auto& path : out.paths)
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      const Index c = mesh.find_half_edge(path[i], path[i + 1]);
+      on_silhouette[c] = on_silhouette[mesh.opposite(c)] = 1;
+    }
+  std::vector<Index> region(nf, kInvalid);
+  Index regions = 0;
+  std::vector<Index> stack;
+  for (Index seed = 0; seed < nf; ++seed) {
+    if (region[seed] != kInvalid) continue;
+    region[seed] = regions;
+    stack.push_back(seed);
+    while (!stack.empty()) {
+      const Index f = stack.back();
+      stack.pop_back();
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const Index g = Mesh::face(mesh.opposite(c));
+        if (on_silhouette[c] || region[g] != kInvalid) continue;
+        region[g] = regions;
+        stack.push_back(g);
+      }
+    }
+    ++regions;
+  }
+  if (regions != 2) {
+    std::string message = "internal error: the constrained silhouette cuts the surface into ";
+    message += std::to_string(regions);
+    message += " regions instead of 2";
+    throw TopologyError(message);
+  }
+  // Right of path[i] -> path[i + 1] is the face holding the half-edge path[i + 1] -> path[i].
+  const Index front = region[Mesh::face(mesh.find_half_edge(out.paths[0][1], out.paths[0][0]))];
+  for (const auto& path : out.paths)
+    for (std::size_t i = 0; i + 1 < path.size(); ++i)
+      if (region[Mesh::face(mesh.find_half_edge(path[i + 1], path[i]))] != front ||
+          region[Mesh::face(mesh.find_half_edge(path[i], path[i + 1]))] == front)
+        throw TopologyError(
+            "internal error: the constrained silhouette paths do not run one way around the front");
+
+  const ScreenCoordinates refined = screen_coordinates(mesh, orientation);
+  out.front_face.assign(nf, 0);
+  for (Index f = 0; f < nf; ++f) {
+    if (region[f] != front) continue;
+    out.front_face[f] = 1;
+    const Index a = mesh.vertex(3 * f), b = mesh.vertex(3 * f + 1), c = mesh.vertex(3 * f + 2);
+    out.front_projected_area += 0.5 * ((refined.x[b] - refined.x[a]) * (refined.y[c] - refined.y[a]) -
+                                       (refined.y[b] - refined.y[a]) * (refined.x[c] - refined.x[a]));
+  }
+  return out;
+}
+
+}  // namespace genusmap
