@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every test, in two configurations: an optimised build, and one under AddressSanitizer and
-# UndefinedBehaviorSanitizer; then a bounded libFuzzer run of the import and loop targets (clang,
+# UndefinedBehaviorSanitizer; the formatting and clang-tidy checks (scripts/lint.sh); the golden
+# output bytes (scripts/golden.sh); then a bounded libFuzzer run of every fuzz target (clang,
 # ASan + UBSan). The real clients (glTF-Validator, three.js in headless Chromium) are installed first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,6 +10,10 @@ start=$SECONDS
 took() { echo "genusmap test: $1 took $((SECONDS - start)) s" >&2; start=$SECONDS; }
 scripts/setup.sh build
 took "install and optimised build"
+scripts/lint.sh build
+took "formatting and clang-tidy"
+scripts/golden.sh check build
+took "golden outputs"
 scripts/clients.sh
 took "clients"
 (cd build && ctest --output-on-failure -j "$(nproc)")
@@ -17,6 +22,6 @@ scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON -DGE
 took "sanitizer build"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$(nproc)")
 took "sanitizer tests"
-GENUSMAP_FUZZ_SECONDS=${GENUSMAP_FUZZ_SECONDS:-60} scripts/fuzz.sh build-fuzz
+scripts/fuzz.sh build-fuzz
 took "fuzzing"
 
