@@ -56,16 +56,10 @@ std::vector<EdgeUse> classify_edges(std::span<const Index> tri, const detail::Ha
   return uses;
 }
 
-}  // namespace
-
-TopologyReport validate_mesh(const Mesh& mesh) {
-  TopologyReport r;
-  const Index nv = mesh.num_vertices(), nf = mesh.num_faces(), nc = mesh.num_corners();
-  const auto tri = mesh.triangles();
-  const auto X = mesh.x(), Y = mesh.y(), Z = mesh.z();
-  r.vertices = nv;
-  r.faces = nf;
-
+/// Faces that repeat a vertex or index one out of range: counted, then left out of every other
+/// count. Returns 1 per such face.
+std::vector<char> skipped_faces(std::span<const Index> tri, Index nv, TopologyReport& r) {
+  const Index nf = static_cast<Index>(tri.size() / 3);
   std::vector<char> skip(nf, 0);
   for (Index f = 0; f < nf; ++f) {
     const Index a = tri[3 * f], b = tri[3 * f + 1], c = tri[3 * f + 2];
@@ -74,10 +68,14 @@ TopologyReport validate_mesh(const Mesh& mesh) {
       ++r.degenerate_faces;
     }
   }
-  std::vector<char> referenced(nv, 0);
-  for (Index c = 0; c < nc; ++c)
-    if (!skip[c / 3]) referenced[tri[c]] = 1;
+  return skip;
+}
 
+/// Unreferenced and non-finite vertices, and the bounding box of the referenced finite ones.
+/// Returns the number of referenced vertices.
+Index scan_vertices(const Mesh& mesh, std::span<const char> referenced, TopologyReport& r) {
+  const Index nv = mesh.num_vertices();
+  const auto X = mesh.x(), Y = mesh.y(), Z = mesh.z();
   r.bbox_min.fill(std::numeric_limits<double>::infinity());
   r.bbox_max.fill(-std::numeric_limits<double>::infinity());
   Index referenced_count = 0;
@@ -97,9 +95,13 @@ TopologyReport validate_mesh(const Mesh& mesh) {
     }
   }
   if (!(r.bbox_min[0] <= r.bbox_max[0])) r.bbox_min = r.bbox_max = {0, 0, 0};
+  return referenced_count;
+}
 
-  r.zero_area_faces = tbb::parallel_reduce(
-      tbb::blocked_range<Index>(0, nf, 4096), Index{0},
+Index count_zero_area_faces(const Mesh& mesh, std::span<const char> skip) {
+  const auto tri = mesh.triangles();
+  return tbb::parallel_reduce(
+      tbb::blocked_range<Index>(0, mesh.num_faces(), 4096), Index{0},
       [&](const tbb::blocked_range<Index>& range, Index count) {
         for (Index f = range.begin(); f != range.end(); ++f) {
           if (skip[f]) continue;
@@ -113,18 +115,15 @@ TopologyReport validate_mesh(const Mesh& mesh) {
         return count;
       },
       std::plus<>());
+}
 
-  const auto buckets = detail::bucket_half_edges(tri, nv, [&](Index f) { return skip[f] != 0; });
-  const auto uses = classify_edges(tri, buckets, skip);
-
-  DisjointSets vertex_sets(nv);
-  for (Index c = 0; c < nc; ++c)
-    if (!skip[c / 3]) vertex_sets.unite(tri[c], tri[Mesh::next(c)]);
-
-  // Fans: corners at one vertex are joined across each two-face edge at that vertex.
-  DisjointSets corner_sets(nc);
-  DisjointSets boundary_sets(nc);
-  std::vector<char> parity(nf, 0), parity_known(nf, 0);
+/// Counts the edges by kind and joins corners into fans (corner_sets: corners at one vertex are
+/// joined across each two-face edge at that vertex) and boundary half-edges into loops
+/// (boundary_sets: each boundary half-edge a -> b to the boundary half-edges leaving b).
+void count_edges_and_join(std::span<const Index> tri, const detail::HalfEdgeBuckets& buckets,
+                          std::span<const EdgeUse> uses, std::span<const char> skip,
+                          DisjointSets& corner_sets, DisjointSets& boundary_sets, TopologyReport& r) {
+  const Index nc = static_cast<Index>(tri.size());
   for (Index c = 0; c < nc; ++c) {
     if (skip[c / 3]) continue;
     const EdgeUse& u = uses[c];
@@ -150,35 +149,43 @@ TopologyReport validate_mesh(const Mesh& mesh) {
         if (uses[o].same + uses[o].reverse == 1) boundary_sets.unite(c, o);
     }
   }
+}
 
-  // Orientability: breadth-first two-colouring of faces; a face reached with both colours means
-  // a Moebius-like band.
-  {
-    std::vector<Index> queue;
-    for (Index seed = 0; seed < nf; ++seed) {
-      if (skip[seed] || parity_known[seed]) continue;
-      parity_known[seed] = 1;
-      queue.assign(1, seed);
-      for (std::size_t head = 0; head < queue.size(); ++head) {
-        const Index f = queue[head];
-        for (Index c = 3 * f; c < 3 * f + 3; ++c) {
-          const EdgeUse& u = uses[c];
-          if (u.partner == kInvalid) continue;
-          const Index g = u.partner / 3;
-          const char want = parity[f] ^ char(u.same == 2);
-          if (!parity_known[g]) {
-            parity_known[g] = 1;
-            parity[g] = want;
-            queue.push_back(g);
-          } else if (parity[g] != want) {
-            r.orientable = false;
-          }
+/// Orientability: breadth-first two-colouring of faces; a face reached with both colours means
+/// a Moebius-like band.
+bool two_colourable(std::span<const EdgeUse> uses, std::span<const char> skip) {
+  const Index nf = static_cast<Index>(skip.size());
+  std::vector<char> parity(nf, 0), parity_known(nf, 0);
+  bool orientable = true;
+  std::vector<Index> queue;
+  for (Index seed = 0; seed < nf; ++seed) {
+    if (skip[seed] || parity_known[seed]) continue;
+    parity_known[seed] = 1;
+    queue.assign(1, seed);
+    for (std::size_t head = 0; head < queue.size(); ++head) {
+      const Index f = queue[head];
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const EdgeUse& u = uses[c];
+        if (u.partner == kInvalid) continue;
+        const Index g = u.partner / 3;
+        const char want = parity[f] ^ char(u.same == 2);
+        if (!parity_known[g]) {
+          parity_known[g] = 1;
+          parity[g] = want;
+          queue.push_back(g);
+        } else if (parity[g] != want) {
+          orientable = false;
         }
       }
     }
   }
+  return orientable;
+}
 
-  // Non-manifold vertices: more than one fan among a vertex's corners.
+/// Non-manifold vertices: more than one fan among a vertex's corners.
+Index count_nonmanifold_vertices(std::span<const Index> tri, Index nv, std::span<const char> skip,
+                                 DisjointSets& corner_sets) {
+  const Index nc = static_cast<Index>(tri.size());
   std::vector<Index> fan_root(nv, kInvalid);
   std::vector<char> multiple_fans(nv, 0);
   for (Index c = 0; c < nc; ++c) {
@@ -189,9 +196,20 @@ TopologyReport validate_mesh(const Mesh& mesh) {
     else if (fan_root[v] != root)
       multiple_fans[v] = 1;
   }
-  r.nonmanifold_vertices = static_cast<Index>(std::count(multiple_fans.begin(), multiple_fans.end(), 1));
+  return static_cast<Index>(std::count(multiple_fans.begin(), multiple_fans.end(), 1));
+}
 
-  // Components and their Euler characteristics and boundary loops.
+/// Components (vertex-connected) with their Euler characteristics and boundary loops; sets
+/// r.components and r.boundary_loops and, for a manifold orientable mesh with finite coordinates,
+/// r.genus as the sum over components of (2 - chi - b) / 2.
+void count_components(std::span<const Index> tri, std::span<const char> referenced,
+                      std::span<const char> skip, std::span<const EdgeUse> uses, DisjointSets& boundary_sets,
+                      TopologyReport& r) {
+  const Index nv = static_cast<Index>(referenced.size()), nc = static_cast<Index>(tri.size());
+  DisjointSets vertex_sets(nv);
+  for (Index c = 0; c < nc; ++c)
+    if (!skip[c / 3]) vertex_sets.unite(tri[c], tri[Mesh::next(c)]);
+
   std::vector<Index> component_of(nv, kInvalid);
   std::vector<long long> chi;
   std::vector<long long> loops_in;
@@ -217,27 +235,58 @@ TopologyReport validate_mesh(const Mesh& mesh) {
       ++loops_in[comp];
     }
   }
-  r.euler_characteristic = static_cast<long long>(referenced_count) - r.edges + (nf - r.degenerate_faces);
-
   if (r.manifold() && r.orientable && r.nonfinite_vertices == 0 && r.degenerate_faces == 0) {
     long long genus = 0;
     for (std::size_t i = 0; i < chi.size(); ++i) genus += (2 - chi[i] - loops_in[i]) / 2;
     r.genus = static_cast<int>(genus);
   }
+}
+
+/// Faces on the same three vertices as an earlier face, either way round.
+Index count_duplicate_faces(std::span<const Index> tri, std::span<const char> skip) {
+  const Index nf = static_cast<Index>(skip.size());
+  std::vector<std::array<Index, 3>> keys;
+  keys.reserve(nf);
+  for (Index f = 0; f < nf; ++f) {
+    if (skip[f]) continue;
+    std::array<Index, 3> k{tri[3 * f], tri[3 * f + 1], tri[3 * f + 2]};
+    std::sort(k.begin(), k.end());
+    keys.push_back(k);
+  }
+  tbb::parallel_sort(keys.begin(), keys.end());
+  Index duplicates = 0;
+  for (std::size_t i = 1; i < keys.size(); ++i) duplicates += keys[i] == keys[i - 1];
+  return duplicates;
+}
+
+}  // namespace
+
+TopologyReport validate_mesh(const Mesh& mesh) {
+  TopologyReport r;
+  const Index nv = mesh.num_vertices(), nf = mesh.num_faces(), nc = mesh.num_corners();
+  const auto tri = mesh.triangles();
+  r.vertices = nv;
+  r.faces = nf;
+
+  const std::vector<char> skip = skipped_faces(tri, nv, r);
+  std::vector<char> referenced(nv, 0);
+  for (Index c = 0; c < nc; ++c)
+    if (!skip[c / 3]) referenced[tri[c]] = 1;
+  const Index referenced_count = scan_vertices(mesh, referenced, r);
+  r.zero_area_faces = count_zero_area_faces(mesh, skip);
+
+  const auto buckets = detail::bucket_half_edges(tri, nv, [&](Index f) { return skip[f] != 0; });
+  const auto uses = classify_edges(tri, buckets, skip);
+  DisjointSets corner_sets(nc);
+  DisjointSets boundary_sets(nc);
+  count_edges_and_join(tri, buckets, uses, skip, corner_sets, boundary_sets, r);
+  r.orientable = two_colourable(uses, skip);
+  r.nonmanifold_vertices = count_nonmanifold_vertices(tri, nv, skip, corner_sets);
+  count_components(tri, referenced, skip, uses, boundary_sets, r);
+  r.euler_characteristic = static_cast<long long>(referenced_count) - r.edges + (nf - r.degenerate_faces);
   // A repeated face is the usual cause of an edge with more than two faces; it gets its own name.
   // Only looked for then: every repeated face on a surface makes such edges.
-  if (r.nonmanifold_edges) {
-    std::vector<std::array<Index, 3>> keys;
-    keys.reserve(nf);
-    for (Index f = 0; f < nf; ++f) {
-      if (skip[f]) continue;
-      std::array<Index, 3> k{tri[3 * f], tri[3 * f + 1], tri[3 * f + 2]};
-      std::sort(k.begin(), k.end());
-      keys.push_back(k);
-    }
-    tbb::parallel_sort(keys.begin(), keys.end());
-    for (std::size_t i = 1; i < keys.size(); ++i) r.duplicate_faces += keys[i] == keys[i - 1];
-  }
+  if (r.nonmanifold_edges) r.duplicate_faces = count_duplicate_faces(tri, skip);
   return r;
 }
 
