@@ -209,21 +209,11 @@ std::string vertex_pair_text(const char* what, Index a, Index b) {
   return s;
 }
 
-}  // namespace
-
-ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, const Orientation& orientation,
-                                                   std::span<const Index> waypoints) {
-  Mesh& mesh = reduction.mesh;
-  if (!mesh.has_corner_table()) mesh.build_corner_table();
-  assert(reduction.scaffold_face.size() == mesh.num_faces());
-  assert(reduction.scaffold_vertex.size() == mesh.num_vertices());
-  assert(reduction.original_vertex.size() == mesh.num_vertices());
-  require_sphere(mesh);
-
-  ConstrainedSilhouette out;
-  const ScreenCoordinates screen = screen_coordinates(mesh, orientation);
-
-  // Corners: extremal original vertices on no cut loop, chosen in label order, each distinct.
+/// Per vertex: 1 when it may become a corner, an original vertex on no cut loop. Waypoints are
+/// checked against the same rule and then taken out (a waypoint is never a corner).
+/// \throw WaypointError for a waypoint out of range, inadmissible, or given twice.
+std::vector<char> admissible_corners(const GenusReduction& reduction, std::span<const Index> waypoints) {
+  const Mesh& mesh = reduction.mesh;
   const Index nv = mesh.num_vertices();
   std::vector<char> admissible(nv, 0);
   for (Index v = 0; v < nv; ++v)
@@ -231,7 +221,6 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
                     mesh.vertex_corner(v) != kInvalid;
   for (const ScaffoldPatch& patch : reduction.patches)
     for (Index v : patch.boundary) admissible[v] = 0;
-  out.waypoints.assign(waypoints.begin(), waypoints.end());
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const Index w = waypoints[i];
     const std::string who = "silhouette landmark " + std::to_string(i) + ": vertex " + std::to_string(w);
@@ -246,6 +235,14 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
     }
     admissible[w] = 0;  // never a corner
   }
+  return admissible;
+}
+
+/// Corners: extremal admissible vertices, chosen in label order, each distinct (`admissible` loses
+/// every corner taken). \throw TopologyError when fewer than four are admissible.
+std::array<Index, 4> choose_corners(const ScreenCoordinates& screen, std::vector<char>& admissible) {
+  const Index nv = static_cast<Index>(admissible.size());
+  std::array<Index, 4> corners{kInvalid, kInvalid, kInvalid, kInvalid};
   for (const CornerRule& rule : kCornerRules) {
     const std::vector<double>& value = rule.use_x ? screen.x : screen.y;
     Index best = kInvalid;
@@ -261,46 +258,59 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
       message += "): a constrained silhouette needs four distinct extremal vertices";
       throw TopologyError(message);
     }
-    out.corners[rule.label] = best;
+    corners[rule.label] = best;
     admissible[best] = 0;
   }
+  return corners;
+}
 
-  // E_J: the Jacobi set of screen x and y and every edge sharing a vertex with it.
+/// E_J: per vertex, 1 when it touches an edge of the Jacobi set of screen x and y (so E_J is every
+/// edge sharing a vertex with the set); `jacobi_edges` counts the set's edges.
+std::vector<char> near_jacobi_vertices(const Mesh& mesh, const ScreenCoordinates& screen,
+                                       std::size_t& jacobi_edges) {
   const std::vector<char> jacobi = jacobi_set_corners(mesh, screen);
-  std::vector<char> near_jacobi(nv, 0);
+  std::vector<char> near_jacobi(mesh.num_vertices(), 0);
   for (Index c = 0; c < mesh.num_corners(); ++c) {
     if (!jacobi[c]) continue;
     near_jacobi[mesh.vertex(Mesh::next(c))] = 1;
     near_jacobi[mesh.vertex(Mesh::prev(c))] = 1;
-    out.jacobi_edges += c < mesh.opposite(c);
+    jacobi_edges += c < mesh.opposite(c);
   }
+  return near_jacobi;
+}
 
-  // Waypoints into the paths: by clockwise screen angle about the corners' centroid, from x_min.
-  {
-    double cx = 0, cy = 0;
-    for (Index c : out.corners) cx += screen.x[c] / 4, cy += screen.y[c] / 4;
-    const double start = std::atan2(screen.y[out.corners[0]] - cy, screen.x[out.corners[0]] - cx);
-    auto clockwise = [&](Index v) {
-      double a = start - std::atan2(screen.y[v] - cy, screen.x[v] - cx);
-      while (a < 0) a += 2 * M_PI;
-      while (a >= 2 * M_PI) a -= 2 * M_PI;
-      return a;
-    };
-    std::array<double, 5> corner_angle{};
-    for (int k = 1; k < 4; ++k) corner_angle[k] = std::max(corner_angle[k - 1], clockwise(out.corners[k]));
-    corner_angle[4] = 2 * M_PI;
-    std::vector<std::pair<double, std::size_t>> order;
-    for (std::size_t i = 0; i < waypoints.size(); ++i) order.emplace_back(clockwise(waypoints[i]), i);
-    std::sort(order.begin(), order.end());
-    out.waypoint_segment.assign(waypoints.size(), 0);
-    for (const auto& [angle, i] : order) {
-      int k = 0;
-      while (k < 3 && angle >= corner_angle[k + 1]) ++k;
-      out.waypoint_segment[i] = k;
-      out.segment_waypoints[k].push_back(i);
-    }
+/// Waypoints into the paths: by clockwise screen angle about the corners' centroid, from x_min.
+/// Sets out.waypoint_segment and out.segment_waypoints. \pre out.corners chosen.
+void assign_waypoints(const ScreenCoordinates& screen, std::span<const Index> waypoints,
+                      ConstrainedSilhouette& out) {
+  double cx = 0, cy = 0;
+  for (Index c : out.corners) cx += screen.x[c] / 4, cy += screen.y[c] / 4;
+  const double start = std::atan2(screen.y[out.corners[0]] - cy, screen.x[out.corners[0]] - cx);
+  auto clockwise = [&](Index v) {
+    double a = start - std::atan2(screen.y[v] - cy, screen.x[v] - cx);
+    while (a < 0) a += 2 * M_PI;
+    while (a >= 2 * M_PI) a -= 2 * M_PI;
+    return a;
+  };
+  std::array<double, 5> corner_angle{};
+  for (int k = 1; k < 4; ++k) corner_angle[k] = std::max(corner_angle[k - 1], clockwise(out.corners[k]));
+  corner_angle[4] = 2 * M_PI;
+  std::vector<std::pair<double, std::size_t>> order;
+  for (std::size_t i = 0; i < waypoints.size(); ++i) order.emplace_back(clockwise(waypoints[i]), i);
+  std::sort(order.begin(), order.end());
+  out.waypoint_segment.assign(waypoints.size(), 0);
+  for (const auto& [angle, i] : order) {
+    int k = 0;
+    while (k < 3 && angle >= corner_angle[k + 1]) ++k;
+    out.waypoint_segment[i] = k;
+    out.segment_waypoints[k].push_back(i);
   }
+}
 
+/// The four paths corner -> waypoints -> next corner, each piece near the Jacobi set when it can
+/// be (out.restricted), refining the mesh as they go. \throw TopologyError when a piece has no path.
+void trace_paths(GenusReduction& reduction, std::vector<char> near_jacobi, std::span<const Index> waypoints,
+                 ConstrainedSilhouette& out) {
   SilhouetteTracer tracer(reduction, std::move(near_jacobi));
   for (int k = 0; k < 4; ++k) {
     std::vector<Index> stops{out.corners[k]};
@@ -320,11 +330,14 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
       out.paths[k].insert(out.paths[k].end(), piece.begin() + (out.paths[k].empty() ? 0 : 1), piece.end());
     }
   }
+}
 
-  // Front and back: the two sides of the closed loop.
+/// Front and back: per face, which of the two sides of the closed loop of `paths` it lies on (0 or
+/// 1, numbered by lowest face). \throw TopologyError unless the loop cuts the surface in two.
+std::vector<Index> silhouette_regions(const Mesh& mesh, const std::array<std::vector<Index>, 4>& paths) {
   const Index nf = mesh.num_faces();
   std::vector<char> on_silhouette(mesh.num_corners(), 0);
-  for (const auto& path : out.paths)
+  for (const auto& path : paths)
     for (std::size_t i = 0; i + 1 < path.size(); ++i) {
       const Index c = mesh.find_half_edge(path[i], path[i + 1]);
       on_silhouette[c] = on_silhouette[mesh.opposite(c)] = 1;
@@ -354,15 +367,28 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
     message += " regions instead of 2";
     throw TopologyError(message);
   }
+  return region;
+}
+
+/// The region right of the paths' direction, checked along every path edge.
+/// \throw TopologyError when the paths do not all run one way around it.
+Index front_region(const Mesh& mesh, const std::array<std::vector<Index>, 4>& paths,
+                   const std::vector<Index>& region) {
   // Right of path[i] -> path[i + 1] is the face holding the half-edge path[i + 1] -> path[i].
-  const Index front = region[Mesh::face(mesh.find_half_edge(out.paths[0][1], out.paths[0][0]))];
-  for (const auto& path : out.paths)
+  const Index front = region[Mesh::face(mesh.find_half_edge(paths[0][1], paths[0][0]))];
+  for (const auto& path : paths)
     for (std::size_t i = 0; i + 1 < path.size(); ++i)
       if (region[Mesh::face(mesh.find_half_edge(path[i + 1], path[i]))] != front ||
           region[Mesh::face(mesh.find_half_edge(path[i], path[i + 1]))] == front)
         throw TopologyError(
             "internal error: the constrained silhouette paths do not run one way around the front");
+  return front;
+}
 
+/// out.front_face and out.front_projected_area on the refined mesh.
+void mark_front(const Mesh& mesh, const Orientation& orientation, const std::vector<Index>& region,
+                Index front, ConstrainedSilhouette& out) {
+  const Index nf = mesh.num_faces();
   const ScreenCoordinates refined = screen_coordinates(mesh, orientation);
   out.front_face.assign(nf, 0);
   for (Index f = 0; f < nf; ++f) {
@@ -372,6 +398,31 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
     out.front_projected_area += 0.5 * ((refined.x[b] - refined.x[a]) * (refined.y[c] - refined.y[a]) -
                                        (refined.y[b] - refined.y[a]) * (refined.x[c] - refined.x[a]));
   }
+}
+
+}  // namespace
+
+ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, const Orientation& orientation,
+                                                   std::span<const Index> waypoints) {
+  Mesh& mesh = reduction.mesh;
+  if (!mesh.has_corner_table()) mesh.build_corner_table();
+  assert(reduction.scaffold_face.size() == mesh.num_faces());
+  assert(reduction.scaffold_vertex.size() == mesh.num_vertices());
+  assert(reduction.original_vertex.size() == mesh.num_vertices());
+  require_sphere(mesh);
+
+  ConstrainedSilhouette out;
+  const ScreenCoordinates screen = screen_coordinates(mesh, orientation);
+  out.waypoints.assign(waypoints.begin(), waypoints.end());
+  std::vector<char> admissible = admissible_corners(reduction, waypoints);
+  out.corners = choose_corners(screen, admissible);
+  std::vector<char> near_jacobi = near_jacobi_vertices(mesh, screen, out.jacobi_edges);
+  assign_waypoints(screen, waypoints, out);
+  trace_paths(reduction, std::move(near_jacobi), waypoints, out);
+
+  const std::vector<Index> region = silhouette_regions(mesh, out.paths);
+  const Index front = front_region(mesh, out.paths, region);
+  mark_front(mesh, orientation, region, front, out);
   return out;
 }
 
