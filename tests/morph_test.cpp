@@ -84,3 +84,25 @@ TEST_CASE("morph frames of shared mesh pairs of different genus", "[morph][suite
     require_good_morph(load(from), load(to));
   }
 }
+
+TEST_CASE("check_morph of a single keyframe takes it for both ends", "[morph]") {
+  Mesh source = make_genus_surface(1, 500), target = make_genus_surface(0, 400);
+  source.build_corner_table();
+  target.build_corner_table();
+  const CrossParameterization map = cross_parameterize(source, target);
+  MorphOptions options;
+  options.frames = 3;
+  const Morph morph = build_morph(map, options);
+  const MorphChecks all = check_morph(morph, map.metamesh, source, target);
+  // Keyframe 0 alone: the parts shown there are those whose run starts at it.
+  Morph single = morph;
+  single.times.resize(1);
+  const MorphChecks one = check_morph(single, map.metamesh, source, target);
+  CHECK(one.start_genus == all.start_genus);
+  CHECK(one.end_genus == all.start_genus);
+  CHECK(one.start_closed == all.start_closed);
+  CHECK(one.end_closed == all.start_closed);
+  CHECK(one.start_distance == all.start_distance);
+  CHECK(one.end_distance == distance_to(frame_surface(morph, map.metamesh, 0), target));
+  CHECK(one.boundary_edges == 0);  // no keyframe in between
+}
