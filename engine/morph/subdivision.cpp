@@ -76,6 +76,97 @@ struct Rows {
   Row operator[](int i) const { return {first + std::size_t(i) * std::size_t(width), width}; }
 };
 
+/// The refused inputs of build_subdivision, each with its InvalidInput.
+void check_subdivision_input(std::span<const Index> triangles, Index vertex_count,
+                             const SubdivisionOptions& options) {
+  const int level = options.level;
+  if (level < 1 || level > kMaxSubdivisionLevel)
+    throw InvalidInput("subdivision level " + std::to_string(level) + " is out of range (1.." +
+                       std::to_string(kMaxSubdivisionLevel) + ")");
+  if (triangles.empty() || triangles.size() % 3 != 0)
+    throw InvalidInput("subdivision: no triangles, or an index count that is not a multiple of 3");
+  if (vertex_count > Index(std::numeric_limits<int>::max()))
+    throw InvalidInput("subdivision: too many vertices for OpenSubdiv");
+  std::vector<char> used(vertex_count, 0);
+  for (Index v : triangles) {
+    if (v >= vertex_count)
+      throw InvalidInput("subdivision: vertex index " + std::to_string(v) + " is out of range (" +
+                         std::to_string(vertex_count) + " vertices)");
+    used[v] = 1;
+  }
+  if (std::find(used.begin(), used.end(), 0) != used.end())
+    throw InvalidInput("subdivision: a vertex is used by no triangle");
+  const bool quads = options.scheme != SubdivisionScheme::loop;
+  // Refined triangle count: 4^N per triangle (Loop), or 3 * 4^(N-1) quads of two triangles each.
+  const double growth = quads ? 6.0 * double(1ull << (2 * (level - 1))) : double(1ull << (2 * level));
+  if (double(triangles.size()) * growth >= double(std::numeric_limits<Index>::max()))
+    throw InvalidInput("subdivision level " + std::to_string(level) + " of " +
+                       std::to_string(triangles.size() / 3) + " triangles would not fit 32-bit indices");
+}
+
+/// OpenSubdiv's topology of the triangles, refined uniformly to options.level; the open boundary's
+/// vertices are infinitely sharp corners when options.pin_boundary.
+/// \throw InvalidInput with OpenSubdiv's message when it rejects the topology.
+std::unique_ptr<osd::Far::TopologyRefiner> refine_topology(std::span<const Index> triangles,
+                                                           Index vertex_count,
+                                                           const SubdivisionOptions& options) {
+  using Descriptor = osd::Far::TopologyDescriptor;
+  using Factory = osd::Far::TopologyRefinerFactory<Descriptor>;
+  install_osd_callbacks();
+  osd_message.clear();
+  osd::Sdc::Options sdc;
+  sdc.SetVtxBoundaryInterpolation(osd::Sdc::Options::VTX_BOUNDARY_EDGE_ONLY);
+  const osd::Sdc::SchemeType type = options.scheme == SubdivisionScheme::loop ? osd::Sdc::SCHEME_LOOP
+                                    : options.scheme == SubdivisionScheme::catmark
+                                        ? osd::Sdc::SCHEME_CATMARK
+                                        : osd::Sdc::SCHEME_BILINEAR;
+  const std::size_t faces = triangles.size() / 3;
+  std::vector<int> per_face(faces, 3);
+  std::vector<int> indices(triangles.begin(), triangles.end());
+  std::vector<int> corners;
+  std::vector<float> sharpness;
+  if (options.pin_boundary) {
+    corners = boundary_vertices(triangles);
+    sharpness.assign(corners.size(), osd::Sdc::Crease::SHARPNESS_INFINITE);
+  }
+  Descriptor descriptor;
+  descriptor.numVertices = int(vertex_count);
+  descriptor.numFaces = int(faces);
+  descriptor.numVertsPerFace = per_face.data();
+  descriptor.vertIndicesPerFace = indices.data();
+  descriptor.numCorners = int(corners.size());
+  descriptor.cornerVertexIndices = corners.data();
+  descriptor.cornerWeights = sharpness.data();
+
+  std::unique_ptr<osd::Far::TopologyRefiner> refiner(
+      Factory::Create(descriptor, Factory::Options(type, sdc)));
+  if (!refiner) throw InvalidInput("subdivision: OpenSubdiv rejects the topology: " + osd_message);
+  refiner->RefineUniform(osd::Far::TopologyRefiner::UniformOptions(options.level));
+  if (!osd_message.empty()) throw InvalidInput("subdivision: OpenSubdiv: " + osd_message);
+  return refiner;
+}
+
+/// The refined level's faces as triangles: triangles as they are, quads split along 0-2.
+std::vector<Index> refined_triangles(const osd::Far::TopologyLevel& last, bool quads) {
+  std::vector<Index> triangles;
+  const int refined_faces = last.GetNumFaces();
+  triangles.reserve(std::size_t(refined_faces) * (quads ? 6 : 3));
+  for (int f = 0; f < refined_faces; ++f) {
+    const osd::Far::ConstIndexArray v = last.GetFaceVertices(f);
+    if (v.size() == 3) {
+      triangles.insert(triangles.end(), {Index(v[0]), Index(v[1]), Index(v[2])});
+    } else if (v.size() == 4) {
+      // Always along 0-2: the same split for every vertex array refined through it.
+      triangles.insert(triangles.end(),
+                       {Index(v[0]), Index(v[1]), Index(v[2]), Index(v[0]), Index(v[2]), Index(v[3])});
+    } else {
+      throw InvalidInput("subdivision: OpenSubdiv gave a face with " + std::to_string(v.size()) +
+                         " vertices");
+    }
+  }
+  return triangles;
+}
+
 }  // namespace
 
 SubdivisionScheme subdivision_scheme(std::string_view name) {
@@ -120,83 +211,13 @@ std::vector<double> Subdivision::apply(std::span<const double> values, int width
 
 Subdivision build_subdivision(std::span<const Index> triangles, Index vertex_count,
                               const SubdivisionOptions& options) {
-  using Descriptor = osd::Far::TopologyDescriptor;
-  using Factory = osd::Far::TopologyRefinerFactory<Descriptor>;
-  const int level = options.level;
-  if (level < 1 || level > kMaxSubdivisionLevel)
-    throw InvalidInput("subdivision level " + std::to_string(level) + " is out of range (1.." +
-                       std::to_string(kMaxSubdivisionLevel) + ")");
-  if (triangles.empty() || triangles.size() % 3 != 0)
-    throw InvalidInput("subdivision: no triangles, or an index count that is not a multiple of 3");
-  if (vertex_count > Index(std::numeric_limits<int>::max()))
-    throw InvalidInput("subdivision: too many vertices for OpenSubdiv");
-  std::vector<char> used(vertex_count, 0);
-  for (Index v : triangles) {
-    if (v >= vertex_count)
-      throw InvalidInput("subdivision: vertex index " + std::to_string(v) + " is out of range (" +
-                         std::to_string(vertex_count) + " vertices)");
-    used[v] = 1;
-  }
-  if (std::find(used.begin(), used.end(), 0) != used.end())
-    throw InvalidInput("subdivision: a vertex is used by no triangle");
-  const bool quads = options.scheme != SubdivisionScheme::loop;
-  // Refined triangle count: 4^N per triangle (Loop), or 3 * 4^(N-1) quads of two triangles each.
-  const double growth = quads ? 6.0 * double(1ull << (2 * (level - 1))) : double(1ull << (2 * level));
-  if (double(triangles.size()) * growth >= double(std::numeric_limits<Index>::max()))
-    throw InvalidInput("subdivision level " + std::to_string(level) + " of " +
-                       std::to_string(triangles.size() / 3) + " triangles would not fit 32-bit indices");
-
-  install_osd_callbacks();
-  osd_message.clear();
-  osd::Sdc::Options sdc;
-  sdc.SetVtxBoundaryInterpolation(osd::Sdc::Options::VTX_BOUNDARY_EDGE_ONLY);
-  const osd::Sdc::SchemeType type = options.scheme == SubdivisionScheme::loop ? osd::Sdc::SCHEME_LOOP
-                                    : options.scheme == SubdivisionScheme::catmark
-                                        ? osd::Sdc::SCHEME_CATMARK
-                                        : osd::Sdc::SCHEME_BILINEAR;
-  const std::size_t faces = triangles.size() / 3;
-  std::vector<int> per_face(faces, 3);
-  std::vector<int> indices(triangles.begin(), triangles.end());
-  std::vector<int> corners;
-  std::vector<float> sharpness;
-  if (options.pin_boundary) {
-    corners = boundary_vertices(triangles);
-    sharpness.assign(corners.size(), osd::Sdc::Crease::SHARPNESS_INFINITE);
-  }
-  Descriptor descriptor;
-  descriptor.numVertices = int(vertex_count);
-  descriptor.numFaces = int(faces);
-  descriptor.numVertsPerFace = per_face.data();
-  descriptor.vertIndicesPerFace = indices.data();
-  descriptor.numCorners = int(corners.size());
-  descriptor.cornerVertexIndices = corners.data();
-  descriptor.cornerWeights = sharpness.data();
-
-  std::unique_ptr<osd::Far::TopologyRefiner> refiner(
-      Factory::Create(descriptor, Factory::Options(type, sdc)));
-  if (!refiner) throw InvalidInput("subdivision: OpenSubdiv rejects the topology: " + osd_message);
-  refiner->RefineUniform(osd::Far::TopologyRefiner::UniformOptions(level));
-  if (!osd_message.empty()) throw InvalidInput("subdivision: OpenSubdiv: " + osd_message);
-
+  check_subdivision_input(triangles, vertex_count, options);
+  std::unique_ptr<osd::Far::TopologyRefiner> refiner = refine_topology(triangles, vertex_count, options);
   Subdivision out;
   out.input_vertices_ = vertex_count;
-  const osd::Far::TopologyLevel& last = refiner->GetLevel(level);
+  const osd::Far::TopologyLevel& last = refiner->GetLevel(options.level);
   out.output_vertices_ = Index(last.GetNumVertices());
-  const int refined_faces = last.GetNumFaces();
-  out.triangles_.reserve(std::size_t(refined_faces) * (quads ? 6 : 3));
-  for (int f = 0; f < refined_faces; ++f) {
-    const osd::Far::ConstIndexArray v = last.GetFaceVertices(f);
-    if (v.size() == 3) {
-      out.triangles_.insert(out.triangles_.end(), {Index(v[0]), Index(v[1]), Index(v[2])});
-    } else if (v.size() == 4) {
-      // Always along 0-2: the same split for every vertex array refined through it.
-      out.triangles_.insert(out.triangles_.end(),
-                            {Index(v[0]), Index(v[1]), Index(v[2]), Index(v[0]), Index(v[2]), Index(v[3])});
-    } else {
-      throw InvalidInput("subdivision: OpenSubdiv gave a face with " + std::to_string(v.size()) +
-                         " vertices");
-    }
-  }
+  out.triangles_ = refined_triangles(last, options.scheme != SubdivisionScheme::loop);
   out.refiner_ = std::make_shared<const Subdivision::Refiner>(Subdivision::Refiner{std::move(refiner)});
   return out;
 }
