@@ -273,6 +273,10 @@ private:
   }
 
   Side side(Index k) const;
+  /// The lattice corner where cell side w of plate side k starts (sides walked counter-clockwise).
+  Index outer_corner_id(Index k, Index w) const;
+  /// Point q (1 .. n - 1, in walking order) of cell side w of plate side k.
+  Index outer_side_id(Index k, Index w, Index q) const;
   void place_lattice();
   void place_outer_boundary();
   void place_tiles();
@@ -388,6 +392,32 @@ Side GenusSurfaceBuilder::side(Index k) const {
   }
 }
 
+Index GenusSurfaceBuilder::outer_corner_id(Index k, Index w) const {
+  switch (k) {
+    case 0:
+      return corner_id(w, 0);
+    case 1:
+      return corner_id(cols_, w);
+    case 2:
+      return corner_id(cols_ - w, rows_);
+    default:
+      return corner_id(0, rows_ - w);
+  }
+}
+
+Index GenusSurfaceBuilder::outer_side_id(Index k, Index w, Index q) const {
+  switch (k) {
+    case 0:
+      return hside_id(0, w, q);
+    case 1:
+      return vside_id(cols_, w, q);
+    case 2:
+      return hside_id(rows_, cols_ - 1 - w, nx_ - q);
+    default:
+      return vside_id(0, rows_ - 1 - w, ny_ - q);
+  }
+}
+
 void GenusSurfaceBuilder::place_lattice() {
   // Straight lattice positions everywhere; place_outer_boundary() then rounds the outer corners.
   for (Index r = 0; r <= rows_; ++r)
@@ -425,21 +455,7 @@ void GenusSurfaceBuilder::place_outer_boundary() {
       const double line = line_end - line_start;
       const double length = head + line + (round_end ? arc : 0.0);
 
-      Index corner;
-      switch (k) {
-        case 0:
-          corner = corner_id(w, 0);
-          break;
-        case 1:
-          corner = corner_id(cols_, w);
-          break;
-        case 2:
-          corner = corner_id(cols_ - w, rows_);
-          break;
-        default:
-          corner = corner_id(0, rows_ - w);
-          break;
-      }
+      const Index corner = outer_corner_id(k, w);
       if (round_start) {
         const Vec2 dir = (s.nu - s.tau).normalized();
         set_position(corner, start_centre + rho * dir, t_);
@@ -464,21 +480,7 @@ void GenusSurfaceBuilder::place_outer_boundary() {
           normal = std::cos(angle) * s.nu + std::sin(angle) * s.tau;
           p = end_centre + rho * normal;
         }
-        Index id;
-        switch (k) {
-          case 0:
-            id = hside_id(0, w, q);
-            break;
-          case 1:
-            id = vside_id(cols_, w, q);
-            break;
-          case 2:
-            id = hside_id(rows_, cols_ - 1 - w, nx_ - q);
-            break;
-          default:
-            id = vside_id(0, rows_ - 1 - w, ny_ - q);
-            break;
-        }
+        const Index id = outer_side_id(k, w, q);
         set_position(id, p, t_);
         rim_loop_ids_.push_back(id);
         rim_loop_normals_.push_back(normal);
