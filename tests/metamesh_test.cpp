@@ -10,6 +10,7 @@
 #include "geometry.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "metamesh_quality.h"
 #include "procedural.h"
 #include "test_helpers.h"
 #include "weld.h"

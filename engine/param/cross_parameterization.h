@@ -1,14 +1,17 @@
 #pragma once
 /// The cross-parameterization of two closed meshes of any genus (seed s.5): tunnel loops and genus
 /// reduction on both, constrained silhouettes, the common base partition, aligned patch sides,
-/// bijective patch embeddings, the metamesh and the map in both directions.
+/// bijective patch embeddings, the metamesh and the map in both directions. What a user reads about
+/// a result's quality: measure_metamesh(result.metamesh, result.source, result.target).
 #include <string>
 #include <vector>
 
 #include "jacobi_loops.h"
 #include "landmarks.h"
 #include "metamesh.h"
+#include "metamesh_quality.h"
 #include "orientation.h"
+#include "parameterized_mesh.h"
 
 namespace genusmap {
 

@@ -1,16 +1,18 @@
 #include "metamesh.h"
 
 #include <algorithm>
-#include <cassert>
+#include <array>
 #include <cmath>
-#include <limits>
+#include <cstdint>
+#include <span>
 #include <utility>
+#include <vector>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 
+#include "domain_view.h"
 #include "errors.h"
 #include "geometry.h"
 #include "silhouette.h"
@@ -19,171 +21,9 @@ namespace genusmap {
 
 namespace {
 
-/// A face around v, preferably one in `patch`; the point with weight 1 at v's corner.
-SurfacePoint vertex_point(const Mesh& mesh, const BasePartition& partition, Index v, Index patch) {
-  const Index start = mesh.vertex_corner(v);
-  Index c = start, chosen = start;
-  do {
-    if (partition.face_patch[Mesh::face(c)] == patch) {
-      chosen = c;
-      break;
-    }
-    c = mesh.swing_next(c);
-  } while (c != start && c != kInvalid);
-  SurfacePoint point;
-  point.face = Mesh::face(chosen);
-  point.bary = {0, 0, 0};
-  point.bary[chosen % 3] = 1;
-  return point;
-}
-
-/// The face holding edge a-b, preferably in `patch`, with the corner positions of a and b in it.
-SurfacePoint edge_point(const Mesh& mesh, const BasePartition& partition, Index a, Index b, double t,
-                        Index patch) {
-  Index c = mesh.find_half_edge(a, b);
-  bool reversed = false;
-  if (c == kInvalid || partition.face_patch[Mesh::face(c)] != patch) {
-    const Index other = mesh.find_half_edge(b, a);
-    if (other != kInvalid && (c == kInvalid || partition.face_patch[Mesh::face(other)] == patch)) {
-      c = other;
-      reversed = true;
-    }
-  }
-  assert(c != kInvalid);
-  SurfacePoint point;
-  point.face = Mesh::face(c);
-  point.bary = {0, 0, 0};
-  // The half-edge runs vertex(next(c)) -> vertex(prev(c)).
-  point.bary[Mesh::next(c) % 3] = reversed ? t : 1 - t;
-  point.bary[Mesh::prev(c) % 3] = reversed ? 1 - t : t;
-  return point;
-}
-
-/// The side holding the edge a-b of a side, from the per-vertex tables.
-Index side_of_edge(const BasePartition& partition, Index a, Index b) {
-  if (partition.vertex_side[a] != kInvalid) return partition.vertex_side[a];
-  if (partition.vertex_side[b] != kInvalid) return partition.vertex_side[b];
-  // Both ends are corners: a side of a single edge.
-  for (Index s = 0; s < partition.sides.size(); ++s) {
-    const auto& side = partition.sides[s];
-    if (side.vertices.size() == 2 && ((side.vertices[0] == a && side.vertices[1] == b) ||
-                                      (side.vertices[0] == b && side.vertices[1] == a)))
-      return s;
-  }
-  return kInvalid;
-}
-
-double side_param(const BasePartition& partition, Index side, Index v) {
-  if (partition.vertex_side[v] == side) return partition.vertex_param[v];
-  return partition.corner_vertex[partition.sides[side].from] == v ? 0.0 : 1.0;
-}
-
-bool is_side_edge(const Mesh& mesh, const BasePartition& partition, Index c) {
-  const Index o = mesh.opposite(c);
-  return o != kInvalid && partition.face_patch[Mesh::face(c)] != partition.face_patch[Mesh::face(o)];
-}
-
-/// Point location on a mesh with a layout: the shared part of ParameterizedMesh and Metamesh.
-struct DomainView {
-  const Mesh& mesh;
-  const BasePartition& partition;
-  std::span<const Index> vertex_patch;
-  std::span<const Eigen::Vector2d> vertex_uv;
-  std::span<const TriangleLocator2> locators;
-
-  Eigen::Vector2d uv(Index v, Index patch) const {
-    if (partition.vertex_corner[v] == kInvalid && partition.vertex_side[v] == kInvalid) {
-      assert(vertex_patch[v] == patch);
-      return vertex_uv[v];
-    }
-    return boundary_uv(v, patch);
-  }
-
-  Eigen::Vector2d boundary_uv(Index v, Index patch) const {
-    const BasePatch& p = partition.patches[patch];
-    const std::size_t n = p.corners.size();
-    if (partition.vertex_corner[v] != kInvalid) {
-      for (std::size_t k = 0; k < n; ++k)
-        if (p.corners[k] == partition.vertex_corner[v]) return patch_boundary_point(n, k, 0);
-    } else {
-      for (std::size_t k = 0; k < n; ++k)
-        if (p.sides[k] == partition.vertex_side[v]) {
-          const double t = partition.vertex_param[v];
-          return patch_boundary_point(n, k, p.side_forward[k] ? t : 1 - t);
-        }
-    }
-    assert(false && "vertex not on the patch");
-    return vertex_uv[v];
-  }
-
-  DomainPoint vertex_domain(Index v) const {
-    DomainPoint d;
-    d.patch = vertex_patch[v];
-    d.uv = vertex_uv[v];
-    d.corner = partition.vertex_corner[v];
-    d.side = partition.vertex_side[v];
-    if (d.side != kInvalid) d.param = partition.vertex_param[v];
-    return d;
-  }
-
-  DomainPoint surface_domain(const SurfacePoint& point) const {
-    const Index f = point.face;
-    const Index patch = partition.face_patch[f];
-    int nonzero = 0;
-    for (double b : point.bary) nonzero += b != 0;
-    if (nonzero == 1) {
-      const int k = point.bary[0] != 0 ? 0 : point.bary[1] != 0 ? 1 : 2;
-      DomainPoint d = vertex_domain(mesh.vertex(3 * f + k));
-      if (d.patch != patch) {
-        d.patch = patch;
-        d.uv = uv(mesh.vertex(3 * f + k), patch);
-      }
-      return d;
-    }
-    DomainPoint d;
-    d.patch = patch;
-    for (int k = 0; k < 3; ++k)
-      if (point.bary[k] != 0) d.uv += point.bary[k] * uv(mesh.vertex(3 * f + k), patch);
-    if (nonzero == 2) {
-      const int zero = point.bary[0] == 0 ? 0 : point.bary[1] == 0 ? 1 : 2;
-      const Index c = 3 * f + zero;  // the edge opposite the zero corner
-      if (is_side_edge(mesh, partition, c)) {
-        const Index a = mesh.vertex(Mesh::next(c)), b = mesh.vertex(Mesh::prev(c));
-        const Index s = side_of_edge(partition, a, b);
-        if (s != kInvalid) {
-          d.side = s;
-          d.param = point.bary[Mesh::next(c) % 3] * side_param(partition, s, a) +
-                    point.bary[Mesh::prev(c) % 3] * side_param(partition, s, b);
-        }
-      }
-    }
-    return d;
-  }
-
-  SurfacePoint locate(const DomainPoint& d) const {
-    if (d.corner != kInvalid)
-      return vertex_point(mesh, partition, partition.corner_vertex[d.corner], d.patch);
-    if (d.side != kInvalid) {
-      const BaseSide& side = partition.sides[d.side];
-      const auto& param = side.param;
-      std::size_t i = std::upper_bound(param.begin(), param.end(), d.param) - param.begin();
-      i = std::clamp<std::size_t>(i, 1, param.size() - 1) - 1;
-      const double t = (d.param - param[i]) / (param[i + 1] - param[i]);
-      if (t <= 0) return vertex_point(mesh, partition, side.vertices[i], d.patch);
-      if (t >= 1) return vertex_point(mesh, partition, side.vertices[i + 1], d.patch);
-      return edge_point(mesh, partition, side.vertices[i], side.vertices[i + 1], t, d.patch);
-    }
-    const TriangleLocator2::Hit hit = locators[d.patch].locate(d.uv);
-    SurfacePoint point;
-    point.face = partition.patches[d.patch].faces[hit.triangle];
-    point.bary = {hit.bary[0], hit.bary[1], hit.bary[2]};
-    return point;
-  }
-};
-
-DomainView view_of(const ParameterizedMesh& m) {
-  return {m.mesh(), m.partition, m.embedding.vertex_patch, m.embedding.vertex_uv, m.locators};
-}
+using detail::DomainView;
+using detail::vertex_point;
+using detail::view_of;
 
 Eigen::Vector3d interpolate(std::span<const double> positions, const Mesh& mesh, const SurfacePoint& point) {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
@@ -205,6 +45,21 @@ public:
       : source_(source), target_(target), options_(options) {}
 
   Metamesh run() {
+    start_from_source();
+    locate_on_target(0);
+    same_target_on_twins();
+    insert_target_loops();
+    if (const Index before = result_.mesh.num_vertices();
+        (split_twin_chords(), result_.mesh.num_vertices() > before))
+      locate_new(before);
+    refine();
+    return std::move(result_);
+  }
+
+private:
+  /// The source's prepared mesh with its layout, domain points and seams (the twins of its cut
+  /// loops' copies and of the landmark tunnels' twin sides), each vertex located on the source.
+  void start_from_source() {
     Metamesh& m = result_;
     m.mesh = source_.mesh();
     m.source_vertices = m.mesh.num_vertices();
@@ -236,12 +91,12 @@ public:
     m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
     for (Index v = 0; v < m.source_vertices; ++v)
       m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
-    locate_on_target(0);
-    same_target_on_twins();
-    insert_target_loops();
-    if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
-      locate_new(before);
+  }
 
+  /// Refinement passes: check, split the marked edges (and the chords the splits make), locate the
+  /// new vertices; until nothing is marked, nothing can be split or the passes run out.
+  void refine() {
+    Metamesh& m = result_;
     tolerance_ = options_.tolerance * bounding_box_diagonal(target_.mesh());
     dirty_.assign(m.mesh.num_vertices(), 1);
     for (int pass = 0;; ++pass) {
@@ -257,10 +112,8 @@ public:
       dirty_.resize(m.mesh.num_vertices(), 1);
       locate_new(first_new);
     }
-    return std::move(result_);
   }
 
-private:
   DomainView metamesh_view() const {
     return {result_.mesh, result_.partition, result_.vertex_patch, result_.vertex_uv, locators_};
   }
@@ -335,10 +188,34 @@ private:
     stale_patch_.assign(patches, 0);
   }
 
-  /// Edges to split: where a target vertex or an edge midpoint is farther than the tolerance
-  /// from the metamesh at t = 1. Sorted, unique.
+  /// Edges to split: where a target vertex, an edge midpoint or a face centroid is farther than
+  /// the tolerance from the metamesh at t = 1. Sorted, unique.
   std::vector<std::uint64_t> check() {
     Metamesh& m = result_;
+    prepare_locators();
+    const std::vector<std::uint64_t> marks = check_target_vertices();
+    tbb::enumerable_thread_specific<Found> found;
+    check_edge_midpoints(found);
+    check_face_centroids(found);
+    double worst = 0;
+    for (double e : target_error_) worst = std::max(worst, e);
+    std::vector<std::uint64_t> marked;
+    for (auto k : marks)
+      if (k != ~0ull) marked.push_back(k);
+    for (const Found& local : found) {
+      worst = std::max(worst, local.worst);
+      marked.insert(marked.end(), local.marks.begin(), local.marks.end());
+    }
+    m.max_error = worst / bounding_box_diagonal(target_.mesh());
+    std::sort(marked.begin(), marked.end());
+    marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
+    return marked;
+  }
+
+  /// The metamesh's locators for a check: the source's own domain triangulation while it is
+  /// unrefined, else the locators of the metamesh as it is now.
+  void prepare_locators() {
+    const Metamesh& m = result_;
     if (m.refinement_passes == 0 && m.mesh.num_vertices() == m.source_vertices) {
       locators_ = source_.locators;  // unrefined: the source's own domain triangulation
       stale_patch_.assign(locators_.size(), 0);
@@ -348,32 +225,54 @@ private:
         built_faces_[p] = Index(m.partition.patches[p].faces.size());
     } else
       build_metamesh_locators();
+  }
+
+  /// The edge to split for a point with too large an error: the edge it lies on, or else the
+  /// face's longest edge in the domain (longest-edge bisection shrinks the faces around the point
+  /// without degenerating them; by length at t = 1 it could stall on an edge whose ends map close
+  /// together while the target between them does not). ~0 for a point at a vertex.
+  std::uint64_t edge_to_split(const DomainView& meta, const SurfacePoint& p) const {
+    const Metamesh& m = result_;
+    const Index f = p.face;
+    const Index patch = m.partition.face_patch[f];
+    Index best = 3 * f;
+    double longest = -1;
+    for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+      if (p.bary[c % 3] != 0 && p.bary[(c + 1) % 3] == 0 && p.bary[(c + 2) % 3] == 0)
+        return std::uint64_t(~0ull);
+      const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
+      if (p.bary[c % 3] == 0 && p.bary[(c + 1) % 3] != 0 && p.bary[(c + 2) % 3] != 0) return edge_key(a, b);
+      const double l = (meta.uv(a, patch) - meta.uv(b, patch)).squaredNorm();
+      if (l > longest) longest = l, best = c;
+    }
+    return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
+  }
+
+  /// The longest domain edge of face f. A bad edge is not split itself but through the longest
+  /// domain edge of each of its two faces (longest-edge bisection): splitting a short edge of a
+  /// sliver would only make thinner slivers.
+  std::uint64_t longest_edge(const DomainView& meta, Index f) const {
+    const Metamesh& m = result_;
+    const Index patch = m.partition.face_patch[f];
+    Index best = 3 * f;
+    double longest = -1;
+    for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+      const double l =
+          (meta.uv(m.mesh.vertex(Mesh::next(c)), patch) - meta.uv(m.mesh.vertex(Mesh::prev(c)), patch))
+              .squaredNorm();
+      if (l > longest) longest = l, best = c;
+    }
+    return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
+  }
+
+  /// Target vertices off the target's scaffold: per target vertex the edge to split, ~0 for none.
+  /// One whose metamesh face has no new vertex since it was last located keeps that face and its
+  /// error (a face with a new vertex was changed or is new, so everything else is as it was).
+  std::vector<std::uint64_t> check_target_vertices() {
+    const Metamesh& m = result_;
     const DomainView meta = metamesh_view(), dst = view_of(target_);
     const Mesh& tm = target_.mesh();
     const std::span<const double> t1 = m.target;
-    // The edge to split for a point with too large an error: the edge it lies on, or else the
-    // face's longest edge in the domain (longest-edge bisection shrinks the faces around the point
-    // without degenerating them; by length at t = 1 it could stall on an edge whose ends map close
-    // together while the target between them does not). ~0 for a point at a vertex.
-    auto edge_to_split = [&](const SurfacePoint& p) {
-      const Index f = p.face;
-      const Index patch = m.partition.face_patch[f];
-      Index best = 3 * f;
-      double longest = -1;
-      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
-        if (p.bary[c % 3] != 0 && p.bary[(c + 1) % 3] == 0 && p.bary[(c + 2) % 3] == 0)
-          return std::uint64_t(~0ull);
-        const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
-        if (p.bary[c % 3] == 0 && p.bary[(c + 1) % 3] != 0 && p.bary[(c + 2) % 3] != 0) return edge_key(a, b);
-        const double l = (meta.uv(a, patch) - meta.uv(b, patch)).squaredNorm();
-        if (l > longest) longest = l, best = c;
-      }
-      return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
-    };
-
-    // Target vertices off the target's scaffold. One whose metamesh face has no new vertex since
-    // it was last located keeps that face and its error (a face with a new vertex was changed or
-    // is new, so everything else is as it was).
     const Index nq = tm.num_vertices();
     std::vector<std::uint64_t> marks(nq, ~0ull);
     std::vector<double>& error = target_error_;
@@ -394,32 +293,26 @@ private:
         const double e = (interpolate(t1, m.mesh, p) - tm.position(q)).norm();
         target_face_[q] = p.face;
         error[q] = e;
-        if (e > tolerance_) marks[q] = edge_to_split(p);
+        if (e > tolerance_) marks[q] = edge_to_split(meta, p);
       }
     });
-    // Midpoints of the edges at dirty vertices. A bad edge is not split itself but through the
-    // longest domain edge of each of its two faces (longest-edge bisection): splitting a short
-    // edge of a sliver would only make thinner slivers.
-    auto longest_edge = [&](Index f) {
-      const Index patch = m.partition.face_patch[f];
-      Index best = 3 * f;
-      double longest = -1;
-      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
-        const double l =
-            (meta.uv(m.mesh.vertex(Mesh::next(c)), patch) - meta.uv(m.mesh.vertex(Mesh::prev(c)), patch))
-                .squaredNorm();
-        if (l > longest) longest = l, best = c;
-      }
-      return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
-    };
-    // Each thread collects its marks and its largest error; the list is sorted and made unique
-    // below, so the result does not depend on the thread count. (Corner- or face-sized arrays per
-    // pass would cost more in fresh pages than the checks of a late pass.)
-    struct Found {
-      std::vector<std::uint64_t> marks;
-      double worst = 0;
-    };
-    tbb::enumerable_thread_specific<Found> found;
+    return marks;
+  }
+
+  /// Each thread collects its marks and its largest error; the list is sorted and made unique
+  /// by check(), so the result does not depend on the thread count. (Corner- or face-sized arrays
+  /// per pass would cost more in fresh pages than the checks of a late pass.)
+  struct Found {
+    std::vector<std::uint64_t> marks;
+    double worst = 0;
+  };
+
+  /// Midpoints of the edges at dirty vertices.
+  void check_edge_midpoints(tbb::enumerable_thread_specific<Found>& found) const {
+    const Metamesh& m = result_;
+    const DomainView meta = metamesh_view(), dst = view_of(target_);
+    const Mesh& tm = target_.mesh();
+    const std::span<const double> t1 = m.target;
     const Index nc = m.mesh.num_corners();
     tbb::parallel_for(tbb::blocked_range<Index>(0, nc, 1024), [&](const auto& r) {
       Found& local = found.local();
@@ -436,13 +329,20 @@ private:
         const double e = (surface_position(tm, p) - expected).norm();
         local.worst = std::max(local.worst, e);
         if (e > tolerance_) {
-          local.marks.push_back(longest_edge(Mesh::face(c)));
-          local.marks.push_back(longest_edge(Mesh::face(m.mesh.opposite(c))));
+          local.marks.push_back(longest_edge(meta, Mesh::face(c)));
+          local.marks.push_back(longest_edge(meta, Mesh::face(m.mesh.opposite(c))));
         }
       }
     });
-    // Centroids of the faces at dirty vertices: where the face at t = 1 cuts across a fold of the
-    // target that no target vertex or edge midpoint shows.
+  }
+
+  /// Centroids of the faces at dirty vertices: where the face at t = 1 cuts across a fold of the
+  /// target that no target vertex or edge midpoint shows.
+  void check_face_centroids(tbb::enumerable_thread_specific<Found>& found) const {
+    const Metamesh& m = result_;
+    const DomainView meta = metamesh_view(), dst = view_of(target_);
+    const Mesh& tm = target_.mesh();
+    const std::span<const double> t1 = m.target;
     const Index nf = m.mesh.num_faces();
     tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 1024), [&](const auto& r) {
       Found& local = found.local();
@@ -455,22 +355,9 @@ private:
         const SurfacePoint p = dst.locate(meta.surface_domain(centre));
         const double e = (surface_position(tm, p) - interpolate(t1, m.mesh, centre)).norm();
         local.worst = std::max(local.worst, e);
-        if (e > tolerance_) local.marks.push_back(longest_edge(f));
+        if (e > tolerance_) local.marks.push_back(longest_edge(meta, f));
       }
     });
-    double worst = 0;
-    for (double e : error) worst = std::max(worst, e);
-    std::vector<std::uint64_t> marked;
-    for (auto k : marks)
-      if (k != ~0ull) marked.push_back(k);
-    for (const Found& local : found) {
-      worst = std::max(worst, local.worst);
-      marked.insert(marked.end(), local.marks.begin(), local.marks.end());
-    }
-    m.max_error = worst / bounding_box_diagonal(tm);
-    std::sort(marked.begin(), marked.end());
-    marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
-    return marked;
   }
 
   void split(std::span<const std::uint64_t> marked) {
@@ -743,6 +630,24 @@ private:
     }
   }
 
+  /// A target vertex's fixed position at t = 1: `vertex` is at fraction lambda of the target loop
+  /// edge a-b (a = b for a loop vertex).
+  struct Fix {
+    Index vertex;
+    Index a, b;  // target loop vertices (side 0) of the loop edge
+    double lambda;
+  };
+
+  /// One target cut loop while it is inserted, per copy (side): the target vertex at loop position
+  /// j, the metamesh vertex at loop vertex j, and per loop edge the inner points passed on the way.
+  struct LoopCopies {
+    std::array<std::vector<Index>, 2> loop;
+    std::array<std::vector<Index>, 2> at;
+    std::array<std::vector<std::vector<ChainPoint>>, 2> chain;
+  };
+
+  /// The target's cut loops as edge chains of the metamesh, both copies of each loop with the same
+  /// points, twinned, at their exact target positions; then the faces inside the target's scaffold.
   void insert_target_loops() {
     Metamesh& m = result_;
     const GenusReduction& reduction = target_.reduction;
@@ -752,107 +657,22 @@ private:
                      [](const ScaffoldPatch& p) { return !p.landmark; }))
       return;
     const Index first_new = m.mesh.num_vertices();
-    const DomainView dst = view_of(target_);
     std::vector<std::uint64_t> chain_edges;
-    struct Fix {
-      Index vertex;
-      Index a, b;  // target loop vertices (side 0) of the loop edge
-      double lambda;
-    };
     std::vector<Fix> fixes;
     for (std::size_t i = 0; i + 1 < reduction.patches.size(); i += 2) {
       if (reduction.patches[i].landmark) continue;  // already a seam: the twin sides of its disks
       const auto& b0 = reduction.patches[i].boundary;
       const auto& b1 = reduction.patches[i + 1].boundary;
       const std::size_t n = b0.size();
-      std::array<std::vector<Index>, 2> loop;  // per side: target vertex at loop position j
-      loop[0] = b0;
-      loop[1].resize(n);
-      for (std::size_t j = 0; j < n; ++j) loop[1][j] = b1[(n - j) % n];
-      std::array<std::vector<Index>, 2> at;  // per side: metamesh vertex at loop vertex j
-      std::array<std::vector<std::vector<ChainPoint>>, 2> chain;  // per side, per loop edge: inner points
-      for (int side = 0; side < 2; ++side) {
-        const Index p = target_.partition.face_patch[reduction.patches[i + side].first_face];
-        std::vector<Eigen::Vector2d> uv(n);
-        for (std::size_t j = 0; j < n; ++j) uv[j] = dst.uv(loop[side][j], p);
-        const auto& faces = m.partition.patches[p].faces;
-        std::vector<Eigen::Vector2d> corners(3 * faces.size());
-        const DomainView meta = metamesh_view();
-        for (std::size_t f = 0; f < faces.size(); ++f)
-          for (int k = 0; k < 3; ++k) corners[3 * f + k] = meta.uv(m.mesh.vertex(3 * faces[f] + k), p);
-        const TriangleLocator2 locator(corners);
-        at[side].assign(n, kInvalid);
-        chain[side].assign(n, {});
-        at[side][0] = insert_point(p, uv[0], locator);
-        for (std::size_t j = 0; j < n; ++j) {
-          const std::size_t j1 = (j + 1) % n;
-          at[side][j1] =
-              walk_segment(p, at[side][j], uv[j], uv[j1], j1 == 0 ? at[side][0] : kInvalid, chain[side][j]);
-          auto& points = chain[side][j];
-          if (!points.empty() && points.back().vertex == at[side][j1]) points.pop_back();
-        }
-      }
+      LoopCopies copies;
+      copies.loop[0] = b0;
+      copies.loop[1].resize(n);
+      for (std::size_t j = 0; j < n; ++j) copies.loop[1][j] = b1[(n - j) % n];
+      for (int side = 0; side < 2; ++side) trace_loop_copy(i, side, copies);
       // Both copies get the same points: each copy's crossings are split into the other.
-      for (std::size_t j = 0; j < n; ++j) {
-        std::array<std::vector<ChainPoint>, 2> pts = {chain[0][j], chain[1][j]};
-        std::vector<std::pair<ChainPoint, ChainPoint>> pairs;
-        for (int side = 0; side < 2; ++side) {
-          const int other = 1 - side;
-          for (const ChainPoint& q : pts[side]) {
-            // Already paired (from the other side's pass, or equal parameters)?
-            bool paired = false;
-            for (const auto& pr : pairs)
-              if ((side == 0 ? pr.first : pr.second).vertex == q.vertex) paired = true;
-            if (paired) continue;
-            // The other copy's chain as it is now: its ends and inner points by parameter.
-            std::vector<ChainPoint> line = {{0.0, at[other][j]}};
-            for (const ChainPoint& r : pts[other]) line.push_back(r);
-            line.push_back({1.0, at[other][(j + 1) % n]});
-            std::sort(line.begin(), line.end(),
-                      [](const ChainPoint& x, const ChainPoint& y) { return x.lambda < y.lambda; });
-            std::size_t s = 0;
-            while (s + 2 < line.size() && line[s + 1].lambda <= q.lambda) ++s;
-            ChainPoint match{q.lambda, kInvalid};
-            auto taken = [&](Index v) {
-              for (const auto& pr : pairs)
-                if ((other == 0 ? pr.first : pr.second).vertex == v) return true;
-              return false;
-            };
-            for (const std::size_t e : {s, s + 1})
-              if (std::abs(line[e].lambda - q.lambda) < kSnap && line[e].lambda > 0 && line[e].lambda < 1 &&
-                  !taken(line[e].vertex))
-                match = line[e];
-            if (match.vertex == kInvalid) {
-              const Index x = line[s].vertex, y = line[s + 1].vertex;
-              Index c = m.mesh.find_half_edge(x, y);
-              double t = (q.lambda - line[s].lambda) / (line[s + 1].lambda - line[s].lambda);
-              if (c == kInvalid) {
-                c = m.mesh.find_half_edge(y, x);
-                t = 1 - t;
-              }
-              if (c == kInvalid) throw TopologyError("a target loop chain of the metamesh is broken");
-              match.vertex = split_edge_at(c, t);
-              pts[other].push_back(match);
-            }
-            pairs.push_back(side == 0 ? std::pair{q, match} : std::pair{match, q});
-          }
-        }
-        for (const auto& [q0, q1] : pairs) {
-          m.target_twin[q0.vertex] = q1.vertex;
-          m.target_twin[q1.vertex] = q0.vertex;
-          fixes.push_back({q0.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
-          fixes.push_back({q1.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
-        }
-        for (int side = 0; side < 2; ++side) {
-          std::vector<ChainPoint> line = {{0.0, at[side][j]}};
-          for (const ChainPoint& r : pts[side]) line.push_back(r);
-          line.push_back({1.0, at[side][(j + 1) % n]});
-          std::sort(line.begin(), line.end(),
-                    [](const ChainPoint& x, const ChainPoint& y) { return x.lambda < y.lambda; });
-          for (std::size_t e = 0; e + 1 < line.size(); ++e)
-            chain_edges.push_back(edge_key(line[e].vertex, line[e + 1].vertex));
-        }
-      }
+      for (std::size_t j = 0; j < n; ++j) join_loop_edge_copies(copies, j, chain_edges, fixes);
+      const auto& loop = copies.loop;
+      const auto& at = copies.at;
       for (std::size_t j = 0; j < n; ++j) {
         m.target_twin[at[0][j]] = at[1][j];
         m.target_twin[at[1][j]] = at[0][j];
@@ -868,6 +688,127 @@ private:
           (1 - fix.lambda) * target_.mesh().position(fix.a) + fix.lambda * target_.mesh().position(fix.b);
       for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(fix.vertex) + k] = p[k];
     }
+  }
+
+  /// Copy `side` of the loop of scaffold patches i, i + 1 inserted into its patch of the metamesh:
+  /// its first vertex located, then every loop edge walked through the domain triangulation.
+  void trace_loop_copy(std::size_t i, int side, LoopCopies& copies) {
+    const Metamesh& m = result_;
+    const GenusReduction& reduction = target_.reduction;
+    const DomainView dst = view_of(target_);
+    const std::vector<Index>& loop = copies.loop[side];
+    std::vector<Index>& at = copies.at[side];
+    std::vector<std::vector<ChainPoint>>& chain = copies.chain[side];
+    const std::size_t n = loop.size();
+    const Index p = target_.partition.face_patch[reduction.patches[i + side].first_face];
+    std::vector<Eigen::Vector2d> uv(n);
+    for (std::size_t j = 0; j < n; ++j) uv[j] = dst.uv(loop[j], p);
+    const auto& faces = m.partition.patches[p].faces;
+    std::vector<Eigen::Vector2d> corners(3 * faces.size());
+    const DomainView meta = metamesh_view();
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) corners[3 * f + k] = meta.uv(m.mesh.vertex(3 * faces[f] + k), p);
+    const TriangleLocator2 locator(corners);
+    at.assign(n, kInvalid);
+    chain.assign(n, {});
+    at[0] = insert_point(p, uv[0], locator);
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::size_t j1 = (j + 1) % n;
+      at[j1] = walk_segment(p, at[j], uv[j], uv[j1], j1 == 0 ? at[0] : kInvalid, chain[j]);
+      auto& points = chain[j];
+      if (!points.empty() && points.back().vertex == at[j1]) points.pop_back();
+    }
+  }
+
+  /// The chain of loop edge j on one copy as it is now: its ends and inner points by parameter.
+  static std::vector<ChainPoint> edge_chain(Index first, const std::vector<ChainPoint>& inner, Index last) {
+    std::vector<ChainPoint> line = {{0.0, first}};
+    for (const ChainPoint& r : inner) line.push_back(r);
+    line.push_back({1.0, last});
+    std::sort(line.begin(), line.end(),
+              [](const ChainPoint& x, const ChainPoint& y) { return x.lambda < y.lambda; });
+    return line;
+  }
+
+  /// Loop edge j on both copies with the same points: each inner point of one copy is paired with
+  /// a point of the other's chain at the same parameter (within kSnap), or split into it. Records
+  /// the twins, their fixed positions and the chain edges of both copies.
+  void join_loop_edge_copies(const LoopCopies& copies, std::size_t j, std::vector<std::uint64_t>& chain_edges,
+                             std::vector<Fix>& fixes) {
+    Metamesh& m = result_;
+    const auto& loop = copies.loop;
+    const auto& at = copies.at;
+    const std::size_t n = loop[0].size();
+    std::array<std::vector<ChainPoint>, 2> pts = {copies.chain[0][j], copies.chain[1][j]};
+    std::vector<std::pair<ChainPoint, ChainPoint>> pairs;
+    for (int side = 0; side < 2; ++side) {
+      const int other = 1 - side;
+      for (const ChainPoint& q : pts[side]) {
+        // Already paired (from the other side's pass, or equal parameters)?
+        bool paired = false;
+        for (const auto& pr : pairs)
+          if ((side == 0 ? pr.first : pr.second).vertex == q.vertex) paired = true;
+        if (paired) continue;
+        const std::vector<ChainPoint> line = edge_chain(at[other][j], pts[other], at[other][(j + 1) % n]);
+        auto taken = [&](Index v) {
+          for (const auto& pr : pairs)
+            if ((other == 0 ? pr.first : pr.second).vertex == v) return true;
+          return false;
+        };
+        ChainPoint match = point_on_chain(line, q, taken);
+        if (match.vertex == kInvalid) {
+          match.vertex = split_chain_at(line, q);
+          pts[other].push_back(match);
+        }
+        pairs.push_back(side == 0 ? std::pair{q, match} : std::pair{match, q});
+      }
+    }
+    for (const auto& [q0, q1] : pairs) {
+      m.target_twin[q0.vertex] = q1.vertex;
+      m.target_twin[q1.vertex] = q0.vertex;
+      fixes.push_back({q0.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
+      fixes.push_back({q1.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
+    }
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<ChainPoint> line = edge_chain(at[side][j], pts[side], at[side][(j + 1) % n]);
+      for (std::size_t e = 0; e + 1 < line.size(); ++e)
+        chain_edges.push_back(edge_key(line[e].vertex, line[e + 1].vertex));
+    }
+  }
+
+  /// The chain segment of `line` holding parameter q.lambda: index s of its first end.
+  static std::size_t chain_segment(const std::vector<ChainPoint>& line, const ChainPoint& q) {
+    std::size_t s = 0;
+    while (s + 2 < line.size() && line[s + 1].lambda <= q.lambda) ++s;
+    return s;
+  }
+
+  /// An inner point of `line` within kSnap of q's parameter and not yet `taken`, next to q's
+  /// segment; vertex kInvalid when there is none.
+  template <class Taken>
+  static ChainPoint point_on_chain(const std::vector<ChainPoint>& line, const ChainPoint& q, Taken&& taken) {
+    const std::size_t s = chain_segment(line, q);
+    ChainPoint match{q.lambda, kInvalid};
+    for (const std::size_t e : {s, s + 1})
+      if (std::abs(line[e].lambda - q.lambda) < kSnap && line[e].lambda > 0 && line[e].lambda < 1 &&
+          !taken(line[e].vertex))
+        match = line[e];
+    return match;
+  }
+
+  /// A new vertex of the chain `line` at q's parameter, splitting the chain edge holding it.
+  Index split_chain_at(const std::vector<ChainPoint>& line, const ChainPoint& q) {
+    Metamesh& m = result_;
+    const std::size_t s = chain_segment(line, q);
+    const Index x = line[s].vertex, y = line[s + 1].vertex;
+    Index c = m.mesh.find_half_edge(x, y);
+    double t = (q.lambda - line[s].lambda) / (line[s + 1].lambda - line[s].lambda);
+    if (c == kInvalid) {
+      c = m.mesh.find_half_edge(y, x);
+      t = 1 - t;
+    }
+    if (c == kInvalid) throw TopologyError("a target loop chain of the metamesh is broken");
+    return split_edge_at(c, t);
   }
 
   /// A chord is an edge off the seams between two seam vertices whose twins are joined by an edge
@@ -897,6 +838,7 @@ private:
       }
     }
     std::vector<std::uint64_t> keys;
+    keys.reserve(chords.size());
     for (Index c : chords)
       keys.push_back(edge_key(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c))));
     for (const std::uint64_t key : keys) {
@@ -976,24 +918,6 @@ private:
 
 }  // namespace
 
-Eigen::Vector3d surface_position(const Mesh& mesh, const SurfacePoint& point) {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  for (int k = 0; k < 3; ++k) p += point.bary[k] * mesh.position(mesh.vertex(3 * point.face + k));
-  return p;
-}
-
-void build_locators(ParameterizedMesh& m) {
-  m.locators.clear();
-  m.locators.reserve(m.embedding.patches.size());
-  for (const auto& patch : m.embedding.patches) m.locators.emplace_back(patch.corner_uv);
-}
-
-DomainPoint domain_point(const ParameterizedMesh& m, Index v) { return view_of(m).vertex_domain(v); }
-DomainPoint domain_point(const ParameterizedMesh& m, const SurfacePoint& p) {
-  return view_of(m).surface_domain(p);
-}
-SurfacePoint locate(const ParameterizedMesh& m, const DomainPoint& d) { return view_of(m).locate(d); }
-
 Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch) {
   const DomainView view{metamesh.mesh, metamesh.partition, metamesh.vertex_patch, metamesh.vertex_uv, {}};
   return view.uv(v, patch);
@@ -1002,102 +926,6 @@ Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch) {
 Metamesh build_metamesh(const ParameterizedMesh& source, const ParameterizedMesh& target,
                         const MetameshOptions& options) {
   return MetameshBuilder(source, target, options).run();
-}
-
-namespace {
-
-Mesh with_positions(const Mesh& mesh, std::span<const double> positions) {
-  Mesh out = mesh;
-  for (Index v = 0; v < mesh.num_vertices(); ++v)
-    out.set_position(v, {positions[3 * std::size_t(v)], positions[3 * std::size_t(v) + 1],
-                         positions[3 * std::size_t(v) + 2]});
-  return out;
-}
-
-std::vector<Index> faces_where(Index count, auto&& keep) {
-  std::vector<Index> faces;
-  for (Index f = 0; f < count; ++f)
-    if (keep(f)) faces.push_back(f);
-  return faces;
-}
-
-}  // namespace
-
-MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMesh& source,
-                                 const ParameterizedMesh& target) {
-  MetameshQuality q;
-  const Mesh& meta0 = metamesh.mesh;
-  const Mesh meta1 = with_positions(meta0, metamesh.target);
-  const Mesh& sm = source.mesh();
-  const Mesh& tm = target.mesh();
-  const auto source_surface =
-      faces_where(sm.num_faces(), [&](Index f) { return !source.reduction.scaffold_face[f]; });
-  const auto target_surface =
-      faces_where(tm.num_faces(), [&](Index f) { return !target.reduction.scaffold_face[f]; });
-  const auto meta_source_surface =
-      faces_where(meta0.num_faces(), [&](Index f) { return !metamesh.source_scaffold_face[f]; });
-  auto off_target_scaffold = [&](Index f) { return !metamesh.target_scaffold_face[f]; };
-  const auto meta_target_surface = faces_where(meta0.num_faces(), off_target_scaffold);
-
-  const double source_diagonal = bounding_box_diagonal(sm), target_diagonal = bounding_box_diagonal(tm);
-  {
-    const TriangleTree3 source_tree(sm, source_surface), meta_tree(meta0, meta_source_surface);
-    q.source_distance = std::max(max_distance(surface_samples(meta0, meta_source_surface), source_tree),
-                                 max_distance(surface_samples(sm, source_surface), meta_tree)) /
-                        source_diagonal;
-  }
-  {
-    const TriangleTree3 target_tree(tm, target_surface), meta_tree(meta1);
-    q.target_to_metamesh = max_distance(surface_samples(tm, target_surface), meta_tree) / target_diagonal;
-    q.metamesh_to_target =
-        max_distance(surface_samples(meta1, meta_target_surface), target_tree) / target_diagonal;
-  }
-
-  // Symmetric Dirichlet energy per patch, on faces off both scaffolds, target scaled to the
-  // source's area so that the energy measures shape, not size.
-  auto area = [](const Mesh& mesh, Index f) {
-    const Eigen::Vector3d a = mesh.position(mesh.vertex(3 * f)), b = mesh.position(mesh.vertex(3 * f + 1)),
-                          c = mesh.position(mesh.vertex(3 * f + 2));
-    return 0.5 * (b - a).cross(c - a).norm();
-  };
-  std::vector<Index> measured;
-  double area0 = 0, area1 = 0;
-  for (Index f : meta_target_surface)
-    if (!metamesh.source_scaffold_face[f]) {
-      measured.push_back(f);
-      area0 += area(meta0, f);
-      area1 += area(meta1, f);
-    }
-  const double scale = area1 > 0 ? std::sqrt(area0 / area1) : 1.0;
-  q.patches.resize(metamesh.partition.patches.size());
-  std::vector<double> weight(q.patches.size(), 0);
-  // A face whose area is below 1e-10 of its longest edge squared (a needle, angle ~1e-10 rad) has an
-  // energy that only says it collapsed; it is counted apart so the mean stays readable.
-  auto collapsed = [](const std::array<Eigen::Vector3d, 3>& p) {
-    const double l2 =
-        std::max({(p[1] - p[0]).squaredNorm(), (p[2] - p[1]).squaredNorm(), (p[0] - p[2]).squaredNorm()});
-    return (p[1] - p[0]).cross(p[2] - p[0]).norm() <= 1e-10 * l2;
-  };
-  for (Index f : measured) {
-    auto& patch = q.patches[metamesh.partition.face_patch[f]];
-    std::array<Eigen::Vector3d, 3> p0, p1;
-    for (int k = 0; k < 3; ++k) {
-      p0[k] = meta0.position(meta0.vertex(3 * f + k));
-      p1[k] = scale * meta1.position(meta0.vertex(3 * f + k));
-    }
-    const double e = symmetric_dirichlet(p0[0], p0[1], p0[2], p1[0], p1[1], p1[2]);
-    if (!std::isfinite(e) || collapsed(p0) || collapsed(p1)) {
-      ++patch.degenerate;
-      continue;
-    }
-    const double w = area(meta0, f);
-    patch.dirichlet_mean += w * e;
-    weight[metamesh.partition.face_patch[f]] += w;
-    patch.dirichlet_max = std::max(patch.dirichlet_max, e);
-  }
-  for (std::size_t p = 0; p < q.patches.size(); ++p)
-    if (weight[p] > 0) q.patches[p].dirichlet_mean /= weight[p];
-  return q;
 }
 
 }  // namespace genusmap

@@ -3,69 +3,24 @@
 /// source mesh (reduced to genus 0, cut by the silhouette, aligned with the target along the patch
 /// sides); the target's cut loops are inserted as edge chains (walking each loop edge through the
 /// domain triangulation and splitting what it crosses), and it is refined by edge splits until the
-/// target is resolved: every target vertex and
-/// every midpoint of a metamesh edge is checked against the target, and where the metamesh at
-/// t = 1 misses the target by more than the tolerance the offending edge is split. Splits keep
-/// every source vertex and edge, so at t = 0 the metamesh is exactly the source.
+/// target is resolved: every target vertex and every midpoint of a metamesh edge is checked against
+/// the target, and where the metamesh at t = 1 misses the target by more than the tolerance the
+/// offending edge is split. Splits keep every source vertex and edge, so at t = 0 the metamesh is
+/// exactly the source.
 ///
 /// Every metamesh vertex is located in both inputs' patch domains (the same domain on both meshes,
 /// bijective patch embeddings), which gives its face and barycentric coordinates on each input.
 /// Points on a patch side are located by their side parameter, so both patches along a side agree.
-#include <array>
-#include <span>
+/// How far the result lies from the inputs: metamesh_quality.h.
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "base_partition.h"
-#include "genus_reduction.h"
 #include "mesh.h"
-#include "patch_embedding.h"
-#include "silhouette.h"
-#include "spatial_index.h"
+#include "parameterized_mesh.h"
 
 namespace genusmap {
-
-/// A point on a mesh: a face and the barycentric coordinates of its three corners (sum 1).
-struct SurfacePoint {
-  Index face = kInvalid;
-  std::array<double, 3> bary{1, 0, 0};
-};
-
-Eigen::Vector3d surface_position(const Mesh& mesh, const SurfacePoint& point);
-
-/// A point of the common domain: a patch and its uv there; for a point on a side also the side and
-/// its parameter, for a base corner the corner (then uv is the corner's point in `patch`).
-struct DomainPoint {
-  Index patch = kInvalid;
-  Eigen::Vector2d uv{0, 0};
-  Index side = kInvalid;
-  double param = 0;
-  Index corner = kInvalid;
-};
-
-/// One input prepared for the map: reduced to genus 0, silhouette traced, partitioned, its sides
-/// aligned with the other input's (same side parameters on both), embedded, with a point locator
-/// per patch domain.
-struct ParameterizedMesh {
-  GenusReduction reduction;  ///< mesh, scaffold tables
-  ConstrainedSilhouette silhouette;
-  BasePartition partition;
-  MeshEmbedding embedding;
-  std::vector<TriangleLocator2> locators;  ///< per patch, over embedding.patches[p].corner_uv
-  Index input_vertices = 0;                ///< vertices 0 .. input_vertices - 1 are the input's
-  const Mesh& mesh() const { return reduction.mesh; }
-};
-
-/// Builds the per-patch locators of `m` from its embedding.
-void build_locators(ParameterizedMesh& m);
-
-/// Domain point of vertex v of `m`, and of a point on its surface.
-DomainPoint domain_point(const ParameterizedMesh& m, Index v);
-DomainPoint domain_point(const ParameterizedMesh& m, const SurfacePoint& p);
-/// The point of `m` at a domain point: by side parameter on a side, exactly at a corner, else by
-/// planar point location in the patch.
-SurfacePoint locate(const ParameterizedMesh& m, const DomainPoint& d);
 
 struct MetameshOptions {
   int max_passes = 48;        ///< refinement passes at most (0: the source connectivity unrefined)
@@ -104,23 +59,5 @@ Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch);
 /// \pre both inputs share one layout (layout_mismatch empty) and aligned sides.
 Metamesh build_metamesh(const ParameterizedMesh& source, const ParameterizedMesh& target,
                         const MetameshOptions& options);
-
-/// What a user reads about a metamesh. Distances relative to the target's (resp. source's) diagonal.
-struct MetameshQuality {
-  double source_distance = 0;  ///< t = 0 against the source, both ways (max of the two)
-  double target_to_metamesh =
-      0;  ///< every sampled point of the target's own surface to the metamesh at t = 1
-  double metamesh_to_target =
-      0;  ///< sampled points of the metamesh at t = 1 off the target's scaffold, to the target
-  struct Patch {
-    double dirichlet_mean = 0, dirichlet_max = 0;  ///< symmetric Dirichlet energy, area-weighted mean and max
-    std::size_t degenerate = 0;  ///< needle faces at t = 0 or t = 1 (area <= 1e-10 x longest edge^2),
-                                 ///< not in mean or max: their energy only says they collapsed
-  };
-  std::vector<Patch> patches;  ///< per patch, faces off both scaffolds, target scaled to the source's area
-};
-
-MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMesh& source,
-                                 const ParameterizedMesh& target);
 
 }  // namespace genusmap
