@@ -1,8 +1,8 @@
-// Landmark tunnels (engine/landmarks.h `add_landmark_tunnels`, the `tunnels` key of a landmark
-// file): a tunnel loop of each mesh that the map takes loop onto loop and the morph keeps open at
-// every keyframe. Each copy of the cut loop bounds a base patch of its own with two corners; the
-// two copies' sides are twins (same points, same parameters); both layouts stay identical and
-// every patch a disk embedded without a flipped triangle.
+// Landmark tunnels (engine/param/landmarks.h `add_landmark_tunnels`, landmark_tunnels.cpp, the
+// `tunnels` key of a landmark file): a tunnel loop of each mesh that the map takes loop onto loop
+// and the morph keeps open at every keyframe. Each copy of the cut loop bounds a base patch of its
+// own with two corners; the two copies' sides are twins (same points, same parameters); both
+// layouts stay identical and every patch a disk embedded without a flipped triangle.
 #include <catch2/catch.hpp>
 
 #include <algorithm>

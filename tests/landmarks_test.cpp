@@ -1,7 +1,8 @@
-// Landmark vertices (engine/landmarks.h, io/landmark_file.h, `--landmarks` on map, morph and batch):
-// each pair becomes a base corner of both partitions, every patch stays a disk with the same
-// layout on both meshes, the embeddings stay bijective, and each landmark maps exactly onto its
-// partner in both directions. Bad landmark files and configurations are refused in one line.
+// Landmark vertices (engine/param/landmarks.h, landmark_vertices.cpp, io/landmark_file.h,
+// `--landmarks` on map, morph and batch): each pair becomes a base corner of both partitions, every
+// patch stays a disk with the same layout on both meshes, the embeddings stay bijective, and each
+// landmark maps exactly onto its partner in both directions. Bad landmark files and configurations
+// are refused in one line.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "landmark_helpers.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "metamesh_quality.h"
 #include "procedural.h"
 #include "test_helpers.h"
 

@@ -22,15 +22,23 @@
 /// (front or back). The region around a disk is then an annulus; it is cut into two disks by two new
 /// sides from the hole's corners to two distinct corners of the region, traced and checked exactly
 /// as a landmark vertex's.
+///
+/// Sources: landmark_tunnels.cpp, landmark_vertices.cpp, landmark_merging.cpp (merging base
+/// patches), and landmark_joining.* for what tunnels and vertices share (joining a corner to the
+/// layout, trying a choice on copies of both meshes).
 #include <array>
 #include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "errors.h"
-#include "metamesh.h"
+#include "genus_reduction.h"
+#include "mesh.h"
 #include "orientation.h"
+#include "parameterized_mesh.h"
 
 namespace genusmap {
 
@@ -73,7 +81,7 @@ constexpr double kTunnelPointTolerance = 0.1;
 
 /// Loop indices of the tunnels: a point takes the loop nearest to it (distance to the loop's
 /// polygon). \pre `source` and `target` genus-reduced (their scaffold patches give the loops).
-/// 	hrow LandmarkError ("landmark tunnel k: ...") for an index out of range, a point farther than
+/// \throw LandmarkError ("landmark tunnel k: ...") for an index out of range, a point farther than
 /// the tolerance from every loop, or a loop named twice.
 std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel> tunnels,
                                                  const GenusReduction& source, const GenusReduction& target);
@@ -81,7 +89,7 @@ std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel>
 /// Makes every landmark tunnel part of both partitions (see above): per tunnel and copy role its m
 /// corners (appended in tunnel, role, corner order), m sides along the loop and one patch. Vertex
 /// landmarks still to come (`pending`) are kept in the same patch on both meshes.
-/// \pre both silhouette-partitioned (same layout), no landmark vertex yet. 	hrow LandmarkError.
+/// \pre both silhouette-partitioned (same layout), no landmark vertex yet. \throw LandmarkError.
 void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target,
                           std::span<const TunnelPair> tunnels, const Orientation& source_orientation,
                           const Orientation& target_orientation, std::span<const LandmarkPair> pending);
