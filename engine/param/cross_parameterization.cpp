@@ -118,6 +118,63 @@ void align_sides(ParameterizedMesh& a, ParameterizedMesh& b) {
   }
 }
 
+/// Silhouette landmarks: between the same corners, in the same order, on both meshes.
+void check_silhouette_landmarks(const ConstrainedSilhouette& a, const ConstrainedSilhouette& b) {
+  static constexpr const char* kCorner[4] = {"x_min", "y_max", "x_max", "y_min"};
+  for (std::size_t i = 0; i < a.waypoints.size(); ++i)
+    if (a.waypoint_segment[i] != b.waypoint_segment[i]) {
+      auto between = [&](int k) { return std::string(kCorner[k]) + " and " + kCorner[(k + 1) % 4]; };
+      throw LandmarkError("silhouette landmark " + std::to_string(i) + ": between " +
+                          between(a.waypoint_segment[i]) + " on the source but between " +
+                          between(b.waypoint_segment[i]) +
+                          " on the target (on screen, clockwise from x_min)");
+    }
+  for (int k = 0; k < 4; ++k)
+    if (a.segment_waypoints[k] != b.segment_waypoints[k])
+      throw LandmarkError(
+          "silhouette landmarks " + std::to_string(a.segment_waypoints[k].front()) +
+          " ... : in a "
+          "different order along the silhouette on the two meshes (on screen, clockwise from x_min)");
+}
+
+/// Landmark tunnels, then landmark vertices, then the merging of patches, on both partitions.
+void add_landmarks(CrossParameterization& out, const CrossParameterizationOptions& options) {
+  const auto stage = std::chrono::steady_clock::now();
+  out.tunnels = resolve_landmark_tunnels(options.tunnels, out.source.reduction, out.target.reduction);
+  const std::size_t silhouette_sides = out.source.partition.sides.size();
+  add_landmark_tunnels(out.source, out.target, out.tunnels, options.source_orientation,
+                       options.target_orientation, options.landmarks);
+  if (!options.landmarks.empty()) add_landmark_vertices(out.source, out.target, options.landmarks);
+  if (options.merge_patches)
+    out.merged_sides = merge_landmark_patches(out.source, out.target, silhouette_sides);
+  out.landmarks = options.landmarks;
+  out.seconds.landmarks = seconds_since(stage);
+}
+
+/// A landmark tunnel's twin sides: the same points with the same parameters on both copies.
+void check_twin_sides(const ParameterizedMesh& m) {
+  for (Index s = 0; s < m.partition.sides.size(); ++s)
+    if (const Index t = m.partition.twin_of_side(s); t != kInvalid) {
+      const BaseSide &a = m.partition.sides[s], &b = m.partition.sides[t];
+      bool same = a.param == b.param;
+      for (std::size_t i = 0; same && i < a.vertices.size(); ++i)
+        same = m.mesh().position(a.vertices[i]) == m.mesh().position(b.vertices[i]);
+      if (!same) throw TopologyError("internal error: the two copies of a landmark tunnel's loop differ");
+    }
+}
+
+/// The map in both directions: a source vertex goes where its metamesh vertex lies on the target,
+/// a target vertex is located in the source's domain.
+void map_both_ways(CrossParameterization& out) {
+  out.source_to_target.assign(out.metamesh.on_target.begin(),
+                              out.metamesh.on_target.begin() + out.metamesh.source_vertices);
+  out.target_to_source.resize(out.target.mesh().num_vertices());
+  tbb::parallel_for(tbb::blocked_range<Index>(0, out.target.mesh().num_vertices(), 512), [&](const auto& r) {
+    for (Index q = r.begin(); q != r.end(); ++q)
+      out.target_to_source[q] = locate(out.source, domain_point(out.target, q));
+  });
+}
+
 }  // namespace
 
 CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
@@ -132,25 +189,7 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   }
   detail::invoke_both([&] { ps = prepare(source, options.source_orientation, "source", source_waypoints); },
                       [&] { pt = prepare(target, options.target_orientation, "target", target_waypoints); });
-  // Silhouette landmarks: between the same corners, in the same order, on both meshes.
-  {
-    static constexpr const char* kCorner[4] = {"x_min", "y_max", "x_max", "y_min"};
-    const ConstrainedSilhouette &a = ps.mesh.silhouette, &b = pt.mesh.silhouette;
-    for (std::size_t i = 0; i < a.waypoints.size(); ++i)
-      if (a.waypoint_segment[i] != b.waypoint_segment[i]) {
-        auto between = [&](int k) { return std::string(kCorner[k]) + " and " + kCorner[(k + 1) % 4]; };
-        throw LandmarkError("silhouette landmark " + std::to_string(i) + ": between " +
-                            between(a.waypoint_segment[i]) + " on the source but between " +
-                            between(b.waypoint_segment[i]) +
-                            " on the target (on screen, clockwise from x_min)");
-      }
-    for (int k = 0; k < 4; ++k)
-      if (a.segment_waypoints[k] != b.segment_waypoints[k])
-        throw LandmarkError(
-            "silhouette landmarks " + std::to_string(a.segment_waypoints[k].front()) +
-            " ... : in a "
-            "different order along the silhouette on the two meshes (on screen, clockwise from x_min)");
-  }
+  check_silhouette_landmarks(ps.mesh.silhouette, pt.mesh.silhouette);
   out.seconds.prepare = seconds_since(start);
   out.seconds.source_loops = ps.loops_seconds;
   out.seconds.source_reduction = ps.reduction_seconds;
@@ -166,18 +205,7 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.target_genus = int(out.target_loops.size());
   out.silhouette_landmarks = options.silhouette_landmarks;
 
-  if (!options.landmarks.empty() || !options.tunnels.empty()) {
-    const auto stage = std::chrono::steady_clock::now();
-    out.tunnels = resolve_landmark_tunnels(options.tunnels, out.source.reduction, out.target.reduction);
-    const std::size_t silhouette_sides = out.source.partition.sides.size();
-    add_landmark_tunnels(out.source, out.target, out.tunnels, options.source_orientation,
-                         options.target_orientation, options.landmarks);
-    if (!options.landmarks.empty()) add_landmark_vertices(out.source, out.target, options.landmarks);
-    if (options.merge_patches)
-      out.merged_sides = merge_landmark_patches(out.source, out.target, silhouette_sides);
-    out.landmarks = options.landmarks;
-    out.seconds.landmarks = seconds_since(stage);
-  }
+  if (!options.landmarks.empty() || !options.tunnels.empty()) add_landmarks(out, options);
 
   const std::string mismatch = layout_mismatch(out.source.partition, out.target.partition);
   if (!mismatch.empty()) throw TopologyError("internal error: the two base partitions differ: " + mismatch);
@@ -185,16 +213,7 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   auto stage = std::chrono::steady_clock::now();
   align_sides(out.source, out.target);
   out.seconds.align = seconds_since(stage);
-  // A landmark tunnel's twin sides: the same points with the same parameters on both copies.
-  for (const ParameterizedMesh* m : {&out.source, &out.target})
-    for (Index s = 0; s < m->partition.sides.size(); ++s)
-      if (const Index t = m->partition.twin_of_side(s); t != kInvalid) {
-        const BaseSide &a = m->partition.sides[s], &b = m->partition.sides[t];
-        bool same = a.param == b.param;
-        for (std::size_t i = 0; same && i < a.vertices.size(); ++i)
-          same = m->mesh().position(a.vertices[i]) == m->mesh().position(b.vertices[i]);
-        if (!same) throw TopologyError("internal error: the two copies of a landmark tunnel's loop differ");
-      }
+  for (const ParameterizedMesh* m : {&out.source, &out.target}) check_twin_sides(*m);
 
   stage = std::chrono::steady_clock::now();
   detail::invoke_both(
@@ -213,13 +232,7 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.seconds.metamesh = seconds_since(stage);
 
   stage = std::chrono::steady_clock::now();
-  out.source_to_target.assign(out.metamesh.on_target.begin(),
-                              out.metamesh.on_target.begin() + out.metamesh.source_vertices);
-  out.target_to_source.resize(out.target.mesh().num_vertices());
-  tbb::parallel_for(tbb::blocked_range<Index>(0, out.target.mesh().num_vertices(), 512), [&](const auto& r) {
-    for (Index q = r.begin(); q != r.end(); ++q)
-      out.target_to_source[q] = locate(out.source, domain_point(out.target, q));
-  });
+  map_both_ways(out);
   out.seconds.map = seconds_since(stage);
   out.seconds.total = seconds_since(start);
   return out;
