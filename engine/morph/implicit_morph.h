@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-#include "metamesh.h"
+#include "parameterized_mesh.h"
 
 namespace genusmap {
 

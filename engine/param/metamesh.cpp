@@ -15,7 +15,7 @@
 #include "domain_view.h"
 #include "errors.h"
 #include "geometry.h"
-#include "silhouette.h"
+#include "predicates.h"
 
 namespace genusmap {
 

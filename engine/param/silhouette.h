@@ -12,7 +12,6 @@
 #include "genus_reduction.h"
 #include "mesh.h"
 #include "orientation.h"
-#include "predicates.h"  // kept for includers that take the orientation predicates from here
 
 namespace genusmap {
 
