@@ -132,3 +132,46 @@ TEST_CASE("fair-function loops hold under arbitrary orientations", "[loops]") {
     }
   }
 }
+
+TEST_CASE("a homotopy choice retraces one loop under another orientation and keeps the others",
+          "[loops][homotopy]") {
+  Mesh mesh = make_genus_surface(3, 4000);
+  mesh.build_corner_table();
+  const TunnelLoops found = find_tunnel_loops(mesh);
+  const HomotopyChoice choice{1, Orientation::from_up_view({0, 0, 1}, {1, 0, 0})};
+  const std::optional<JacobiLoops> chosen = choose_loop_homotopy(mesh, found.loops, choice);
+  REQUIRE(chosen);
+  REQUIRE(chosen->loops.size() == 3);
+  // The other loops are kept vertex for vertex: the refinement only appends vertices.
+  REQUIRE(chosen->loops[0].vertices == found.loops.loops[0].vertices);
+  REQUIRE(chosen->loops[2].vertices == found.loops.loops[2].vertices);
+  REQUIRE(chosen->loops[1].vertices != found.loops.loops[1].vertices);
+  REQUIRE(independent_loops_defect(chosen->mesh, chosen->loops).empty());
+  require_good_loops(mesh, *chosen, 3);
+  REQUIRE(chosen->input_vertices == mesh.num_vertices());
+
+  // The same as the stages one by one: that orientation's function, Reeb graph and pairs.
+  const MorseFunction function = fair_morse_function(mesh, choice.orientation);
+  const ReebGraph graph = build_reeb_graph(mesh, function.rank);
+  const JacobiLoops by_hand = retrace_loop(found.loops, 1, graph, pair_saddles(graph)[1]);
+  REQUIRE(by_hand.loops[1].vertices == chosen->loops[1].vertices);
+  REQUIRE(by_hand.mesh.num_faces() == chosen->mesh.num_faces());
+}
+
+TEST_CASE("a homotopy choice of a loop that does not exist changes nothing", "[loops][homotopy]") {
+  Mesh mesh = make_genus_surface(2, 1500);
+  mesh.build_corner_table();
+  const TunnelLoops found = find_tunnel_loops(mesh);
+  REQUIRE(!choose_loop_homotopy(mesh, found.loops, {2, Orientation::standard()}));
+  REQUIRE(!choose_loop_homotopy(mesh, found.loops, {std::size_t(-1), Orientation::standard()}));
+}
+
+TEST_CASE("the caller checks a chosen set: one choice can make it dependent", "[loops][homotopy]") {
+  Mesh mesh = make_genus_surface(2, 6000);
+  mesh.build_corner_table();
+  const TunnelLoops found = find_tunnel_loops(mesh);
+  const std::optional<JacobiLoops> chosen =
+      choose_loop_homotopy(mesh, found.loops, {1, Orientation::from_up_view({1, 0, 0}, {0, 0, -1})});
+  REQUIRE(chosen);
+  REQUIRE(independent_loops_defect(chosen->mesh, chosen->loops) == "the loops separate the surface");
+}

@@ -67,7 +67,7 @@ public:
       throw TopologyError("no admissible face path between saddle vertices " + std::to_string(from) +
                           " and " + std::to_string(to));
     // New faces inherit the Reeb labels of the face they were cut from.
-    const std::vector<Index> path =
+    std::vector<Index> path =
         detail::extract_edge_path(mesh_, from, to, face_path, [&](const detail::Refinement& step) {
           for (const auto& [face, parent] : step.faces) {
             assert(face == origin_.size());
@@ -159,6 +159,17 @@ JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGr
   result.mesh = std::move(tracer.mesh());
   result.origin_face = std::move(tracer.origin());
   return result;
+}
+
+std::optional<JacobiLoops> choose_loop_homotopy(const Mesh& mesh, const JacobiLoops& current,
+                                                const HomotopyChoice& choice) {
+  const MorseFunction function = fair_morse_function(mesh, choice.orientation);
+  const ReebGraph graph = build_reeb_graph(mesh, function.rank);
+  const std::vector<LoopPair> pairs = pair_saddles(graph);
+  // A function of degenerate geometry can have fewer pairs than the surface has tunnels, so
+  // whether the chosen loop exists under it is known only now.
+  if (choice.loop >= pairs.size() || choice.loop >= current.loops.size()) return std::nullopt;
+  return retrace_loop(current, choice.loop, graph, pairs[choice.loop]);
 }
 
 std::string independent_loops_defect(const Mesh& mesh, std::span<const JacobiLoop> loops) {

@@ -5,6 +5,7 @@
 /// star of the merge saddle. The edge path is extracted by splitting the mesh edges the face path
 /// crosses (and the face itself when the path is a single face), so it works however coarse the
 /// mesh is. Later paths never cross earlier ones: the loops are simple and pairwise vertex-disjoint.
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -43,6 +44,24 @@ JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::sp
 /// independent loops.
 JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGraph& graph,
                          const LoopPair& pair);
+
+/// A homotopy choice for one tunnel (seed Figure 7): loop `loop` traced with the fair Morse function
+/// of another screen orientation.
+struct HomotopyChoice {
+  std::size_t loop = 0;
+  Orientation orientation = Orientation::standard();
+};
+
+/// Applies one homotopy choice to the loops found on `mesh`: the fair Morse function of
+/// choice.orientation, its Reeb graph and saddle pairs on `mesh`, then retrace_loop() of loop
+/// choice.loop with the pair of the same index. Returns std::nullopt when that function has no such
+/// loop (choice.loop is not below both the number of loops and the number of pairs).
+/// \pre mesh: corner table built, closed manifold; current: loops found on `mesh`
+/// (trace_jacobi_loops(), find_tunnel_loops() or an earlier choice).
+/// \throw what fair_morse_function() and retrace_loop() throw. The caller checks the final set with
+/// independent_loops_defect(): one choice can make the set dependent and a later one repair it.
+std::optional<JacobiLoops> choose_loop_homotopy(const Mesh& mesh, const JacobiLoops& current,
+                                                const HomotopyChoice& choice);
 
 /// Empty when `loops` are simple closed edge paths of `mesh`, pairwise vertex-disjoint, and cutting
 /// along all of them leaves one connected surface of genus 0; otherwise the first defect found.
