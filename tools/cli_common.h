@@ -1,0 +1,85 @@
+#pragma once
+/// What every genusmap subcommand shares: exit codes and the error that carries one, reading the
+/// input meshes, screen orientations and other options, and writing reports.
+/// Exit codes: 0 ok, 1 failed, 2 usage error, 3 invalid input.
+#include <chrono>
+#include <functional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cross_parameterization.h"
+#include "mesh_io.h"
+#include "orientation.h"
+#include "subdivision.h"
+
+namespace CLI {
+class App;
+}
+
+namespace genusmap::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;
+inline constexpr int kExitUsage = 2;
+inline constexpr int kExitInvalidInput = 3;
+
+/// An error that already knows its exit code.
+struct CommandError {
+  int code;
+  std::string message;
+};
+
+/// Options given before or after the subcommand.
+struct GlobalOptions {
+  int threads = 0;  ///< worker threads (0: all cores)
+  bool quiet = false;
+};
+
+/// Any readable mesh. \throw CommandError (invalid input) naming the file.
+io::ImportedMesh load_input(const std::string& path);
+
+/// A closed, manifold, single-component surface ready for the pipeline (prepare_closed_surface()).
+/// \throw CommandError (invalid input): one line naming the file and the defect.
+Mesh load_closed_surface(const std::string& path);
+
+/// The cross-parameterization of two loaded inputs; an input too degenerate for the loop search is
+/// refused as invalid input, in one line naming its file, and landmarks that cannot be honoured in
+/// one line naming the landmark file.
+CrossParameterization cross_parameterize_files(const Mesh& source, const Mesh& target,
+                                               const CrossParameterizationOptions& options,
+                                               const std::string& source_path, const std::string& target_path,
+                                               const std::string& landmarks_path);
+
+/// The landmark pairs and tunnels of a landmark file ("" for none) on the two loaded meshes, into
+/// `options`.
+void load_landmarks(const std::string& path, const Mesh& source, const Mesh& target,
+                    CrossParameterizationOptions& options);
+
+/// The orientation of --PREFIXup / --PREFIXview values ("X,Y,Z", "" for the default).
+/// \throw CommandError (usage) naming the option.
+Orientation orientation_from(const std::string& up, const std::string& view, const std::string& prefix = "");
+
+/// Both meshes' orientations from --src-up/--src-view/--dst-up/--dst-view.
+CrossParameterizationOptions pair_options(const std::string& src_up, const std::string& src_view,
+                                          const std::string& dst_up, const std::string& dst_view);
+
+void add_orientation_options(CLI::App* command, std::string& up, std::string& view);
+void add_pair_orientation_options(CLI::App* command, std::string& src_up, std::string& src_view,
+                                  std::string& dst_up, std::string& dst_view);
+
+/// \throw CommandError (usage) unless a mesh writer is registered for the path's extension.
+void check_output_extension(const std::string& path);
+
+/// --scheme / --subdiv-scheme values, refused as a usage error.
+SubdivisionScheme scheme_option(const std::string& name);
+
+double seconds_since(std::chrono::steady_clock::time_point start);
+
+/// A command's report as --json asks: "-" prints the JSON alone; a path writes it there and the
+/// text report (`print_text`) still comes unless --quiet; "" prints the text report unless --quiet.
+/// A report file is written beside its path and renamed onto it.
+void emit_report(const nlohmann::json& report, const std::string& json, bool quiet,
+                 const std::function<void()>& print_text);
+
+}  // namespace genusmap::cli

@@ -1,0 +1,285 @@
+// `genusmap morph`: the seed's morph (s.3, s.6) between two closed surfaces of any genus, as an
+// animated glTF, with optional keyframe OBJs, subdivision and a contact sheet. Each job of
+// `genusmap batch` runs the same run_morph_job().
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "cross_parameterization.h"
+#include "files.h"
+#include "mesh_io.h"
+#include "morph.h"
+#include "morph_animation.h"
+#include "morph_job.h"
+#include "morph_refine.h"
+#include "morph_scene.h"
+#include "preview.h"
+#include "subdivision.h"
+
+namespace gm = genusmap;
+
+namespace genusmap::cli {
+
+namespace {
+
+nlohmann::json morph_report(const std::string& source_path, const std::string& target_path,
+                            const gm::CrossParameterization& map, const gm::Morph& morph,
+                            const gm::MorphChecks& checks, const std::string& out, std::uintmax_t bytes,
+                            double duration, double export_seconds, double check_seconds) {
+  nlohmann::json j;
+  auto input = [](const std::string& path, const gm::ParameterizedMesh& m, int genus, std::size_t loops) {
+    return nlohmann::json{{"file", path}, {"genus", genus}, {"vertices", m.input_vertices}, {"loops", loops}};
+  };
+  j["source"] = input(source_path, map.source, map.source_genus, map.source_loops.size());
+  j["target"] = input(target_path, map.target, map.target_genus, map.target_loops.size());
+  const gm::Metamesh& meta = map.metamesh;
+  std::size_t flipped = 0;
+  for (const auto* m : {&map.source, &map.target})
+    for (const auto& e : m->embedding.patches) flipped += e.flipped;
+  j["metamesh"] = {{"vertices", meta.mesh.num_vertices()},
+                   {"faces", meta.mesh.num_faces()},
+                   {"refinement_passes", meta.refinement_passes},
+                   {"converged", meta.converged},
+                   {"flipped", flipped}};
+  std::size_t part_triangles = 0;
+  for (const auto& part : morph.parts) part_triangles += part.triangles.size() / 3;
+  j["implicit"] = {{"patches", morph.implicits.size()},
+                   {"seed_constraints", morph.seed_constraints},
+                   {"fitted_constraints", morph.fitted_constraints},
+                   {"fit_rounds", morph.fit_rounds},
+                   {"sign_mismatches", morph.sign_mismatches}};
+  j["animation"] = {{"keyframes", morph.times.size()},
+                    {"parts", morph.parts.size()},
+                    {"duration", duration},
+                    {"fixed_faces", morph.fixed_faces.size()},
+                    {"keyframe_triangles", part_triangles}};
+  j["checks"] = {{"start_genus", checks.start_genus},
+                 {"end_genus", checks.end_genus},
+                 {"start_hausdorff", checks.start_distance},
+                 {"end_hausdorff", checks.end_distance},
+                 {"nonmanifold_edges", checks.nonmanifold_edges},
+                 {"start_ok", checks.start_genus == map.source_genus && checks.start_distance <= 1e-6},
+                 {"end_ok", checks.end_genus == map.target_genus && checks.end_distance <= 0.01}};
+  j["output"] = {{"file", out}, {"bytes", bytes}};
+  const auto& t = map.seconds;
+  j["seconds"] = {{"prepare", t.prepare},
+                  {"embedding", t.embedding},
+                  {"metamesh", t.metamesh},
+                  {"map", t.total},
+                  {"implicit_fit", morph.seconds.fit},
+                  {"keyframes", morph.seconds.frames},
+                  {"export", export_seconds},
+                  {"total", t.total + morph.seconds.fit + morph.seconds.frames + export_seconds},
+                  {"checks", check_seconds}};
+  return j;
+}
+
+void print_morph_text(const nlohmann::json& j) {
+  for (const char* role : {"source", "target"}) {
+    const auto& m = j[role];
+    std::printf("%-9s %s: genus %d, %u vertices, %zu loops\n", role, m["file"].get<std::string>().c_str(),
+                m["genus"].get<int>(), m["vertices"].get<unsigned>(), m["loops"].get<std::size_t>());
+  }
+  const auto& a = j["animation"];
+  const auto& c = j["checks"];
+  std::printf("metamesh  %u vertices, %u faces\n", j["metamesh"]["vertices"].get<unsigned>(),
+              j["metamesh"]["faces"].get<unsigned>());
+  std::printf(
+      "morph     %zu keyframes over %g s; %zu faces whole throughout, %zu triangles in parts shown part of "
+      "the time\n",
+      a["keyframes"].get<std::size_t>(), a["duration"].get<double>(), a["fixed_faces"].get<std::size_t>(),
+      a["keyframe_triangles"].get<std::size_t>());
+  std::printf("start     genus %d, %.2e of the source's diagonal from it%s\n", c["start_genus"].get<int>(),
+              c["start_hausdorff"].get<double>(), c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("end       genus %d, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
+              100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
+              j["output"]["bytes"].get<std::uintmax_t>());
+  const auto& t = j["seconds"];
+  std::printf(
+      "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f\n",
+      t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
+      t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
+}
+
+/// The job's options that can be refused before anything is read. \throw CommandError (usage).
+gm::SubdivisionScheme check_job_options(const MorphJob& job) {
+  const std::string ext = std::filesystem::path(job.out).extension().string();
+  if (ext != ".glb" && ext != ".gltf")
+    throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
+  if (job.frames < 2) throw CommandError{kExitUsage, "frames: at least 2 keyframes"};
+  if (!(job.duration > 0)) throw CommandError{kExitUsage, "duration: must be positive"};
+  if (job.subdiv < 0 || job.subdiv > gm::kMaxSubdivisionLevel)
+    throw CommandError{kExitUsage, "subdiv: a level from 0 to " + std::to_string(gm::kMaxSubdivisionLevel)};
+  const gm::SubdivisionScheme scheme = scheme_option(job.subdiv_scheme);
+  if (!job.preview.empty() && gm::io::lower_extension(job.preview) != ".png")
+    throw CommandError{kExitUsage, job.preview + ": the preview is written as PNG: use .png"};
+  if (job.preview_frames < 1) throw CommandError{kExitUsage, "preview frames: at least 1"};
+  return scheme;
+}
+
+struct ExportFigures {
+  std::size_t animation_faces = 0;  ///< triangles in the written file
+  double export_seconds = 0, subdivision_seconds = 0;
+};
+
+/// The animated glTF of the morph (s.6), refined first when the job asks for it.
+ExportFigures write_animation(const MorphJob& job, gm::SubdivisionScheme scheme, const gm::Morph& result,
+                              const gm::Metamesh& metamesh, const Progress& progress) {
+  ExportFigures figures;
+  const auto export_start = std::chrono::steady_clock::now();
+  gm::io::MorphAnimation animation = gm::io::morph_animation(result, metamesh, job.duration);
+  if (job.subdiv > 0) {
+    progress.stage(78, "subdivision");
+    const auto start = std::chrono::steady_clock::now();
+    animation = gm::io::refine_morph_animation(animation, {job.subdiv, scheme, true});
+    figures.subdivision_seconds = seconds_since(start);
+  }
+  figures.animation_faces = animation.fixed.triangles.size() / 3;
+  for (const auto& part : animation.parts) figures.animation_faces += part.triangles.size() / 3;
+  gm::io::write_morph_animation_gltf(animation, job.out);
+  animation = {};
+  figures.export_seconds = seconds_since(export_start) - figures.subdivision_seconds;
+  return figures;
+}
+
+/// Every keyframe as FOLDER/frame_0000.obj ...
+void write_keyframes(const std::string& folder, const gm::Morph& result, const gm::Metamesh& metamesh) {
+  std::filesystem::create_directories(folder);
+  for (std::size_t k = 0; k < result.times.size(); ++k) {
+    const gm::FrameSurface frame = gm::frame_surface(result, metamesh, k);
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
+    gm::io::write_mesh(gm::Mesh(frame.positions, frame.triangles), std::filesystem::path(folder) / name);
+  }
+}
+
+/// The contact sheet: keyframes evenly spread from SRC to DST (both ends included), seen as SRC is
+/// oriented.
+void write_preview(const MorphJob& job, const gm::Morph& result, const gm::Metamesh& metamesh,
+                   const gm::Orientation& view) {
+  const std::size_t keys = result.times.size();
+  const std::size_t shown = std::min<std::size_t>(std::size_t(job.preview_frames), keys);
+  std::vector<gm::io::PreviewFrame> frames;
+  for (std::size_t i = 0; i < shown; ++i) {
+    const std::size_t k = shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1);
+    gm::FrameSurface surface = gm::frame_surface(result, metamesh, k);
+    frames.push_back({std::move(surface.positions), std::move(surface.triangles),
+                      job.duration * double(k) / double(keys - 1)});
+  }
+  gm::io::PreviewOptions preview_options;
+  preview_options.view = view;
+  gm::io::write_preview_png(frames, preview_options, job.preview);
+}
+
+}  // namespace
+
+nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
+  gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
+  const gm::SubdivisionScheme scheme = check_job_options(job);
+  progress.stage(0, "reading");
+  const gm::Mesh source = load_closed_surface(job.source);
+  const gm::Mesh target = load_closed_surface(job.target);
+  load_landmarks(job.landmarks, source, target, options);
+  progress.stage(10, "map");
+  const gm::CrossParameterization map =
+      cross_parameterize_files(source, target, options, job.source, job.target, job.landmarks);
+  gm::MorphOptions morph_options;
+  morph_options.frames = job.frames;
+  morph_options.implicit.time_scale = job.time_scale;
+  progress.stage(50, "implicit functions");
+  const gm::Morph result = gm::build_morph(map, morph_options);
+  progress.stage(75, "animated glTF");
+  const ExportFigures exported = write_animation(job, scheme, result, map.metamesh, progress);
+  if (!job.frames_dir.empty()) write_keyframes(job.frames_dir, result, map.metamesh);
+  double preview_seconds = 0;
+  if (!job.preview.empty()) {
+    progress.stage(82, "preview");
+    const auto start = std::chrono::steady_clock::now();
+    write_preview(job, result, map.metamesh, options.source_orientation);
+    preview_seconds = seconds_since(start);
+  }
+  progress.stage(85, "checks");
+  const auto check_start = std::chrono::steady_clock::now();
+  const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
+  progress.done();
+  nlohmann::json report =
+      morph_report(job.source, job.target, map, result, checks, job.out, std::filesystem::file_size(job.out),
+                   job.duration, exported.export_seconds, seconds_since(check_start));
+  report["animation"]["subdivision"] = {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}};
+  report["animation"]["glb_faces"] = exported.animation_faces;
+  report["seconds"]["subdivision"] = exported.subdivision_seconds;
+  if (!job.preview.empty()) {
+    report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
+    report["seconds"]["preview"] = preview_seconds;
+  }
+  report["seconds"]["total"] = report["seconds"]["total"].get<double>() + exported.subdivision_seconds;
+  return report;
+}
+
+CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
+  auto* morph = app.add_subcommand(
+      "morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
+  morph->add_option("SRC", command.job.source, "Source mesh (closed, manifold, any genus)")->required();
+  morph->add_option("DST", command.job.target, "Target mesh (closed, manifold, any genus)")->required();
+  morph
+      ->add_option("-o,--output", command.job.out,
+                   "Animated glTF to write: .glb (binary) or .gltf (embedded buffer)")
+      ->required();
+  morph
+      ->add_option("--frames", command.job.frames,
+                   "Keyframes, SRC at the first and DST at the last (default 30)")
+      ->check(CLI::Range(2, 10000));
+  morph->add_option("--duration", command.job.duration, "Seconds from SRC to DST (default 2)")
+      ->check(CLI::Range(1e-3, 1e6));
+  morph->add_option("--frames-dir", command.job.frames_dir,
+                    "Also write each keyframe as DIR/frame_0000.obj ...");
+  morph->add_option("--json", command.json, "Write the report as JSON to this file ('-': standard output)");
+  morph->add_option("--landmarks", command.job.landmarks,
+                    "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark "
+                    "tunnels it maps loop to loop and keeps open");
+  add_pair_orientation_options(morph, command.job.src_up, command.job.src_view, command.job.dst_up,
+                               command.job.dst_view);
+  morph
+      ->add_option(
+          "--time-scale", command.job.time_scale,
+          "Scale of the time axis of the tunnels' implicit functions (default 1: the largest loop's radius)")
+      ->check(CLI::Range(1e-3, 1e3));
+  morph->footer(
+      "Example:\n  genusmap morph fertility.off 3holes.off -o fertility-3holes.glb --frames 30 --json "
+      "report.json\n"
+      "The GLB plays the morph in three.js, Blender, Unity (glTFast) and Babylon: one morph target with a "
+      "LINEAR\n"
+      "weights animation moves the surface; the parts that are clipped at some time (where tunnels close or\n"
+      "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus "
+      "at\n"
+      "both ends of the animation and its distance to SRC and DST.");
+
+  morph
+      ->add_option("--subdiv", command.job.subdiv,
+                   "Refine the animation with OpenSubdiv this many levels (default 0)")
+      ->check(CLI::Range(0, gm::kMaxSubdivisionLevel));
+  morph->add_option("--subdiv-scheme", command.job.subdiv_scheme, "loop (default), catmark or bilinear");
+  morph->add_option("--preview", command.job.preview,
+                    "Also write a PNG contact sheet of a few keyframes (CPU-drawn)");
+  morph
+      ->add_option("--preview-frames", command.job.preview_frames,
+                   "Keyframes on the sheet, SRC to DST (default 6)")
+      ->check(CLI::Range(1, 64));
+  return morph;
+}
+
+int run_morph(const MorphCommand& command, const GlobalOptions& global) {
+  const Progress progress{!global.quiet && ::isatty(STDERR_FILENO) != 0};
+  const nlohmann::json report = run_morph_job(command.job, progress);
+  emit_report(report, command.json, global.quiet, [&] { print_morph_text(report); });
+  return kExitOk;
+}
+
+}  // namespace genusmap::cli
