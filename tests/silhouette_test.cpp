@@ -2,7 +2,6 @@
 // x_min -> y_max -> x_max -> y_min on reduced meshes of genus 0..8, coarse fixtures and the shared
 // suite: corners extremal and admissible, one simple loop off every cut loop, two regions, the
 // front facing the viewer. The orientation predicates it relies on are tested in predicates_test.
-#include "predicates.h"
 #include "silhouette.h"
 #include "base_partition.h"
 
@@ -20,6 +19,7 @@
 #include "jacobi_loops.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "predicates.h"
 #include "procedural.h"
 #include "test_helpers.h"
 #include "topology_helpers.h"

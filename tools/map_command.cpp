@@ -10,6 +10,7 @@
 
 #include "commands.h"
 #include "cross_parameterization.h"
+#include "metamesh_quality.h"
 #include "morph_export.h"
 
 namespace gm = genusmap;
