@@ -3,14 +3,20 @@
 add_library(genusmap_io SHARED
   files.cpp
   mesh_io.cpp
+  # The reader: declared sizes checked, Assimp run in the helper process, vertices welded.
   assimp_reader.cpp
+  declared_sizes.cpp
+  import_helper.cpp
+  assimp_scene.cpp
   obj_writer.cpp
   off_writer.cpp
   ply_writer.cpp
   gltf_writer.cpp
-  gltf_morph_writer.cpp
+  gltf_morph_target_writer.cpp
   morph_scene.cpp
-  gltf_morph_animation.cpp
+  gltf_morph_animation_writer.cpp
+  gltf_loader.cpp
+  gltf_morph_animation_reader.cpp
 )
 # Added as each file lands: OpenSubdiv refinement of morph animations, PNG contact sheets.
 foreach(plugin morph_refine preview landmark_file)
@@ -28,7 +34,7 @@ target_link_libraries(genusmap_io
 set_target_properties(genusmap_io PROPERTIES EXPORT_NAME io)
 install(TARGETS genusmap_io EXPORT genusmapTargets)
 
-# The helper process in which the reader runs Assimp (assimp_reader.cpp). The reader looks for it
+# The helper process in which the reader runs Assimp (import_helper.cpp). The reader looks for it
 # beside the library (the build tree) and in libexec (an installed prefix, moved or not).
 add_executable(genusmap_import import_helper_main.cpp)
 target_link_libraries(genusmap_import PRIVATE genusmap_io)
@@ -40,6 +46,8 @@ set_target_properties(genusmap_import PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   INSTALL_RPATH "$ORIGIN/${genusmap_libexec_to_lib}")
 install(TARGETS genusmap_import RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR})
-# Public headers only: gltf_buffer.h (includes tiny_gltf.h) and text_output.h are internal.
-install(FILES files.h mesh_io.h morph_animation.h morph_export.h morph_scene.h morph_refine.h preview.h landmark_file.h
+# Public headers only: the reader's parts (assimp_scene.h, declared_sizes.h, import_helper.h), the
+# glTF internals (gltf_buffer.h and gltf_loader.h include tiny_gltf.h) and text_output.h are not.
+install(FILES files.h mesh_io.h morph_animation.h gltf_morph_animation_writer.h gltf_morph_animation_reader.h
+              gltf_morph_target_writer.h morph_scene.h morph_refine.h preview.h landmark_file.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/io)

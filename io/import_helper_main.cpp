@@ -1,4 +1,4 @@
-// genusmap-import: the process in which genusmap's reader runs Assimp (see assimp_reader.cpp), so
+// genusmap-import: the process in which genusmap's reader runs Assimp (see import_helper.h), so
 // that a loader crashing on a malformed file takes only this process down.
 #include <sys/resource.h>
 #include <sys/stat.h>

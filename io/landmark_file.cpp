@@ -1,12 +1,13 @@
 #include "landmark_file.h"
 
+#include <cmath>
 #include <fstream>
 #include <limits>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "files.h"
 #include "mesh_io.h"
 
 namespace genusmap::io {
@@ -54,14 +55,12 @@ Index nearest_vertex(const Mesh& mesh, const std::array<double, 3>& p) {
 }  // namespace
 
 LandmarkFile read_landmark_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path))
+  if (!std::ifstream(path, std::ios::binary) || std::filesystem::is_directory(path))
     throw IoError(file_message(path, "cannot read the landmark file"));
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = file_bytes(path);
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(text.str());
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw IoError(file_message(path, std::string("not valid JSON: ") + e.what()));
   }

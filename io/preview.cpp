@@ -3,7 +3,6 @@
 #include "preview.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -12,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "errors.h"
+#include "files.h"
 #include "mesh_io.h"
 #include "text_output.h"
 
@@ -354,10 +354,8 @@ PreviewImage render_preview_sheet(std::span<const PreviewFrame> frames, const Pr
 
 void write_preview_png(std::span<const PreviewFrame> frames, const PreviewOptions& options,
                        const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char ch) { return char(std::tolower(ch)); });
-  if (extension != ".png") throw IoError(file_message(path, "a preview sheet is written as PNG: use .png"));
+  if (lower_extension(path) != ".png")
+    throw IoError(file_message(path, "a preview sheet is written as PNG: use .png"));
   const PreviewImage image = render_preview_sheet(frames, options);
   std::string bytes;
   const auto append = [](void* context, void* data, int size) {

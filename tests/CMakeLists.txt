@@ -1,15 +1,22 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
+# What the tests check exported files with and genusmap itself does not need: the glTF animation
+# player (support/gltf_player.h). A test-only library, never installed.
+add_library(genusmap_test_support STATIC support/gltf_player.cpp)
+target_include_directories(genusmap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(genusmap_test_support PUBLIC genusmap::io PRIVATE TinyGLTF::TinyGLTF)
+
 # Every *_test.cpp here is part of the suite: adding a test file is adding it.
 file(GLOB genusmap_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(genusmap_tests test_main.cpp ${genusmap_test_sources})
-target_link_libraries(genusmap_tests PRIVATE genusmap::engine genusmap::io assimp::assimp Catch2::Catch2
+target_link_libraries(genusmap_tests PRIVATE genusmap::engine genusmap::io genusmap_test_support assimp::assimp Catch2::Catch2
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(genusmap_tests PRIVATE
   GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
   GENUSMAP_TOOL="$<TARGET_FILE:genusmap>"
-  GENUSMAP_CLIENTS="${CMAKE_CURRENT_SOURCE_DIR}/clients")
+  GENUSMAP_CLIENTS="${CMAKE_CURRENT_SOURCE_DIR}/clients"
+  GENUSMAP_FUZZ_REGRESSIONS="${PROJECT_SOURCE_DIR}/fuzz/regressions")
 add_dependencies(genusmap_tests genusmap)
 # Catch2's runner is compiled once and checks nothing of ours: keep it cheap to build.
 set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all")

@@ -16,9 +16,9 @@ using namespace genusmap::test;
 
 namespace {
 
-std::filesystem::path regressions_folder() {
-  return std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz" / "regressions";
-}
+// A path given by the build, not derived from __FILE__: a compiler cache may rewrite source paths
+// relative to the build folder, and the tests run from another one.
+std::filesystem::path regressions_folder() { return GENUSMAP_FUZZ_REGRESSIONS; }
 
 std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

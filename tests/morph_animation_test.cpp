@@ -1,4 +1,4 @@
-// The animated morph export (io/morph_animation.h): files the Khronos glTF-Validator passes, that
+// The animated morph export (io/gltf_morph_animation_writer.h): files the Khronos glTF-Validator passes, that
 // play back (through the file's own animation) exactly the keyframes written, byte for byte
 // reproducible, refused when inconsistent, and readable by Assimp.
 #include <catch2/catch.hpp>
@@ -11,9 +11,11 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "gltf_morph_animation_reader.h"
+#include "gltf_morph_animation_writer.h"
+#include "gltf_morph_target_writer.h"
+#include "gltf_player.h"
 #include "mesh_io.h"
-#include "morph_animation.h"
-#include "morph_export.h"
 #include "test_helpers.h"
 
 using namespace genusmap;

@@ -12,9 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "geometry.h"
+#include "gltf_player.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
-#include "morph_animation.h"
 #include "spatial_index.h"
 #include "test_helpers.h"
 #include "weld.h"

@@ -1,6 +1,7 @@
 #pragma once
 /// glTF export of a mesh that carries two shapes (the metamesh: connectivity with a position on
-/// each input). Animated morph export builds on this.
+/// each input), for `genusmap map`. The animated morph export (gltf_morph_animation_writer.h) stores
+/// each of its parts the same way.
 #include <filesystem>
 #include <span>
 #include <string>

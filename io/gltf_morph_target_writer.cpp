@@ -1,14 +1,15 @@
-// glTF writer for a mesh with one morph target (see morph_export.h).
-#include <algorithm>
-#include <cmath>
+// glTF writer for a mesh with one morph target (see gltf_morph_target_writer.h).
+#include "gltf_morph_target_writer.h"
+
+#include <vector>
 
 #include <tiny_gltf.h>
 
 #include "errors.h"
+#include "files.h"
 #include "geometry.h"
 #include "gltf_buffer.h"
 #include "mesh_io.h"
-#include "morph_export.h"
 
 namespace genusmap::io {
 
@@ -21,8 +22,7 @@ std::vector<float> as_floats(std::span<const double> values) { return {values.be
 void write_morph_target_gltf(const Mesh& base, std::span<const double> target_positions,
                              const std::filesystem::path& path, const std::string& target_name,
                              double weight) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string ext = lower_extension(path);
   if (ext != ".glb" && ext != ".gltf")
     throw IoError(file_message(path, "a mesh with a morph target is written as glTF: use .glb or .gltf"));
   const std::size_t n = base.num_vertices();
