@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <limits>
+#include <optional>
 
 #include <assimp/anim.h>
 #include <assimp/scene.h>
@@ -346,4 +347,84 @@ TEST_CASE("the player shows a file's rest pose and refuses what it cannot play",
   write_text(folder / "overrun.gltf", gltf.dump());
   REQUIRE_THROWS_AS(io::play_gltf_animation(folder / "overrun.gltf", 0), IoError);
   REQUIRE_THROWS_WITH(io::play_gltf_animation(folder / "missing.glb", 0), Catch::Contains("missing.glb"));
+}
+
+TEST_CASE("an animated morph reads back as written, in float precision", "[morph_animation]") {
+  const auto folder = scratch_folder("morph-animation-reader");
+  const io::MorphAnimation animation = growing_strip();
+  for (const std::string ext : {".glb", ".gltf"}) {
+    const auto file = folder / ("grow" + ext);
+    io::write_morph_animation_gltf(animation, file);
+    const std::optional<io::MorphAnimation> back = io::read_morph_animation_gltf(file);
+    INFO(file.filename().string());
+    REQUIRE(back);
+    CHECK(back->name == "grow");
+    REQUIRE(back->times.size() == animation.times.size());
+    for (std::size_t k = 0; k < animation.times.size(); ++k) {
+      CHECK(back->times[k] == double(float(animation.times[k])));
+      CHECK(back->weights[k] == double(float(animation.weights[k])));
+    }
+    REQUIRE(back->parts.size() == animation.parts.size());
+    std::vector<std::pair<const io::MorphPart*, const io::MorphPart*>> parts = {
+        {&back->fixed, &animation.fixed}};
+    for (std::size_t i = 0; i < animation.parts.size(); ++i)
+      parts.emplace_back(&back->parts[i], &animation.parts[i]);
+    for (const auto& [read, written] : parts) {
+      CHECK(read->first == written->first);
+      CHECK(read->last == written->last);
+      CHECK(read->triangles == written->triangles);
+      CHECK(read->base_normals.empty());
+      CHECK(read->target_normals.empty());
+      REQUIRE(read->base.size() == written->base.size());
+      REQUIRE(read->target.size() == written->target.size());
+      for (std::size_t c = 0; c < read->base.size(); ++c) {
+        CHECK(read->base[c] == double(float(written->base[c])));
+        CHECK(read->target[c] == Approx(written->target[c]).margin(1e-6));
+      }
+    }
+  }
+}
+
+TEST_CASE("the morph reader returns nothing for a static glTF and refuses other layouts in one line",
+          "[morph_animation]") {
+  const auto folder = scratch_folder("morph-animation-reader-refusals");
+  const Mesh octa = octahedron();
+  io::write_mesh(octa, folder / "static.glb");
+  CHECK_FALSE(io::read_morph_animation_gltf(folder / "static.glb"));
+
+  auto refused = [&](const std::filesystem::path& file, const std::string& words) {
+    INFO(file.filename().string());
+    try {
+      io::read_morph_animation_gltf(file);
+      FAIL("read without an error");
+    } catch (const IoError& e) {
+      const std::string message = e.what();
+      CHECK_THAT(message, Catch::StartsWith(file.string() + ": ") && Catch::Contains(words));
+      CHECK(message.find('\n') == std::string::npos);
+    }
+  };
+  // A mesh with a morph target but no animation is not genusmap's animated layout.
+  std::vector<double> target(3 * std::size_t(octa.num_vertices()), 0.5);
+  io::write_morph_target_gltf(octa, target, folder / "target.glb", "target");
+  refused(folder / "target.glb", "not a genusmap morph animation (0 animations)");
+
+  io::write_morph_animation_gltf(growing_strip(), folder / "grow.gltf");
+  auto gltf = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  gltf["nodes"][0]["translation"] = {1, 2, 3};
+  write_text(folder / "moved.gltf", gltf.dump());
+  refused(folder / "moved.gltf", "node 'fixed' is transformed");
+
+  gltf = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  gltf["nodes"][1]["name"] = "keyframe_9";
+  write_text(folder / "renamed.gltf", gltf.dump());
+  refused(folder / "renamed.gltf", "node 'keyframe_9' is no morph part");
+
+  gltf = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  gltf["accessors"][0]["count"] = 100000;
+  write_text(folder / "overrun.gltf", gltf.dump());
+  refused(folder / "overrun.gltf", "invalid glTF: accessor 0 reaches outside its bufferView");
+
+  write_text(folder / "empty.glb", "");
+  refused(folder / "empty.glb", "the file is empty");
+  refused(folder / "missing.glb", "no such file");
 }
