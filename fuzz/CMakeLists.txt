@@ -11,6 +11,11 @@ endif()
 
 set(genusmap_fuzz_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 foreach(library ${GENUSMAP_ENGINE_LAYERS} genusmap_io)
+  # A layer of headers alone compiles into the libraries that include it.
+  get_target_property(type ${library} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    continue()
+  endif()
   target_compile_options(${library} PRIVATE -fsanitize=fuzzer-no-link ${genusmap_fuzz_sanitizers})
   target_link_options(${library} PRIVATE -fsanitize=address,undefined)
 endforeach()
@@ -21,7 +26,10 @@ target_link_options(genusmap_import PRIVATE -fsanitize=address,undefined)
 # The import runs in that helper process, as it does for the tool: a loader that crashes or leaks
 # on a malformed file takes only the helper with it.
 
-foreach(target fuzz_import fuzz_loops)
+# One executable per fuzz/<target>.cpp; scripts/fuzz.sh builds and runs the same list. The batch
+# manifest's target (fuzz_manifest) joins it here and in scripts/fuzz.sh when it lands.
+set(genusmap_fuzz_targets fuzz_import fuzz_loops fuzz_landmark_file fuzz_morph_gltf)
+foreach(target ${genusmap_fuzz_targets})
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE genusmap::io genusmap::engine TBB::tbb)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer ${genusmap_fuzz_sanitizers})
@@ -29,7 +37,8 @@ foreach(target fuzz_import fuzz_loops)
   add_dependencies(${target} genusmap_import)
 endforeach()
 
-# The starting corpora: procedural meshes in every format genusmap writes, and loop-target inputs.
+# The starting corpora: procedural meshes in every format genusmap writes, loop-target inputs,
+# landmark files and glTF morphs.
 add_executable(fuzz_seeds fuzz_seeds.cpp)
 target_link_libraries(fuzz_seeds PRIVATE genusmap::io genusmap::engine assimp::assimp)
 target_compile_options(fuzz_seeds PRIVATE ${genusmap_fuzz_sanitizers})

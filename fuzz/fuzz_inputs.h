@@ -1,9 +1,10 @@
 #pragma once
 // What the fuzz targets do with one input, as plain functions: the libFuzzer entry points in
-// fuzz_import.cpp and fuzz_loops.cpp call them, and tests/fuzz_regression_test.cpp feeds the saved
-// inputs of fuzz/regressions/ through the very same code. Each returns an empty string, or the
-// invariant the input broke (the fuzz targets abort on it). Refusals at genusmap's boundary
-// (IoError, InvalidInput, TopologyError) are the expected outcome for most inputs, not failures.
+// fuzz_import.cpp, fuzz_loops.cpp, fuzz_landmark_file.cpp and fuzz_morph_gltf.cpp call them, and
+// tests/fuzz_regression_test.cpp feeds the saved inputs of fuzz/regressions/ through the very same code. Each
+// returns an empty string, or the invariant the input broke (the fuzz targets abort on it). Refusals at
+// genusmap's boundary (IoError, InvalidInput, TopologyError) are the expected outcome for most inputs, not
+// failures.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -16,13 +17,20 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
 #include "errors.h"
+#include "gltf_morph_animation_reader.h"
+#include "gltf_morph_animation_writer.h"
 #include "jacobi_loops.h"
+#include "landmark_file.h"
 #include "mesh.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
+#include "morph_refine.h"
 #include "orientation.h"
 #include "procedural.h"
+#include "subdivision.h"
 #include "weld.h"
 
 namespace genusmap::fuzz {
@@ -33,6 +41,9 @@ inline constexpr std::array<const char*, 8> kImportExtensions = {"obj", "off",  
 
 /// The largest mesh the loop target hands to the loop search: small meshes keep it fast.
 inline constexpr Index kMaxLoopFaces = 2000;
+
+/// The largest morph (faces over all parts) the morph glTF target refines before writing it back.
+inline constexpr std::size_t kMaxRefineFaces = 2000;
 
 inline void write_bytes(const std::filesystem::path& path, std::span<const std::uint8_t> bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -321,6 +332,166 @@ inline std::string loops_one(std::span<const std::uint8_t> data, const std::file
     } catch (const IoError& e) {
       return std::string("writing or reading the loops OBJ failed: ") + e.what();
     }
+  }
+  return {};
+}
+
+// ---- Landmark files ----------------------------------------------------------------------------
+
+/// The meshes a landmark file's pairs are resolved on: a tetrahedron (the source) and a sphere of
+/// 42 vertices (the target), so that some indices fit one mesh and not the other.
+inline const Mesh& landmark_mesh(int side) {
+  static const Mesh source(std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1},
+                           std::vector<Index>{0, 2, 1, 0, 1, 3, 1, 2, 3, 2, 0, 3});
+  static const Mesh target = make_sphere(1);
+  return side == 0 ? source : target;
+}
+
+/// `map --landmarks FILE` up to the engine: the bytes are the file, read as a landmark file and its
+/// pairs resolved on landmark_mesh(0) and (1). Checks the reader's contract (errors of one line
+/// naming the file; one silhouette flag per pair; finite points; two or more finite corners; a
+/// tunnel named by a loop index or by a point, not both) and the resolved vertices: in range, the
+/// given index, or a vertex nearest to the given point.
+inline std::string landmark_file_one(std::span<const std::uint8_t> data,
+                                     const std::filesystem::path& folder) {
+  const std::filesystem::path file = folder / "landmarks.json";
+  write_bytes(file, data);
+  io::LandmarkFile landmarks;
+  try {
+    landmarks = io::read_landmark_file(file);
+  } catch (const IoError& e) {
+    return message_defect(file, e.what());
+  }
+  if (landmarks.on_silhouette.size() != landmarks.vertices.size())
+    return "read_landmark_file gave not one silhouette flag per pair";
+  for (const LandmarkTunnel& tunnel : landmarks.tunnels)
+    for (const TunnelRef* ref : {&tunnel.source, &tunnel.target}) {
+      if (ref->point && ref->loop != kInvalid) return "a tunnel is named by a loop and by a point";
+      if (ref->point && !ref->point->allFinite())
+        return "read_landmark_file gave a tunnel point that is not finite";
+      if (ref->corners && ref->corners->size() < 2)
+        return "read_landmark_file gave fewer than 2 tunnel corners";
+      if (ref->corners)
+        for (const Eigen::Vector3d& corner : *ref->corners)
+          if (!corner.allFinite()) return "read_landmark_file gave a tunnel corner that is not finite";
+    }
+
+  std::vector<LandmarkPair> pairs;
+  try {
+    pairs = io::resolve_landmarks(landmarks, landmark_mesh(0), landmark_mesh(1));
+  } catch (const IoError& e) {
+    return message_defect(file, e.what());
+  }
+  if (pairs.size() != landmarks.vertices.size()) return "resolve_landmarks gave not one pair per entry";
+  for (std::size_t k = 0; k < pairs.size(); ++k)
+    for (int side = 0; side < 2; ++side) {
+      const Mesh& mesh = landmark_mesh(side);
+      const Index v = side == 0 ? pairs[k].source : pairs[k].target;
+      if (v >= mesh.num_vertices()) return "resolve_landmarks gave a vertex out of range";
+      const io::LandmarkVertex& named = landmarks.vertices[k][side];
+      if (const Index* index = std::get_if<Index>(&named)) {
+        if (v != *index) return "resolve_landmarks moved a vertex given by index";
+        continue;
+      }
+      const auto& p = std::get<std::array<double, 3>>(named);
+      const Eigen::Vector3d q(p[0], p[1], p[2]);
+      for (Index u = 0; u < mesh.num_vertices(); ++u)
+        if ((mesh.position(u) - q).squaredNorm() < (mesh.position(v) - q).squaredNorm())
+          return "resolve_landmarks snapped a point to a vertex that is not the nearest";
+    }
+  return {};
+}
+
+// ---- Morph glTF --------------------------------------------------------------------------------
+
+/// What read_morph_animation_gltf() promises of an animation it returns, or empty: one weight per
+/// keyframe, base and target positions 3 per vertex and as many, no normals, whole triangles with
+/// indices in range, keyframe runs inside the keyframes.
+inline std::string morph_animation_defect(const io::MorphAnimation& animation) {
+  const std::size_t keys = animation.times.size();
+  if (keys == 0 || animation.weights.size() != keys) return "not one weight per keyframe";
+  std::vector<const io::MorphPart*> parts{&animation.fixed};
+  for (const io::MorphPart& part : animation.parts) parts.push_back(&part);
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const io::MorphPart& part = *parts[i];
+    const std::string name = i == 0 ? "the fixed part" : "part " + std::to_string(i - 1);
+    if (part.base.size() % 3 || part.target.size() != part.base.size())
+      return name + " has positions not 3 per vertex, or base and target differ in number";
+    if (!part.base_normals.empty() || !part.target_normals.empty()) return name + " has normals";
+    if (part.triangles.size() % 3) return name + " has a triangle that is not whole";
+    for (const Index v : part.triangles)
+      if (v >= part.base.size() / 3) return name + " has a vertex index out of range";
+    if (i > 0 && (part.first > part.last || part.last >= keys)) return name + " has keyframes out of range";
+  }
+  return {};
+}
+
+/// `genusmap refine IN OUT` on a glTF morph: the bytes are the file (a GLB by its magic, else glTF
+/// JSON), read back as a morph animation, refined once (Loop, pinned boundaries) when it has at
+/// most kMaxRefineFaces faces, and written again in the same format. Checks the reader's contract
+/// (errors of one line naming the file, morph_animation_defect()), that refinement refuses only
+/// with InvalidInput, that the writer refuses only with an IoError naming its file, and that what
+/// it writes reads back with the same keyframes, triangles and float base positions.
+inline std::string morph_gltf_one(std::span<const std::uint8_t> data, const std::filesystem::path& folder) {
+  const bool binary = data.size() >= 4 && std::memcmp(data.data(), "glTF", 4) == 0;
+  const std::string ext = binary ? ".glb" : ".gltf";
+  const std::filesystem::path file = folder / ("input" + ext);
+  write_bytes(file, data);
+  std::optional<io::MorphAnimation> animation;
+  try {
+    animation = io::read_morph_animation_gltf(file);
+  } catch (const IoError& e) {
+    return message_defect(file, e.what());
+  }
+  if (!animation) return {};  // a static glTF: `refine` reads it as a mesh (fuzz_import's part)
+  if (const std::string defect = morph_animation_defect(*animation); !defect.empty())
+    return "read_morph_animation_gltf: " + defect;
+
+  std::size_t faces = animation->fixed.triangles.size() / 3;
+  for (const io::MorphPart& part : animation->parts) faces += part.triangles.size() / 3;
+  if (faces <= kMaxRefineFaces) {
+    try {
+      *animation = io::refine_morph_animation(*animation, {1, SubdivisionScheme::loop, true});
+    } catch (const InvalidInput&) {
+      return {};  // the tool names the file and the defect
+    }
+  }
+
+  const std::filesystem::path out = folder / ("output" + ext);
+  try {
+    io::write_morph_animation_gltf(*animation, out);
+  } catch (const IoError& e) {
+    return message_defect(out, e.what());
+  }
+  std::optional<io::MorphAnimation> back;
+  try {
+    back = io::read_morph_animation_gltf(out);
+  } catch (const IoError& e) {
+    return std::string("the written morph does not read back: ") + e.what();
+  }
+  if (!back) return "the written morph reads back as a static glTF";
+  if (back->times.size() != animation->times.size()) return "the written morph has other keyframes";
+  for (std::size_t k = 0; k < back->times.size(); ++k)
+    if (back->times[k] != double(float(animation->times[k])) ||
+        back->weights[k] != double(float(animation->weights[k])))
+      return "the written morph has other keyframe times or weights";
+  // Parts without triangles get no node.
+  std::vector<const io::MorphPart*> written, read{&back->fixed};
+  if (!animation->fixed.triangles.empty()) written.push_back(&animation->fixed);
+  for (const io::MorphPart& part : animation->parts)
+    if (!part.triangles.empty()) written.push_back(&part);
+  if (back->fixed.triangles.empty()) read.clear();
+  for (const io::MorphPart& part : back->parts) read.push_back(&part);
+  if (read.size() != written.size()) return "the written morph reads back with another number of parts";
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    if (read[i]->triangles != written[i]->triangles) return "a written part reads back with other triangles";
+    if (read[i] != &back->fixed && (read[i]->first != written[i]->first || read[i]->last != written[i]->last))
+      return "a written part reads back with other keyframes";
+    if (read[i]->base.size() != written[i]->base.size())
+      return "a written part reads back with other vertices";
+    for (std::size_t c = 0; c < read[i]->base.size(); ++c)
+      if (read[i]->base[c] != double(float(written[i]->base[c])))
+        return "a written part reads back with other base positions";
   }
   return {};
 }

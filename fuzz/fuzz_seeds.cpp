@@ -1,6 +1,9 @@
-// Writes the starting corpora of the fuzz targets: procedural meshes in every format genusmap
-// writes (plus a binary STL), each prefixed with the byte fuzz_import reads as its extension, and
-// loop-target inputs for each shape. scripts/fuzz.sh runs it before the fuzzers.
+// Writes the starting corpora of the fuzz targets into CORPUS/<target without fuzz_>/:
+// procedural meshes in every format genusmap writes (plus a binary STL), each prefixed with the
+// byte fuzz_import reads as its extension; loop-target inputs for each shape; landmark files of
+// every kind of entry; and glTF files for the morph reader: animated morphs as genusmap writes
+// them (GLB and glTF JSON, one refined), a mesh with one morph target and a static mesh.
+// scripts/fuzz.sh runs it before the fuzzers.
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -13,6 +16,7 @@
 #include <assimp/Exporter.hpp>
 
 #include "fuzz_inputs.h"
+#include "gltf_morph_target_writer.h"
 
 namespace gm = genusmap;
 
@@ -84,16 +88,64 @@ std::string assimp_export(const gm::Mesh& mesh, const char* format, const std::f
   return read_all(file);
 }
 
+/// The faces `faces` of `mesh` as a morph part over keyframes first..last, its vertices numbered
+/// anew; the target shape is the base moved by `offset` and scaled by `scale`.
+gm::io::MorphPart morph_part(const gm::Mesh& mesh, const std::vector<gm::Index>& faces, double scale,
+                             double offset, std::size_t first, std::size_t last) {
+  gm::io::MorphPart part;
+  part.first = first;
+  part.last = last;
+  std::vector<gm::Index> index(mesh.num_vertices(), gm::kInvalid);
+  for (const gm::Index f : faces)
+    for (int c = 0; c < 3; ++c) {
+      const gm::Index v = mesh.vertex(3 * f + c);
+      if (index[v] == gm::kInvalid) {
+        index[v] = gm::Index(part.base.size() / 3);
+        const double p[3] = {mesh.x()[v], mesh.y()[v], mesh.z()[v]};
+        for (int k = 0; k < 3; ++k) {
+          part.base.push_back(p[k]);
+          part.target.push_back(scale * p[k] + offset);
+        }
+      }
+      part.triangles.push_back(index[v]);
+    }
+  return part;
+}
+
+/// A morph of `mesh` over `keys` keyframes: the first half of its faces fixed, the others shown
+/// over runs of keyframes (one face group per keyframe, the last over two keyframes when it can).
+gm::io::MorphAnimation morph_of(const gm::Mesh& mesh, std::size_t keys, bool with_fixed) {
+  gm::io::MorphAnimation animation;
+  animation.name = "seed";
+  const gm::Index half = with_fixed ? mesh.num_faces() / 2 : 0;
+  std::vector<gm::Index> fixed;
+  for (gm::Index f = 0; f < half; ++f) fixed.push_back(f);
+  animation.fixed = morph_part(mesh, fixed, 1.5, 0.25, 0, 0);
+  const gm::Index rest = mesh.num_faces() - half;
+  for (std::size_t k = 0; k < keys; ++k) {
+    std::vector<gm::Index> faces;
+    for (gm::Index f = half + gm::Index(k * rest / keys); f < half + gm::Index((k + 1) * rest / keys); ++f)
+      faces.push_back(f);
+    const std::size_t last = k + 2 == keys ? k + 1 : k;
+    animation.parts.push_back(morph_part(mesh, faces, 1.5, 0.25, k, last));
+    animation.times.push_back(0.5 * double(k));
+    animation.weights.push_back(double(k) / double(keys - 1));
+  }
+  return animation;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: fuzz_seeds IMPORT_CORPUS LOOPS_CORPUS\n");
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: fuzz_seeds CORPUS\n");
     return 2;
   }
-  const std::filesystem::path import_dir = argv[1], loops_dir = argv[2];
-  std::filesystem::create_directories(import_dir);
-  std::filesystem::create_directories(loops_dir);
+  const std::filesystem::path corpus = argv[1];
+  const std::filesystem::path import_dir = corpus / "import", loops_dir = corpus / "loops",
+                              landmark_dir = corpus / "landmark_file", morph_dir = corpus / "morph_gltf";
+  for (const auto& dir : {import_dir, loops_dir, landmark_dir, morph_dir})
+    std::filesystem::create_directories(dir);
 
   const std::vector<std::pair<std::string, gm::Mesh>> shapes = {
       {"tetrahedron", gm::Mesh(std::vector<double>{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1},
@@ -143,6 +195,45 @@ int main(int argc, char** argv) {
   for (std::size_t k = 0; k < loop_seeds.size(); ++k) {
     std::ofstream out(loops_dir / ("seed-" + std::to_string(k)), std::ios::binary);
     out.write(reinterpret_cast<const char*>(loop_seeds[k].data()), std::streamsize(loop_seeds[k].size()));
+  }
+
+  // Landmark files: pairs by index and by point, silhouette pairs, tunnels by loop and by point
+  // with and without corners, and a few of the refusals.
+  const std::vector<std::string> landmark_seeds = {
+      R"({"vertices": [{"src": 0, "dst": 3}, {"src": [0.1, 0.5, 0.2], "dst": [1, 0, 0]}]})",
+      R"({"vertices": [{"src": 1, "dst": 40, "on_silhouette": true}, {"src": 2, "dst": [0, 1, 0],
+          "on_silhouette": false}], "silhouette": true})",
+      R"({"tunnels": [{"src": 0, "dst": 1}, {"src": [0.0, 1.2, 0.3], "dst": 0}]})",
+      R"({"tunnels": [{"src": 0, "dst": [1, 0, 0], "src_corners": [[0, 0, 0], [1, 1, 1]],
+          "dst_corners": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}], "vertices": [{"src": 3, "dst": 5}]})",
+      R"({})",
+      R"({"silhouette": false})",
+      R"({"vertices": [{"src": -1, "dst": 4294967296}], "tunnels": {"src": 0}})",
+      R"({"vertices": [{"src": [1e308, -1e308, 0], "dst": 7, "colour": "red"}]})",
+  };
+  for (std::size_t k = 0; k < landmark_seeds.size(); ++k)
+    std::ofstream(landmark_dir / ("seed-" + std::to_string(k) + ".json"), std::ios::binary)
+        << landmark_seeds[k];
+
+  // glTF morphs, as `genusmap morph` and `genusmap refine` write them, in both encodings.
+  const gm::Mesh& tetrahedron = shapes[0].second;
+  const std::vector<std::pair<std::string, gm::io::MorphAnimation>> morphs = {
+      {"tetrahedron-morph", morph_of(tetrahedron, 3, true)},
+      {"sphere-morph", morph_of(gm::make_sphere(0), 4, true)},
+      {"torus-morph-unfixed", morph_of(gm::make_torus(1.0, 0.4, 4, 3), 2, false)},
+      {"tetrahedron-morph-refined", gm::io::refine_morph_animation(morph_of(tetrahedron, 3, true),
+                                                                   {1, gm::SubdivisionScheme::loop, true})},
+  };
+  for (const auto& [name, animation] : morphs)
+    for (const char* ext : {".glb", ".gltf"})
+      gm::io::write_morph_animation_gltf(animation, morph_dir / (name + ext));
+  std::vector<double> target(3 * tetrahedron.num_vertices());
+  for (gm::Index v = 0; v < tetrahedron.num_vertices(); ++v)
+    for (int k = 0; k < 3; ++k) target[3 * v + k] = 2 * tetrahedron.position(v)[k];
+  for (const char* ext : {".glb", ".gltf"}) {
+    gm::io::write_morph_target_gltf(tetrahedron, target,
+                                    morph_dir / (std::string("tetrahedron-target") + ext), "target");
+    gm::io::write_mesh(tetrahedron, morph_dir / (std::string("tetrahedron-static") + ext));
   }
   return 0;
 }

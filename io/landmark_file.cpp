@@ -61,7 +61,8 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // A syntax error, and also a number too large for a double (out_of_range, not parse_error).
     throw IoError(file_message(path, std::string("not valid JSON: ") + e.what()));
   }
   if (!j.is_object()) throw IoError(file_message(path, "a landmark file is a JSON object"));

@@ -4,22 +4,38 @@
 #
 #   bash scripts/fuzz.sh [BUILD_DIR]      default BUILD_DIR: build-fuzz in the repository
 #
-#   GENUSMAP_FUZZ_SECONDS   seconds per target (default 60)
+#   GENUSMAP_FUZZ_BUDGET    seconds of fuzzing in all, split evenly across the targets (default 180)
+#   GENUSMAP_FUZZ_SECONDS   seconds per target instead (default: the budget's share)
 #   GENUSMAP_FUZZ_JOBS      parallel compile jobs (default: Ninja's own choice)
 #
 # fuzz_import: a mesh file of any readable format through import, validation and the closed-surface
 # gate (`genusmap info`, and what `loops`, `map`, `morph` do before their work). fuzz_loops: the loop
-# search on small closed meshes decoded from the bytes, its invariants checked. The corpora start
-# from procedural meshes in every written format (fuzz_seeds), the meshes of ../shared/meshes when
-# that folder exists, and the saved inputs of fuzz/regressions/. Exits non-zero when a target
-# crashes, leaks, times out or breaks an invariant; the input is left in BUILD_DIR/artifacts/.
+# search on small closed meshes decoded from the bytes, its invariants checked. fuzz_landmark_file:
+# a landmark file read and its pairs resolved (`map --landmarks`). fuzz_morph_gltf: a glTF morph
+# through `genusmap refine` (read, refined, written, read back). The corpora start from generated
+# inputs (fuzz_seeds: procedural meshes in every written format, loop inputs, landmark files, morph
+# GLB and glTF files), the meshes of ../shared/meshes when that folder exists, and the saved inputs
+# of fuzz/regressions/. Exits non-zero when a target crashes, leaks, times out or breaks an
+# invariant; the input is left in BUILD_DIR/artifacts/.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${1:-$root/build-fuzz}
-seconds=${GENUSMAP_FUZZ_SECONDS:-60}
 import_max_len=65536
-loops_max_len=512
+
+# Each target: its name without fuzz_ (which is also its corpus folder and the prefix of its saved
+# inputs in fuzz/regressions/), then its libFuzzer options.
+targets=(
+  "import -max_len=$import_max_len"
+  # Loop inputs are short, and an edit list is only worth exploring whole: no slow growth of lengths.
+  "loops -max_len=512 -len_control=0"
+  "landmark_file -max_len=4096 -dict=$root/fuzz/landmark_file.dict"
+  "morph_gltf -max_len=32768 -dict=$root/fuzz/morph_gltf.dict"
+)
+budget=${GENUSMAP_FUZZ_BUDGET:-180}
+seconds=${GENUSMAP_FUZZ_SECONDS:-$((budget / ${#targets[@]}))}
+executables=()
+for entry in "${targets[@]}"; do executables+=("fuzz_${entry%% *}"); done
 
 command -v clang++ > /dev/null || { echo "fuzz.sh: clang++ not found (bash scripts/setup.sh installs it)" >&2; exit 1; }
 
@@ -29,13 +45,14 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_TESTS=OFF -DGENUSMAP_BUILD_BENCH=OFF > "$build/configure.log" 2>&1 ||
   { cat "$build/configure.log" >&2; exit 1; }
-cmake --build "$build" ${GENUSMAP_FUZZ_JOBS:+-j "$GENUSMAP_FUZZ_JOBS"} --target fuzz_import fuzz_loops fuzz_seeds genusmap_import
+cmake --build "$build" ${GENUSMAP_FUZZ_JOBS:+-j "$GENUSMAP_FUZZ_JOBS"} --target "${executables[@]}" fuzz_seeds genusmap_import
 
 corpus=$build/corpus
 artifacts=$build/artifacts
 rm -rf "$corpus"
-mkdir -p "$corpus/import" "$corpus/loops" "$artifacts"
-"$build/fuzz/fuzz_seeds" "$corpus/import" "$corpus/loops"
+mkdir -p "$artifacts"
+"$build/fuzz/fuzz_seeds" "$corpus"
+for entry in "${targets[@]}"; do mkdir -p "$corpus/${entry%% *}"; done
 
 # A shared mesh becomes an import input: the byte fuzz_import reads as its extension (the index in
 # kImportExtensions, fuzz/fuzz_inputs.h), then the file's first bytes up to the length limit.
@@ -58,20 +75,18 @@ else
 fi
 for saved in "$root"/fuzz/regressions/*; do
   [ -f "$saved" ] || continue
-  case "$(basename "$saved")" in
-    import-*) cp "$saved" "$corpus/import/" ;;
-    loops-*) cp "$saved" "$corpus/loops/" ;;
-  esac
+  name=$(basename "$saved")
+  if [ -d "$corpus/${name%%-*}" ]; then cp "$saved" "$corpus/${name%%-*}/"; fi
 done
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 status=0
 run() {
-  local target=$1 dir=$2 log=$build/$1.log
-  shift 2
+  local name=$1 target=fuzz_$1 log=$build/fuzz_$1.log
+  shift
   echo "fuzz.sh: $target for ${seconds}s"
-  if "$build/fuzz/$target" "$dir" -max_total_time="$seconds" "$@" -timeout=10 \
+  if "$build/fuzz/$target" "$corpus/$name" -max_total_time="$seconds" "$@" -timeout=10 \
       -rss_limit_mb=2048 -print_final_stats=1 -close_fd_mask=1 -artifact_prefix="$artifacts/$target-" > "$log" 2>&1; then
     grep -E '^#[0-9]+[[:space:]]+DONE' "$log" | tail -1 | sed "s/^/fuzz.sh: $target /" || true
     grep -E '^stat::(number_of_executed_units|average_exec_per_sec|peak_rss_mb)' "$log" | sed "s/^/fuzz.sh: $target /" || true
@@ -79,11 +94,12 @@ run() {
     status=1
     echo "fuzz.sh: $target FAILED; its report ($log):" >&2
     grep -v -E '^#[0-9]+[[:space:]]+(NEW|REDUCE|pulse|INITED|RELOAD)' "$log" | tail -60 >&2 || true
-    echo "fuzz.sh: the input is in $artifacts/; save it as fuzz/regressions/${target#fuzz_}-NAME and" \
+    echo "fuzz.sh: the input is in $artifacts/; save it as fuzz/regressions/$name-NAME and" \
          "tests/fuzz_regression_test.cpp replays it" >&2
   fi
 }
-run fuzz_import "$corpus/import" -max_len="$import_max_len"
-# Loop inputs are short, and an edit list is only worth exploring whole: no slow growth of lengths.
-run fuzz_loops "$corpus/loops" -max_len="$loops_max_len" -len_control=0
+for entry in "${targets[@]}"; do
+  # shellcheck disable=SC2086  # the options are words
+  run $entry
+done
 exit $status

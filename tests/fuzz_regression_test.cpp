@@ -1,6 +1,7 @@
 // Inputs the fuzz targets (fuzz/) found or that once broke genusmap, replayed through the same code
 // the targets run (fuzz/fuzz_inputs.h): fuzz/regressions/import-* through import, validation and
-// the closed-surface gate, fuzz/regressions/loops-* through the loop search and its invariants.
+// the closed-surface gate, fuzz/regressions/loops-* through the loop search and its invariants,
+// landmark_file-* through the landmark file reader, morph_gltf-* through `genusmap refine`'s path.
 // Each must leave every invariant intact; for the import inputs that crash Assimp itself, that means
 // one error line naming the file.
 #include <catch2/catch.hpp>
@@ -9,6 +10,7 @@
 #include <iterator>
 
 #include "../fuzz/fuzz_inputs.h"
+#include "fixtures.h"
 #include "test_helpers.h"
 
 using namespace genusmap;
@@ -65,6 +67,57 @@ TEST_CASE("saved fuzz inputs keep the loop invariants", "[fuzz]") {
   }
 }
 
+TEST_CASE("saved fuzz inputs keep the landmark file and morph glTF invariants", "[fuzz]") {
+  const auto folder = scratch_folder("fuzz-landmarks-morphs");
+  REQUIRE(!saved_inputs("landmark_file-").empty());
+  for (const auto& input : saved_inputs("landmark_file-")) {
+    INFO(input.filename().string());
+    CHECK(fuzz::landmark_file_one(read_bytes(input), folder) == "");
+  }
+  for (const auto& input : saved_inputs("morph_gltf-")) {
+    INFO(input.filename().string());
+    CHECK(fuzz::morph_gltf_one(read_bytes(input), folder) == "");
+  }
+}
+
+TEST_CASE("the landmark file and morph glTF targets take what genusmap reads and writes", "[fuzz]") {
+  // The targets' own checks hold on honest inputs: a landmark file with every kind of entry, and an
+  // animated morph as genusmap writes it, in both encodings, through read, refine, write, read.
+  const auto folder = scratch_folder("fuzz-honest");
+  CHECK(fuzz::landmark_mesh(1).num_vertices() == 42);
+  const std::string landmarks =
+      R"({"vertices": [{"src": 0, "dst": 41}, {"src": [0.1, 0.5, 0.2], "dst": [1, 0, 0], "on_silhouette": true}],)"
+      R"( "tunnels": [{"src": 0, "dst": [0, 1, 0], "src_corners": [[0, 0, 0], [1, 1, 1]],)"
+      R"( "dst_corners": [[1, 0, 0], [0, 1, 0]]}], "silhouette": true})";
+  CHECK(fuzz::landmark_file_one(std::vector<std::uint8_t>(landmarks.begin(), landmarks.end()), folder) == "");
+  const std::string out_of_range = R"({"vertices": [{"src": 4, "dst": 0}]})";
+  CHECK(fuzz::landmark_file_one(std::vector<std::uint8_t>(out_of_range.begin(), out_of_range.end()),
+                                folder) == "");
+
+  const Mesh octa = octahedron();
+  io::MorphAnimation animation;
+  animation.times = {0, 1};
+  animation.weights = {0, 1};
+  for (Index f = 0; f < octa.num_faces(); ++f) {
+    io::MorphPart& part = f < 4 ? animation.fixed : animation.parts.emplace_back();
+    const Index first = Index(part.base.size() / 3);
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d p = octa.position(octa.vertex(3 * f + c));
+      part.base.insert(part.base.end(), {p.x(), p.y(), p.z()});
+      part.target.insert(part.target.end(), {2 * p.x(), 2 * p.y(), 2 * p.z()});
+      part.triangles.push_back(first + Index(c));
+    }
+    part.first = f % 2;
+    part.last = 1;
+  }
+  for (const char* ext : {".glb", ".gltf"}) {
+    const auto file = folder / (std::string("octa") + ext);
+    io::write_morph_animation_gltf(animation, file);
+    INFO(file.filename().string());
+    CHECK(fuzz::morph_gltf_one(read_bytes(file), folder) == "");
+  }
+}
+
 TEST_CASE("the fuzz targets' own decoders: every shape decodes to a closed surface", "[fuzz]") {
   // Without edits, each shape byte gives a mesh the loop search accepts, so the fuzzer starts from
   // valid surfaces and its edits explore from there.
@@ -92,6 +145,19 @@ TEST_CASE("a PLY header that sends Assimp's parser past its buffer is refused in
   write_text(folder / "cut.ply", file);
   REQUIRE_THROWS_WITH(io::read_mesh(folder / "cut.ply"),
                       Catch::Contains("cut.ply: corrupt: unknown PLY format"));
+}
+
+TEST_CASE("a landmark file with a number beyond double's range is refused in one line", "[fuzz]") {
+  // Found by fuzz_landmark_file: JSON's parser refuses -1e318 with an out_of_range exception, not
+  // a parse_error, and the reader let it escape instead of naming the file.
+  const auto folder = scratch_folder("fuzz-landmark-overflow");
+  const auto input = read_bytes(regressions_folder() / "landmark_file-number-overflow");
+  REQUIRE(!input.empty());
+  write_text(folder / "overflow.json", std::string(input.begin(), input.end()));
+  REQUIRE_THROWS_AS(io::read_landmark_file(folder / "overflow.json"), IoError);
+  REQUIRE_THROWS_WITH(io::read_landmark_file(folder / "overflow.json"),
+                      Catch::StartsWith((folder / "overflow.json").string() + ": not valid JSON: ") &&
+                          Catch::Contains("number overflow"));
 }
 
 TEST_CASE("a torus whose only saddle is 2-fold is refused, not given fewer loops than its genus", "[fuzz]") {
