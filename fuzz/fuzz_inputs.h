@@ -430,8 +430,8 @@ inline std::string morph_animation_defect(const io::MorphAnimation& animation) {
 /// JSON), read back as a morph animation, refined once (Loop, pinned boundaries) when it has at
 /// most kMaxRefineFaces faces, and written again in the same format. Checks the reader's contract
 /// (errors of one line naming the file, morph_animation_defect()), that refinement refuses only
-/// with InvalidInput, that the writer refuses only with an IoError naming its file, and that what
-/// it writes reads back with the same keyframes, triangles and float base positions.
+/// with InvalidInput, that the writer takes whatever the reader accepted, and that what it writes
+/// reads back with the same keyframes, triangles and float base positions.
 inline std::string morph_gltf_one(std::span<const std::uint8_t> data, const std::filesystem::path& folder) {
   const bool binary = data.size() >= 4 && std::memcmp(data.data(), "glTF", 4) == 0;
   const std::string ext = binary ? ".glb" : ".gltf";
@@ -457,11 +457,12 @@ inline std::string morph_gltf_one(std::span<const std::uint8_t> data, const std:
     }
   }
 
+  // The reader refuses what the writer would (a defect of the input, not of the file written).
   const std::filesystem::path out = folder / ("output" + ext);
   try {
     io::write_morph_animation_gltf(*animation, out);
   } catch (const IoError& e) {
-    return message_defect(out, e.what());
+    return std::string("the writer refuses a morph the reader accepted: ") + e.what();
   }
   std::optional<io::MorphAnimation> back;
   try {

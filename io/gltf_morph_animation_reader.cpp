@@ -2,6 +2,7 @@
 #include "gltf_morph_animation_reader.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <utility>
@@ -37,6 +38,14 @@ std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::p
   if (animation.times.empty() || animation.weights.size() != animation.times.size())
     not_ours("the weights curve has not one weight per keyframe");
   const std::size_t keys = animation.times.size();
+  // What write_morph_animation_gltf() requires of a morph, refused here as a defect of this file:
+  // `genusmap refine` writes what it read, and would otherwise blame the file it writes.
+  for (std::size_t k = 0; k < keys; ++k)
+    if (!std::isfinite(animation.times[k]) || animation.times[k] < 0 ||
+        (k > 0 && !(animation.times[k] > animation.times[k - 1])))
+      invalid_gltf(path, "animation keyframe times are not finite, non-negative and strictly increasing");
+  for (const double weight : animation.weights)
+    if (!(weight >= 0 && weight <= 1)) not_ours("a morph weight outside [0, 1]");
 
   // "fixed", "keyframe_K" or "keyframes_A_B", as write_morph_animation_gltf() names the parts.
   auto keyframes_of = [&](const std::string& name) -> std::optional<std::pair<std::size_t, std::size_t>> {
@@ -80,6 +89,11 @@ std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::p
       invalid_gltf(path, "mesh '" + mesh.name + "': POSITION and its morph target do not match");
     part.target.resize(part.base.size());
     for (std::size_t i = 0; i < d.size(); ++i) part.target[i] = double(float(part.base[i]) + float(d[i]));
+    auto finite = [](const std::vector<double>& values) {
+      return std::all_of(values.begin(), values.end(), [](double x) { return std::isfinite(x); });
+    };
+    if (!finite(part.base) || !finite(part.target))
+      invalid_gltf(path, "mesh '" + mesh.name + "': NaN or infinite positions at weight 0 or 1");
     const std::vector<double> indices = read_gltf_accessor(model, primitive.indices, path);
     if (indices.size() % 3)
       invalid_gltf(path, "mesh '" + mesh.name + "': index count is not a multiple of 3");
@@ -98,6 +112,10 @@ std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::p
       not_ours("node '" + node.name + "' is no morph part");
     }
   }
+  const bool triangles = !animation.fixed.triangles.empty() ||
+                         std::any_of(animation.parts.begin(), animation.parts.end(),
+                                     [](const MorphPart& part) { return !part.triangles.empty(); });
+  if (!triangles) not_ours("no triangles");
   return animation;
 }
 

@@ -118,6 +118,20 @@ void require_plays_back(const std::filesystem::path& file, const io::MorphAnimat
   require_keyframe(io::play_gltf_animation(file, t[n - 1] + 10), animation, n - 1, w[n - 1]);
 }
 
+/// RFC 4648 base64, for data URIs written by hand.
+std::string base64(const std::string& bytes) {
+  static const char* const digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
+    std::uint32_t group = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      group |= std::uint32_t(static_cast<unsigned char>(bytes[i + k])) << (16 - 8 * k);
+    for (std::size_t k = 0; k < 4; ++k) out += k <= n ? digits[(group >> (18 - 6 * k)) & 63] : '=';
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("an animated morph is valid glTF that plays back every keyframe", "[morph_animation]") {
@@ -423,6 +437,35 @@ TEST_CASE("the morph reader returns nothing for a static glTF and refuses other 
   gltf["accessors"][0]["count"] = 100000;
   write_text(folder / "overrun.gltf", gltf.dump());
   refused(folder / "overrun.gltf", "invalid glTF: accessor 0 reaches outside its bufferView");
+
+  // What the writer would refuse is refused on reading, as a defect of the file read (`genusmap
+  // refine` writes what it reads): keyframe times that do not increase, weights outside [0, 1],
+  // positions that are not finite. Each file has one accessor moved onto floats of its own.
+  const auto grow = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  auto with_floats = [&](const std::string& name, int accessor, std::vector<float> values) {
+    const std::string bytes(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+    auto gltf = grow;
+    REQUIRE(values.size() % gltf["accessors"][accessor]["count"].get<std::size_t>() == 0);
+    gltf["buffers"].push_back(
+        {{"byteLength", bytes.size()}, {"uri", "data:application/octet-stream;base64," + base64(bytes)}});
+    gltf["bufferViews"].push_back({{"buffer", gltf["buffers"].size() - 1}, {"byteLength", bytes.size()}});
+    gltf["accessors"][accessor]["bufferView"] = gltf["bufferViews"].size() - 1;
+    gltf["accessors"][accessor].erase("byteOffset");
+    write_text(folder / name, gltf.dump());
+    return folder / name;
+  };
+  const int times = grow["animations"][0]["samplers"][0]["input"];
+  const int weights = grow["animations"][0]["samplers"][0]["output"];
+  const int positions = grow["meshes"][0]["primitives"][0]["attributes"]["POSITION"];
+  refused(with_floats("times.gltf", times, {0, 0.5f, 0.5f, 1.5f, 2}),
+          "invalid glTF: animation keyframe times are not finite, non-negative and strictly increasing");
+  refused(with_floats("weights.gltf", weights, {0, 0.25f, 2, 0.75f, 1}), "a morph weight outside [0, 1]");
+  std::vector<float> nan_position(growing_strip().fixed.base.size(), 0.5f);
+  nan_position[7] = std::numeric_limits<float>::quiet_NaN();
+  refused(with_floats("nan.gltf", positions, nan_position),
+          "invalid glTF: mesh 'fixed': NaN or infinite positions at weight 0 or 1");
+  // The same files with honest floats read (the accessors moved are not what is refused).
+  CHECK(io::read_morph_animation_gltf(with_floats("honest.gltf", times, {0, 0.5f, 1, 1.5f, 2})));
 
   write_text(folder / "empty.glb", "");
   refused(folder / "empty.glb", "the file is empty");
