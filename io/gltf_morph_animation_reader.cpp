@@ -97,8 +97,9 @@ std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::p
     const std::vector<double> indices = read_gltf_accessor(model, primitive.indices, path);
     if (indices.size() % 3)
       invalid_gltf(path, "mesh '" + mesh.name + "': index count is not a multiple of 3");
+    const std::size_t vertices = part.base.size() / 3;
     for (double i : indices) {
-      if (!(i >= 0 && i < double(part.base.size() / 3))) invalid_gltf(path, "a vertex index is out of range");
+      if (!(i >= 0 && i < double(vertices))) invalid_gltf(path, "a vertex index is out of range");
       part.triangles.push_back(Index(i));
     }
     if (node.name == "fixed" && !have_fixed) {
