@@ -1,9 +1,10 @@
-// The animated morph export (io/morph_animation.h): files the Khronos glTF-Validator passes, that
+// The animated morph export (io/gltf_morph_animation_writer.h): files the Khronos glTF-Validator passes, that
 // play back (through the file's own animation) exactly the keyframes written, byte for byte
 // reproducible, refused when inconsistent, and readable by Assimp.
 #include <catch2/catch.hpp>
 
 #include <limits>
+#include <optional>
 
 #include <assimp/anim.h>
 #include <assimp/scene.h>
@@ -11,9 +12,11 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.h"
+#include "gltf_morph_animation_reader.h"
+#include "gltf_morph_animation_writer.h"
+#include "gltf_morph_target_writer.h"
+#include "gltf_player.h"
 #include "mesh_io.h"
-#include "morph_animation.h"
-#include "morph_export.h"
 #include "test_helpers.h"
 
 using namespace genusmap;
@@ -113,6 +116,20 @@ void require_plays_back(const std::filesystem::path& file, const io::MorphAnimat
   INFO("before the start and after the end, the first and last keyframes");
   require_keyframe(io::play_gltf_animation(file, t[0] - 1), animation, 0, w[0]);
   require_keyframe(io::play_gltf_animation(file, t[n - 1] + 10), animation, n - 1, w[n - 1]);
+}
+
+/// RFC 4648 base64, for data URIs written by hand.
+std::string base64(const std::string& bytes) {
+  static const char* const digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
+    std::uint32_t group = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      group |= std::uint32_t(static_cast<unsigned char>(bytes[i + k])) << (16 - 8 * k);
+    for (std::size_t k = 0; k < 4; ++k) out += k <= n ? digits[(group >> (18 - 6 * k)) & 63] : '=';
+  }
+  return out;
 }
 
 }  // namespace
@@ -344,4 +361,113 @@ TEST_CASE("the player shows a file's rest pose and refuses what it cannot play",
   write_text(folder / "overrun.gltf", gltf.dump());
   REQUIRE_THROWS_AS(io::play_gltf_animation(folder / "overrun.gltf", 0), IoError);
   REQUIRE_THROWS_WITH(io::play_gltf_animation(folder / "missing.glb", 0), Catch::Contains("missing.glb"));
+}
+
+TEST_CASE("an animated morph reads back as written, in float precision", "[morph_animation]") {
+  const auto folder = scratch_folder("morph-animation-reader");
+  const io::MorphAnimation animation = growing_strip();
+  for (const std::string ext : {".glb", ".gltf"}) {
+    const auto file = folder / ("grow" + ext);
+    io::write_morph_animation_gltf(animation, file);
+    const std::optional<io::MorphAnimation> back = io::read_morph_animation_gltf(file);
+    INFO(file.filename().string());
+    REQUIRE(back);
+    CHECK(back->name == "grow");
+    REQUIRE(back->times.size() == animation.times.size());
+    for (std::size_t k = 0; k < animation.times.size(); ++k) {
+      CHECK(back->times[k] == double(float(animation.times[k])));
+      CHECK(back->weights[k] == double(float(animation.weights[k])));
+    }
+    REQUIRE(back->parts.size() == animation.parts.size());
+    std::vector<std::pair<const io::MorphPart*, const io::MorphPart*>> parts = {
+        {&back->fixed, &animation.fixed}};
+    for (std::size_t i = 0; i < animation.parts.size(); ++i)
+      parts.emplace_back(&back->parts[i], &animation.parts[i]);
+    for (const auto& [read, written] : parts) {
+      CHECK(read->first == written->first);
+      CHECK(read->last == written->last);
+      CHECK(read->triangles == written->triangles);
+      CHECK(read->base_normals.empty());
+      CHECK(read->target_normals.empty());
+      REQUIRE(read->base.size() == written->base.size());
+      REQUIRE(read->target.size() == written->target.size());
+      for (std::size_t c = 0; c < read->base.size(); ++c) {
+        CHECK(read->base[c] == double(float(written->base[c])));
+        CHECK(read->target[c] == Approx(written->target[c]).margin(1e-6));
+      }
+    }
+  }
+}
+
+TEST_CASE("the morph reader returns nothing for a static glTF and refuses other layouts in one line",
+          "[morph_animation]") {
+  const auto folder = scratch_folder("morph-animation-reader-refusals");
+  const Mesh octa = octahedron();
+  io::write_mesh(octa, folder / "static.glb");
+  CHECK_FALSE(io::read_morph_animation_gltf(folder / "static.glb"));
+
+  auto refused = [&](const std::filesystem::path& file, const std::string& words) {
+    INFO(file.filename().string());
+    try {
+      io::read_morph_animation_gltf(file);
+      FAIL("read without an error");
+    } catch (const IoError& e) {
+      const std::string message = e.what();
+      CHECK_THAT(message, Catch::StartsWith(file.string() + ": ") && Catch::Contains(words));
+      CHECK(message.find('\n') == std::string::npos);
+    }
+  };
+  // A mesh with a morph target but no animation is not genusmap's animated layout.
+  std::vector<double> target(3 * std::size_t(octa.num_vertices()), 0.5);
+  io::write_morph_target_gltf(octa, target, folder / "target.glb", "target");
+  refused(folder / "target.glb", "not a genusmap morph animation (0 animations)");
+
+  io::write_morph_animation_gltf(growing_strip(), folder / "grow.gltf");
+  auto gltf = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  gltf["nodes"][0]["translation"] = {1, 2, 3};
+  write_text(folder / "moved.gltf", gltf.dump());
+  refused(folder / "moved.gltf", "node 'fixed' is transformed");
+
+  gltf = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  gltf["nodes"][1]["name"] = "keyframe_9";
+  write_text(folder / "renamed.gltf", gltf.dump());
+  refused(folder / "renamed.gltf", "node 'keyframe_9' is no morph part");
+
+  gltf = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  gltf["accessors"][0]["count"] = 100000;
+  write_text(folder / "overrun.gltf", gltf.dump());
+  refused(folder / "overrun.gltf", "invalid glTF: accessor 0 reaches outside its bufferView");
+
+  // What the writer would refuse is refused on reading, as a defect of the file read (`genusmap
+  // refine` writes what it reads): keyframe times that do not increase, weights outside [0, 1],
+  // positions that are not finite. Each file has one accessor moved onto floats of its own.
+  const auto grow = nlohmann::json::parse(read_text(folder / "grow.gltf"));
+  auto with_floats = [&](const std::string& name, int accessor, std::vector<float> values) {
+    const std::string bytes(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+    auto gltf = grow;
+    REQUIRE(values.size() % gltf["accessors"][accessor]["count"].get<std::size_t>() == 0);
+    gltf["buffers"].push_back(
+        {{"byteLength", bytes.size()}, {"uri", "data:application/octet-stream;base64," + base64(bytes)}});
+    gltf["bufferViews"].push_back({{"buffer", gltf["buffers"].size() - 1}, {"byteLength", bytes.size()}});
+    gltf["accessors"][accessor]["bufferView"] = gltf["bufferViews"].size() - 1;
+    gltf["accessors"][accessor].erase("byteOffset");
+    write_text(folder / name, gltf.dump());
+    return folder / name;
+  };
+  const int times = grow["animations"][0]["samplers"][0]["input"];
+  const int weights = grow["animations"][0]["samplers"][0]["output"];
+  const int positions = grow["meshes"][0]["primitives"][0]["attributes"]["POSITION"];
+  refused(with_floats("times.gltf", times, {0, 0.5f, 0.5f, 1.5f, 2}),
+          "invalid glTF: animation keyframe times are not finite, non-negative and strictly increasing");
+  refused(with_floats("weights.gltf", weights, {0, 0.25f, 2, 0.75f, 1}), "a morph weight outside [0, 1]");
+  std::vector<float> nan_position(growing_strip().fixed.base.size(), 0.5f);
+  nan_position[7] = std::numeric_limits<float>::quiet_NaN();
+  refused(with_floats("nan.gltf", positions, nan_position),
+          "invalid glTF: mesh 'fixed': NaN or infinite positions at weight 0 or 1");
+  // The same files with honest floats read (the accessors moved are not what is refused).
+  CHECK(io::read_morph_animation_gltf(with_floats("honest.gltf", times, {0, 0.5f, 1, 1.5f, 2})));
+
+  write_text(folder / "empty.glb", "");
+  refused(folder / "empty.glb", "the file is empty");
+  refused(folder / "missing.glb", "no such file");
 }
