@@ -26,8 +26,8 @@ target_link_options(genusmap_import PRIVATE -fsanitize=address,undefined)
 # The import runs in that helper process, as it does for the tool: a loader that crashes or leaks
 # on a malformed file takes only the helper with it.
 
-# One executable per fuzz/<target>.cpp; scripts/fuzz.sh builds and runs the same list. The batch
-# manifest's target (fuzz_manifest) joins it here and in scripts/fuzz.sh when it lands.
+# One executable per fuzz/<target>.cpp; scripts/fuzz.sh builds and runs the same list (and
+# fuzz_manifest, below).
 set(genusmap_fuzz_targets fuzz_import fuzz_loops fuzz_landmark_file fuzz_morph_gltf)
 foreach(target ${genusmap_fuzz_targets})
   add_executable(${target} ${target}.cpp)
@@ -36,6 +36,14 @@ foreach(target ${genusmap_fuzz_targets})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
   add_dependencies(${target} genusmap_import)
 endforeach()
+
+# The batch manifest reader of the tool (tools/batch_manifest.cpp, a static library the genusmap
+# executable links), instrumented like the libraries, and its target: manifests parsed, no job run.
+target_compile_options(genusmap_batch_manifest PRIVATE -fsanitize=fuzzer-no-link ${genusmap_fuzz_sanitizers})
+add_executable(fuzz_manifest fuzz_manifest.cpp)
+target_link_libraries(fuzz_manifest PRIVATE genusmap_batch_manifest)
+target_compile_options(fuzz_manifest PRIVATE -fsanitize=fuzzer ${genusmap_fuzz_sanitizers})
+target_link_options(fuzz_manifest PRIVATE -fsanitize=fuzzer,address,undefined)
 
 # The starting corpora: procedural meshes in every format genusmap writes, loop-target inputs,
 # landmark files and glTF morphs.

@@ -31,6 +31,7 @@ targets=(
   "loops -max_len=512 -len_control=0"
   "landmark_file -max_len=4096 -dict=$root/fuzz/landmark_file.dict"
   "morph_gltf -max_len=32768 -dict=$root/fuzz/morph_gltf.dict"
+  "manifest -max_len=65536 -dict=$root/fuzz/manifest.dict"
 )
 budget=${GENUSMAP_FUZZ_BUDGET:-180}
 seconds=${GENUSMAP_FUZZ_SECONDS:-$((budget / ${#targets[@]}))}
@@ -53,6 +54,8 @@ rm -rf "$corpus"
 mkdir -p "$artifacts"
 "$build/fuzz/fuzz_seeds" "$corpus"
 for entry in "${targets[@]}"; do mkdir -p "$corpus/${entry%% *}"; done
+# Batch manifests: the hand-written seeds (every key, bad jobs, broken JSON).
+cp "$root"/fuzz/seeds-manifest/* "$corpus/manifest/"
 
 # A shared mesh becomes an import input: the byte fuzz_import reads as its extension (the index in
 # kImportExtensions, fuzz/fuzz_inputs.h), then the file's first bytes up to the length limit.

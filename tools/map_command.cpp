@@ -10,8 +10,8 @@
 
 #include "commands.h"
 #include "cross_parameterization.h"
+#include "gltf_morph_target_writer.h"
 #include "metamesh_quality.h"
-#include "morph_export.h"
 
 namespace gm = genusmap;
 

@@ -12,9 +12,10 @@
 #include "commands.h"
 #include "errors.h"
 #include "files.h"
+#include "gltf_morph_animation_reader.h"
+#include "gltf_morph_animation_writer.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
-#include "morph_animation.h"
 #include "morph_refine.h"
 #include "subdivision.h"
 
