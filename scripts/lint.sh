@@ -25,7 +25,7 @@ echo "lint: ${#sources[@]} files formatted" >&2
 
 # The engine's translation units; headers are checked through them (HeaderFilterRegex).
 if ! run-clang-tidy -quiet -p "$build" -j "$(nproc)" "$PWD/engine/.*\\.cpp\$" > "$build/clang-tidy.log" 2>&1; then
-  grep -E '(warning|error):' "$build/clang-tidy.log" | grep -v 'warnings generated' | sort -u >&2 || true
+  sed 's/\x1b\[[0-9;]*m//g' "$build/clang-tidy.log" | grep -E '(warning|error):' | sort -u >&2 || true
   echo "lint: clang-tidy found the above (full log: $build/clang-tidy.log)" >&2
   exit 1
 fi

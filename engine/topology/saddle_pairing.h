@@ -5,6 +5,7 @@
 /// bottleneck of the best path below a between a's two lower neighbours. Unlike walking up both
 /// branches from a split saddle, this stays correct for interleaved tunnels. Multi-saddles are
 /// nodes of higher degree and take part in several pairs.
+#include <array>
 #include <vector>
 
 #include "reeb_graph.h"
@@ -16,7 +17,7 @@ struct LoopPair {
   Index merge_node = kInvalid;  ///< its highest node (child critical point)
   /// The two branches of the cycle, each a list of arcs from the split node up to the merge node
   /// (consecutive arcs share a node; the branches share only the two end nodes).
-  std::vector<Index> branch[2];
+  std::array<std::vector<Index>, 2> branch;
 };
 
 /// One pair per independent cycle (graph.cycle_count()), ordered by merge node, then split node.
