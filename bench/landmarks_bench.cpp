@@ -1,4 +1,4 @@
-// Landmarks (engine/landmarks.h): map + morph of a generated 100k-face genus-3 -> genus-2 pair with
+// Landmarks (engine/param/landmarks.h): map + morph of a generated 100k-face genus-3 -> genus-2 pair with
 // 2 landmark tunnels and 10 landmark vertex pairs (target: 1.5 s on 2 cores), against the same pair
 // with the vertex pairs only and without landmarks. The pairs are spread over the front and
 // back regions of both meshes (chosen from a landmark-free map, not timed). Best of --repeats (3).

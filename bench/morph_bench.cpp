@@ -19,7 +19,7 @@
 #include "bench_timing.h"
 #include "mesh_io.h"
 #include "morph.h"
-#include "morph_animation.h"
+#include "gltf_morph_animation_writer.h"
 #include "morph_scene.h"
 #include "procedural.h"
 #ifdef GENUSMAP_HAVE_OPENVDB_PEER
