@@ -17,9 +17,9 @@
 
 #include "bench_report.h"
 #include "bench_timing.h"
+#include "gltf_morph_animation_writer.h"
 #include "mesh_io.h"
 #include "morph.h"
-#include "gltf_morph_animation_writer.h"
 #include "morph_scene.h"
 #include "procedural.h"
 #ifdef GENUSMAP_HAVE_OPENVDB_PEER
