@@ -16,7 +16,11 @@ std::string lower_extension(const std::filesystem::path& path) {
 std::string file_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return {};
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  } catch (const std::ios_base::failure&) {  // a folder opens, then fails its first read
+    return {};
+  }
 }
 
 }  // namespace genusmap::io

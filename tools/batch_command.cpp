@@ -10,6 +10,7 @@
 
 #include "batch_manifest.h"
 #include "commands.h"
+#include "files.h"
 #include "morph_job.h"
 
 namespace gm = genusmap;
@@ -38,12 +39,12 @@ void run_entry(const BatchEntry& e, nlohmann::json& line) {
   if (!e.error.empty()) throw CommandError{kExitUsage, e.error};
   Fnv1a hash;
   hash.add(GENUSMAP_VERSION);
-  hash.add(batch_file_bytes(e.job.source));
-  hash.add(batch_file_bytes(e.job.target));
-  if (!e.job.landmarks.empty()) hash.add(batch_file_bytes(e.job.landmarks));
+  hash.add(gm::io::file_bytes(e.job.source));
+  hash.add(gm::io::file_bytes(e.job.target));
+  if (!e.job.landmarks.empty()) hash.add(gm::io::file_bytes(e.job.landmarks));
   hash.add(e.options.dump());
   const std::string stamp = e.job.out + ".genusmap-hash";
-  if (std::filesystem::exists(e.job.out) && batch_file_bytes(stamp) == hash.hex() + "\n") {
+  if (std::filesystem::exists(e.job.out) && gm::io::file_bytes(stamp) == hash.hex() + "\n") {
     line["status"] = "skipped";
     return;
   }

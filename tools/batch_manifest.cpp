@@ -70,14 +70,6 @@ void read_job(const nlohmann::json& j, const std::filesystem::path& folder, Batc
 
 }  // namespace
 
-std::string batch_file_bytes(const std::string& path) {
-  try {
-    return gm::io::file_bytes(path);
-  } catch (const std::ios_base::failure&) {  // a folder opens, then fails its first read
-    return {};
-  }
-}
-
 std::vector<BatchEntry> parse_manifest(const std::string& text, const std::string& path) {
   nlohmann::json manifest;
   try {
@@ -103,7 +95,7 @@ std::vector<BatchEntry> parse_manifest(const std::string& text, const std::strin
 }
 
 std::vector<BatchEntry> read_manifest(const std::string& path) {
-  const std::string text = batch_file_bytes(path);
+  const std::string text = gm::io::file_bytes(path);
   if (text.empty() && !std::filesystem::exists(path))
     throw CommandError{kExitInvalidInput, gm::io::file_message(path, "cannot read the manifest")};
   return parse_manifest(text, path);

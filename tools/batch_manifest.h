@@ -17,10 +17,6 @@ struct BatchEntry {
   std::string error;                                  ///< a defect of the entry itself
 };
 
-/// Every byte of the file at `path` (io::file_bytes()), or "" when it cannot be opened or read, as
-/// for a folder: what a manifest is parsed from and a job's inputs are hashed by.
-std::string batch_file_bytes(const std::string& path);
-
 /// The jobs of a manifest whose bytes are `text`, read from `path` (named in errors; relative job
 /// paths are relative to its folder). A bad job is kept with its error (it fails alone).
 /// \throw CommandError (invalid input), one line naming `path`, when the text is not valid JSON
