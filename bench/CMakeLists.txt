@@ -3,7 +3,7 @@
 # faces, with one table and one JSON file: scripts/bench.sh (bench_suite, target bench_all).
 # Every benchmark takes --faces N --repeats R --json FILE for the suite (bench_report.h).
 
-# The engine's Laplace systems rebuilt for the direct-solver baselines.
+# The engine's Laplace systems as Eigen matrices for the direct-solver baselines.
 add_library(bench_laplacians STATIC laplacian_systems.cpp)
 target_include_directories(bench_laplacians PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bench_laplacians PUBLIC genusmap::engine)

@@ -91,7 +91,7 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
   const auto assembly_start = bench::Clock::now();
   std::vector<bench::LaplaceSystem> systems(patches);
   tbb::parallel_for(std::size_t(0), patches,
-                    [&](std::size_t p) { systems[p] = bench::tutte_system(m.mesh(), m.partition, p); });
+                    [&](std::size_t p) { systems[p] = bench::tutte_system(m.mesh(), m.partition, m.embedding, p); });
   const double assembly_seconds = bench::seconds_since(assembly_start);
   std::vector<bench::CholmodSolve> solved(patches);
   const double cholmod_seconds = bench::best_seconds(repeats, [&] {

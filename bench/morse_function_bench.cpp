@@ -108,14 +108,14 @@ Timed time_morse(const Mesh& mesh, int repeats) {
   auto start = Clock::now();
   t.f = fair_morse_function(mesh);
   t.cold = t.best = seconds_since(start);
-  t.stats = last_morse_solve_stats();
+  t.stats = t.f.stats;
   for (int i = 1; i < repeats; ++i) {
     start = Clock::now();
     t.f = fair_morse_function(mesh);
     const double s = seconds_since(start);
     if (s < t.best) {
       t.best = s;
-      t.stats = last_morse_solve_stats();
+      t.stats = t.f.stats;
     }
   }
   return t;
@@ -264,7 +264,7 @@ void run_suite() {
       MorseSolveStats stats;
       best_seconds(3, [&] {
         f = fair_morse_function(mesh);
-        const MorseSolveStats s = last_morse_solve_stats();
+        const MorseSolveStats s = f.stats;
         if (stats.solve_seconds == 0 || s.solve_seconds < stats.solve_seconds) stats = s;
       });
       const CriticalPoints cp = classify_critical_points(mesh, f.rank);

@@ -69,7 +69,7 @@ Figures run(const std::string& name, const Mesh& input, bool with_baseline, int 
                     seconds_since(reduce_start)};
     if (f.total < best.total) {
       best = f;
-      stats = last_morse_solve_stats();
+      stats = found.function.stats;
     }
   }
   std::printf("%s: %u faces, genus %d -> %zu loops, reduced genus %d\n", name.c_str(), mesh.num_faces(),

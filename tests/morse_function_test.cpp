@@ -314,7 +314,7 @@ TEST_CASE("fair Morse functions of procedural shapes", "[morse]") {
 TEST_CASE("the iterative solve agrees with a direct one", "[morse]") {
   for (const Mesh& mesh : {with_corners(make_genus_surface(3, 30000)), with_corners(make_sphere(5))}) {
     const MorseFunction f = fair_morse_function(mesh);
-    const MorseSolveStats stats = last_morse_solve_stats();
+    const MorseSolveStats& stats = f.stats;
     REQUIRE(!stats.direct);
     REQUIRE(stats.iterations > 0);
     REQUIRE(stats.attempts >= 1);
@@ -330,8 +330,8 @@ TEST_CASE("the iterative solve agrees with a direct one", "[morse]") {
   // Small meshes are solved directly.
   const Mesh coarse = with_corners(make_genus_surface(1, 500));
   const MorseFunction f = fair_morse_function(coarse);
-  REQUIRE(last_morse_solve_stats().direct);
-  REQUIRE(last_morse_solve_stats().iterations == 0);
+  REQUIRE(f.stats.direct);
+  REQUIRE(f.stats.iterations == 0);
   const std::vector<double> reference = direct_reference(coarse, f.minimum, f.maximum);
   for (Index v = 0; v < coarse.num_vertices(); ++v) REQUIRE(f.value[v] == Approx(reference[v]).margin(1e-12));
 }
@@ -366,19 +366,19 @@ TEST_CASE("fair Morse functions are deterministic", "[morse]") {
   REQUIRE(one.type == all.type);
 }
 
-TEST_CASE("solver statistics are kept per thread", "[morse]") {
+TEST_CASE("solver statistics come with each result", "[morse]") {
   const Mesh big = with_corners(make_genus_surface(2, 20000));
   const Mesh small = with_corners(make_torus(2.0, 0.7, 8, 4));
-  fair_morse_function(big);
-  const MorseSolveStats mine = last_morse_solve_stats();
-  REQUIRE(mine.iterations > 0);
-  std::thread other([&] {
-    fair_morse_function(small);
-    REQUIRE(last_morse_solve_stats().direct);
-  });
-  other.join();
-  REQUIRE(last_morse_solve_stats().iterations == mine.iterations);
-  REQUIRE(!last_morse_solve_stats().direct);
+  // Two solves at once: each result carries the statistics of its own solve.
+  MorseFunction other;
+  std::thread thread([&] { other = fair_morse_function(small); });
+  const MorseFunction mine = fair_morse_function(big);
+  thread.join();
+  REQUIRE(mine.stats.iterations > 0);
+  REQUIRE(!mine.stats.direct);
+  REQUIRE(other.stats.direct);
+  REQUIRE(other.stats.iterations == 0);
+  REQUIRE(fair_morse_function(big).stats.iterations == mine.stats.iterations);
 }
 
 TEST_CASE("fair Morse functions refuse what is not one closed surface", "[morse]") {
@@ -410,9 +410,15 @@ TEST_CASE("a dead end beyond double precision is refused, never accepted wrong",
       continue;
     }
     REQUIRE(mesh.num_vertices() > 5000);
-    REQUIRE_THROWS_WITH(fair_morse_function(mesh),
-                        Catch::Contains("are expected") && Catch::Contains("double precision"));
-    const MorseSolveStats stats = last_morse_solve_stats();
+    // The refusal comes after the iterative attempts and the direct solve.
+    MorseSolveStats stats;
+    try {
+      fair_morse_function(mesh);
+      FAIL("a dead end of " << length / r << " radii was accepted");
+    } catch (const MorseSolveError& e) {
+      REQUIRE_THAT(e.what(), Catch::Contains("are expected") && Catch::Contains("double precision"));
+      stats = e.stats();
+    }
     REQUIRE(stats.direct);
     REQUIRE(stats.attempts > 2);
     REQUIRE(stats.iterations > 0);

@@ -1,6 +1,6 @@
 #pragma once
-/// The cotangent weight of a corner, one formula for every Laplacian genusmap assembles (the fair
-/// Morse function, the Tutte embeddings, the benchmarks' copies of their systems). What a
+/// The cotangent weight of a corner, one formula for every Laplacian genusmap assembles
+/// (laplacian.h: the fair Morse function, the Tutte embeddings, the benchmarks' systems). What a
 /// degenerate triangle gives is the caller's choice, named by `DegenerateCorner`.
 #include <Eigen/Core>
 #include <algorithm>
@@ -38,6 +38,15 @@ inline double corner_cotangent(const Mesh& mesh, Index c, DegenerateCorner degen
   if (!(sine > 0)) return 0;
   const double cot = e1.dot(e2) / sine;
   return std::isfinite(cot) ? cot : 0;
+}
+
+/// cot of the angle at `apex` of the planar triangle (apex, a, b), of either orientation:
+/// (u . v) / |u x v| with u, v the edges to a and b. No degenerate policy: for layouts built
+/// without degenerate triangles (a scaffold disk's rings).
+inline double planar_cotangent(const Eigen::Vector2d& apex, const Eigen::Vector2d& a,
+                               const Eigen::Vector2d& b) {
+  const Eigen::Vector2d u = a - apex, v = b - apex;
+  return u.dot(v) / std::abs(u.x() * v.y() - u.y() * v.x());
 }
 
 /// tan of half the angle at corner c (>= 0; the mean-value weight): sin / (1 + cos) for acute

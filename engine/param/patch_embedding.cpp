@@ -3,7 +3,6 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <Eigen/Cholesky>
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 #include <algorithm>
@@ -17,7 +16,10 @@
 #include <utility>
 
 #include "cotangent.h"
+#include "csr.h"
 #include "errors.h"
+#include "laplacian.h"
+#include "sparse_cholesky.h"
 
 namespace genusmap {
 
@@ -59,255 +61,11 @@ std::optional<Eigen::Vector2d> boundary_uv(const BasePartition& partition, const
 
 double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-// ---- Sparse Cholesky ----------------------------------------------------------------------
-//
-// Eigen's SimplicialLDLT takes about 90 ms to factorise one 20k-vertex patch (its up-looking
-// algorithm works entry by entry); the multifrontal method below does the same elimination in
-// dense blocks (Eigen's dense LLT, triangular solves and rank updates) in about a fifth of that.
-// The ordering is nested dissection by breadth-first level structures (George 1973): a patch's
-// interior is a planar graph, so the middle level of a BFS from a pseudo-peripheral vertex is a
-// short separator, about the square root of the part's size on a well-shaped mesh. Its separator
-// tree is the assembly tree. Everything is sequential inside a patch and deterministic.
-
-/// Parts this small are not split further: one dense front, numbered in BFS order (a band).
-constexpr std::size_t kDissectionLeaf = 32;
-
-struct DissectionTree {
-  std::vector<Index> order;  ///< order[k]: the vertex eliminated k-th
-  struct Node {
-    int begin = 0, end = 0;  ///< the positions the node eliminates (its separator or leaf part)
-    int parent = -1;
-  };
-  std::vector<Node> nodes;  ///< in postorder: children before their parent
-};
-
-class NestedDissection {
-public:
-  /// A graph as CSR without self loops.
-  NestedDissection(std::span<const int> start, std::span<const int> neighbour)
-      : start_(start), neighbour_(neighbour), part_(start.size() - 1, 0), level_(start.size() - 1, -1) {}
-
-  DissectionTree run() && {
-    const Index n = Index(part_.size());
-    std::vector<Index> all(n);
-    for (Index v = 0; v < n; ++v) all[v] = v;
-    tree_.order.reserve(n);
-    dissect(std::move(all), 0);
-    return std::move(tree_);
-  }
-
-private:
-  /// BFS from `root` inside part `id`: queue_ in visiting order, level_ set for those vertices
-  /// (reset_levels() clears them). Returns the number of levels.
-  int bfs(Index root, int id) {
-    queue_.clear();
-    queue_.push_back(root);
-    level_[root] = 0;
-    for (std::size_t head = 0; head < queue_.size(); ++head) {
-      const Index v = queue_[head];
-      for (int e = start_[v]; e < start_[v + 1]; ++e) {
-        const Index w = Index(neighbour_[e]);
-        if (part_[w] == id && level_[w] < 0) {
-          level_[w] = level_[v] + 1;
-          queue_.push_back(w);
-        }
-      }
-    }
-    return level_[queue_.back()] + 1;
-  }
-  void reset_levels() {
-    for (const Index v : queue_) level_[v] = -1;
-  }
-  int fresh_part(std::span<const Index> vertices) {
-    const int id = next_id_++;
-    for (const Index v : vertices) part_[v] = id;
-    return id;
-  }
-  int make_node(std::span<const Index> vertices) {
-    DissectionTree::Node node;
-    node.begin = int(tree_.order.size());
-    tree_.order.insert(tree_.order.end(), vertices.begin(), vertices.end());
-    node.end = int(tree_.order.size());
-    tree_.nodes.push_back(node);
-    return int(tree_.nodes.size() - 1);
-  }
-
-  /// Numbers `vertices` (all in part id); returns the roots of the subtrees it made.
-  std::vector<int> dissect(std::vector<Index> vertices, int id) {
-    if (vertices.empty()) return {};
-    if (vertices.size() <= kDissectionLeaf) return {make_node(vertices)};
-    bfs(vertices.front(), id);
-    if (queue_.size() < vertices.size()) {
-      // Disconnected: split into all components at once (no chain of recursions).
-      std::vector<std::vector<Index>> components{queue_};
-      std::vector<Index> reached = queue_;
-      for (const Index v : vertices)
-        if (level_[v] < 0) {
-          bfs(v, id);
-          components.push_back(queue_);
-          reached.insert(reached.end(), queue_.begin(), queue_.end());
-        }
-      for (const Index v : reached) level_[v] = -1;
-      std::vector<int> roots;
-      for (auto& component : components) {
-        const int sub = fresh_part(component);
-        for (const int r : dissect(std::move(component), sub)) roots.push_back(r);
-      }
-      return roots;
-    }
-    // Two sweeps: the last vertex reached from anywhere is nearly peripheral.
-    const Index far = queue_.back();
-    reset_levels();
-    const int levels = bfs(far, id);
-    // The smallest level with between 35% and 65% of the part before it, else the level holding
-    // the middle vertex.
-    std::vector<std::size_t> count(levels, 0);
-    for (const Index v : queue_) ++count[level_[v]];
-    int separator = -1, median = 0;
-    std::size_t before = 0;
-    for (int l = 0; l < levels; ++l) {
-      const double share = double(before) / double(vertices.size());
-      if (share >= 0.35 && share <= 0.65 && (separator < 0 || count[l] < count[separator])) separator = l;
-      if (2 * before <= vertices.size()) median = l;
-      before += count[l];
-    }
-    if (separator < 0) separator = median;
-    assert(separator > 0);  // level 0 is the root alone, and the part has more than one vertex
-    std::vector<Index> below, above, middle;
-    for (const Index v : queue_) {
-      const int l = level_[v];
-      (l < separator ? below : l > separator ? above : middle).push_back(v);
-    }
-    reset_levels();
-    const int a = fresh_part(below), b = fresh_part(above);
-    fresh_part(middle);
-    std::vector<int> children = dissect(std::move(below), a);
-    for (const int r : dissect(std::move(above), b)) children.push_back(r);
-    const int node = make_node(middle);
-    for (const int child : children) tree_.nodes[child].parent = node;
-    return {node};
-  }
-
-  std::span<const int> start_, neighbour_;
-  std::vector<int> part_;   // part id of each vertex
-  std::vector<int> level_;  // BFS level inside the current part, -1 outside
-  std::vector<Index> queue_;
-  DissectionTree tree_;
-  int next_id_ = 1;
-};
-
-/// One Tutte system: rows of the interior vertices (CSR, columns sorted) and the fixed boundary's
+/// One Tutte system: rows of the interior vertices (columns sorted) and the fixed boundary's
 /// contribution to the right-hand side.
 struct TutteSystem {
-  std::vector<int> row_start{0};
-  std::vector<int> column;
-  std::vector<double> value;
+  numeric::SparseRows matrix;
   Eigen::MatrixX2d rhs;
-};
-
-/// A = L L^T by fronts along the dissection tree. Node N eliminates its positions S (contiguous)
-/// from the front S + B, B the later positions coupled to N's subtree; its children's Schur
-/// complements are added into the front (extend-add) before the dense partial factorisation.
-class MultifrontalCholesky {
-public:
-  /// \pre `a` symmetric positive definite, numbered in `tree`'s order.
-  bool factorize(const TutteSystem& a, const DissectionTree& tree) {
-    const int m = int(a.row_start.size() - 1);
-    tree_ = &tree;
-    const std::size_t count = tree.nodes.size();
-    coupled_.assign(count, {});
-    panel_.assign(count, {});
-    std::vector<int> children(count, 0);
-    for (const auto& node : tree.nodes)
-      if (node.parent >= 0) ++children[node.parent];
-    std::vector<int> front_index(m, -1);
-    std::vector<Eigen::MatrixXd> updates;  // Schur complements waiting for their parent (a stack)
-    std::vector<std::vector<int>> update_rows;
-    for (std::size_t n = 0; n < count; ++n) {
-      const auto& node = tree.nodes[n];
-      const int s = node.end - node.begin;
-      // B: positions after the node coupled to its rows or to its children's fronts.
-      std::vector<int>& coupled = coupled_[n];
-      for (int r = node.begin; r < node.end; ++r)
-        for (int e = a.row_start[r]; e < a.row_start[r + 1]; ++e)
-          if (a.column[e] >= node.end) coupled.push_back(a.column[e]);
-      const std::size_t first_child = updates.size() - children[n];
-      for (std::size_t c = first_child; c < updates.size(); ++c)
-        for (const int row : update_rows[c])
-          if (row >= node.end) coupled.push_back(row);
-      std::sort(coupled.begin(), coupled.end());
-      coupled.erase(std::unique(coupled.begin(), coupled.end()), coupled.end());
-      const int b = int(coupled.size());
-      for (int i = 0; i < s; ++i) front_index[node.begin + i] = i;
-      for (int i = 0; i < b; ++i) front_index[coupled[i]] = s + i;
-
-      // Lower triangle of the front: the node's rows of A, then the children's updates.
-      Eigen::MatrixXd front = Eigen::MatrixXd::Zero(s + b, s + b);
-      for (int r = node.begin; r < node.end; ++r)
-        for (int e = a.row_start[r]; e < a.row_start[r + 1]; ++e)
-          if (a.column[e] >= r) front(front_index[a.column[e]], r - node.begin) += a.value[e];
-      for (std::size_t c = first_child; c < updates.size(); ++c) {
-        const std::vector<int>& rows = update_rows[c];
-        assert(std::all_of(rows.begin(), rows.end(), [&](int row) { return front_index[row] >= 0; }));
-        const Eigen::MatrixXd& update = updates[c];
-        for (std::size_t j = 0; j < rows.size(); ++j) {
-          const int fj = front_index[rows[j]];
-          for (std::size_t i = j; i < rows.size(); ++i) front(front_index[rows[i]], fj) += update(i, j);
-        }
-      }
-      updates.resize(first_child);
-      update_rows.resize(first_child);
-
-      auto f11 = front.topLeftCorner(s, s);
-      Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(f11);
-      if (llt.info() != Eigen::Success) return false;
-      auto f21 = front.bottomLeftCorner(b, s);
-      f11.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(f21);
-      if (node.parent >= 0) {  // pushed even when empty: the parent pops one per child
-        Eigen::MatrixXd schur = front.bottomRightCorner(b, b);
-        schur.selfadjointView<Eigen::Lower>().rankUpdate(f21, -1.0);
-        updates.push_back(std::move(schur));
-        update_rows.push_back(coupled);
-      }
-      panel_[n] = front.leftCols(s);
-      for (int i = node.begin; i < node.end; ++i) front_index[i] = -1;
-      for (const int row : coupled) front_index[row] = -1;
-    }
-    return true;
-  }
-
-  /// x = A^-1 b for both columns, in place.
-  void solve(Eigen::MatrixX2d& x) const {
-    const DissectionTree& tree = *tree_;
-    Eigen::MatrixX2d coupled;
-    for (std::size_t n = 0; n < tree.nodes.size(); ++n) {  // L y = b
-      const auto& node = tree.nodes[n];
-      const int s = node.end - node.begin;
-      const Eigen::MatrixXd& panel = panel_[n];
-      auto own = x.middleRows(node.begin, s);
-      panel.topRows(s).triangularView<Eigen::Lower>().solveInPlace(own);
-      if (coupled_[n].empty()) continue;
-      coupled.noalias() = panel.bottomRows(panel.rows() - s) * own;
-      for (std::size_t i = 0; i < coupled_[n].size(); ++i) x.row(coupled_[n][i]) -= coupled.row(i);
-    }
-    for (std::size_t n = tree.nodes.size(); n-- > 0;) {  // L^T x = y
-      const auto& node = tree.nodes[n];
-      const int s = node.end - node.begin;
-      const Eigen::MatrixXd& panel = panel_[n];
-      auto own = x.middleRows(node.begin, s);
-      if (!coupled_[n].empty()) {
-        coupled.resize(Eigen::Index(coupled_[n].size()), 2);
-        for (std::size_t i = 0; i < coupled_[n].size(); ++i) coupled.row(i) = x.row(coupled_[n][i]);
-        own.noalias() -= panel.bottomRows(panel.rows() - s).transpose() * coupled;
-      }
-      panel.topRows(s).triangularView<Eigen::Lower>().transpose().solveInPlace(own);
-    }
-  }
-
-private:
-  const DissectionTree* tree_ = nullptr;
-  std::vector<std::vector<int>> coupled_;  // B of each node, ascending
-  std::vector<Eigen::MatrixXd> panel_;     // (s + b) x s: L's columns of the node
 };
 
 /// Everything one patch needs while it is embedded; one per task, so patches never share state
@@ -345,7 +103,7 @@ private:
   std::span<Index> local_;          // #V: local index of an interior vertex
   std::span<double> corner_value_;  // 3 #F: per-corner cot or tan(angle / 2) of this patch's faces
   std::vector<Index> interior_;     // local index -> mesh vertex
-  DissectionTree tree_;
+  numeric::DissectionTree tree_;
   std::size_t boundary_count_ = 0;
   std::size_t edge_count_ = 0;
 };
@@ -423,7 +181,7 @@ void PatchEmbedder::number_interior() {
     } while (c != first && c != kInvalid);
     start.push_back(int(neighbour.size()));
   }
-  tree_ = NestedDissection(start, neighbour).run();
+  tree_ = numeric::nested_dissection(start, neighbour);
   std::vector<Index> renumbered(interior_.size());
   for (std::size_t k = 0; k < renumbered.size(); ++k) {
     renumbered[k] = interior_[tree_.order[k]];
@@ -433,90 +191,41 @@ void PatchEmbedder::number_interior() {
 }
 
 TutteSystem PatchEmbedder::assemble(PatchWeights weights) {
-  const bool cotangent = weights == PatchWeights::kCotangent;
-  double floor = 0;
-  if (cotangent) {
-    double sum = 0;
-    for (const Index f : patch_.faces)
-      for (Index c = 3 * f; c < 3 * f + 3; ++c)
-        sum += corner_value_[c] = numeric::corner_cotangent(mesh_, c, numeric::DegenerateCorner::kZero);
-    // Boundary edges count with their one half: the mean of the weights as the faces give them.
-    const double mean = 0.5 * sum / double(edge_count_);
-    floor = kCotangentWeightFloor * (std::isfinite(mean) && mean > 0 ? mean : 1.0);
-  } else {
-    for (const Index f : patch_.faces)
-      for (Index c = 3 * f; c < 3 * f + 3; ++c) corner_value_[c] = numeric::corner_half_tangent(mesh_, c);
-  }
-
   const Index m = Index(interior_.size());
   TutteSystem system;
   system.rhs = Eigen::MatrixX2d::Zero(m, 2);
-  system.row_start.reserve(m + 1);
-  system.column.reserve(7 * std::size_t(m));
-  system.value.reserve(7 * std::size_t(m));
-  std::vector<std::pair<Index, double>> row;  // (neighbour vertex, weight) around the fan
-  std::vector<std::pair<int, double>> entries;
-  for (Index i = 0; i < m; ++i) {
-    const Index v = interior_[i];
-    row.clear();
-    const Index start = mesh_.vertex_corner(v);
-    Index c = start;
-    do {
-      // The edge v -> j is opposite prev(c) in this face and opposite(prev(c)) in the face
-      // across it; j's row adds the same two halves (a sum of two doubles commutes exactly), so
-      // the matrix is symmetric bit for bit.
-      const Index j = mesh_.vertex(Mesh::next(c));
-      double w;
-      if (cotangent) {
-        const Index o = mesh_.opposite(Mesh::prev(c));
-        w = std::max(0.5 * (corner_value_[Mesh::prev(c)] + corner_value_[o]), floor);
-      } else {
-        const double length = (mesh_.position(j) - mesh_.position(v)).norm();
-        w = (corner_value_[c] + corner_value_[mesh_.swing_next(c)]) / length;
-        if (!std::isfinite(w)) w = 0;
-      }
-      row.emplace_back(j, w);
-      c = mesh_.swing_next(c);
-    } while (c != start && c != kInvalid);
-    if (!cotangent) {
-      double mean = 0;
-      for (const auto& [j, w] : row) mean += w;
-      mean /= double(row.size());
-      const double row_floor = kMeanValueWeightFloor * (std::isfinite(mean) && mean > 0 ? mean : 1.0);
-      for (auto& [j, w] : row) w = std::max(w, row_floor);
-    }
-    entries.clear();
-    double diagonal = 0;
-    for (const auto& [j, w] : row) {
-      diagonal += w;
-      if (local_[j] != kInvalid)
-        entries.emplace_back(int(local_[j]), -w);
-      else
-        system.rhs.row(i) += w * fixed_uv(j).transpose();
-    }
-    entries.emplace_back(int(i), diagonal);
-    std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (std::size_t e = 0; e < entries.size(); ++e) {
-      if (e > 0 && entries[e].first == entries[e - 1].first) {
-        system.value.back() += entries[e].second;  // a double edge
-        continue;
-      }
-      system.column.push_back(entries[e].first);
-      system.value.push_back(entries[e].second);
-    }
-    system.row_start.push_back(int(system.column.size()));
+  const numeric::VertexTable unknowns{interior_, local_};
+  const auto fixed = [&](Index v) { return fixed_uv(v); };
+  if (weights == PatchWeights::kCotangent) {
+    numeric::floored_cotangent_rows(mesh_, patch_.faces, edge_count_, numeric::DegenerateCorner::kZero,
+                                    kCotangentWeightFloor, unknowns, fixed, corner_value_, system.matrix,
+                                    system.rhs);
+    return system;
   }
+  for (const Index f : patch_.faces)
+    for (Index c = 3 * f; c < 3 * f + 3; ++c) corner_value_[c] = numeric::corner_half_tangent(mesh_, c);
+  // Floater's weight of the edge v -> j: the half tangents of the two angles at v beside it over
+  // its length, floored at a fraction of the mean of v's row.
+  const auto mean_value = [&](Index c) {
+    const Index v = mesh_.vertex(c), j = mesh_.vertex(Mesh::next(c));
+    const double length = (mesh_.position(j) - mesh_.position(v)).norm();
+    const double w = (corner_value_[c] + corner_value_[mesh_.swing_next(c)]) / length;
+    return std::isfinite(w) ? w : 0.0;
+  };
+  std::vector<double> row_floor(m);
+  for (Index i = 0; i < m; ++i) {
+    double mean = 0;
+    std::size_t count = 0;
+    numeric::for_each_fan_corner(mesh_, interior_[i], [&](Index c) {
+      mean += mean_value(c);
+      ++count;
+    });
+    mean /= double(count);
+    row_floor[i] = kMeanValueWeightFloor * (std::isfinite(mean) && mean > 0 ? mean : 1.0);
+  }
+  const auto weight = [&](Index c) { return std::max(mean_value(c), row_floor[local_[mesh_.vertex(c)]]); };
+  numeric::dirichlet_rows(mesh_, unknowns, weight, fixed, system.matrix, system.rhs);
   return system;
-}
-
-Eigen::SparseMatrix<double, Eigen::RowMajor> to_sparse(const TutteSystem& system) {
-  const Eigen::Index m = Eigen::Index(system.row_start.size() - 1);
-  Eigen::SparseMatrix<double, Eigen::RowMajor> matrix(m, m);
-  matrix.resizeNonZeros(Eigen::Index(system.column.size()));
-  std::copy(system.row_start.begin(), system.row_start.end(), matrix.outerIndexPtr());
-  std::copy(system.column.begin(), system.column.end(), matrix.innerIndexPtr());
-  std::copy(system.value.begin(), system.value.end(), matrix.valuePtr());
-  return matrix;
 }
 
 bool PatchEmbedder::solve(PatchWeights weights, Eigen::MatrixX2d& uv) {
@@ -528,12 +237,12 @@ bool PatchEmbedder::solve(PatchWeights weights, Eigen::MatrixX2d& uv) {
   if (weights == PatchWeights::kCotangent) {
     // Symmetric, and positive definite: every interior vertex reaches the fixed boundary through
     // positive weights (the patch is connected).
-    MultifrontalCholesky solver;
-    if (!solver.factorize(system, tree_)) return false;
+    numeric::MultifrontalCholesky solver;
+    if (!solver.factorize(system.matrix, tree_)) return false;
     uv = system.rhs;
     solver.solve(uv);
   } else {
-    const Eigen::SparseMatrix<double> matrix = to_sparse(system);
+    const Eigen::SparseMatrix<double> matrix = system.matrix.eigen();
     Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> solver;
     solver.analyzePattern(matrix);
     solver.factorize(matrix);
@@ -543,12 +252,13 @@ bool PatchEmbedder::solve(PatchWeights weights, Eigen::MatrixX2d& uv) {
   if (!uv.allFinite()) return false;
   // A backward-stable solve leaves a residual near rounding; anything larger is a failed solve.
   double residual = 0, scale = system.rhs.cwiseAbs().maxCoeff();
-  for (std::size_t i = 0; i + 1 < system.row_start.size(); ++i) {
+  const numeric::SparseRows& a = system.matrix;
+  for (std::size_t i = 0; i + 1 < a.row_start.size(); ++i) {
     Eigen::RowVector2d r = -system.rhs.row(i);
-    for (int e = system.row_start[i]; e < system.row_start[i + 1]; ++e) {
-      r += system.value[e] * uv.row(system.column[e]);
-      if (system.column[e] == int(i))
-        scale = std::max(scale, std::abs(system.value[e]) * uv.row(i).cwiseAbs().maxCoeff());
+    for (int e = a.row_start[i]; e < a.row_start[i + 1]; ++e) {
+      r += a.value[e] * uv.row(a.column[e]);
+      if (a.column[e] == int(i))
+        scale = std::max(scale, std::abs(a.value[e]) * uv.row(i).cwiseAbs().maxCoeff());
     }
     residual = std::max(residual, r.cwiseAbs().maxCoeff());
   }

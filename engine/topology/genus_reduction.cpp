@@ -15,8 +15,10 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include "cotangent.h"
 #include "disjoint_sets.h"
 #include "errors.h"
+#include "laplacian.h"
 #include "parallel_tasks.h"
 
 namespace genusmap {
@@ -138,9 +140,7 @@ std::vector<std::tuple<Index, Index, double>> scaffold_edge_weights(const Scaffo
     for (std::size_t k = 0; k < 3; ++k) {
       const Index apex = topology.triangles[t + k];
       const Index a = topology.triangles[t + (k + 1) % 3], b = topology.triangles[t + (k + 2) % 3];
-      const Eigen::Vector2d u = topology.disk[a] - topology.disk[apex],
-                            v = topology.disk[b] - topology.disk[apex];
-      const double cot = u.dot(v) / std::abs(u.x() * v.y() - u.y() * v.x());
+      const double cot = numeric::planar_cotangent(topology.disk[apex], topology.disk[a], topology.disk[b]);
       halves.emplace_back(std::min(a, b), std::max(a, b), 0.5 * cot);
     }
   std::sort(halves.begin(), halves.end());
@@ -161,23 +161,10 @@ std::vector<std::tuple<Index, Index, double>> scaffold_edge_weights(const Scaffo
 std::vector<double> solve_scaffold_positions(const Mesh& mesh, std::span<const Index> boundary,
                                              const ScaffoldTopology& topology) {
   const Index n = topology.loop_size, m = topology.interior;
-  using Triplet = Eigen::Triplet<double>;
-  std::vector<Triplet> entries;
   Eigen::MatrixX3d rhs = Eigen::MatrixX3d::Zero(m, 3);
-  const auto add = [&](Index row, Index col, double w) {
-    if (row < n) return;
-    entries.emplace_back(row - n, row - n, w);
-    if (col < n)
-      rhs.row(row - n) += w * mesh.position(boundary[col]).transpose();
-    else
-      entries.emplace_back(row - n, col - n, -w);
-  };
-  for (const auto& [a, b, w] : scaffold_edge_weights(topology)) {
-    add(a, b, w);
-    add(b, a, w);
-  }
-  Eigen::SparseMatrix<double> laplacian(m, m);
-  laplacian.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SparseMatrix<double> laplacian = numeric::graph_dirichlet_laplacian(
+      m, n, scaffold_edge_weights(topology),
+      [&](Index row, Index v, double w) { rhs.row(row) += w * mesh.position(boundary[v]).transpose(); });
   // Symmetric, diagonally dominant and positive definite: every interior vertex is connected to
   // the fixed loop through positive weights.
   const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
