@@ -113,6 +113,10 @@ struct SuiteOptions {
   std::filesystem::path json;
   std::string error;  ///< non-empty: the arguments were not understood
   bool with_baselines() const { return std::find(threads.begin(), threads.end(), 2) != threads.end(); }
+  /// The given value, or the benchmark's default when none was given.
+  unsigned faces_or(unsigned fallback) const { return faces > 0 ? faces : fallback; }
+  int repeats_or(int fallback) const { return repeats > 0 ? repeats : fallback; }
+  int genus_or(int fallback) const { return genus >= 0 ? genus : fallback; }
 };
 
 inline SuiteOptions parse_suite_options(int argc, char** argv) {

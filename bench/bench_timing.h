@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <type_traits>
+#include <utility>
 
 namespace genusmap::bench {
 
@@ -21,6 +23,31 @@ double best_seconds(int repeats, F&& work) {
     const auto start = Clock::now();
     work();
     best = std::min(best, seconds_since(start));
+  }
+  return best;
+}
+
+/// What fastest_of() keeps: the result of the fastest run, its wall time, and the first run's.
+template <class Result>
+struct FastestRun {
+  Result result;
+  double seconds = 0;        ///< the fastest run
+  double first_seconds = 0;  ///< the first (cold) run, which pays for fresh memory as a pipeline run does
+};
+
+/// Runs work() `repeats` times (at least once) and keeps the result of the fastest run.
+template <class Work>
+auto fastest_of(int repeats, Work&& work) {
+  FastestRun<std::decay_t<decltype(work())>> best;
+  for (int i = 0; i < std::max(repeats, 1); ++i) {
+    const auto start = Clock::now();
+    auto result = work();
+    const double seconds = seconds_since(start);
+    if (i == 0) best.first_seconds = seconds;
+    if (i == 0 || seconds < best.seconds) {
+      best.result = std::move(result);
+      best.seconds = seconds;
+    }
   }
   return best;
 }

@@ -13,14 +13,14 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <tbb/global_control.h>
 
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #include "fixtures.h"
 #include "genus_reduction.h"
 #include "mesh.h"
@@ -104,45 +104,43 @@ void run(const Fixture& f) {
   std::fflush(stdout);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("genus_reduction_bench", options.error);
+/// Before either run: the allocator's settings and the header line.
+void prepare() {
   // Keep freed memory in the process: otherwise every repetition pays first-touch page faults on
   // fresh pages for the mesh copy, which on a virtual machine cost more than the work measured.
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
   std::printf("genusmap genus reduction bench (%u hardware threads)\n",
               std::max(1u, std::thread::hardware_concurrency()));
-  if (options.faces > 0) {
-    // One size for the suite: the torus with one meridian on each of options.threads. Best of 5 at
-    // least: a single reduction is short.
-    if (options.faces < 100) {
-      std::printf("bench stopped: a torus needs 100 faces at least\n");
-      return 1;
+}
+
+/// One size for the suite: the torus with one meridian on each of options.threads. Best of 5 at
+/// least: a single reduction is short.
+void run_size(const bench::SuiteOptions& options) {
+  prepare();
+  if (options.faces < 100) throw std::invalid_argument("a torus needs 100 faces at least");
+  const Fixture f = torus(options.faces);
+  const int repeats = std::max(5, options.repeats);
+  const double faces = f.mesh.num_faces();
+  bench::Report report("genus_reduction_bench", faces);
+  bench::for_each_thread_count(options, [&](int threads) {
+    const double seconds = best_seconds(repeats, [&] { reduce_genus(f.mesh, f.loops); });
+    std::printf("%s: %.0f faces, reduce_genus on %d thread%s %.4f s\n", f.name.c_str(), faces, threads,
+                bench::plural(threads), seconds);
+    report.stage_seconds("reduce_genus (torus, 1 loop)", faces, threads, seconds);
+    if (threads == 2) {
+      const double baseline = best_seconds(repeats, [&] { cut_and_fan(f.mesh, f.loops); });
+      std::printf("  baseline: cut + fan fill %.4f s\n", baseline);
+      report.baseline("genus reduction vs cut + fan fill", "reduce_genus, 2 threads", seconds,
+                      "the bare edit: copy, cut_along_loop, fill_boundary_loop with fan_patch", baseline,
+                      "same mesh and loop; reduce_genus adds its checks and the scaffold disks");
     }
-    const Fixture f = torus(options.faces);
-    const int repeats = std::max(5, options.repeats);
-    const double faces = f.mesh.num_faces();
-    bench::Report report("genus_reduction_bench", faces);
-    for (const int threads : options.threads) {
-      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-      const double seconds = best_seconds(repeats, [&] { reduce_genus(f.mesh, f.loops); });
-      std::printf("%s: %.0f faces, reduce_genus on %d thread%s %.4f s\n", f.name.c_str(), faces, threads,
-                  threads > 1 ? "s" : "", seconds);
-      report.stage_seconds("reduce_genus (torus, 1 loop)", faces, threads, seconds);
-      if (threads == 2) {
-        const double baseline = best_seconds(repeats, [&] { cut_and_fan(f.mesh, f.loops); });
-        std::printf("  baseline: cut + fan fill %.4f s\n", baseline);
-        report.baseline("genus reduction vs cut + fan fill", "reduce_genus, 2 threads", seconds,
-                        "the bare edit: copy, cut_along_loop, fill_boundary_loop with fan_patch", baseline,
-                        "same mesh and loop; reduce_genus adds its checks and the scaffold disks");
-      }
-    }
-    report.write(options.json);
-    return 0;
-  }
+  });
+  report.write(options.json);
+}
+
+void run_default(const bench::SuiteOptions&) {
+  prepare();
   for (Index faces : {100'000u, 1'000'000u}) run(torus(faces));
   // Several loops: g handles of about faces / g each.
   for (const auto& [genus, faces] : {std::pair<Index, Index>{8, 100'000}, {8, 1'000'000}, {32, 1'000'000}}) {
@@ -150,4 +148,10 @@ int main(int argc, char** argv) {
     run(torus_chain(genus, 2 * nv, nv));
   }
   std::printf("peak memory of this run %.1f MiB\n", peak_rss_mib());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return bench::suite_main("genus_reduction_bench", argc, argv, run_size, run_default);
 }

@@ -5,16 +5,11 @@
 // Prints figures; never fails. With --faces N / --threads / --json: the suite's contract.
 #include <algorithm>
 #include <cstdio>
-#include <exception>
 #include <limits>
 
-#include <tbb/global_control.h>
-
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #include "cross_parameterization.h"
 #include "morph.h"
-#include "procedural.h"
 
 using namespace genusmap;
 
@@ -99,71 +94,64 @@ Timing once(const Mesh& source, const Mesh& target, const std::vector<LandmarkPa
   return t;
 }
 
+/// The suite's size (--faces, default 100k) on each of options.threads.
+void run(const bench::SuiteOptions& options) {
+  const unsigned faces = options.faces_or(100000);
+  const int repeats = options.repeats_or(3);
+  const int source_genus = options.genus_or(3);
+  const bench::GeneratedPair pair = bench::generated_pair(source_genus, 2, faces);
+  const Mesh &source = pair.source, &target = pair.target;
+  const int tunnels = std::min(source_genus, 2);
+  const std::vector<LandmarkPair> landmarks = spread_landmarks(source, target, 10);
+  bench::Report report("landmarks_bench", source.num_faces());
+  bench::for_each_thread_count(options, [&](int threads) {
+    Timing with, unmerged, vertices_only, without;
+    with.total = unmerged.total = vertices_only.total = without.total = 1e30;
+    for (int r = 0; r < repeats; ++r) {
+      const Timing a = once(source, target, landmarks, tunnels), b = once(source, target, landmarks, 0),
+                   c = once(source, target, {}, 0), d = once(source, target, landmarks, tunnels, false);
+      if (a.total < with.total) with = a;
+      if (b.total < vertices_only.total) vertices_only = b;
+      if (c.total < without.total) without = c;
+      if (d.total < unmerged.total) unmerged = d;
+    }
+    std::printf(
+        "genus %d (%u faces) -> genus 2 (%u faces), %d thread%s, %d landmark tunnels, %zu landmark vertex "
+        "pairs\n",
+        source_genus, source.num_faces(), target.num_faces(), threads, bench::plural(threads), tunnels,
+        landmarks.size());
+    std::printf(
+        "  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches after "
+        "merging %zu sides), morph %.3f s\n",
+        with.total, with.map, with.landmarks, with.patches, with.merged, with.morph);
+    std::printf(
+        "  map stages: prepare %.3f s, landmarks %.3f s, align %.3f s, embedding %.3f s, metamesh %.3f s, "
+        "map %.3f s; metamesh %zu vertices after %d passes (%zu, %d without landmarks)\n",
+        with.stages.prepare, with.stages.landmarks, with.stages.align, with.stages.embedding,
+        with.stages.metamesh, with.stages.map, with.metamesh_vertices, with.passes, without.metamesh_vertices,
+        without.passes);
+    std::printf(
+        "  without merging patches: %.3f s (%zu patches, metamesh %.3f s, %zu vertices after %d passes)\n",
+        unmerged.total, unmerged.patches, unmerged.stages.metamesh, unmerged.metamesh_vertices,
+        unmerged.passes);
+    std::printf(
+        "  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f "
+        "s)\n",
+        vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
+    std::fflush(stdout);
+    report.stage_seconds("landmarks (2 tunnels, 10 pairs)", source.num_faces(), threads, with.landmarks);
+    report.stage_seconds("map + morph with 2 tunnels and 10 pairs", source.num_faces(), threads, with.total);
+    report.stage_seconds("map + morph with 2 tunnels and 10 pairs, unmerged", source.num_faces(), threads,
+                         unmerged.total);
+    report.stage_seconds("map + morph with 10 pairs", source.num_faces(), threads, vertices_only.total);
+    report.stage_seconds("map + morph without landmarks", source.num_faces(), threads, without.total);
+  });
+  report.json()["landmark_pairs"] = landmarks.size();
+  report.json()["landmark_tunnels"] = tunnels;
+  report.write(options.json);
+  bench::print_peak_memory();
+}
+
 }  // namespace
 
-int main(int argc, char** argv) {
-  bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("landmarks_bench", options.error);
-  const unsigned faces = options.faces > 0 ? options.faces : 100000;
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
-  const int source_genus = options.genus >= 0 ? options.genus : 3;
-  try {
-    Mesh source = make_genus_surface(source_genus, faces), target = make_genus_surface(2, faces);
-    const int tunnels = std::min(source_genus, 2);
-    source.build_corner_table();
-    target.build_corner_table();
-    const std::vector<LandmarkPair> landmarks = spread_landmarks(source, target, 10);
-    bench::Report report("landmarks_bench", source.num_faces());
-    for (const int threads : options.threads) {
-      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-      Timing with, unmerged, vertices_only, without;
-      with.total = unmerged.total = vertices_only.total = without.total = 1e30;
-      for (int r = 0; r < repeats; ++r) {
-        const Timing a = once(source, target, landmarks, tunnels), b = once(source, target, landmarks, 0),
-                     c = once(source, target, {}, 0), d = once(source, target, landmarks, tunnels, false);
-        if (a.total < with.total) with = a;
-        if (b.total < vertices_only.total) vertices_only = b;
-        if (c.total < without.total) without = c;
-        if (d.total < unmerged.total) unmerged = d;
-      }
-      std::printf(
-          "genus %d (%u faces) -> genus 2 (%u faces), %d thread%s, %d landmark tunnels, %zu landmark vertex "
-          "pairs\n",
-          source_genus, source.num_faces(), target.num_faces(), threads, threads > 1 ? "s" : "", tunnels,
-          landmarks.size());
-      std::printf(
-          "  map + morph %.3f s  [target 1.5 s on 2 cores]: map %.3f s (landmarks %.3f s, %zu patches after "
-          "merging %zu sides), morph %.3f s\n",
-          with.total, with.map, with.landmarks, with.patches, with.merged, with.morph);
-      std::printf(
-          "  map stages: prepare %.3f s, landmarks %.3f s, align %.3f s, embedding %.3f s, metamesh %.3f s, "
-          "map %.3f s; metamesh %zu vertices after %d passes (%zu, %d without landmarks)\n",
-          with.stages.prepare, with.stages.landmarks, with.stages.align, with.stages.embedding,
-          with.stages.metamesh, with.stages.map, with.metamesh_vertices, with.passes,
-          without.metamesh_vertices, without.passes);
-      std::printf(
-          "  without merging patches: %.3f s (%zu patches, metamesh %.3f s, %zu vertices after %d passes)\n",
-          unmerged.total, unmerged.patches, unmerged.stages.metamesh, unmerged.metamesh_vertices,
-          unmerged.passes);
-      std::printf(
-          "  vertex pairs only: %.3f s (landmarks %.3f s); without landmarks: %.3f s (map %.3f s, morph %.3f "
-          "s)\n",
-          vertices_only.total, vertices_only.landmarks, without.total, without.map, without.morph);
-      std::fflush(stdout);
-      report.stage_seconds("landmarks (2 tunnels, 10 pairs)", source.num_faces(), threads, with.landmarks);
-      report.stage_seconds("map + morph with 2 tunnels and 10 pairs", source.num_faces(), threads,
-                           with.total);
-      report.stage_seconds("map + morph with 2 tunnels and 10 pairs, unmerged", source.num_faces(), threads,
-                           unmerged.total);
-      report.stage_seconds("map + morph with 10 pairs", source.num_faces(), threads, vertices_only.total);
-      report.stage_seconds("map + morph without landmarks", source.num_faces(), threads, without.total);
-    }
-    report.json()["landmark_pairs"] = landmarks.size();
-    report.json()["landmark_tunnels"] = tunnels;
-    report.write(options.json);
-  } catch (const std::exception& e) {
-    std::printf("bench stopped: %s\n", e.what());
-    return 1;
-  }
-  std::printf("peak memory %.0f MiB\n", bench::peak_rss_mib());
-}
+int main(int argc, char** argv) { return bench::suite_main("landmarks_bench", argc, argv, run); }

@@ -9,19 +9,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <string>
 #include <vector>
 
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #include "cross_parameterization.h"
 #include "laplacian_systems.h"
 #include "patch_embedding.h"
-#include "procedural.h"
 #ifdef GENUSMAP_HAVE_CHOLMOD
 #include "cholmod_baseline.h"
 #endif
@@ -48,7 +45,7 @@ void print(const char* name, const CrossParameterization& best, int threads, int
            int target_genus, const Mesh& source, const Mesh& target) {
   const auto& s = best.seconds;
   std::printf("%s, %d thread%s: genus %d (%u faces) -> genus %d (%u faces)\n", name, threads,
-              threads > 1 ? "s" : "", source_genus, source.num_faces(), target_genus, target.num_faces());
+              bench::plural(threads), source_genus, source.num_faces(), target_genus, target.num_faces());
   std::printf("  total %.3f s  [target 1 s for 100k faces on 2 cores]\n", s.total);
   std::printf(
       "  prepare both %.3f s (in parallel): source loops %.3f, reduction %.3f, silhouette %.3f; "
@@ -63,9 +60,8 @@ void print(const char* name, const CrossParameterization& best, int threads, int
 }
 
 void run(const char* name, int source_genus, int target_genus, Index faces, int threads) {
-  Mesh source = make_genus_surface(source_genus, faces), target = make_genus_surface(target_genus, faces);
-  source.build_corner_table();
-  target.build_corner_table();
+  const bench::GeneratedPair pair = bench::generated_pair(source_genus, target_genus, faces);
+  const Mesh &source = pair.source, &target = pair.target;
   const CrossParameterization best = best_map(source, target, threads, 3);
   print(name, best, threads, source_genus, target_genus, source, target);
   const auto start = bench::Clock::now();
@@ -90,8 +86,9 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
       bench::best_seconds(repeats, [&] { (void)embed_patches(m.mesh(), m.partition); });
   const auto assembly_start = bench::Clock::now();
   std::vector<bench::LaplaceSystem> systems(patches);
-  tbb::parallel_for(std::size_t(0), patches,
-                    [&](std::size_t p) { systems[p] = bench::tutte_system(m.mesh(), m.partition, m.embedding, p); });
+  tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) {
+    systems[p] = bench::tutte_system(m.mesh(), m.partition, m.embedding, p);
+  });
   const double assembly_seconds = bench::seconds_since(assembly_start);
   std::vector<bench::CholmodSolve> solved(patches);
   const double cholmod_seconds = bench::best_seconds(repeats, [&] {
@@ -147,25 +144,20 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
 }
 
 void run_size(const bench::SuiteOptions& options) {
-  const int source_genus = options.genus >= 0 ? options.genus : 3, target_genus = 1;
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
-  Mesh source = make_genus_surface(source_genus, options.faces),
-       target = make_genus_surface(target_genus, options.faces);
-  source.build_corner_table();
-  target.build_corner_table();
-  const std::string name = "pair of " + std::to_string(options.faces) + " faces";
-  const double faces = source.num_faces();
-  bench::Report report("map_bench", faces);
+  const bench::SuitePair pair = bench::suite_pair(options);
+  const int repeats = options.repeats_or(3);
+  bench::Report report("map_bench", pair.faces);
   for (const int threads : options.threads) {
-    const CrossParameterization best = best_map(source, target, threads, repeats);
-    print(name.c_str(), best, threads, source_genus, target_genus, source, target);
+    const CrossParameterization best = best_map(pair.meshes.source, pair.meshes.target, threads, repeats);
+    print(pair.name.c_str(), best, threads, pair.source_genus, pair.target_genus, pair.meshes.source,
+          pair.meshes.target);
     const auto& t = best.seconds;
-    report.stage_seconds("prepare (loops, reduction, silhouettes)", faces, threads, t.prepare);
-    report.stage_seconds("align sides", faces, threads, t.align);
-    report.stage_seconds("embedding (Tutte, both meshes)", faces, threads, t.embedding);
-    report.stage_seconds("metamesh", faces, threads, t.metamesh);
-    report.stage_seconds("map both ways", faces, threads, t.map);
-    report.stage_seconds("map total", faces, threads, t.total);
+    report.stage_seconds("prepare (loops, reduction, silhouettes)", pair.faces, threads, t.prepare);
+    report.stage_seconds("align sides", pair.faces, threads, t.align);
+    report.stage_seconds("embedding (Tutte, both meshes)", pair.faces, threads, t.embedding);
+    report.stage_seconds("metamesh", pair.faces, threads, t.metamesh);
+    report.stage_seconds("map both ways", pair.faces, threads, t.map);
+    report.stage_seconds("map total", pair.faces, threads, t.total);
     report.json()["prepare"][std::to_string(threads)] = {
         {"source_loops", t.source_loops},           {"source_reduction", t.source_reduction},
         {"source_silhouette", t.source_silhouette}, {"target_loops", t.target_loops},
@@ -179,23 +171,16 @@ void run_size(const bench::SuiteOptions& options) {
   report.write(options.json);
 }
 
+void run_default(const bench::SuiteOptions&) {
+  run("100k pair", 3, 1, 100000, 2);
+  run("100k pair", 3, 1, 100000, 1);
+  run("100k pair", 0, 5, 100000, 2);
+  run("20k pair", 3, 1, 20000, 2);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("map_bench", options.error);
-  try {
-    if (options.faces > 0) {
-      run_size(options);
-    } else {
-      run("100k pair", 3, 1, 100000, 2);
-      run("100k pair", 3, 1, 100000, 1);
-      run("100k pair", 0, 5, 100000, 2);
-      run("20k pair", 3, 1, 20000, 2);
-    }
-  } catch (const std::exception& e) {
-    std::printf("bench stopped: %s\n", e.what());
-    return 1;
-  }
-  std::printf("peak memory %.0f MiB\n", bench::peak_rss_mib());
+  return bench::suite_main("map_bench", argc, argv, bench::with_peak_memory(run_size),
+                           bench::with_peak_memory(run_default));
 }

@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -20,8 +19,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_sort.h>
 
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #include "mesh.h"
 #include "mesh_io.h"
 #include "mesh_validation.h"
@@ -114,16 +112,15 @@ void suite_size(const bench::SuiteOptions& options) {
   const Index faces = generated.num_faces();
   const auto path = temporary_obj(faces);
   io::write_mesh(generated, path);
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  const int repeats = options.repeats_or(3);
   bench::Report report("mesh_core_bench", faces);
-  for (const int threads : options.threads) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  bench::for_each_thread_count(options, [&](int threads) {
     Mesh mesh;
     const double import_s = best_seconds(1, [&] { mesh = io::read_mesh(path).mesh; });
     const double build_s = best_seconds(std::max(repeats, 3), [&] { mesh.build_corner_table(); });
     const double validate_s = best_seconds(std::max(repeats, 3), [&] { validate_mesh(mesh); });
     std::printf("%u faces, %d thread%s: import %.3f s, corner table %.4f s, validation %.4f s\n", faces,
-                threads, threads > 1 ? "s" : "", import_s, build_s, validate_s);
+                threads, bench::plural(threads), import_s, build_s, validate_s);
     report.stage_seconds("import (OBJ through Assimp, weld)", faces, threads, import_s);
     report.stage_seconds("corner table", faces, threads, build_s);
     report.stage_seconds("validation report", faces, threads, validate_s);
@@ -135,37 +132,38 @@ void suite_size(const bench::SuiteOptions& options) {
                       "both pair every corner with its opposite");
     }
     report.json()["bytes_per_face"] = double(mesh.memory_bytes()) / faces;
-  }
+  });
   report.json()["obj_mib"] = std::filesystem::file_size(path) / 1048576.0;
   std::filesystem::remove(path);
   report.write(options.json);
 }
 
+void print_header() {
+  std::printf("genusmap mesh core bench (%u hardware threads)\n",
+              std::max(1u, std::thread::hardware_concurrency()));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("mesh_core_bench", options.error);
-  std::printf("genusmap mesh core bench (%u hardware threads)\n",
-              std::max(1u, std::thread::hardware_concurrency()));
-  if (options.faces > 0) {
-    try {
-      suite_size(options);
-    } catch (const std::exception& e) {
-      std::printf("bench stopped: %s\n", e.what());
-      return 1;
-    }
-    return 0;
-  }
-  for (Index faces : {100000u, 1000000u}) {
-    std::fflush(stdout);
-    // One process per size, so the peak memory figure belongs to that size alone.
-    const pid_t child = fork();
-    if (child == 0) {
-      run_size(faces);
-      _exit(0);
-    }
-    int status = 0;
-    waitpid(child, &status, 0);
-  }
+  return bench::suite_main(
+      "mesh_core_bench", argc, argv,
+      [](const bench::SuiteOptions& options) {
+        print_header();
+        suite_size(options);
+      },
+      [](const bench::SuiteOptions&) {
+        print_header();
+        for (Index faces : {100000u, 1000000u}) {
+          std::fflush(stdout);
+          // One process per size, so the peak memory figure belongs to that size alone.
+          const pid_t child = fork();
+          if (child == 0) {
+            run_size(faces);
+            _exit(0);
+          }
+          int status = 0;
+          waitpid(child, &status, 0);
+        }
+      });
 }

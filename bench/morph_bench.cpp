@@ -9,19 +9,16 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <string>
 
 #include <tbb/global_control.h>
 
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #include "mesh_io.h"
 #include "morph.h"
 #include "morph_animation.h"
 #include "morph_scene.h"
-#include "procedural.h"
 #ifdef GENUSMAP_HAVE_OPENVDB_PEER
 #include "openvdb_morph.h"
 #endif
@@ -72,7 +69,7 @@ MorphTiming run(const char* name, const Mesh& source, const Mesh& target, int th
   }
   std::filesystem::remove(out);
   std::printf("%s, %d thread%s: genus %d (%u faces) -> genus %d (%u faces), 30 keyframes\n", name, threads,
-              threads > 1 ? "s" : "", source_genus, source.num_faces(), target_genus, target.num_faces());
+              bench::plural(threads), source_genus, source.num_faces(), target_genus, target.num_faces());
   std::printf("  total %.3f s  [target 1 s for 100k faces on 2 cores]\n", best.total);
   std::printf(
       "  map %.3f s (prepare %.3f, embedding %.3f, metamesh %.3f), implicit fit %.3f s, keyframes %.3f s, "
@@ -112,65 +109,42 @@ void peer(const char* name, const Mesh& source, const Mesh& target, double genus
 
 /// One size for the suite: the stages on each of options.threads.
 void run_size(const bench::SuiteOptions& options) {
-  const int source_genus = options.genus >= 0 ? options.genus : 3, target_genus = 1;
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
-  Mesh source = make_genus_surface(source_genus, options.faces),
-       target = make_genus_surface(target_genus, options.faces);
-  source.build_corner_table();
-  target.build_corner_table();
-  const std::string name = "pair of " + std::to_string(options.faces) + " faces";
-  const double faces = source.num_faces();
-  bench::Report report("morph_bench", faces);
+  const bench::SuitePair pair = bench::suite_pair(options);
+  const int repeats = options.repeats_or(3);
+  bench::Report report("morph_bench", pair.faces);
   for (const int threads : options.threads) {
-    const MorphTiming t = run(name.c_str(), source, target, threads, source_genus, target_genus, repeats);
-    report.stage_seconds("map (cross-parameterization)", faces, threads, t.map.total);
-    report.stage_seconds("implicit fit", faces, threads, t.fit);
-    report.stage_seconds("keyframes (30)", faces, threads, t.keyframes);
-    report.stage_seconds("animation layout", faces, threads, t.animation);
-    report.stage_seconds("GLB write", faces, threads, t.write);
-    report.stage_seconds("end to end (map + morph + GLB)", faces, threads, t.total);
+    const MorphTiming t = run(pair.name.c_str(), pair.meshes.source, pair.meshes.target, threads,
+                              pair.source_genus, pair.target_genus, repeats);
+    report.stage_seconds("map (cross-parameterization)", pair.faces, threads, t.map.total);
+    report.stage_seconds("implicit fit", pair.faces, threads, t.fit);
+    report.stage_seconds("keyframes (30)", pair.faces, threads, t.keyframes);
+    report.stage_seconds("animation layout", pair.faces, threads, t.animation);
+    report.stage_seconds("GLB write", pair.faces, threads, t.write);
+    report.stage_seconds("end to end (map + morph + GLB)", pair.faces, threads, t.total);
     report.json()["output"] = {{"metamesh_faces", t.metamesh_faces},
                                {"fixed_faces", t.fixed_faces},
                                {"parts", t.parts},
                                {"part_triangles", t.part_triangles},
                                {"glb_bytes", t.bytes}};
   }
-  report.json()["input"] = {{"source_genus", source_genus},
-                            {"target_genus", target_genus},
-                            {"source_faces", source.num_faces()},
-                            {"target_faces", target.num_faces()}};
+  report.json()["input"] = {{"source_genus", pair.source_genus},
+                            {"target_genus", pair.target_genus},
+                            {"source_faces", pair.meshes.source.num_faces()},
+                            {"target_faces", pair.meshes.target.num_faces()}};
   report.json()["repeats"] = repeats;
   report.write(options.json);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("morph_bench", options.error);
-  if (options.faces > 0) {
-    try {
-      run_size(options);
-    } catch (const std::exception& e) {
-      std::printf("bench stopped: %s\n", e.what());
-      return 1;
-    }
-    std::printf("peak memory %.0f MiB\n", bench::peak_rss_mib());
-    return 0;
+void run_default(const bench::SuiteOptions&) {
+  {
+    const bench::GeneratedPair pair = bench::generated_pair(3, 1, 100000);
+    const double seconds = run("100k pair", pair.source, pair.target, 2, 3, 1).total;
+    peer("the same pair", pair.source, pair.target, seconds);
+    run("100k pair", pair.source, pair.target, 1, 3, 1);
   }
   {
-    Mesh source = make_genus_surface(3, 100000), target = make_genus_surface(1, 100000);
-    source.build_corner_table();
-    target.build_corner_table();
-    const double seconds = run("100k pair", source, target, 2, 3, 1).total;
-    peer("the same pair", source, target, seconds);
-    run("100k pair", source, target, 1, 3, 1);
-  }
-  {
-    Mesh source = make_genus_surface(0, 100000), target = make_genus_surface(5, 100000);
-    source.build_corner_table();
-    target.build_corner_table();
-    run("100k pair", source, target, 2, 0, 5);
+    const bench::GeneratedPair pair = bench::generated_pair(0, 5, 100000);
+    run("100k pair", pair.source, pair.target, 2, 0, 5);
   }
 #ifdef GENUSMAP_SHARED_MESHES
   const std::filesystem::path folder = GENUSMAP_SHARED_MESHES;
@@ -184,5 +158,11 @@ int main(int argc, char** argv) {
     peer("fertility -> kitten", source, target, seconds);
   }
 #endif
-  std::printf("peak memory %.0f MiB\n", bench::peak_rss_mib());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return bench::suite_main("morph_bench", argc, argv, bench::with_peak_memory(run_size),
+                           bench::with_peak_memory(run_default));
 }

@@ -18,8 +18,7 @@
 #include <tbb/info.h>
 #include <Eigen/SparseCholesky>
 
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #ifdef GENUSMAP_HAVE_CHOLMOD
 #include "cholmod_baseline.h"
 #endif
@@ -33,7 +32,6 @@
 using namespace genusmap;
 using bench::best_seconds;
 using bench::Clock;
-using bench::peak_rss_mib;
 using bench::seconds_since;
 
 namespace {
@@ -97,32 +95,17 @@ struct Figures {
 
 /// Times fair_morse_function on the current thread limit: cold, then the best of `repeats`.
 struct Timed {
-  MorseFunction f;
-  MorseSolveStats stats;  ///< of the best call
+  MorseFunction f;  ///< of the best call, with its solver statistics
   double cold = 0, best = 0;
 };
 
 Timed time_morse(const Mesh& mesh, int repeats) {
-  Timed t;
-  // The first call pays for fresh memory, as a pipeline run does.
-  auto start = Clock::now();
-  t.f = fair_morse_function(mesh);
-  t.cold = t.best = seconds_since(start);
-  t.stats = t.f.stats;
-  for (int i = 1; i < repeats; ++i) {
-    start = Clock::now();
-    t.f = fair_morse_function(mesh);
-    const double s = seconds_since(start);
-    if (s < t.best) {
-      t.best = s;
-      t.stats = t.f.stats;
-    }
-  }
-  return t;
+  const auto run = bench::fastest_of(repeats, [&] { return fair_morse_function(mesh); });
+  return {run.result, run.first_seconds, run.seconds};
 }
 
 void print_timed(const Timed& t, int repeats) {
-  const MorseSolveStats& s = t.stats;
+  const MorseSolveStats& s = t.f.stats;
   std::printf("  fair_morse_function   cold %.3f s, best of %d %.3f s\n", t.cold, repeats, t.best);
   std::printf("    assembly            %.3f s\n", s.assembly_seconds);
   std::printf("    multigrid setup     %.3f s\n", s.setup_seconds);
@@ -135,10 +118,11 @@ void print_timed(const Timed& t, int repeats) {
 /// (for the suite) when there is one. Returns the SimplicialLDLT time (0 when it failed).
 double direct_baselines(const Mesh& mesh, const Timed& t, int repeats, bench::Report* report) {
   double ldlt_seconds = 0;
-  const std::string genusmap_solve = std::string("fair_morse_function's solve (") +
-                                     (t.stats.direct ? "SimplicialLDLT: the engine solves this size directly"
-                                                     : "multigrid-preconditioned CG") +
-                                     ", verification included, assembly excluded), 2 threads";
+  const std::string genusmap_solve =
+      std::string("fair_morse_function's solve (") +
+      (t.f.stats.direct ? "SimplicialLDLT: the engine solves this size directly"
+                        : "multigrid-preconditioned CG") +
+      ", verification included, assembly excluded), 2 threads";
   for (const bool cholmod : {false, true}) {
 #ifndef GENUSMAP_HAVE_CHOLMOD
     if (cholmod) {
@@ -165,7 +149,7 @@ double direct_baselines(const Mesh& mesh, const Timed& t, int repeats, bench::Re
     std::printf("  baseline: assembly %.3f s, %s %.3f s (%u minima, %u maxima)\n", base.assembly_seconds,
                 peer, base.solve_seconds, base_cp.minima, base_cp.maxima);
     std::printf("  solve / %s %.3f%s; max |f - f_%s| = %.1e\n", peer,
-                t.stats.solve_seconds / base.solve_seconds, cholmod ? "" : " (target <= 0.5)",
+                t.f.stats.solve_seconds / base.solve_seconds, cholmod ? "" : " (target <= 0.5)",
                 cholmod ? "CHOLMOD" : "LDLT", largest);
     if (report) {
       char check[160];
@@ -174,7 +158,7 @@ double direct_baselines(const Mesh& mesh, const Timed& t, int repeats, bench::Re
                     std::size_t(mesh.num_vertices()) - 2, largest, base_cp.minima, base_cp.maxima,
                     base_cp.saddles);
       report->baseline(std::string("Morse Laplacian: ") + (cholmod ? "CHOLMOD" : "SimplicialLDLT"),
-                       genusmap_solve, t.stats.solve_seconds,
+                       genusmap_solve, t.f.stats.solve_seconds,
                        std::string(peer) + " of the same Dirichlet system (ordering, factorisation, solve)",
                        base.solve_seconds, check);
     }
@@ -192,7 +176,7 @@ Figures run_generated(int genus, Index target_faces, int repeats, bool with_sing
   const Timed t = time_morse(mesh, repeats);
   fig.cold = t.cold;
   fig.best = t.best;
-  fig.solve = t.stats.solve_seconds;
+  fig.solve = t.f.stats.solve_seconds;
   print_timed(t, repeats);
   CriticalPoints cp;
   const double classify = best_seconds(3, [&] { cp = classify_critical_points(mesh, t.f.rank); });
@@ -210,28 +194,27 @@ Figures run_generated(int genus, Index target_faces, int repeats, bool with_sing
 
 /// One size for the suite, on each of options.threads; the direct solves with 2 threads.
 void run_size(const bench::SuiteOptions& options) {
-  const int genus = options.genus >= 0 ? options.genus : 8;
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  const int genus = options.genus_or(8);
+  const int repeats = options.repeats_or(3);
   Mesh mesh = make_genus_surface(genus, options.faces);
   mesh.build_corner_table();
   const double faces = mesh.num_faces();
   std::printf("\ngenus-%d plate: %u faces, %u vertices\n", genus, mesh.num_faces(), mesh.num_vertices());
   bench::Report report("morse_function_bench", faces);
-  for (const int threads : options.threads) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    std::printf("%d thread%s\n", threads, threads > 1 ? "s" : "");
+  bench::for_each_thread_count(options, [&](int threads) {
+    std::printf("%d thread%s\n", threads, bench::plural(threads));
     const Timed t = time_morse(mesh, repeats);
     print_timed(t, repeats);
     const double classify = best_seconds(3, [&] { classify_critical_points(mesh, t.f.rank); });
     report.stage_seconds("fair Morse function (whole call)", faces, threads, t.best);
-    report.stage_seconds("Morse solve (AMG + CG, verified)", faces, threads, t.stats.solve_seconds);
+    report.stage_seconds("Morse solve (AMG + CG, verified)", faces, threads, t.f.stats.solve_seconds);
     report.stage_seconds("classify critical points", faces, threads, classify);
     report.json()["solver"][std::to_string(threads)] = {
-        {"iterations", t.stats.iterations},       {"residual", t.stats.residual},
-        {"attempts", t.stats.attempts},           {"direct", t.stats.direct},
-        {"setup_seconds", t.stats.setup_seconds}, {"assembly_seconds", t.stats.assembly_seconds}};
+        {"iterations", t.f.stats.iterations},       {"residual", t.f.stats.residual},
+        {"attempts", t.f.stats.attempts},           {"direct", t.f.stats.direct},
+        {"setup_seconds", t.f.stats.setup_seconds}, {"assembly_seconds", t.f.stats.assembly_seconds}};
     if (threads == 2) direct_baselines(mesh, t, repeats, &report);
-  }
+  });
   report.json()["genus"] = genus;
   report.json()["repeats"] = repeats;
   report.write(options.json);
@@ -261,12 +244,11 @@ void run_suite() {
       if (!closed_surface_defect(report).empty()) continue;
       mesh.build_corner_table();
       MorseFunction f;
-      MorseSolveStats stats;
-      best_seconds(3, [&] {
+      MorseSolveStats stats;  // of the fastest solve
+      for (int i = 0; i < 3; ++i) {
         f = fair_morse_function(mesh);
-        const MorseSolveStats s = f.stats;
-        if (stats.solve_seconds == 0 || s.solve_seconds < stats.solve_seconds) stats = s;
-      });
+        if (i == 0 || f.stats.solve_seconds < stats.solve_seconds) stats = f.stats;
+      }
       const CriticalPoints cp = classify_critical_points(mesh, f.rank);
       double ldlt = 1e30;
       for (int i = 0; i < 3; ++i)
@@ -284,18 +266,7 @@ void run_suite() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("morse_function_bench", options.error);
-  if (options.faces > 0) {
-    try {
-      run_size(options);
-    } catch (const std::exception& e) {
-      std::printf("bench stopped: %s\n", e.what());
-      return 1;
-    }
-    return 0;
-  }
-  try {
+  return bench::suite_main("morse_function_bench", argc, argv, run_size, [](const bench::SuiteOptions&) {
     std::printf("fair Morse function bench, %d threads\n", tbb::info::default_concurrency());
     const Figures small = run_generated(8, 100'000, 5, false);
     const Figures large = run_generated(8, 1'000'000, 3, true);
@@ -303,8 +274,5 @@ int main(int argc, char** argv) {
                 double(large.faces) / small.faces, large.best / small.best, large.solve / small.solve,
                 small.ldlt > 0 ? large.ldlt / small.ldlt : 0.0);
     run_suite();
-  } catch (const std::exception& e) {
-    std::printf("bench stopped: %s\n", e.what());
-  }
-  return 0;
+  });
 }

@@ -6,7 +6,7 @@
 
 #include <tbb/global_control.h>
 
-#include "bench_report.h"
+#include "bench_main.h"
 #include "cross_parameterization.h"
 #include "morph.h"
 #include "morph_refine.h"
@@ -45,13 +45,9 @@ Timing time_static(const Mesh& mesh, const SubdivisionOptions& options, int thre
   return t;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("refine_bench", options.error);
-  const unsigned faces = options.faces ? options.faces : 100'000;
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
+void run(const bench::SuiteOptions& options) {
+  const unsigned faces = options.faces_or(100'000);
+  const int repeats = options.repeats_or(3);
   const Mesh mesh = make_genus_surface(3, faces);
   std::printf("refine_bench: genus-3 surface of %u faces, best of %d\n", mesh.num_faces(), repeats);
 
@@ -85,10 +81,8 @@ int main(int argc, char** argv) {
 
   // A morph animation: a genus 3 -> genus 1 pair of a tenth of the size, 30 keyframes.
   const unsigned pair_faces = std::max(2000u, faces / 10);
-  Mesh source = make_genus_surface(3, pair_faces), target = make_genus_surface(1, pair_faces);
-  source.build_corner_table();
-  target.build_corner_table();
-  const CrossParameterization map = cross_parameterize(source, target);
+  const bench::GeneratedPair pair = bench::generated_pair(3, 1, pair_faces);
+  const CrossParameterization map = cross_parameterize(pair.source, pair.target);
   const Morph morph = build_morph(map);
   const io::MorphAnimation animation = io::morph_animation(morph, map.metamesh, 2.0);
   std::size_t animation_faces = animation.fixed.triangles.size() / 3;
@@ -110,5 +104,8 @@ int main(int argc, char** argv) {
   report.json()["refined_faces_per_second"] = headline;
   std::printf("refined faces per second (loop level 1, 2 threads): %.3g\n", headline);
   report.write(options.json);
-  return 0;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return bench::suite_main("refine_bench", argc, argv, run); }

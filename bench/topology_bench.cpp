@@ -6,17 +6,14 @@
 // [--json FILE]: one generated size for the suite (bench_report.h).
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include <tbb/global_control.h>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
-#include "bench_report.h"
-#include "bench_timing.h"
+#include "bench_main.h"
 #include "genus_reduction.h"
 #include "jacobi_loops.h"
 #include "laplacian_systems.h"
@@ -25,9 +22,7 @@
 #include "procedural.h"
 
 using namespace genusmap;
-using bench::best_seconds;
 using bench::Clock;
-using bench::peak_rss_mib;
 using bench::seconds_since;
 
 namespace {
@@ -94,15 +89,14 @@ Figures run(const std::string& name, const Mesh& input, bool with_baseline, int 
 /// One size for the suite: a generated genus-g surface on each of options.threads. No direct-solve
 /// baseline here: morse_function_bench times the direct solves of the same system.
 void run_size(const bench::SuiteOptions& options) {
-  const int genus = options.genus >= 0 ? options.genus : 8;
-  const int repeats = options.repeats > 0 ? options.repeats : 3;
+  const int genus = options.genus_or(8);
+  const int repeats = options.repeats_or(3);
   const Mesh mesh = make_genus_surface(genus, options.faces);
   const std::string name = "genus-" + std::to_string(genus) + " plate " + std::to_string(mesh.num_faces());
   const double faces = mesh.num_faces();
   bench::Report report("topology_bench", faces);
-  for (const int threads : options.threads) {
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    std::printf("%d thread%s\n", threads, threads > 1 ? "s" : "");
+  bench::for_each_thread_count(options, [&](int threads) {
+    std::printf("%d thread%s\n", threads, bench::plural(threads));
     const Figures f = run(name, mesh, false, repeats);
     report.stage_seconds("fair Morse function", faces, threads, f.solve);
     report.stage_seconds("critical points", faces, threads, f.classify);
@@ -111,27 +105,13 @@ void run_size(const bench::SuiteOptions& options) {
     report.stage_seconds("Jacobi loops", faces, threads, f.loops);
     report.stage_seconds("genus reduction", faces, threads, f.reduction);
     report.stage_seconds("topology total", faces, threads, f.total);
-  }
+  });
   report.json()["genus"] = genus;
   report.json()["repeats"] = repeats;
   report.write(options.json);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  const bench::SuiteOptions options = bench::parse_suite_options(argc, argv);
-  if (!options.error.empty()) return bench::suite_usage("topology_bench", options.error);
-  if (options.faces > 0) {
-    try {
-      run_size(options);
-    } catch (const std::exception& e) {
-      std::printf("bench stopped: %s\n", e.what());
-      return 1;
-    }
-    std::printf("peak memory %.0f MiB\n", peak_rss_mib());
-    return 0;
-  }
+void run_default(const bench::SuiteOptions&) {
   std::printf("genusmap topology bench\n");
   const Figures small = run("genus-8 plate 100k", make_genus_surface(8, 100000), true);
   const Figures large = run("genus-8 plate 1M", make_genus_surface(8, 1000000), true);
@@ -144,4 +124,10 @@ int main(int argc, char** argv) {
   } else {
     std::printf("shared meshes: skipped (../shared/meshes is absent)\n");
   }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return bench::suite_main("topology_bench", argc, argv, bench::with_peak_memory(run_size), run_default);
 }
