@@ -4,9 +4,12 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "GENUSMAP_FUZZ needs clang's libFuzzer: configure with CXX=clang++")
 endif()
-if(GENUSMAP_BUILD_TESTS OR GENUSMAP_BUILD_BENCH)
-  message(FATAL_ERROR "GENUSMAP_FUZZ instruments the libraries for the fuzz targets alone: configure with "
-                      "-DGENUSMAP_BUILD_TESTS=OFF -DGENUSMAP_BUILD_BENCH=OFF (scripts/fuzz.sh does)")
+# The instrumented libraries are for the fuzz targets, and for the tests of a sanitizer build (CI builds
+# one tree for both); timings of them would mislead.
+if(GENUSMAP_BUILD_BENCH OR (GENUSMAP_BUILD_TESTS AND NOT GENUSMAP_SANITIZE))
+  message(FATAL_ERROR "GENUSMAP_FUZZ instruments the libraries for the fuzz targets: configure with "
+                      "-DGENUSMAP_BUILD_BENCH=OFF and either -DGENUSMAP_BUILD_TESTS=OFF (scripts/fuzz.sh does) "
+                      "or -DGENUSMAP_SANITIZE=ON (scripts/test.sh does)")
 endif()
 
 set(genusmap_fuzz_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)

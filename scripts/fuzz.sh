@@ -40,12 +40,16 @@ for entry in "${targets[@]}"; do executables+=("fuzz_${entry%% *}"); done
 
 command -v clang++ > /dev/null || { echo "fuzz.sh: clang++ not found (bash scripts/setup.sh installs it)" >&2; exit 1; }
 
-# -O1 -g without NDEBUG: the engine's assertions stay on while fuzzing.
+# A build directory already configured with GENUSMAP_FUZZ=ON is used as it is: scripts/test.sh builds
+# its sanitizer tree that way (clang, the tests and the fuzz targets in one tree). Otherwise: a tree of
+# the fuzz targets alone, -O1 -g without NDEBUG, so the engine's assertions stay on while fuzzing.
 mkdir -p "$build"
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
-  -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_TESTS=OFF -DGENUSMAP_BUILD_BENCH=OFF > "$build/configure.log" 2>&1 ||
-  { cat "$build/configure.log" >&2; exit 1; }
+if ! grep -q '^GENUSMAP_FUZZ:BOOL=ON$' "$build/CMakeCache.txt" 2>/dev/null; then
+  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+    -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_TESTS=OFF -DGENUSMAP_BUILD_BENCH=OFF > "$build/configure.log" 2>&1 ||
+    { cat "$build/configure.log" >&2; exit 1; }
+fi
 cmake --build "$build" ${GENUSMAP_FUZZ_JOBS:+-j "$GENUSMAP_FUZZ_JOBS"} --target "${executables[@]}" fuzz_seeds genusmap_import
 
 corpus=$build/corpus

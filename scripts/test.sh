@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Every test, in two configurations: an optimised build, and one under AddressSanitizer and
-# UndefinedBehaviorSanitizer; the formatting and clang-tidy checks (scripts/lint.sh); the golden
-# output bytes (scripts/golden.sh); then a bounded libFuzzer run of every fuzz target (clang,
-# ASan + UBSan). The real clients (glTF-Validator, three.js in headless Chromium) are installed first.
+# Every test, in two configurations: an optimised build (gcc), and one under AddressSanitizer and
+# UndefinedBehaviorSanitizer (clang); the formatting and clang-tidy checks (scripts/lint.sh); the
+# golden output bytes (scripts/golden.sh); then a bounded libFuzzer run of every fuzz target. The
+# sanitizer tree also holds the fuzz targets (GENUSMAP_FUZZ: the libraries carry libFuzzer's coverage
+# instrumentation as well), so the engine is compiled twice, not three times. The real clients
+# (glTF-Validator, three.js in headless Chromium) are installed first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Each stage's wall time goes to standard error (what to trim when the whole run grows).
@@ -18,10 +20,11 @@ scripts/clients.sh
 took "clients"
 (cd build && ctest --output-on-failure -j "$(nproc)")
 took "optimised tests"
-scripts/setup.sh build-asan -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON -DGENUSMAP_BUILD_BENCH=OFF
+scripts/setup.sh build-asan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON \
+  -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_BENCH=OFF
 took "sanitizer build"
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$(nproc)")
 took "sanitizer tests"
-scripts/fuzz.sh build-fuzz
+scripts/fuzz.sh build-asan
 took "fuzzing"
 

@@ -18,8 +18,14 @@ target_compile_definitions(genusmap_tests PRIVATE
   GENUSMAP_CLIENTS="${CMAKE_CURRENT_SOURCE_DIR}/clients"
   GENUSMAP_FUZZ_REGRESSIONS="${PROJECT_SOURCE_DIR}/fuzz/regressions")
 add_dependencies(genusmap_tests genusmap)
-# Catch2's runner is compiled once and checks nothing of ours: keep it cheap to build.
-set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all")
+# The libraries' headers every test file includes are parsed once, into a precompiled header.
+target_precompile_headers(genusmap_tests PRIVATE <catch2/catch.hpp> <nlohmann/json.hpp> <Eigen/Core>
+                          <Eigen/Geometry> <tbb/parallel_for.h> <algorithm> <cmath> <filesystem> <map>
+                          <random> <string> <vector>)
+# Catch2's runner is compiled once and checks nothing of ours: keep it cheap to build (and out of the
+# precompiled header, which its CATCH_CONFIG_MAIN must precede).
+set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all"
+                                                     SKIP_PRECOMPILE_HEADERS ON)
 catch_discover_tests(genusmap_tests)
 
 # The installed package: a separate project finds genusmap and links genusmap::engine and ::io.

@@ -10,4 +10,7 @@ add_executable(genusmap main.cpp cli_common.cpp info_command.cpp generate_comman
 target_link_libraries(genusmap PRIVATE genusmap_batch_manifest genusmap::io genusmap::engine CLI11::CLI11
                       nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_definitions(genusmap PRIVATE GENUSMAP_VERSION="${PROJECT_VERSION}")
+# CLI11 and nlohmann::json are header-only and in every command file: parsed once.
+target_precompile_headers(genusmap PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <Eigen/Core> <filesystem>
+                          <iostream> <string> <vector>)
 install(TARGETS genusmap)
