@@ -4,6 +4,9 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <span>
 #include <utility>
 #include <vector>
@@ -15,6 +18,7 @@
 #include "domain_view.h"
 #include "errors.h"
 #include "geometry.h"
+#include "metamesh_cells.h"
 #include "predicates.h"
 
 namespace genusmap {
@@ -24,15 +28,6 @@ namespace {
 using detail::DomainView;
 using detail::vertex_point;
 using detail::view_of;
-
-Eigen::Vector3d interpolate(std::span<const double> positions, const Mesh& mesh, const SurfacePoint& point) {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  for (int k = 0; k < 3; ++k) {
-    const Index v = mesh.vertex(3 * point.face + k);
-    p += point.bary[k] * Eigen::Vector3d(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]);
-  }
-  return p;
-}
 
 std::uint64_t edge_key(Index a, Index b) {
   return a < b ? (std::uint64_t{a} << 32 | b) : (std::uint64_t{b} << 32 | a);
@@ -68,6 +63,7 @@ private:
     m.vertex_uv = source_.embedding.vertex_uv;
     m.source_scaffold_face = source_.reduction.scaffold_face;
     m.target_scaffold_face.assign(m.mesh.num_faces(), 0);
+    group_source_cells();
     m.source_twin.assign(m.mesh.num_vertices(), kInvalid);
     m.target_twin.assign(m.mesh.num_vertices(), kInvalid);
     for (const ScaffoldPatch& copy : source_.reduction.patches)
@@ -93,25 +89,64 @@ private:
       m.on_source[v] = vertex_point(m.mesh, m.partition, v, m.vertex_patch[v]);
   }
 
-  /// Refinement passes: check, split the marked edges (and the chords the splits make), locate the
-  /// new vertices; until nothing is marked, nothing can be split or the passes run out.
-  void refine() {
-    Metamesh& m = result_;
-    tolerance_ = options_.tolerance * bounding_box_diagonal(target_.mesh());
-    dirty_.assign(m.mesh.num_vertices(), 1);
-    for (int pass = 0;; ++pass) {
-      const std::vector<std::uint64_t> marked = check();
-      m.converged = m.max_error <= options_.tolerance;
-      if (marked.empty() || pass >= options_.max_passes) break;
-      const Index first_new = m.mesh.num_vertices();
-      dirty_.assign(m.mesh.num_vertices(), 0);
-      split(marked);
-      if (m.mesh.num_vertices() == first_new) break;  // nothing splittable left
-      split_twin_chords();
-      ++m.refinement_passes;
-      dirty_.resize(m.mesh.num_vertices(), 1);
-      locate_new(first_new);
+  /// source_face_: per face of the source's prepared mesh, the lowest face of its input face. The
+  /// prepared mesh refines the input's faces by edge and face splits (tunnel loops, silhouette
+  /// paths, side alignment), so the faces of one input face are coplanar and meet across edges
+  /// inside it; retriangulating an input face keeps t = 0 exactly the source (the splits' fans are
+  /// where the prepared mesh's slivers are). Faces are joined across an edge when both are off the
+  /// scaffold, in one patch, coplanar, and the edge is no piece of an input edge. A piece of an
+  /// input edge continues straight through split vertices to an input vertex at both ends; an edge
+  /// inside a face that happens to do so too stays (only its flips are lost).
+  void group_source_cells() {
+    const Mesh& sm = source_.mesh();
+    const GenusReduction& reduction = source_.reduction;
+    const Index nf = sm.num_faces();
+    auto is_input = [&](Index v) {
+      if (v < reduction.scaffold_vertex.size() && reduction.scaffold_vertex[v]) return false;
+      const Index o = v < reduction.original_vertex.size() ? reduction.original_vertex[v] : kInvalid;
+      return (o == kInvalid ? v : o) < source_.input_vertices;
+    };
+    // From `at`, away from `from`, along edges in one straight line: does it reach an input vertex?
+    auto straight_to_input = [&](Index from, Index at) {
+      for (int steps = 0; steps < 256; ++steps) {
+        if (is_input(at)) return true;
+        const Eigen::Vector3d d = (sm.position(at) - sm.position(from)).normalized();
+        const Index start = sm.vertex_corner(at);
+        Index k = start, next = kInvalid;
+        do {
+          const Index y = sm.vertex(Mesh::next(k));
+          if ((sm.position(y) - sm.position(at)).normalized().dot(d) > 1 - 1e-10) next = y;
+          k = sm.swing_next(k);
+        } while (k != start && k != kInvalid && next == kInvalid);
+        if (next == kInvalid) return false;
+        from = at;
+        at = next;
+      }
+      return true;
+    };
+    std::vector<Index> parent(nf);
+    for (Index f = 0; f < nf; ++f) parent[f] = f;
+    auto find = [&](Index f) {
+      while (parent[f] != f) f = parent[f] = parent[parent[f]];
+      return f;
+    };
+    for (Index c = 0; c < sm.num_corners(); ++c) {
+      const Index o = sm.opposite(c);
+      if (o == kInvalid || o < c) continue;
+      const Index f = Mesh::face(c), g = Mesh::face(o);
+      if (reduction.scaffold_face[f] || reduction.scaffold_face[g] ||
+          source_.partition.face_patch[f] != source_.partition.face_patch[g])
+        continue;
+      const Index a = sm.vertex(Mesh::next(c)), b = sm.vertex(Mesh::prev(c));
+      const Eigen::Vector3d pa = sm.position(a), n = (sm.position(b) - pa).cross(sm.position(sm.vertex(c)) - pa);
+      const Eigen::Vector3d to_d = sm.position(sm.vertex(o)) - pa;
+      if (!(std::abs(n.dot(to_d)) <= 1e-9 * n.norm() * to_d.norm())) continue;  // not coplanar
+      if (straight_to_input(b, a) && straight_to_input(a, b)) continue;       // on an input edge
+      const Index rf = find(f), rg = find(g);
+      if (rf != rg) parent[std::max(rf, rg)] = std::min(rf, rg);
     }
+    source_face_.resize(nf);
+    for (Index f = 0; f < nf; ++f) source_face_[f] = find(f);
   }
 
   DomainView metamesh_view() const {
@@ -139,241 +174,794 @@ private:
         for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(w) + k] = m.target[3 * std::size_t(v) + k];
   }
 
-  /// The per-patch locators of the metamesh as it is now. A patch without a face split since the
-  /// last build keeps its locator (the same faces, corners and uv). In a patch with few changed
-  /// faces (a face changed if it is new or has a vertex added since the patch's last full build:
-  /// splits never move a vertex) only those are indexed anew; else it is rebuilt.
+  /// The per-patch locators of the metamesh as it is now.
   void build_metamesh_locators() {
     const Metamesh& m = result_;
     const DomainView meta = metamesh_view();
     const std::size_t patches = m.partition.patches.size();
-    if (locators_.size() != patches) {
-      locators_.clear();
-      locators_.resize(patches, TriangleLocator2(std::span<const Eigen::Vector2d>()));
-      stale_patch_.assign(patches, 1);
-      built_faces_.assign(patches, 0);
-      built_vertices_.assign(patches, 0);
-    }
-    stale_patch_.resize(patches, 1);
+    locators_.assign(patches, TriangleLocator2(std::span<const Eigen::Vector2d>()));
     tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) {
-      if (!stale_patch_[p]) return;
       const auto& faces = m.partition.patches[p].faces;
-      auto corners_of = [&](std::span<const Index> local, std::vector<Eigen::Vector2d>& uv) {
-        uv.resize(3 * local.size());
-        for (std::size_t i = 0; i < local.size(); ++i)
-          for (int k = 0; k < 3; ++k)
-            uv[3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[local[i]] + k), Index(p));
-      };
-      std::vector<Index> changed;
-      const Index old_vertices = built_vertices_[p];
-      for (Index i = 0; i < faces.size(); ++i) {
-        const Index f = faces[i];
-        if (i >= built_faces_[p] || m.mesh.vertex(3 * f) >= old_vertices ||
-            m.mesh.vertex(3 * f + 1) >= old_vertices || m.mesh.vertex(3 * f + 2) >= old_vertices)
-          changed.push_back(i);
-      }
-      std::vector<Eigen::Vector2d> uv;
-      if (built_faces_[p] > 0 && 4 * changed.size() < faces.size()) {
-        corners_of(changed, uv);
-        locators_[p].update(changed, uv, faces.size());
-        return;
-      }
-      std::vector<Index> all(faces.size());
-      for (Index i = 0; i < faces.size(); ++i) all[i] = i;
-      corners_of(all, uv);
+      std::vector<Eigen::Vector2d> uv(3 * faces.size());
+      for (std::size_t i = 0; i < faces.size(); ++i)
+        for (int k = 0; k < 3; ++k) uv[3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[i] + k), Index(p));
       locators_[p] = TriangleLocator2(uv);
-      built_faces_[p] = Index(faces.size());
-      built_vertices_[p] = m.mesh.num_vertices();
     });
-    stale_patch_.assign(patches, 0);
   }
 
-  /// Edges to split: where a target vertex, an edge midpoint or a face centroid is farther than
-  /// the tolerance from the metamesh at t = 1. Sorted, unique.
-  std::vector<std::uint64_t> check() {
-    Metamesh& m = result_;
-    prepare_locators();
-    const std::vector<std::uint64_t> marks = check_target_vertices();
-    tbb::enumerable_thread_specific<Found> found;
-    check_edge_midpoints(found);
-    check_face_centroids(found);
-    double worst = 0;
-    for (double e : target_error_) worst = std::max(worst, e);
-    std::vector<std::uint64_t> marked;
-    for (auto k : marks)
-      if (k != ~0ull) marked.push_back(k);
-    for (const Found& local : found) {
-      worst = std::max(worst, local.worst);
-      marked.insert(marked.end(), local.marks.begin(), local.marks.end());
-    }
-    m.max_error = worst / bounding_box_diagonal(target_.mesh());
-    std::sort(marked.begin(), marked.end());
-    marked.erase(std::unique(marked.begin(), marked.end()), marked.end());
-    return marked;
-  }
+  // ---- Refinement: target points inserted cell by cell ---------------------------------------
 
-  /// The metamesh's locators for a check: the source's own domain triangulation while it is
-  /// unrefined, else the locators of the metamesh as it is now.
-  void prepare_locators() {
-    const Metamesh& m = result_;
-    if (m.refinement_passes == 0 && m.mesh.num_vertices() == m.source_vertices) {
-      locators_ = source_.locators;  // unrefined: the source's own domain triangulation
-      stale_patch_.assign(locators_.size(), 0);
-      built_vertices_.assign(locators_.size(), m.mesh.num_vertices());
-      built_faces_.resize(locators_.size());
-      for (std::size_t p = 0; p < locators_.size(); ++p)
-        built_faces_[p] = Index(m.partition.patches[p].faces.size());
-    } else
-      build_metamesh_locators();
-  }
-
-  /// The edge to split for a point with too large an error: the edge it lies on, or else the
-  /// face's longest edge in the domain (longest-edge bisection shrinks the faces around the point
-  /// without degenerating them; by length at t = 1 it could stall on an edge whose ends map close
-  /// together while the target between them does not). ~0 for a point at a vertex.
-  std::uint64_t edge_to_split(const DomainView& meta, const SurfacePoint& p) const {
-    const Metamesh& m = result_;
-    const Index f = p.face;
-    const Index patch = m.partition.face_patch[f];
-    Index best = 3 * f;
-    double longest = -1;
-    for (Index c = 3 * f; c < 3 * f + 3; ++c) {
-      if (p.bary[c % 3] != 0 && p.bary[(c + 1) % 3] == 0 && p.bary[(c + 2) % 3] == 0)
-        return std::uint64_t(~0ull);
-      const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
-      if (p.bary[c % 3] == 0 && p.bary[(c + 1) % 3] != 0 && p.bary[(c + 2) % 3] != 0) return edge_key(a, b);
-      const double l = (meta.uv(a, patch) - meta.uv(b, patch)).squaredNorm();
-      if (l > longest) longest = l, best = c;
-    }
-    return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
-  }
-
-  /// The longest domain edge of face f. A bad edge is not split itself but through the longest
-  /// domain edge of each of its two faces (longest-edge bisection): splitting a short edge of a
-  /// sliver would only make thinner slivers.
-  std::uint64_t longest_edge(const DomainView& meta, Index f) const {
-    const Metamesh& m = result_;
-    const Index patch = m.partition.face_patch[f];
-    Index best = 3 * f;
-    double longest = -1;
-    for (Index c = 3 * f; c < 3 * f + 3; ++c) {
-      const double l =
-          (meta.uv(m.mesh.vertex(Mesh::next(c)), patch) - meta.uv(m.mesh.vertex(Mesh::prev(c)), patch))
-              .squaredNorm();
-      if (l > longest) longest = l, best = c;
-    }
-    return edge_key(m.mesh.vertex(Mesh::next(best)), m.mesh.vertex(Mesh::prev(best)));
-  }
-
-  /// Target vertices off the target's scaffold: per target vertex the edge to split, ~0 for none.
-  /// One whose metamesh face has no new vertex since it was last located keeps that face and its
-  /// error (a face with a new vertex was changed or is new, so everything else is as it was).
-  std::vector<std::uint64_t> check_target_vertices() {
-    const Metamesh& m = result_;
-    const DomainView meta = metamesh_view(), dst = view_of(target_);
-    const Mesh& tm = target_.mesh();
-    const std::span<const double> t1 = m.target;
-    const Index nq = tm.num_vertices();
-    std::vector<std::uint64_t> marks(nq, ~0ull);
-    std::vector<double>& error = target_error_;
-    if (target_face_.empty()) {
-      target_face_.assign(nq, kInvalid);
-      error.assign(nq, 0);
-    }
-    tbb::parallel_for(tbb::blocked_range<Index>(0, nq, 512), [&](const auto& r) {
-      for (Index q = r.begin(); q != r.end(); ++q) {
-        if (target_.reduction.scaffold_vertex[q]) continue;
-        if (const Index f = target_face_[q]; f != kInvalid && !dirty_[m.mesh.vertex(3 * f)] &&
-                                             !dirty_[m.mesh.vertex(3 * f + 1)] &&
-                                             !dirty_[m.mesh.vertex(3 * f + 2)])
-          continue;
-        const DomainPoint d = dst.vertex_domain(q);
-        if (d.corner != kInvalid) continue;
-        const SurfacePoint p = meta.locate(d);
-        const double e = (interpolate(t1, m.mesh, p) - tm.position(q)).norm();
-        target_face_[q] = p.face;
-        error[q] = e;
-        if (e > tolerance_) marks[q] = edge_to_split(meta, p);
-      }
-    });
-    return marks;
-  }
-
-  /// Each thread collects its marks and its largest error; the list is sorted and made unique
-  /// by check(), so the result does not depend on the thread count. (Corner- or face-sized arrays
-  /// per pass would cost more in fresh pages than the checks of a late pass.)
-  struct Found {
-    std::vector<std::uint64_t> marks;
-    double worst = 0;
+  /// What one refinement pass found and did.
+  struct PassResult {
+    double max_error = 0;    ///< largest distance at t = 1 left at a checked target point
+    std::size_t folded = 0;  ///< faces folded at t = 1 against the target's normals (cell test)
+    bool changed = false;
   };
 
-  /// Midpoints of the edges at dirty vertices.
-  void check_edge_midpoints(tbb::enumerable_thread_specific<Found>& found) const {
-    const Metamesh& m = result_;
-    const DomainView meta = metamesh_view(), dst = view_of(target_);
+  /// Refinement passes (at most options_.max_passes, and kMaxPasses): each inserts the target
+  /// points the tolerance asks for; a later pass only finds work where a cell stayed folded.
+  void refine() {
+    Metamesh& m = result_;
+    tolerance_ = options_.tolerance * bounding_box_diagonal(target_.mesh());
+    if (options_.max_passes <= 0) return;
+    prepare_target_tables();
+    const int passes = std::min(options_.max_passes, kMaxPasses);
+    for (int pass = 0; pass < passes; ++pass) {
+      const PassResult r = refine_pass();
+      if (r.changed) ++m.refinement_passes;
+      m.max_error = r.max_error / bounding_box_diagonal(target_.mesh());
+      m.converged = r.max_error <= tolerance_;
+      if (!r.changed || r.folded == 0) break;
+    }
+  }
+
+  /// At most this many refinement passes, whatever the options say: the first does nearly all
+  /// the work, the next ones only retry cells left folded.
+  static constexpr int kMaxPasses = 3;
+  /// A target vertex closer than this to a metamesh vertex or to an edge that stays, relative to
+  /// its own shortest edge (in the domain or at t = 1), is not inserted: it would only make a
+  /// sliver, and the metamesh is that close to it already.
+  static constexpr double kDropRadius = 0.2;
+  /// Where a source edge crosses a target edge within this fraction of the target edge's length
+  /// from one of its ends, that target vertex goes onto the source edge in place of the crossing
+  /// (moved along the domain by less than the fraction: t = 0 stays exact, t = 1 passes through
+  /// the target vertex, and the two close points a needle would need never both exist).
+  static constexpr double kClaim = 0.5;
+  /// Points chosen on one source edge keep this fraction of the local target edge length from
+  /// each other and from the ends, at both ends of the morph (no needle along the edge).
+  static constexpr double kMinSpacing = 0.1;
+  /// Points of a source seam's two copies closer than this (of the edge) are one.
+  static constexpr double kSeamSpacing = 1e-3;
+
+  /// Per target vertex: whether the refinement may insert it (inside a patch, off the target's
+  /// scaffold and cut loops; side and corner vertices are metamesh vertices already, from the
+  /// side alignment). The target's vertex normals and each target face's index in its patch.
+  void prepare_target_tables() {
     const Mesh& tm = target_.mesh();
-    const std::span<const double> t1 = m.target;
-    const Index nc = m.mesh.num_corners();
-    tbb::parallel_for(tbb::blocked_range<Index>(0, nc, 1024), [&](const auto& r) {
-      Found& local = found.local();
-      for (Index c = r.begin(); c != r.end(); ++c) {
-        const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
-        if (a > b || !(dirty_[a] || dirty_[b])) continue;
-        SurfacePoint mid;
-        mid.face = Mesh::face(c);
-        mid.bary = {0, 0, 0};
-        mid.bary[Mesh::next(c) % 3] = mid.bary[Mesh::prev(c) % 3] = 0.5;
-        const SurfacePoint p = dst.locate(meta.surface_domain(mid));
-        const Eigen::Vector3d expected =
-            0.5 * (Eigen::Vector3d(&t1[3 * std::size_t(a)]) + Eigen::Vector3d(&t1[3 * std::size_t(b)]));
-        const double e = (surface_position(tm, p) - expected).norm();
-        local.worst = std::max(local.worst, e);
-        if (e > tolerance_) {
-          local.marks.push_back(longest_edge(meta, Mesh::face(c)));
-          local.marks.push_back(longest_edge(meta, Mesh::face(m.mesh.opposite(c))));
+    const Index n = tm.num_vertices();
+    insertable_.assign(n, 1);
+    inserted_target_.assign(n, 0);
+    for (Index q = 0; q < n; ++q) {
+      const Index p = target_.embedding.vertex_patch[q];
+      if (target_.reduction.scaffold_vertex[q] || target_.partition.vertex_side[q] != kInvalid ||
+          target_.partition.vertex_corner[q] != kInvalid || p == kInvalid || target_.partition.is_tunnel_patch(p))
+        insertable_[q] = 0;
+    }
+    for (const ScaffoldPatch& patch : target_.reduction.patches)
+      for (const Index v : patch.boundary) insertable_[v] = 0;
+    target_normals_ = vertex_normals(tm);
+    target_local_face_.assign(tm.num_faces(), kInvalid);
+    target_spacing0_.assign(n, std::numeric_limits<double>::infinity());
+    target_spacing1_.assign(n, std::numeric_limits<double>::infinity());
+    for (Index p = 0; p < target_.partition.patches.size(); ++p) {
+      const BasePatch& patch = target_.partition.patches[p];
+      const auto& uv = target_.embedding.patches[p].corner_uv;
+      for (Index i = 0; i < patch.faces.size(); ++i) {
+        const Index f = patch.faces[i];
+        target_local_face_[f] = i;
+        for (int k = 0; k < 3; ++k) {
+          const Index a = tm.vertex(3 * f + k), b = tm.vertex(3 * f + (k + 1) % 3);
+          const double l0 = (uv[3 * i + k] - uv[3 * i + (k + 1) % 3]).norm();
+          const double l1 = (tm.position(a) - tm.position(b)).norm();
+          for (const Index v : {a, b}) {
+            target_spacing0_[v] = std::min(target_spacing0_[v], l0);
+            target_spacing1_[v] = std::min(target_spacing1_[v], l1);
+          }
+        }
+      }
+    }
+  }
+
+  Eigen::Vector3d target_normal(const SurfacePoint& p) const {
+    const Mesh& tm = target_.mesh();
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k)
+      n += p.bary[k] * Eigen::Vector3d(&target_normals_[3 * std::size_t(tm.vertex(3 * p.face + k))]);
+    const double length = n.norm();
+    return length > 0 ? Eigen::Vector3d(n / length) : n;
+  }
+
+  Eigen::Vector3d position_at_target(Index v) const {
+    return {result_.target[3 * std::size_t(v)], result_.target[3 * std::size_t(v) + 1],
+            result_.target[3 * std::size_t(v) + 2]};
+  }
+
+  /// An edge the refinement may put points on: a piece of a source edge (its two faces lie in two
+  /// source faces) inside a patch, off the target's seams and scaffold. Side edges are the
+  /// target's edges already (side alignment); target seam edges lie on target edges.
+  bool splittable_edge(Index c) const {
+    const Metamesh& m = result_;
+    const Index o = m.mesh.opposite(c);
+    if (o == kInvalid) return false;
+    const Index f = Mesh::face(c), g = Mesh::face(o);
+    return source_face_[f] != source_face_[g] && m.partition.face_patch[f] == m.partition.face_patch[g] &&
+           !m.target_scaffold_face[f] && !m.target_scaffold_face[g];
+  }
+
+  /// A target vertex to insert, where it lies in the metamesh: a face (kInvalid: not inserted)
+  /// and its t = 0 position there.
+  struct Candidate {
+    Index face = kInvalid;
+    Eigen::Vector3d p0{0, 0, 0};
+  };
+
+  std::vector<Candidate> locate_candidates() const {
+    const Metamesh& m = result_;
+    const Mesh& tm = target_.mesh();
+    std::vector<Candidate> found(tm.num_vertices());
+    tbb::parallel_for(tbb::blocked_range<Index>(0, tm.num_vertices(), 512), [&](const auto& r) {
+      for (Index q = r.begin(); q != r.end(); ++q) {
+        if (!insertable_[q] || inserted_target_[q]) continue;
+        const Index p = target_.embedding.vertex_patch[q];
+        const TriangleLocator2::Hit hit = locators_[p].locate(target_.embedding.vertex_uv[q]);
+        if (hit.triangle == kInvalid) continue;
+        const Index f = m.partition.patches[p].faces[hit.triangle];
+        if (m.target_scaffold_face[f]) continue;
+        std::array<Eigen::Vector3d, 3> corner;
+        for (int k = 0; k < 3; ++k) corner[k] = m.mesh.position(m.mesh.vertex(3 * f + k));
+        const Eigen::Vector3d x = hit.bary[0] * corner[0] + hit.bary[1] * corner[1] + hit.bary[2] * corner[2];
+        found[q].face = f;
+        found[q].p0 = x;
+      }
+    });
+    return found;
+  }
+
+  /// A point to put on a splittable edge: its parameter from the edge's lower vertex index to its
+  /// higher, and where it lies on the target (a crossing with a target edge, a target vertex, or
+  /// for the twin copy of a source seam to be located from the domain).
+  struct EdgePoint {
+    double s = 0;
+    Eigen::Vector3d p1{0, 0, 0};
+    SurfacePoint on_target;
+    Index target_vertex = kInvalid;
+    bool from_twin = false;
+    /// The crossed target edge: its ends, the crossing's parameter along it, its length in s
+    /// units (domain) and at t = 1: the local size the spacing is measured against.
+    Index u = kInvalid, w = kInvalid;
+    double lambda = 0, size0 = 0, size1 = 0, length0 = 0;
+  };
+
+  /// The crossings of the domain segment a -> b of patch p with the target's edges, in order,
+  /// walked through the target's domain triangulation (orientation by Simulation of Simplicity, so
+  /// the segment never passes exactly through a target vertex). Parameters s from a.
+  void target_crossings(Index p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                        std::vector<EdgePoint>& out) const {
+    const Mesh& tm = target_.mesh();
+    const BasePatch& patch = target_.partition.patches[p];
+    const auto& corner_uv = target_.embedding.patches[p].corner_uv;
+    // Points of the metamesh often lie on target edges (crossing points, side vertices): the walk
+    // starts a little way in, where the segment is inside one face, and keeps to increasing s.
+    if (!((b - a).norm() > 1e-12)) return;
+    const TriangleLocator2::Hit hit = target_.locators[p].locate(a + 1e-7 * (b - a));
+    if (hit.triangle == kInvalid) return;
+    double last = 0;
+    Index local = hit.triangle;
+    const Index ia = tm.num_vertices(), ib = ia + 1;  // ids of a and b for the tie-breaking
+    auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& w) { return u.x() * w.y() - u.y() * w.x(); };
+    for (std::size_t steps = 0; steps <= patch.faces.size(); ++steps) {
+      const Index f = patch.faces[local];
+      const Eigen::Vector2d* uv = &corner_uv[3 * std::size_t(local)];
+      if (orient2d_exact(uv[0].data(), uv[1].data(), b.data()) >= 0 &&
+          orient2d_exact(uv[1].data(), uv[2].data(), b.data()) >= 0 &&
+          orient2d_exact(uv[2].data(), uv[0].data(), b.data()) >= 0)
+        return;
+      int exit = -1;
+      for (int k = 0; k < 3 && exit < 0; ++k) {
+        const int from = (k + 1) % 3, to = (k + 2) % 3;
+        const int s_from = orient2d_sos(a.data(), ia, b.data(), ib, uv[from].data(), tm.vertex(3 * f + from));
+        const int s_to = orient2d_sos(a.data(), ia, b.data(), ib, uv[to].data(), tm.vertex(3 * f + to));
+        if (s_from < 0 && s_to > 0) exit = k;
+      }
+      if (exit < 0) {
+        if (std::getenv("MM_DEBUG3")) std::fprintf(stderr, "walk: no exit after %zu steps\n", steps);
+        return;
+      }
+      const int from = (exit + 1) % 3, to = (exit + 2) % 3;
+      const Eigen::Vector2d &u = uv[from], &w = uv[to];
+      const double du = cross(b - a, u - a), dw = cross(b - a, w - a);
+      const double lambda = du != dw ? std::clamp(du / (du - dw), 0.0, 1.0) : 0.5;
+      const double ea = cross(w - u, a - u), eb = cross(w - u, b - u);
+      const double s = ea != eb ? ea / (ea - eb) : -1.0;
+      if (!(s >= last - 1e-9)) return;  // not ahead: rounding has lost the segment
+      last = std::max(last, s);
+      if (s > 0 && s < 1) {
+        EdgePoint point;
+        point.s = s;
+        point.on_target.face = f;
+        point.on_target.bary = {0, 0, 0};
+        point.on_target.bary[from] = 1 - lambda;
+        point.on_target.bary[to] = lambda;
+        point.p1 = surface_position(tm, point.on_target);
+        point.u = tm.vertex(3 * f + from);
+        point.w = tm.vertex(3 * f + to);
+        point.lambda = lambda;
+        point.length0 = (w - u).norm();
+        point.size0 = point.length0 / (b - a).norm();
+        point.size1 = (tm.position(point.w) - tm.position(point.u)).norm();
+        out.push_back(point);
+      }
+      const Index o = tm.opposite(3 * f + exit);
+      if (o == kInvalid || target_.partition.face_patch[Mesh::face(o)] != p) {
+        if (std::getenv("MM_DEBUG3")) std::fprintf(stderr, "walk: left the patch after %zu steps\n", steps);
+        return;
+      }
+      local = target_local_face_[Mesh::face(o)];
+    }
+    if (std::getenv("MM_DEBUG3")) std::fprintf(stderr, "walk: step cap\n");
+  }
+
+  /// The points of `line` (by increasing s) an edge from a1 to b1 (at t = 1) needs so that every
+  /// point of the line lies within the tolerance of the chords between them (Douglas-Peucker),
+  /// keeping chosen points kMinSpacing of the local target edge length apart (at both ends);
+  /// `residual` gets the largest distance left.
+  std::vector<EdgePoint> choose_edge_points(const std::vector<EdgePoint>& line, const Eigen::Vector3d& a1,
+                                            const Eigen::Vector3d& b1, double& residual) const {
+    const std::size_t n = line.size() + 2;
+    auto at = [&](std::size_t i) -> const Eigen::Vector3d& { return i == 0 ? a1 : i + 1 == n ? b1 : line[i - 1].p1; };
+    auto param = [&](std::size_t i) { return i == 0 ? 0.0 : i + 1 == n ? 1.0 : line[i - 1].s; };
+    std::vector<char> chosen(n, 0);
+    std::vector<std::pair<std::size_t, std::size_t>> stack = {{0, n - 1}};
+    while (!stack.empty()) {
+      const auto [i, j] = stack.back();
+      stack.pop_back();
+      double worst = 0, pick_error = 0;
+      std::size_t pick = 0;
+      for (std::size_t k = i + 1; k < j; ++k) {
+        // Distance to the chord, not to the chord's point at the same parameter: the map may
+        // slide along the surface, and the chord's Hausdorff distance to the line is this.
+        const double e = detail::point_segment_distance(at(k), at(i), at(j));
+        worst = std::max(worst, e);
+        const EdgePoint& x = line[k - 1];
+        const bool spaced = std::min(param(k) - param(i), param(j) - param(k)) >= kMinSpacing * std::min(x.size0, 1.0) &&
+                            std::min((at(k) - at(i)).norm(), (at(j) - at(k)).norm()) >= kMinSpacing * x.size1;
+        if (spaced && e > pick_error) pick_error = e, pick = k;
+      }
+      if (worst <= tolerance_) continue;
+      if (pick_error <= tolerance_) {
+        if (std::getenv("MM_DEBUG2") && worst > 5 * tolerance_) {
+          std::fprintf(stderr, "residual %.4g on [%zu,%zu] of %zu (s %.3g..%.3g) |chord| %.4g\n", worst, i, j, n, param(i), param(j), (at(j)-at(i)).norm());
+          for (std::size_t k = i + 1; k < j; ++k)
+            std::fprintf(stderr, "   k %zu s %.4f e %.4g size0 %.3g size1 %.3g d_i %.3g d_j %.3g q %u\n", k, param(k), detail::point_segment_distance(at(k), at(i), at(j)), line[k-1].size0, line[k-1].size1, (at(k)-at(i)).norm(), (at(j)-at(k)).norm(), line[k-1].target_vertex);
+        }
+        residual = std::max(residual, worst);
+        continue;
+      }
+      chosen[pick] = 1;
+      stack.push_back({i, pick});
+      stack.push_back({pick, j});
+    }
+    std::vector<EdgePoint> points;
+    for (std::size_t k = 1; k + 1 < n; ++k)
+      if (chosen[k]) points.push_back(line[k - 1]);
+    return points;
+  }
+
+  /// Per splittable edge (canonical corner: the lower of its two), the points it gets, by s.
+  struct EdgePlan {
+    std::vector<Index> edges;                     ///< canonical corners, ascending
+    std::vector<std::vector<EdgePoint>> points;   ///< per edge
+    std::vector<std::size_t> twin;                ///< per edge: the other copy of a source seam, or none
+    double residual = 0;
+  };
+
+  Index canonical(Index c) const { return std::min(c, result_.mesh.opposite(c)); }
+  std::size_t edge_slot(const EdgePlan& plan, Index c) const {
+    const auto it = std::lower_bound(plan.edges.begin(), plan.edges.end(), canonical(c));
+    return it != plan.edges.end() && *it == canonical(c) ? std::size_t(it - plan.edges.begin()) : plan.edges.size();
+  }
+
+  EdgePlan plan_edge_points() {
+    const Metamesh& m = result_;
+    EdgePlan plan;
+    for (Index c = 0; c < m.mesh.num_corners(); ++c)
+      if (m.mesh.opposite(c) > c && splittable_edge(c)) plan.edges.push_back(c);
+    plan.points.resize(plan.edges.size());
+    plan.twin.assign(plan.edges.size(), std::size_t(-1));
+    const DomainView meta = metamesh_view();
+    const Mesh& tm = target_.mesh();
+    auto ends = [&](Index c) {
+      const Index x = m.mesh.vertex(Mesh::next(c)), y = m.mesh.vertex(Mesh::prev(c));
+      return std::pair{std::min(x, y), std::max(x, y)};
+    };
+    // The crossings of every edge.
+    std::vector<std::vector<EdgePoint>> crossings(plan.edges.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.edges.size(), 64), [&](const auto& r) {
+      for (std::size_t e = r.begin(); e != r.end(); ++e) {
+        const auto [a, b] = ends(plan.edges[e]);
+        const Index p = m.partition.face_patch[Mesh::face(plan.edges[e])];
+        target_crossings(p, meta.uv(a, p), meta.uv(b, p), crossings[e]);
+        if (std::getenv("MM_DEBUG3"))
+          for (const EdgePoint& x : crossings[e]) {
+            const Eigen::Vector2d here = (1 - x.s) * meta.uv(a, p) + x.s * meta.uv(b, p);
+            const DomainView dst = view_of(target_);
+            const Eigen::Vector2d there = (1 - x.lambda) * dst.uv(x.u, p) + x.lambda * dst.uv(x.w, p);
+            if ((here - there).norm() > 1e-9) std::fprintf(stderr, "crossing mismatch %.3g (s %.3g lambda %.3g)\n", (here - there).norm(), x.s, x.lambda);
+          }
+      }
+    });
+    // Target vertices near a source edge: each goes to the edge that crosses one of its edges
+    // nearest to it (sorted claims: the same choice whatever the thread count).
+    struct Claim {
+      Index vertex;
+      double distance;
+      std::size_t edge;
+      bool operator<(const Claim& o) const { return std::tie(vertex, distance, edge) < std::tie(o.vertex, o.distance, o.edge); }
+    };
+    std::vector<Claim> claims;
+    auto claimed_end = [&](const EdgePoint& x) {
+      const Index q = x.lambda <= kClaim ? x.u : x.lambda >= 1 - kClaim ? x.w : kInvalid;
+      return q != kInvalid && insertable_[q] && !inserted_target_[q] ? q : kInvalid;
+    };
+    for (std::size_t e = 0; e < plan.edges.size(); ++e)
+      for (const EdgePoint& x : crossings[e])
+        if (const Index q = claimed_end(x); q != kInvalid)
+          claims.push_back({q, std::min(x.lambda, 1 - x.lambda) * x.size0, e});
+    std::sort(claims.begin(), claims.end());
+    std::vector<std::pair<Index, std::size_t>> winner;  // (target vertex, edge), by vertex
+    for (std::size_t i = 0; i < claims.size(); ++i)
+      if (i == 0 || claims[i].vertex != claims[i - 1].vertex) winner.push_back({claims[i].vertex, claims[i].edge});
+    tbb::enumerable_thread_specific<double> residual(0.0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.edges.size(), 64), [&](const auto& r) {
+      std::vector<EdgePoint> line;
+      std::vector<Index> taken;
+      for (std::size_t e = r.begin(); e != r.end(); ++e) {
+        const auto [a, b] = ends(plan.edges[e]);
+        const Index p = m.partition.face_patch[Mesh::face(plan.edges[e])];
+        const Eigen::Vector2d ua = meta.uv(a, p), ub = meta.uv(b, p);
+        line.clear();
+        taken.clear();
+        for (const EdgePoint& x : crossings[e]) {
+          const Index q = claimed_end(x);
+          const auto it = std::lower_bound(winner.begin(), winner.end(), std::pair{q, std::size_t{0}});
+          if (q == kInvalid || it == winner.end() || it->first != q || it->second != e) {
+            line.push_back(x);
+            continue;
+          }
+          if (std::find(taken.begin(), taken.end(), q) != taken.end()) continue;
+          taken.push_back(q);
+          EdgePoint point = x;
+          const Eigen::Vector2d d = ub - ua;
+          point.s = std::clamp((target_.embedding.vertex_uv[q] - ua).dot(d) / d.squaredNorm(), 0.0, 1.0);
+          point.target_vertex = q;
+          point.on_target = vertex_point(tm, target_.partition, q, target_.embedding.vertex_patch[q]);
+          point.p1 = tm.position(q);
+          if (point.s > 0 && point.s < 1) line.push_back(point);
+        }
+        std::stable_sort(line.begin(), line.end(), [](const EdgePoint& x, const EdgePoint& y) { return x.s < y.s; });
+        plan.points[e] = choose_edge_points(line, position_at_target(a), position_at_target(b), residual.local());
+        if (const char* watch = std::getenv("MM_EDGE"); watch && (a == Index(std::atoi(watch)) || b == Index(std::atoi(watch)))) {
+          std::fprintf(stderr, "edge %u-%u uv (%.4f %.4f)-(%.4f %.4f) crossings %zu chosen %zu\n", a, b, ua.x(), ua.y(), ub.x(), ub.y(), line.size(), plan.points[e].size());
+          const Eigen::Vector3d A = position_at_target(a), B = position_at_target(b);
+          for (const EdgePoint& x : line)
+            std::fprintf(stderr, "  s %.4f p1 (%.3f %.3f %.3f) dist %.4f q %d\n", x.s, x.p1.x(), x.p1.y(), x.p1.z(), detail::point_segment_distance(x.p1, A, B), int(x.target_vertex));
         }
       }
     });
+    for (const double r : residual) plan.residual = std::max(plan.residual, r);
+    // A source seam's two copies get the same points (both chosen lists, merged by parameter).
+    for (std::size_t e = 0; e < plan.edges.size(); ++e) {
+      const TwinEdge twin = twin_edge(plan.edges[e], 0);
+      if (twin.corner == kInvalid) continue;
+      const std::size_t t = edge_slot(plan, twin.corner);
+      if (t >= plan.edges.size() || t <= e) continue;
+      const Index c = plan.edges[e], ct = plan.edges[t];
+      const Index a = std::min(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
+      const Index at = std::min(m.mesh.vertex(Mesh::next(ct)), m.mesh.vertex(Mesh::prev(ct)));
+      const bool same = m.source_twin[a] == at;
+      struct Entry {
+        double s;       // on edge e
+        bool own;       // from e's list (else from t's)
+        std::size_t i;  // index in that list
+      };
+      std::vector<Entry> all;
+      for (std::size_t i = 0; i < plan.points[e].size(); ++i) all.push_back({plan.points[e][i].s, true, i});
+      for (std::size_t i = 0; i < plan.points[t].size(); ++i) {
+        const double st = plan.points[t][i].s;
+        all.push_back({same ? st : 1 - st, false, i});
+      }
+      std::stable_sort(all.begin(), all.end(), [](const Entry& x, const Entry& y) { return x.s < y.s; });
+      std::vector<EdgePoint> here, there;
+      double last = 0;
+      for (const Entry& entry : all) {
+        if (entry.s - last < kSeamSpacing || entry.s > 1 - kSeamSpacing) continue;
+        last = entry.s;
+        EdgePoint on_e, on_t;
+        if (entry.own) {
+          on_e = plan.points[e][entry.i];
+          on_t.s = same ? entry.s : 1 - entry.s;
+          on_t.from_twin = true;
+        } else {
+          on_t = plan.points[t][entry.i];
+          on_e.s = entry.s;
+          on_e.from_twin = true;
+        }
+        here.push_back(on_e);
+        there.push_back(on_t);
+      }
+      // Point i of e is the twin of point i of t when both run the same way, else of n - 1 - i.
+      if (!same) std::reverse(there.begin(), there.end());
+      plan.points[e] = std::move(here);
+      plan.points[t] = std::move(there);
+      plan.twin[e] = t;
+      plan.twin[t] = e;
+    }
+    // Target vertices put on an edge; the others near an edge stay candidates of their cell.
+    claimed_.assign(tm.num_vertices(), 0);
+    for (const auto& points : plan.points)
+      for (const EdgePoint& x : points)
+        if (x.target_vertex != kInvalid) claimed_[x.target_vertex] = 1;
+    return plan;
   }
 
-  /// Centroids of the faces at dirty vertices: where the face at t = 1 cuts across a fold of the
-  /// target that no target vertex or edge midpoint shows.
-  void check_face_centroids(tbb::enumerable_thread_specific<Found>& found) const {
-    const Metamesh& m = result_;
-    const DomainView meta = metamesh_view(), dst = view_of(target_);
-    const Mesh& tm = target_.mesh();
-    const std::span<const double> t1 = m.target;
+  /// A vertex the pass adds: on an edge (from the plan) or an inserted target vertex.
+  struct NewVertex {
+    Index patch = kInvalid;
+    Eigen::Vector2d uv{0, 0};
+    Eigen::Vector3d p0{0, 0, 0}, p1{0, 0, 0}, n1{0, 0, 0};
+    SurfacePoint on_target;
+    Index target_vertex = kInvalid;
+    Index twin = kInvalid;  ///< source twin (a point of a source seam's other copy)
+    bool locate = false;    ///< on_target and p1 from the domain point
+  };
+
+  /// The work of one cell (a source face): its faces, vertices, and what triangulate_cell made.
+  struct CellWork {
+    Index cell = kInvalid;
+    std::vector<Index> faces;     ///< metamesh faces, ascending
+    std::vector<Index> vertices;  ///< global ids of the cell's points that exist or are edge points
+    std::vector<Index> candidates;  ///< target vertices, in point order after `vertices`
+    detail::CellOutput out;
+  };
+
+  PassResult refine_pass() {
+    Metamesh& m = result_;
+    PassResult result;
+    build_metamesh_locators();
+    vertex_normal_.resize(m.mesh.num_vertices());
+    tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
+      for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
+    });
+    const std::vector<Candidate> candidates = locate_candidates();
+    const EdgePlan plan = plan_edge_points();
+    result.max_error = plan.residual;
+    const Index first_new = m.mesh.num_vertices();
+    std::vector<NewVertex> fresh;
+    std::vector<std::vector<Index>> edge_vertices(plan.edges.size());
+    make_edge_vertices(plan, first_new, fresh, edge_vertices);
+
+    // Cells: the metamesh faces of each source face (counting sort by source face).
     const Index nf = m.mesh.num_faces();
-    tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 1024), [&](const auto& r) {
-      Found& local = found.local();
-      for (Index f = r.begin(); f != r.end(); ++f) {
-        const Index a = m.mesh.vertex(3 * f), b = m.mesh.vertex(3 * f + 1), c = m.mesh.vertex(3 * f + 2);
-        if (!(dirty_[a] || dirty_[b] || dirty_[c])) continue;
-        SurfacePoint centre;
-        centre.face = f;
-        centre.bary = {1.0 / 3, 1.0 / 3, 1.0 / 3};
-        const SurfacePoint p = dst.locate(meta.surface_domain(centre));
-        const double e = (surface_position(tm, p) - interpolate(t1, m.mesh, centre)).norm();
-        local.worst = std::max(local.worst, e);
-        if (e > tolerance_) local.marks.push_back(longest_edge(meta, f));
+    const Index ns = source_.mesh().num_faces();
+    std::vector<Index> start(std::size_t(ns) + 1, 0), order(nf);
+    for (Index f = 0; f < nf; ++f) ++start[source_face_[f] + 1];
+    for (Index s = 0; s < ns; ++s) start[s + 1] += start[s];
+    {
+      std::vector<Index> at(start.begin(), start.end() - 1);
+      for (Index f = 0; f < nf; ++f) order[at[source_face_[f]]++] = f;
+    }
+    std::vector<std::pair<Index, Index>> inside;  // (cell, target vertex) of the candidates inside cells
+    for (Index q = 0; q < candidates.size(); ++q)
+      if (candidates[q].face != kInvalid && !claimed_[q])
+        inside.push_back({source_face_[candidates[q].face], q});
+    std::sort(inside.begin(), inside.end());
+    std::vector<char> busy(ns, 0);
+    for (Index s = 0; s < ns; ++s) busy[s] = start[s + 1] - start[s] > 1;
+    for (const auto& [cell, q] : inside) busy[cell] = 1;
+    for (std::size_t e = 0; e < plan.edges.size(); ++e)
+      if (!plan.points[e].empty()) {
+        const Index c = plan.edges[e];
+        busy[source_face_[Mesh::face(c)]] = 1;
+        busy[source_face_[Mesh::face(m.mesh.opposite(c))]] = 1;
+      }
+    std::vector<CellWork> work;
+    for (Index s = 0; s < ns; ++s)
+      if (busy[s]) {
+        CellWork w;
+        w.cell = s;
+        w.faces.assign(order.begin() + start[s], order.begin() + start[s + 1]);
+        work.push_back(std::move(w));
+      }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 16), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i)
+        triangulate(work[i], plan, edge_vertices, fresh, first_new, candidates, inside);
+    });
+    for (const CellWork& w : work) {
+      result.max_error = std::max(result.max_error, w.out.max_error);
+      result.folded += w.out.folded;
+      result.changed = result.changed || w.out.changed;
+    }
+    result.changed = result.changed || !fresh.empty();
+    if (std::getenv("MM_DEBUG")) {
+      std::size_t located = 0, snapped = 0, inserted = 0, insertable = 0, residual_edges = 0, edge_points = fresh.size();
+      for (Index q = 0; q < candidates.size(); ++q) {
+        insertable += insertable_[q] && !inserted_target_[q];
+        located += candidates[q].face != kInvalid;
+        snapped += claimed_[q];
+      }
+      for (const CellWork& w : work) inserted += w.out.inserted.size();
+      std::fprintf(stderr, "pass: insertable %zu located %zu snapped %zu inside %zu inserted %zu edge points %zu cells %zu folded %zu residual %.3g err %.3g tol %.3g\n",
+                   insertable, located, snapped, inside.size(), inserted, edge_points, work.size(), result.folded, plan.residual, result.max_error, tolerance_);
+      (void)residual_edges;
+    }
+    if (!result.changed) return result;
+    assemble(work, fresh, first_new, candidates);
+    if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
+      locate_new(before);
+    return result;
+  }
+
+  /// The plan's points as new vertices (ids from first_new, edge by edge), twins with the same
+  /// t = 0 position bit for bit; points of a seam's other copy located on the target.
+  void make_edge_vertices(const EdgePlan& plan, Index first_new, std::vector<NewVertex>& fresh,
+                          std::vector<std::vector<Index>>& edge_vertices) const {
+    const Metamesh& m = result_;
+    const DomainView meta = metamesh_view();
+    for (std::size_t e = 0; e < plan.edges.size(); ++e) {
+      const auto& points = plan.points[e];
+      if (points.empty()) continue;
+      const Index c = plan.edges[e];
+      const Index a = std::min(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
+      const Index b = std::max(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
+      const Index p = m.partition.face_patch[Mesh::face(c)];
+      const std::size_t t = plan.twin[e];
+      const bool twin_made = t < e;
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        const EdgePoint& point = points[i];
+        NewVertex v;
+        v.patch = p;
+        v.uv = (1 - point.s) * meta.uv(a, p) + point.s * meta.uv(b, p);
+        v.p0 = (1 - point.s) * m.mesh.position(a) + point.s * m.mesh.position(b);
+        v.p1 = point.p1;
+        v.on_target = point.on_target;
+        v.target_vertex = point.target_vertex;
+        v.locate = point.from_twin;
+        const Index id = first_new + Index(fresh.size());
+        if (twin_made) {
+          const Index c_t = plan.edges[t];
+          const Index a_t = std::min(m.mesh.vertex(Mesh::next(c_t)), m.mesh.vertex(Mesh::prev(c_t)));
+          const bool same = m.source_twin[a] == a_t;
+          const Index w = edge_vertices[t][same ? i : points.size() - 1 - i];
+          v.p0 = fresh[w - first_new].p0;  // the same point at t = 0, bit for bit
+          v.twin = w;
+          fresh[w - first_new].twin = id;
+        }
+        edge_vertices[e].push_back(id);
+        fresh.push_back(v);
+      }
+    }
+    const DomainView dst = view_of(target_);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fresh.size(), 256), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        NewVertex& v = fresh[i];
+        if (v.locate) {
+          DomainPoint d;
+          d.patch = v.patch;
+          d.uv = v.uv;
+          v.on_target = dst.locate(d);
+          v.p1 = surface_position(target_.mesh(), v.on_target);
+        }
+        v.n1 = target_normal(v.on_target);
       }
     });
   }
 
-  void split(std::span<const std::uint64_t> marked) {
-    Metamesh& m = result_;
-    // Edges shorter than this at t = 0 are not split: their points would merge in float precision
-    // (what glTF and most mesh readers store), and nothing that small shows.
-    const double min_length = 1e-6 * bounding_box_diagonal(source_.mesh());
-    for (const std::uint64_t key : marked) {
-      const Index a = Index(key >> 32), b = Index(key & 0xffffffffu);
-      Index c = m.mesh.find_half_edge(a, b);
-      if (c == kInvalid) c = m.mesh.find_half_edge(b, a);
-      if (c == kInvalid) continue;
-      if ((m.mesh.position(a) - m.mesh.position(b)).norm() < min_length) continue;
-      split_edge_at(c, 0.5);
+  /// Where the domain segment a-b of patch p crosses the target's edges farthest from its chord
+  /// at t = 1 (the cells' check of their inner edges).
+  detail::CellCrossing worst_crossing(Index p, const detail::CellPoint& a, const detail::CellPoint& b) const {
+    std::vector<EdgePoint> line;
+    target_crossings(p, a.uv, b.uv, line);
+    detail::CellCrossing worst;
+    for (const EdgePoint& x : line) {
+      const double e = detail::point_segment_distance(x.p1, a.p1, b.p1);
+      if (e <= worst.error) continue;
+      worst.error = e;
+      worst.s = x.s;
+      worst.u = x.u;
+      worst.w = x.w;
+      worst.lambda = x.lambda;
     }
+    return worst;
   }
+
+  /// One cell's input from the metamesh and the plan, triangulated.
+  void triangulate(CellWork& w, const EdgePlan& plan, const std::vector<std::vector<Index>>& edge_vertices,
+                   const std::vector<NewVertex>& fresh, Index first_new, const std::vector<Candidate>& candidates,
+                   const std::vector<std::pair<Index, Index>>& inside) const {
+    const Metamesh& m = result_;
+    const Mesh& tm = target_.mesh();
+    const DomainView meta = metamesh_view();
+    const Index patch = m.partition.face_patch[w.faces[0]];
+    for (const Index f : w.faces)
+      for (int k = 0; k < 3; ++k) w.vertices.push_back(m.mesh.vertex(3 * f + k));
+    std::sort(w.vertices.begin(), w.vertices.end());
+    w.vertices.erase(std::unique(w.vertices.begin(), w.vertices.end()), w.vertices.end());
+    auto local = [&](Index v) {
+      return Index(std::lower_bound(w.vertices.begin(), w.vertices.end(), v) - w.vertices.begin());
+    };
+    detail::CellInput in;
+    {
+      const Index f = w.faces[0];
+      const Eigen::Vector3d a = m.mesh.position(m.mesh.vertex(3 * f)), b = m.mesh.position(m.mesh.vertex(3 * f + 1)),
+                            c = m.mesh.position(m.mesh.vertex(3 * f + 2));
+      in.normal0 = (b - a).cross(c - a).normalized();
+    }
+    for (const Index v : w.vertices)
+      in.points.push_back({meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v]});
+    in.existing = w.vertices.size();
+    for (const Index f : w.faces) {
+      in.triangles.push_back({local(m.mesh.vertex(3 * f)), local(m.mesh.vertex(3 * f + 1)),
+                              local(m.mesh.vertex(3 * f + 2))});
+      in.scaffold.push_back(m.target_scaffold_face[f]);
+      std::array<char, 3> fixed{};
+      for (int k = 0; k < 3; ++k) {
+        const Index o = m.mesh.opposite(3 * f + k);
+        fixed[k] = o == kInvalid || m.target_scaffold_face[Mesh::face(o)] != m.target_scaffold_face[f];
+      }
+      in.fixed.push_back(fixed);
+    }
+    std::vector<Index> boundary_ids;
+    for (const Index f : w.faces)
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const Index o = m.mesh.opposite(c);
+        if (o == kInvalid || source_face_[Mesh::face(o)] == w.cell) continue;
+        const std::size_t e = edge_slot(plan, c);
+        if (e >= plan.edges.size() || edge_vertices[e].empty()) continue;
+        const Index from = m.mesh.vertex(Mesh::next(c)), to = m.mesh.vertex(Mesh::prev(c));
+        const bool forward = from < to;
+        const auto& ids = edge_vertices[e];
+        for (std::size_t i = 0; i < ids.size(); ++i) {
+          const std::size_t j = forward ? i : ids.size() - 1 - i;
+          const NewVertex& v = fresh[ids[j] - first_new];
+          in.points.push_back({v.uv, v.p0, v.p1, v.n1});
+          in.boundary.push_back({local(from), local(to)});
+          boundary_ids.push_back(ids[j]);
+        }
+      }
+    in.boundary_points = boundary_ids.size();
+    w.vertices.insert(w.vertices.end(), boundary_ids.begin(), boundary_ids.end());
+    for (auto it = std::lower_bound(inside.begin(), inside.end(), std::pair{w.cell, Index{0}});
+         it != inside.end() && it->first == w.cell; ++it) {
+      const Index q = it->second;
+      in.points.push_back({target_.embedding.vertex_uv[q], candidates[q].p0, tm.position(q),
+                           Eigen::Vector3d(&target_normals_[3 * std::size_t(q)])});
+      in.candidate_target.push_back(q);
+      in.candidate_spacing0.push_back(target_spacing0_[q]);
+      in.candidate_spacing1.push_back(target_spacing1_[q]);
+      in.candidate_triangle.push_back(
+          Index(std::lower_bound(w.faces.begin(), w.faces.end(), candidates[q].face) - w.faces.begin()));
+      w.candidates.push_back(q);
+    }
+    detail::CellOptions options;
+    options.tolerance = tolerance_;
+    options.drop_radius = kDropRadius;
+    options.worst_crossing = [&](const detail::CellPoint& a, const detail::CellPoint& b) {
+      return worst_crossing(patch, a, b);
+    };
+    w.out = detail::triangulate_cell(in, options);
+  }
+
+  /// The metamesh with every cell's new triangulation: a cell's first faces take its old face
+  /// indices, the others are appended; new vertices after the old ones (edge points, then the
+  /// inserted target vertices cell by cell). The mesh is rebuilt with its corner table.
+  void assemble(const std::vector<CellWork>& work, std::vector<NewVertex>& fresh, Index first_new,
+                const std::vector<Candidate>& candidates) {
+    Metamesh& m = result_;
+    const Mesh& tm = target_.mesh();
+    std::vector<Index> triangles(m.mesh.triangles().begin(), m.mesh.triangles().end());
+    std::vector<Index> face_cell;  // per appended face
+    std::vector<char> face_scaffold;
+    for (const CellWork& w : work) {
+      if (!w.out.changed) continue;
+      const std::size_t points = w.vertices.size();
+      std::vector<Index> global(points + w.candidates.size(), kInvalid);
+      std::copy(w.vertices.begin(), w.vertices.end(), global.begin());
+      for (const Index i : w.out.inserted) {
+        const Index q = w.candidates[i - points];
+        NewVertex v;
+        v.patch = target_.embedding.vertex_patch[q];
+        v.uv = target_.embedding.vertex_uv[q];
+        v.p0 = candidates[q].p0;  // in the plane of the source face
+        v.p1 = tm.position(q);
+        v.on_target = vertex_point(tm, target_.partition, q, v.patch);
+        v.target_vertex = q;
+        global[i] = first_new + Index(fresh.size());
+        fresh.push_back(v);
+      }
+      for (std::size_t t = 0; t < w.out.triangles.size(); ++t) {
+        const auto& tri = w.out.triangles[t];
+        Index f;
+        if (t < w.faces.size()) {
+          f = w.faces[t];
+        } else {
+          f = Index(triangles.size() / 3);
+          triangles.insert(triangles.end(), {0, 0, 0});
+          face_cell.push_back(w.cell);
+          face_scaffold.push_back(m.source_scaffold_face[w.faces[0]]);
+        }
+        for (int k = 0; k < 3; ++k) triangles[3 * std::size_t(f) + k] = global[tri[k]];
+        if (f >= m.target_scaffold_face.size()) m.target_scaffold_face.resize(std::size_t(f) + 1);
+        m.target_scaffold_face[f] = w.out.scaffold[t];
+        if (f >= m.partition.face_patch.size()) m.partition.face_patch.resize(std::size_t(f) + 1);
+        m.partition.face_patch[f] = m.partition.face_patch[w.faces[0]];
+      }
+    }
+    m.source_scaffold_face.insert(m.source_scaffold_face.end(), face_scaffold.begin(), face_scaffold.end());
+    source_face_.insert(source_face_.end(), face_cell.begin(), face_cell.end());
+    std::vector<double> positions(3 * (std::size_t(first_new) + fresh.size()));
+    for (Index v = 0; v < first_new; ++v)
+      for (int k = 0; k < 3; ++k) positions[3 * std::size_t(v) + k] = m.mesh.position(v)[k];
+    for (std::size_t i = 0; i < fresh.size(); ++i)
+      for (int k = 0; k < 3; ++k) positions[3 * (first_new + i) + k] = fresh[i].p0[k];
+    if (std::getenv("MM_DEBUG")) {
+      std::vector<std::pair<std::uint64_t, Index>> half;
+      for (Index f = 0; f < triangles.size() / 3; ++f)
+        for (int k = 0; k < 3; ++k) {
+          const Index a = triangles[3 * f + (k + 1) % 3], b = triangles[3 * f + (k + 2) % 3];
+          half.push_back({edge_key(a, b), f});
+        }
+      std::sort(half.begin(), half.end());
+      for (std::size_t i = 0; i + 2 < half.size(); ++i)
+        if (half[i].first == half[i + 2].first) {
+          std::fprintf(stderr, "edge %u-%u faces:", Index(half[i].first >> 32), Index(half[i].first));
+          for (std::size_t j = i; j < half.size() && half[j].first == half[i].first; ++j) {
+            const Index f = half[j].second;
+            std::fprintf(stderr, " %u(cell %u: %u %u %u)", f, f < source_face_.size() ? source_face_[f] : 0, triangles[3*f], triangles[3*f+1], triangles[3*f+2]);
+          }
+          std::fprintf(stderr, " first_new %u\n", first_new);
+          break;
+        }
+    }
+    m.mesh = Mesh(positions, triangles);
+    m.mesh.build_corner_table();
+    for (auto& patch : m.partition.patches) patch.faces.clear();
+    for (Index f = 0; f < m.mesh.num_faces(); ++f) m.partition.patches[m.partition.face_patch[f]].faces.push_back(f);
+    const std::size_t nv = m.mesh.num_vertices();
+    m.partition.vertex_corner.resize(nv, kInvalid);
+    m.partition.vertex_side.resize(nv, kInvalid);
+    m.partition.vertex_param.resize(nv, 0.0);
+    m.source_twin.resize(nv, kInvalid);
+    m.target_twin.resize(nv, kInvalid);
+    m.on_target.resize(nv);
+    m.on_source.resize(nv);
+    m.target.resize(3 * nv);
+    for (std::size_t i = 0; i < fresh.size(); ++i) {
+      const Index v = first_new + Index(i);
+      const NewVertex& x = fresh[i];
+      m.vertex_patch.push_back(x.patch);
+      m.vertex_uv.push_back(x.uv);
+      m.source_twin[v] = x.twin;
+      m.on_target[v] = x.on_target;
+      for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(v) + k] = x.p1[k];
+      if (x.target_vertex != kInvalid) inserted_target_[x.target_vertex] = 1;
+    }
+    const DomainView src = view_of(source_);
+    const DomainView meta = metamesh_view();
+    tbb::parallel_for(tbb::blocked_range<Index>(first_new, Index(nv), 512), [&](const auto& r) {
+      for (Index v = r.begin(); v != r.end(); ++v) m.on_source[v] = src.locate(meta.vertex_domain(v));
+    });
+  }
+
 
   // ---- Seam-aware editing -----------------------------------------------------------------
 
@@ -433,14 +1021,13 @@ private:
     const Index a = m.mesh.vertex(Mesh::next(c)), b = m.mesh.vertex(Mesh::prev(c));
     const Index fa = Mesh::face(c), fb = Mesh::face(m.mesh.opposite(c));
     const Index pa = m.partition.face_patch[fa], pb = m.partition.face_patch[fb];
-    mark_stale(pa);
-    mark_stale(pb);
     const DomainView meta = metamesh_view();
     const Eigen::Vector2d uv = (1 - t) * meta.uv(a, pa) + t * meta.uv(b, pa);
     const Index v = split_edge_in_partition(m.mesh, m.partition, c, t);
     for (const Index f : {fa, fb}) {
       m.source_scaffold_face.push_back(m.source_scaffold_face[f]);
       m.target_scaffold_face.push_back(m.target_scaffold_face[f]);
+      source_face_.push_back(source_face_[f]);
     }
     const bool on_side = m.partition.vertex_side[v] != kInvalid;
     m.vertex_patch.push_back(on_side ? std::min(pa, pb) : pa);
@@ -455,7 +1042,6 @@ private:
   Index split_face_at(Index f, const Eigen::Vector3d& b) {
     Metamesh& m = result_;
     const Index patch = m.partition.face_patch[f];
-    mark_stale(patch);
     const DomainView meta = metamesh_view();
     Eigen::Vector2d uv = Eigen::Vector2d::Zero();
     for (int k = 0; k < 3; ++k) uv += b[k] * meta.uv(m.mesh.vertex(3 * f + k), patch);
@@ -466,6 +1052,7 @@ private:
       m.partition.patches[patch].faces.push_back(g);
       m.source_scaffold_face.push_back(m.source_scaffold_face[f]);
       m.target_scaffold_face.push_back(m.target_scaffold_face[f]);
+      source_face_.push_back(source_face_[f]);
     }
     m.partition.vertex_corner.push_back(kInvalid);
     m.partition.vertex_side.push_back(kInvalid);
@@ -898,21 +1485,20 @@ private:
   const ParameterizedMesh& target_;
   MetameshOptions options_;
   Metamesh result_;
-  std::vector<TriangleLocator2> locators_;
-  std::vector<char> stale_patch_;                    // per patch: a face split since locators_ was built
-  std::vector<Index> built_faces_, built_vertices_;  // per patch: the counts at its locator's last full build
-  void mark_stale(Index p) {
-    if (p >= stale_patch_.size()) stale_patch_.resize(std::size_t(p) + 1, 1);
-    stale_patch_[p] = 1;
-  }
-  std::vector<char> dirty_;
+  std::vector<TriangleLocator2> locators_;  // per patch, over the metamesh's faces (refinement)
   struct SeamMidpoint {
     Index vertex, a, b;
     double t;
   };
   std::vector<SeamMidpoint> seam_midpoints_;  // target seam points split since the last locate_new()
-  std::vector<Index> target_face_;            // per target vertex: the metamesh face it was located in
-  std::vector<double> target_error_;          // and its error there
+  std::vector<Index> source_face_;            // per metamesh face: the source face holding it
+  std::vector<char> insertable_;              // per target vertex: the refinement may insert it
+  std::vector<char> inserted_target_;         // per target vertex: a metamesh vertex already
+  std::vector<char> claimed_;                 // per target vertex: near a source edge (this pass)
+  std::vector<double> target_normals_;        // 3 per target vertex
+  std::vector<Index> target_local_face_;      // per target face: its index in its patch
+  std::vector<double> target_spacing0_, target_spacing1_;  // per target vertex: shortest edge (domain, 3-D)
+  std::vector<Eigen::Vector3d> vertex_normal_;  // per metamesh vertex: the target's normal at t = 1
   double tolerance_ = 0;
 };
 
