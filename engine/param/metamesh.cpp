@@ -222,11 +222,6 @@ private:
   /// its own shortest edge (in the domain or at t = 1), is not inserted: it would only make a
   /// sliver, and the metamesh is that close to it already.
   static constexpr double kDropRadius = 0.2;
-  /// Where a source edge crosses a target edge within this fraction of the target edge's length
-  /// from one of its ends, that target vertex goes onto the source edge in place of the crossing
-  /// (moved along the domain by less than the fraction: t = 0 stays exact, t = 1 passes through
-  /// the target vertex, and the two close points a needle would need never both exist).
-  static constexpr double kClaim = 0.5;
   /// Points chosen on one source edge keep this fraction of the local target edge length from
   /// each other and from the ends, at both ends of the morph (no needle along the edge).
   static constexpr double kMinSpacing = 0.1;
@@ -334,7 +329,6 @@ private:
     double s = 0;
     Eigen::Vector3d p1{0, 0, 0};
     SurfacePoint on_target;
-    Index target_vertex = kInvalid;
     bool from_twin = false;
     /// The crossed target edge: its ends, the crossing's parameter along it, its length in s
     /// units (domain) and at t = 1: the local size the spacing is measured against.
@@ -373,10 +367,7 @@ private:
         const int s_to = orient2d_sos(a.data(), ia, b.data(), ib, uv[to].data(), tm.vertex(3 * f + to));
         if (s_from < 0 && s_to > 0) exit = k;
       }
-      if (exit < 0) {
-        if (std::getenv("MM_DEBUG3")) std::fprintf(stderr, "walk: no exit after %zu steps\n", steps);
-        return;
-      }
+      if (exit < 0) return;
       const int from = (exit + 1) % 3, to = (exit + 2) % 3;
       const Eigen::Vector2d &u = uv[from], &w = uv[to];
       const double du = cross(b - a, u - a), dw = cross(b - a, w - a);
@@ -402,13 +393,9 @@ private:
         out.push_back(point);
       }
       const Index o = tm.opposite(3 * f + exit);
-      if (o == kInvalid || target_.partition.face_patch[Mesh::face(o)] != p) {
-        if (std::getenv("MM_DEBUG3")) std::fprintf(stderr, "walk: left the patch after %zu steps\n", steps);
-        return;
-      }
+      if (o == kInvalid || target_.partition.face_patch[Mesh::face(o)] != p) return;
       local = target_local_face_[Mesh::face(o)];
     }
-    if (std::getenv("MM_DEBUG3")) std::fprintf(stderr, "walk: step cap\n");
   }
 
   /// The points of `line` (by increasing s) an edge from a1 to b1 (at t = 1) needs so that every
@@ -439,11 +426,6 @@ private:
       }
       if (worst <= tolerance_) continue;
       if (pick_error <= tolerance_) {
-        if (std::getenv("MM_DEBUG2") && worst > 5 * tolerance_) {
-          std::fprintf(stderr, "residual %.4g on [%zu,%zu] of %zu (s %.3g..%.3g) |chord| %.4g\n", worst, i, j, n, param(i), param(j), (at(j)-at(i)).norm());
-          for (std::size_t k = i + 1; k < j; ++k)
-            std::fprintf(stderr, "   k %zu s %.4f e %.4g size0 %.3g size1 %.3g d_i %.3g d_j %.3g q %u\n", k, param(k), detail::point_segment_distance(at(k), at(i), at(j)), line[k-1].size0, line[k-1].size1, (at(k)-at(i)).norm(), (at(j)-at(k)).norm(), line[k-1].target_vertex);
-        }
         residual = std::max(residual, worst);
         continue;
       }
@@ -491,71 +473,17 @@ private:
         const auto [a, b] = ends(plan.edges[e]);
         const Index p = m.partition.face_patch[Mesh::face(plan.edges[e])];
         target_crossings(p, meta.uv(a, p), meta.uv(b, p), crossings[e]);
-        if (std::getenv("MM_DEBUG3"))
-          for (const EdgePoint& x : crossings[e]) {
-            const Eigen::Vector2d here = (1 - x.s) * meta.uv(a, p) + x.s * meta.uv(b, p);
-            const DomainView dst = view_of(target_);
-            const Eigen::Vector2d there = (1 - x.lambda) * dst.uv(x.u, p) + x.lambda * dst.uv(x.w, p);
-            if ((here - there).norm() > 1e-9) std::fprintf(stderr, "crossing mismatch %.3g (s %.3g lambda %.3g)\n", (here - there).norm(), x.s, x.lambda);
-          }
       }
     });
-    // Target vertices near a source edge: each goes to the edge that crosses one of its edges
-    // nearest to it (sorted claims: the same choice whatever the thread count).
-    struct Claim {
-      Index vertex;
-      double distance;
-      std::size_t edge;
-      bool operator<(const Claim& o) const { return std::tie(vertex, distance, edge) < std::tie(o.vertex, o.distance, o.edge); }
-    };
-    std::vector<Claim> claims;
-    auto claimed_end = [&](const EdgePoint& x) {
-      const Index q = x.lambda <= kClaim ? x.u : x.lambda >= 1 - kClaim ? x.w : kInvalid;
-      return q != kInvalid && insertable_[q] && !inserted_target_[q] ? q : kInvalid;
-    };
-    for (std::size_t e = 0; e < plan.edges.size(); ++e)
-      for (const EdgePoint& x : crossings[e])
-        if (const Index q = claimed_end(x); q != kInvalid)
-          claims.push_back({q, std::min(x.lambda, 1 - x.lambda) * x.size0, e});
-    std::sort(claims.begin(), claims.end());
-    std::vector<std::pair<Index, std::size_t>> winner;  // (target vertex, edge), by vertex
-    for (std::size_t i = 0; i < claims.size(); ++i)
-      if (i == 0 || claims[i].vertex != claims[i - 1].vertex) winner.push_back({claims[i].vertex, claims[i].edge});
     tbb::enumerable_thread_specific<double> residual(0.0);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.edges.size(), 64), [&](const auto& r) {
       std::vector<EdgePoint> line;
-      std::vector<Index> taken;
       for (std::size_t e = r.begin(); e != r.end(); ++e) {
         const auto [a, b] = ends(plan.edges[e]);
         const Index p = m.partition.face_patch[Mesh::face(plan.edges[e])];
-        const Eigen::Vector2d ua = meta.uv(a, p), ub = meta.uv(b, p);
-        line.clear();
-        taken.clear();
-        for (const EdgePoint& x : crossings[e]) {
-          const Index q = claimed_end(x);
-          const auto it = std::lower_bound(winner.begin(), winner.end(), std::pair{q, std::size_t{0}});
-          if (q == kInvalid || it == winner.end() || it->first != q || it->second != e) {
-            line.push_back(x);
-            continue;
-          }
-          if (std::find(taken.begin(), taken.end(), q) != taken.end()) continue;
-          taken.push_back(q);
-          EdgePoint point = x;
-          const Eigen::Vector2d d = ub - ua;
-          point.s = std::clamp((target_.embedding.vertex_uv[q] - ua).dot(d) / d.squaredNorm(), 0.0, 1.0);
-          point.target_vertex = q;
-          point.on_target = vertex_point(tm, target_.partition, q, target_.embedding.vertex_patch[q]);
-          point.p1 = tm.position(q);
-          if (point.s > 0 && point.s < 1) line.push_back(point);
-        }
+        line = crossings[e];
         std::stable_sort(line.begin(), line.end(), [](const EdgePoint& x, const EdgePoint& y) { return x.s < y.s; });
         plan.points[e] = choose_edge_points(line, position_at_target(a), position_at_target(b), residual.local());
-        if (const char* watch = std::getenv("MM_EDGE"); watch && (a == Index(std::atoi(watch)) || b == Index(std::atoi(watch)))) {
-          std::fprintf(stderr, "edge %u-%u uv (%.4f %.4f)-(%.4f %.4f) crossings %zu chosen %zu\n", a, b, ua.x(), ua.y(), ub.x(), ub.y(), line.size(), plan.points[e].size());
-          const Eigen::Vector3d A = position_at_target(a), B = position_at_target(b);
-          for (const EdgePoint& x : line)
-            std::fprintf(stderr, "  s %.4f p1 (%.3f %.3f %.3f) dist %.4f q %d\n", x.s, x.p1.x(), x.p1.y(), x.p1.z(), detail::point_segment_distance(x.p1, A, B), int(x.target_vertex));
-        }
       }
     });
     for (const double r : residual) plan.residual = std::max(plan.residual, r);
@@ -606,11 +534,6 @@ private:
       plan.twin[e] = t;
       plan.twin[t] = e;
     }
-    // Target vertices put on an edge; the others near an edge stay candidates of their cell.
-    claimed_.assign(tm.num_vertices(), 0);
-    for (const auto& points : plan.points)
-      for (const EdgePoint& x : points)
-        if (x.target_vertex != kInvalid) claimed_[x.target_vertex] = 1;
     return plan;
   }
 
@@ -662,7 +585,7 @@ private:
     }
     std::vector<std::pair<Index, Index>> inside;  // (cell, target vertex) of the candidates inside cells
     for (Index q = 0; q < candidates.size(); ++q)
-      if (candidates[q].face != kInvalid && !claimed_[q])
+      if (candidates[q].face != kInvalid)
         inside.push_back({source_face_[candidates[q].face], q});
     std::sort(inside.begin(), inside.end());
     std::vector<char> busy(ns, 0);
@@ -697,7 +620,6 @@ private:
       for (Index q = 0; q < candidates.size(); ++q) {
         insertable += insertable_[q] && !inserted_target_[q];
         located += candidates[q].face != kInvalid;
-        snapped += claimed_[q];
       }
       for (const CellWork& w : work) inserted += w.out.inserted.size();
       std::fprintf(stderr, "pass: insertable %zu located %zu snapped %zu inside %zu inserted %zu edge points %zu cells %zu folded %zu residual %.3g err %.3g tol %.3g\n",
@@ -734,7 +656,6 @@ private:
         v.p0 = (1 - point.s) * m.mesh.position(a) + point.s * m.mesh.position(b);
         v.p1 = point.p1;
         v.on_target = point.on_target;
-        v.target_vertex = point.target_vertex;
         v.locate = point.from_twin;
         const Index id = first_new + Index(fresh.size());
         if (twin_made) {
@@ -913,25 +834,6 @@ private:
       for (int k = 0; k < 3; ++k) positions[3 * std::size_t(v) + k] = m.mesh.position(v)[k];
     for (std::size_t i = 0; i < fresh.size(); ++i)
       for (int k = 0; k < 3; ++k) positions[3 * (first_new + i) + k] = fresh[i].p0[k];
-    if (std::getenv("MM_DEBUG")) {
-      std::vector<std::pair<std::uint64_t, Index>> half;
-      for (Index f = 0; f < triangles.size() / 3; ++f)
-        for (int k = 0; k < 3; ++k) {
-          const Index a = triangles[3 * f + (k + 1) % 3], b = triangles[3 * f + (k + 2) % 3];
-          half.push_back({edge_key(a, b), f});
-        }
-      std::sort(half.begin(), half.end());
-      for (std::size_t i = 0; i + 2 < half.size(); ++i)
-        if (half[i].first == half[i + 2].first) {
-          std::fprintf(stderr, "edge %u-%u faces:", Index(half[i].first >> 32), Index(half[i].first));
-          for (std::size_t j = i; j < half.size() && half[j].first == half[i].first; ++j) {
-            const Index f = half[j].second;
-            std::fprintf(stderr, " %u(cell %u: %u %u %u)", f, f < source_face_.size() ? source_face_[f] : 0, triangles[3*f], triangles[3*f+1], triangles[3*f+2]);
-          }
-          std::fprintf(stderr, " first_new %u\n", first_new);
-          break;
-        }
-    }
     m.mesh = Mesh(positions, triangles);
     m.mesh.build_corner_table();
     for (auto& patch : m.partition.patches) patch.faces.clear();
@@ -1096,7 +998,9 @@ private:
   static constexpr double kSnap = 1e-4;
   /// Domain distance (the patch disk has radius 1) under which it is moved likewise.
   static constexpr double kSnapDistance = 1e-6;
-
+  /// Fraction of a chain segment under which a loop copy's crossing takes the other copy's point
+  /// (point_on_chain).
+  static constexpr double kChainSnap = 0.2;
   /// One point of a target loop copy inserted into the metamesh: the metamesh vertex and its
   /// parameter along the loop edge (0 at the edge's first loop vertex, 1 at its second).
   struct ChainPoint {
@@ -1370,16 +1274,21 @@ private:
     return s;
   }
 
-  /// An inner point of `line` within kSnap of q's parameter and not yet `taken`, next to q's
-  /// segment; vertex kInvalid when there is none.
+  /// The inner point of `line` nearest q's parameter, within kChainSnap of q's segment of the
+  /// line (or kSnap), not yet `taken`; vertex kInvalid when there is none. Both copies of a loop
+  /// get each other's crossings: a crossing this close to one of the other copy's is that point
+  /// (its t = 1 position moves along the loop edge by less than this much of the segment), where
+  /// a point of its own would make two chain points a needle apart.
   template <class Taken>
   static ChainPoint point_on_chain(const std::vector<ChainPoint>& line, const ChainPoint& q, Taken&& taken) {
     const std::size_t s = chain_segment(line, q);
+    const double near = std::max(kSnap, kChainSnap * (line[s + 1].lambda - line[s].lambda));
     ChainPoint match{q.lambda, kInvalid};
+    double best = near;
     for (const std::size_t e : {s, s + 1})
-      if (std::abs(line[e].lambda - q.lambda) < kSnap && line[e].lambda > 0 && line[e].lambda < 1 &&
-          !taken(line[e].vertex))
-        match = line[e];
+      if (const double d = std::abs(line[e].lambda - q.lambda);
+          d < best && line[e].lambda > 0 && line[e].lambda < 1 && !taken(line[e].vertex))
+        match = line[e], best = d;
     return match;
   }
 
@@ -1494,7 +1403,6 @@ private:
   std::vector<Index> source_face_;            // per metamesh face: the source face holding it
   std::vector<char> insertable_;              // per target vertex: the refinement may insert it
   std::vector<char> inserted_target_;         // per target vertex: a metamesh vertex already
-  std::vector<char> claimed_;                 // per target vertex: near a source edge (this pass)
   std::vector<double> target_normals_;        // 3 per target vertex
   std::vector<Index> target_local_face_;      // per target face: its index in its patch
   std::vector<double> target_spacing0_, target_spacing1_;  // per target vertex: shortest edge (domain, 3-D)
