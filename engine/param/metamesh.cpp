@@ -344,15 +344,19 @@ private:
     const Mesh& tm = target_.mesh();
     const BasePatch& patch = target_.partition.patches[p];
     const auto& corner_uv = target_.embedding.patches[p].corner_uv;
-    // Points of the metamesh often lie on target edges (crossing points, side vertices): the walk
-    // starts a little way in, where the segment is inside one face, and keeps to increasing s.
     if (!((b - a).norm() > 1e-12)) return;
-    const TriangleLocator2::Hit hit = target_.locators[p].locate(a + 1e-7 * (b - a));
-    if (hit.triangle == kInvalid) return;
-    double last = 0;
-    Index local = hit.triangle;
+    // Points of the metamesh often lie on target edges or vertices (crossing points, side
+    // vertices): the walk starts a little way along the segment, strictly inside a face.
+    Index local = kInvalid;
+    for (const double eps : {1e-7, 1e-5, 1e-3}) {
+      const TriangleLocator2::Hit hit = target_.locators[p].locate(a + eps * (b - a));
+      if (hit.triangle == kInvalid) return;
+      local = hit.triangle;
+      if (hit.distance == 0 && hit.bary.minCoeff() > 1e-9) break;
+    }
     const Index ia = tm.num_vertices(), ib = ia + 1;  // ids of a and b for the tie-breaking
     auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& w) { return u.x() * w.y() - u.y() * w.x(); };
+    double last = 0;
     for (std::size_t steps = 0; steps <= patch.faces.size(); ++steps) {
       const Index f = patch.faces[local];
       const Eigen::Vector2d* uv = &corner_uv[3 * std::size_t(local)];
@@ -360,6 +364,8 @@ private:
           orient2d_exact(uv[1].data(), uv[2].data(), b.data()) >= 0 &&
           orient2d_exact(uv[2].data(), uv[0].data(), b.data()) >= 0)
         return;
+      // The line a -> b leaves a counter-clockwise face through the edge whose first end is on
+      // its right and second on its left (ties broken by Simulation of Simplicity).
       int exit = -1;
       for (int k = 0; k < 3 && exit < 0; ++k) {
         const int from = (k + 1) % 3, to = (k + 2) % 3;
@@ -373,9 +379,9 @@ private:
       const double du = cross(b - a, u - a), dw = cross(b - a, w - a);
       const double lambda = du != dw ? std::clamp(du / (du - dw), 0.0, 1.0) : 0.5;
       const double ea = cross(w - u, a - u), eb = cross(w - u, b - u);
-      const double s = ea != eb ? ea / (ea - eb) : -1.0;
-      if (!(s >= last - 1e-9)) return;  // not ahead: rounding has lost the segment
-      last = std::max(last, s);
+      // Rounding on an edge nearly along the segment: keep the parameters in walking order.
+      const double s = std::clamp(ea != eb ? ea / (ea - eb) : last, last, 1.0);
+      last = s;
       if (s > 0 && s < 1) {
         EdgePoint point;
         point.s = s;
@@ -484,6 +490,9 @@ private:
         line = crossings[e];
         std::stable_sort(line.begin(), line.end(), [](const EdgePoint& x, const EdgePoint& y) { return x.s < y.s; });
         plan.points[e] = choose_edge_points(line, position_at_target(a), position_at_target(b), residual.local());
+        if (const char* watch = std::getenv("MM_EDGE"); watch && (a == Index(std::atoi(watch)) || b == Index(std::atoi(watch)))) {
+          std::fprintf(stderr, "edge %u-%u uv (%.4f %.4f)-(%.4f %.4f) crossings %zu chosen %zu residual %.3g\n", a, b, meta.uv(a, p).x(), meta.uv(a, p).y(), meta.uv(b, p).x(), meta.uv(b, p).y(), line.size(), plan.points[e].size(), residual.local());
+        }
       }
     });
     for (const double r : residual) plan.residual = std::max(plan.residual, r);
@@ -701,6 +710,9 @@ private:
       worst.u = x.u;
       worst.w = x.w;
       worst.lambda = x.lambda;
+      worst.on_target = x.on_target;
+      worst.p1 = x.p1;
+      worst.n1 = target_normal(x.on_target);
     }
     return worst;
   }
@@ -807,6 +819,18 @@ private:
         v.on_target = vertex_point(tm, target_.partition, q, v.patch);
         v.target_vertex = q;
         global[i] = first_new + Index(fresh.size());
+        fresh.push_back(v);
+      }
+      global.resize(global.size() + w.out.crossing_points.size(), kInvalid);
+      for (std::size_t i = 0; i < w.out.crossing_points.size(); ++i) {
+        const detail::CellPoint& x = w.out.crossing_points[i];
+        NewVertex v;
+        v.patch = m.partition.face_patch[w.faces[0]];
+        v.uv = x.uv;
+        v.p0 = x.p0;
+        v.p1 = x.p1;
+        v.on_target = w.out.crossing_targets[i];
+        global[points + w.candidates.size() + i] = first_new + Index(fresh.size());
         fresh.push_back(v);
       }
       for (std::size_t t = 0; t < w.out.triangles.size(); ++t) {

@@ -66,6 +66,8 @@ struct OuterEdge {
 /// degenerate, never made by a flip.
 constexpr double kSliverAngle = 0.0175;
 constexpr double kDegenerateAngle = 1e-6;
+/// An inner edge is split at a crossing no nearer its ends than this fraction of it.
+constexpr double kCrossingMargin = 0.1;
 
 class CellTriangulation {
 public:
@@ -123,7 +125,7 @@ public:
       out.scaffold.push_back(t.scaffold);
       if (!t.scaffold && folded(t.v)) ++out.folded;
     }
-    out.changed = flips_ > 0 || !out.inserted.empty() || in_.boundary_points > 0;
+    out.changed = flips_ > 0 || !out.inserted.empty() || in_.boundary_points > 0 || !out.crossing_points.empty();
     std::sort(out.inserted.begin(), out.inserted.end());
     return out;
   }
@@ -162,17 +164,20 @@ private:
   }
 
   /// Smallest angle at both ends (at t = 0 only inside the target's scaffold); lowered below any
-  /// faithful triangle's when an inner edge crosses the target beyond the tolerance, and below
-  /// any unfolded triangle's when the triangle folds at t = 1. `fixed`: its edges that stay (their
+  /// faithful triangle's when an inner edge crosses the target beyond the tolerance (the farther,
+  /// the lower), and below any unfolded triangle's when the triangle folds at t = 1. `fixed`: its edges that stay (their
   /// crossings were settled with the neighbouring cell).
   double quality(const std::array<Index, 3>& v, char scaffold, const std::array<char, 3>& fixed) {
     const CellPoint &a = point(v[0]), &b = point(v[1]), &c = point(v[2]);
     double q = min_angle(a.p0, b.p0, c.p0);
     if (scaffold) return q;
     q = std::min(q, min_angle(a.p1, b.p1, c.p1));
-    if (folded(v)) return q - 4;
+    if (folded(v)) return q - 64;
+    double error = 0;
     for (int k = 0; k < 3; ++k)
-      if (!fixed[k] && crossing(v[(k + 1) % 3], v[(k + 2) % 3]).error > options_.tolerance) return q - 2;
+      if (!fixed[k]) error = std::max(error, crossing(v[(k + 1) % 3], v[(k + 2) % 3]).error);
+    // Beyond the tolerance the farther crossing is the worse face, whatever its angles.
+    if (error > options_.tolerance) return q - 2 - std::min(std::log2(error / options_.tolerance), 32.0);
     return q;
   }
 
@@ -340,6 +345,26 @@ private:
   /// flip raises the sorted vector of qualities lexicographically, so this ends; a cap guards
   /// against rounding.
   void legalize(std::vector<Index> stack) {
+    legalize(stack, true);
+    legalize(std::move(stack), false);
+  }
+
+  /// d strictly inside the domain circumcircle of the counter-clockwise (c, a, b), with a margin
+  /// against rounding (no exact predicate needed: a wrong answer costs a flip, not validity).
+  bool in_circle(Index c, Index a, Index b, Index d) const {
+    const Eigen::Vector2d pc = point(c).uv - point(d).uv, pa = point(a).uv - point(d).uv, pb = point(b).uv - point(d).uv;
+    const double det = pc.squaredNorm() * (pa.x() * pb.y() - pa.y() * pb.x()) -
+                       pa.squaredNorm() * (pc.x() * pb.y() - pc.y() * pb.x()) +
+                       pb.squaredNorm() * (pc.x() * pa.y() - pc.y() * pa.x());
+    const double scale = pc.squaredNorm() * pa.norm() * pb.norm() + pa.squaredNorm() * pc.norm() * pb.norm() +
+                         pb.squaredNorm() * pc.norm() * pa.norm();
+    return det > 1e-10 * scale;
+  }
+
+  /// Delaunay flips in the domain first (Lawson's flips reach the constrained Delaunay
+  /// triangulation from any start, so a cell that is a long thin strip in the domain gets edges
+  /// across it rather than fans along it), then flips by quality.
+  void legalize(std::vector<Index> stack, bool delaunay) {
     std::size_t budget = 64 * tris_.size() + 256;
     while (!stack.empty() && budget > 0) {
       const Index t = stack.back();
@@ -356,7 +381,12 @@ private:
         // makes a degenerate face, nor a sliver at t = 0 worse than the pair had.
         const double t0_before = std::min(angle_t0(a_tri.v), angle_t0(b_tri.v));
         const double t0_after = std::min(angle_t0({c, a, d}), angle_t0({d, b, c}));
-        if (!(t0_after > kDegenerateAngle) || t0_after < std::min(kSliverAngle, t0_before)) continue;
+        if (!(t0_after > kDegenerateAngle)) continue;
+        if (delaunay) {
+          if (!in_circle(c, a, b, d)) continue;
+        } else if (t0_after < std::min(kSliverAngle, t0_before)) {
+          continue;
+        }
         const double before =
             std::min(quality(a_tri.v, a_tri.scaffold, a_tri.fixed), quality(b_tri.v, b_tri.scaffold, b_tri.fixed));
         // The new faces' edges: (c, a) and (b, c) of t, (a, d) and (d, b) of u, and (c, d).
@@ -364,7 +394,7 @@ private:
         const std::array<char, 3> fixed_dbc = {a_tri.fixed[(k + 1) % 3], 0, b_tri.fixed[(j + 2) % 3]};
         const double after = std::min(quality({c, a, d}, a_tri.scaffold, fixed_cad),
                                       quality({d, b, c}, b_tri.scaffold, fixed_dbc));
-        if (!(after > before + 1e-9)) continue;
+        if (!delaunay && !(after > before + 1e-9)) continue;
         const std::array<std::array<Index, 3>, 2> fresh = {{{c, a, d}, {d, b, c}}};
         const std::array<char, 2> flags = {a_tri.scaffold, b_tri.scaffold};
         const std::vector<Index> slots = replace(std::array{t, u}, fresh, flags);
@@ -457,6 +487,31 @@ private:
     return true;
   }
 
+  /// Splits the inner edge opposite corner k of triangle t at its crossing x with a target edge,
+  /// unless that is within kCrossingMargin of an end (of the edge's length at either end of the
+  /// morph): it would only make slivers.
+  bool insert_crossing(Index t, int k, const CellCrossing& x, CellOutput& out) {
+    const Index a = tris_[t].v[(k + 1) % 3], b = tris_[t].v[(k + 2) % 3];
+    const double s = a < b ? x.s : 1 - x.s;  // from a
+    const CellPoint &pa = point(a), &pb = point(b);
+    CellPoint p;
+    p.uv = (1 - s) * pa.uv + s * pb.uv;
+    p.p0 = (1 - s) * pa.p0 + s * pb.p0;
+    p.p1 = x.p1;
+    p.n1 = x.n1;
+    const double l1 = (pb.p1 - pa.p1).norm();
+    if (s < kCrossingMargin || s > 1 - kCrossingMargin || (p.p1 - pa.p1).norm() < kCrossingMargin * l1 ||
+        (p.p1 - pb.p1).norm() < kCrossingMargin * l1)
+      return false;
+    const Index id = Index(points_.size());
+    points_.push_back(p);
+    out.crossing_points.push_back(p);
+    out.crossing_targets.push_back(x.on_target);
+    --budget_;
+    legalize(split_edge(t, k, id));
+    return true;
+  }
+
   /// Inserts, worst first, the target points farther than the tolerance from the cell at t = 1,
   /// and the worst point of triangles folded at t = 1 or slivers; each insertion is followed by
   /// flips around it. At most budget_ insertions.
@@ -480,6 +535,7 @@ private:
           if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0) continue;
           done = insert_candidate(it->second, out);
         }
+        if (!done && options_.insert_crossings) done = insert_crossing(t, k, x, out);
         if (!done) {
           unfixable_.insert(undirected(a, b));
           residual_ = std::max(residual_, x.error);

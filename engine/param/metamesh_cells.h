@@ -7,7 +7,8 @@
 /// refined until the target lies within the tolerance of it at t = 1 wherever the target's
 /// piecewise-linear surface can be farthest from it: at the target vertices inside (candidates,
 /// inserted when needed) and where the cell's inner edges cross target edges (checked with the
-/// caller's `worst_crossing`; the crossed edge's nearer end goes in). Edge flips keep the cell from
+/// caller's `worst_crossing`; the crossed edge's nearer end goes in, or the crossing itself when
+/// that end is no candidate of the cell). Edge flips keep the cell from
 /// folding at t = 1, away from crossings that miss the target, and raise the smallest angle at
 /// both ends.
 ///
@@ -33,12 +34,14 @@ struct CellPoint {
 };
 
 /// Where a cell's segment between two points crosses the target's edges farthest from its chord
-/// at t = 1: `error` that distance (0 when it crosses none), `s` its parameter on the segment, and
-/// the target edge crossed there.
+/// at t = 1: `error` that distance (0 when it crosses none), `s` its parameter on the segment, the
+/// target edge crossed there and the crossing point on the target.
 struct CellCrossing {
   double error = 0, s = 0;
   Index u = kInvalid, w = kInvalid;  ///< the crossed target edge's ends
   double lambda = 0;                 ///< the crossing's parameter from u to w
+  SurfacePoint on_target;            ///< the crossing on the target
+  Eigen::Vector3d p1{0, 0, 0}, n1{0, 0, 0};
 };
 
 struct CellInput {
@@ -80,12 +83,18 @@ struct CellOptions {
   /// The worst crossing of the segment between two cell points with the target's edges (see
   /// CellCrossing); none when empty. Called concurrently from several cells.
   std::function<CellCrossing(const CellPoint&, const CellPoint&)> worst_crossing;
+  /// Split an inner edge at its worst crossing when no candidate can fix it.
+  bool insert_crossings = false;
 };
 
 struct CellOutput {
   std::vector<std::array<Index, 3>> triangles;  ///< over the cell's points
   std::vector<char> scaffold;                   ///< per triangle
   std::vector<Index> inserted;                  ///< candidates inserted, ascending point index
+  /// Crossing points inserted on inner edges (where no candidate could go): point index
+  /// points.size() + i, in that order, with their points on the target.
+  std::vector<CellPoint> crossing_points;
+  std::vector<SurfacePoint> crossing_targets;
   double max_error = 0;   ///< largest distance at t = 1 left at a target point checked
   std::size_t flips = 0;  ///< edge flips made
   std::size_t folded = 0; ///< triangles whose t = 1 normal opposes the target's at the end
