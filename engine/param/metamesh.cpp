@@ -147,6 +147,38 @@ private:
     }
     source_face_.resize(nf);
     for (Index f = 0; f < nf; ++f) source_face_[f] = find(f);
+    input_face_start_.assign(std::size_t(nf) + 1, 0);
+    for (Index f = 0; f < nf; ++f) ++input_face_start_[source_face_[f] + 1];
+    for (Index f = 0; f < nf; ++f) input_face_start_[f + 1] += input_face_start_[f];
+    input_faces_.resize(nf);
+    std::vector<Index> at(input_face_start_.begin(), input_face_start_.end() - 1);
+    for (Index f = 0; f < nf; ++f) input_faces_[at[source_face_[f]]++] = f;
+  }
+
+  /// The point of the source's prepared mesh at x, a point of the plane of input face `cell`
+  /// inside it: the face of the group holding it (the least outside, against rounding).
+  SurfacePoint point_in_input_face(Index cell, const Eigen::Vector3d& x) const {
+    const Mesh& sm = source_.mesh();
+    SurfacePoint best;
+    double best_margin = -std::numeric_limits<double>::infinity();
+    for (Index i = input_face_start_[cell]; i < input_face_start_[cell + 1]; ++i) {
+      const Index f = input_faces_[i];
+      const Eigen::Vector3d a = sm.position(sm.vertex(3 * f)), b = sm.position(sm.vertex(3 * f + 1)),
+                            c = sm.position(sm.vertex(3 * f + 2));
+      const Eigen::Vector3d n = (b - a).cross(c - a);
+      const double area = n.squaredNorm();
+      if (!(area > 0)) continue;
+      std::array<double, 3> bary = {(c - b).cross(x - b).dot(n) / area, (a - c).cross(x - c).dot(n) / area, 0};
+      bary[2] = 1 - bary[0] - bary[1];
+      const double margin = std::min({bary[0], bary[1], bary[2]});
+      if (margin <= best_margin) continue;
+      best_margin = margin;
+      best.face = f;
+      for (double& v : bary) v = std::max(v, 0.0);
+      const double sum = bary[0] + bary[1] + bary[2];
+      best.bary = {bary[0] / sum, bary[1] / sum, bary[2] / sum};
+    }
+    return best;
   }
 
   DomainView metamesh_view() const {
@@ -467,7 +499,6 @@ private:
     plan.points.resize(plan.edges.size());
     plan.twin.assign(plan.edges.size(), std::size_t(-1));
     const DomainView meta = metamesh_view();
-    const Mesh& tm = target_.mesh();
     auto ends = [&](Index c) {
       const Index x = m.mesh.vertex(Mesh::next(c)), y = m.mesh.vertex(Mesh::prev(c));
       return std::pair{std::min(x, y), std::max(x, y)};
@@ -554,6 +585,7 @@ private:
     SurfacePoint on_target;
     Index target_vertex = kInvalid;
     Index twin = kInvalid;  ///< source twin (a point of a source seam's other copy)
+    Index cell = kInvalid;  ///< for an inserted target vertex: its cell (on_source from p0 there)
     bool locate = false;    ///< on_target and p1 from the domain point
   };
 
@@ -636,7 +668,7 @@ private:
       (void)residual_edges;
     }
     if (!result.changed) return result;
-    assemble(work, fresh, first_new, candidates);
+    assemble(work, fresh, first_new);
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
       locate_new(before);
     return result;
@@ -797,8 +829,7 @@ private:
   /// The metamesh with every cell's new triangulation: a cell's first faces take its old face
   /// indices, the others are appended; new vertices after the old ones (edge points, then the
   /// inserted target vertices cell by cell). The mesh is rebuilt with its corner table.
-  void assemble(const std::vector<CellWork>& work, std::vector<NewVertex>& fresh, Index first_new,
-                const std::vector<Candidate>& candidates) {
+  void assemble(const std::vector<CellWork>& work, std::vector<NewVertex>& fresh, Index first_new) {
     Metamesh& m = result_;
     const Mesh& tm = target_.mesh();
     std::vector<Index> triangles(m.mesh.triangles().begin(), m.mesh.triangles().end());
@@ -809,15 +840,17 @@ private:
       const std::size_t points = w.vertices.size();
       std::vector<Index> global(points + w.candidates.size(), kInvalid);
       std::copy(w.vertices.begin(), w.vertices.end(), global.begin());
-      for (const Index i : w.out.inserted) {
+      for (std::size_t n = 0; n < w.out.inserted.size(); ++n) {
+        const Index i = w.out.inserted[n];
         const Index q = w.candidates[i - points];
         NewVertex v;
         v.patch = target_.embedding.vertex_patch[q];
         v.uv = target_.embedding.vertex_uv[q];
-        v.p0 = candidates[q].p0;  // in the plane of the source face
+        v.p0 = w.out.inserted_p0[n];  // in the plane of the input face
         v.p1 = tm.position(q);
         v.on_target = vertex_point(tm, target_.partition, q, v.patch);
         v.target_vertex = q;
+        v.cell = w.cell;
         global[i] = first_new + Index(fresh.size());
         fresh.push_back(v);
       }
@@ -884,7 +917,10 @@ private:
     const DomainView src = view_of(source_);
     const DomainView meta = metamesh_view();
     tbb::parallel_for(tbb::blocked_range<Index>(first_new, Index(nv), 512), [&](const auto& r) {
-      for (Index v = r.begin(); v != r.end(); ++v) m.on_source[v] = src.locate(meta.vertex_domain(v));
+      for (Index v = r.begin(); v != r.end(); ++v) {
+        const NewVertex& x = fresh[v - first_new];
+        m.on_source[v] = x.cell != kInvalid ? point_in_input_face(x.cell, x.p0) : src.locate(meta.vertex_domain(v));
+      }
     });
   }
 
@@ -1424,7 +1460,8 @@ private:
     double t;
   };
   std::vector<SeamMidpoint> seam_midpoints_;  // target seam points split since the last locate_new()
-  std::vector<Index> source_face_;            // per metamesh face: the source face holding it
+  std::vector<Index> source_face_;            // per metamesh face: its input face (lowest prepared face)
+  std::vector<Index> input_face_start_, input_faces_;  // per input face: its prepared faces (CSR)
   std::vector<char> insertable_;              // per target vertex: the refinement may insert it
   std::vector<char> inserted_target_;         // per target vertex: a metamesh vertex already
   std::vector<double> target_normals_;        // 3 per target vertex

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <queue>
+#include <cstdio>
+#include <cstdlib>
 #include <set>
 #include <span>
 #include <tuple>
@@ -127,6 +129,7 @@ public:
     }
     out.changed = flips_ > 0 || !out.inserted.empty() || in_.boundary_points > 0 || !out.crossing_points.empty();
     std::sort(out.inserted.begin(), out.inserted.end());
+    for (const Index c : out.inserted) out.inserted_p0.push_back(point(c).p0);
     return out;
   }
 
@@ -469,14 +472,26 @@ private:
       if (o == 0) on_edge = j;
       if (o < 0) ++outside;
     }
-    bool inside0 = true;  // inside at t = 0 too (away from the edge it goes on)
-    for (int j = 0; j < 3; ++j)
-      if (j != on_edge) inside0 = inside0 && orient0(point(tri.v[(j + 1) % 3]).p0, point(tri.v[(j + 2) % 3]).p0, point(c).p0);
     if (would_make_sliver(point(c), tri, options_.drop_radius * in_.candidate_spacing0[k],
                           options_.drop_radius * in_.candidate_spacing1[k]) ||
-        outside > 0 || !inside0 || (on_edge >= 0 && tri.fixed[on_edge])) {
+        outside > 0 || (on_edge >= 0 && tri.fixed[on_edge])) {
       state_[k] = 2;
       return false;
+    }
+    // Its point at t = 0: where its domain point lies in this triangle (in several faces of the
+    // prepared source mesh the domain is a piecewise-linear image of the input face, so the point
+    // first found for it may lie in another triangle at t = 0).
+    {
+      const Eigen::Vector2d &x = point(c).uv, &u0 = point(tri.v[0]).uv, &u1 = point(tri.v[1]).uv,
+                            &u2 = point(tri.v[2]).uv;
+      auto cross = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) { return p.x() * q.y() - p.y() * q.x(); };
+      const double area = cross(u1 - u0, u2 - u0);
+      double b0 = cross(u1 - x, u2 - x) / area, b1 = cross(u2 - x, u0 - x) / area;
+      if (on_edge == 0) b0 = 0;
+      if (on_edge == 1) b1 = 0;
+      double b2 = 1 - b0 - b1;
+      if (on_edge == 2) b2 = 0, b1 = 1 - b0;
+      points_[c].p0 = b0 * point(tri.v[0]).p0 + b1 * point(tri.v[1]).p0 + b2 * point(tri.v[2]).p0;
     }
     state_[k] = 1;
     out.inserted.push_back(c);
@@ -551,6 +566,13 @@ private:
       for (const Index s : touched_) push(queue, s);
     }
     out.max_error = residual_;
+    if (std::getenv("MM_DEBUG5")) {
+      double dropped = 0, pending = 0;
+      for (Index t = 0; t < tris_.size(); ++t)
+        for (const Index c : bucket_[t]) (state_[candidate(c)] == 2 ? dropped : pending) = std::max(state_[candidate(c)] == 2 ? dropped : pending, error(c, t));
+      if (std::max({dropped, pending, residual_}) > 0.05)
+        std::fprintf(stderr, "cell: dropped %.3g pending %.3g inner residual %.3g budget %zu candidates %zu tris %zu\n", dropped, pending, residual_, budget_, state_.size(), tris_.size());
+    }
     for (Index t = 0; t < tris_.size(); ++t) {
       if (tris_[t].scaffold) continue;
       for (const Index c : bucket_[t]) out.max_error = std::max(out.max_error, error(c, t));

@@ -91,6 +91,9 @@ struct CellOutput {
   std::vector<std::array<Index, 3>> triangles;  ///< over the cell's points
   std::vector<char> scaffold;                   ///< per triangle
   std::vector<Index> inserted;                  ///< candidates inserted, ascending point index
+  /// Their points at t = 0, in the triangle each went into (in the cell's plane; not always the
+  /// candidate's given p0: see CellInput::normal0).
+  std::vector<Eigen::Vector3d> inserted_p0;
   /// Crossing points inserted on inner edges (where no candidate could go): point index
   /// points.size() + i, in that order, with their points on the target.
   std::vector<CellPoint> crossing_points;
