@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -40,13 +41,23 @@ public:
       : source_(source), target_(target), options_(options) {}
 
   Metamesh run() {
+    auto clock = std::chrono::steady_clock::now();
+    auto lap = [&](const char* what) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::getenv("MM_TIME")) std::fprintf(stderr, "  %s %.3f s\n", what, std::chrono::duration<double>(now - clock).count());
+      clock = now;
+    };
     start_from_source();
+    lap("start");
     locate_on_target(0);
+    lap("locate");
     same_target_on_twins();
     insert_target_loops();
+    lap("loops");
     if (const Index before = result_.mesh.num_vertices();
         (split_twin_chords(), result_.mesh.num_vertices() > before))
       locate_new(before);
+    lap("chords");
     refine();
     return std::move(result_);
   }
@@ -182,7 +193,7 @@ private:
   }
 
   DomainView metamesh_view() const {
-    return {result_.mesh, result_.partition, result_.vertex_patch, result_.vertex_uv, locators_};
+    return {result_.mesh, result_.partition, result_.vertex_patch, result_.vertex_uv, {}};
   }
 
   void locate_on_target(Index first) {
@@ -206,49 +217,41 @@ private:
         for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(w) + k] = m.target[3 * std::size_t(v) + k];
   }
 
-  /// The per-patch locators of the metamesh as it is now.
-  void build_metamesh_locators() {
-    const Metamesh& m = result_;
-    const DomainView meta = metamesh_view();
-    const std::size_t patches = m.partition.patches.size();
-    locators_.assign(patches, TriangleLocator2(std::span<const Eigen::Vector2d>()));
-    tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) {
-      const auto& faces = m.partition.patches[p].faces;
-      std::vector<Eigen::Vector2d> uv(3 * faces.size());
-      for (std::size_t i = 0; i < faces.size(); ++i)
-        for (int k = 0; k < 3; ++k) uv[3 * i + k] = meta.uv(m.mesh.vertex(3 * faces[i] + k), Index(p));
-      locators_[p] = TriangleLocator2(uv);
-    });
-  }
-
   // ---- Refinement: target points inserted cell by cell ---------------------------------------
 
   /// What one refinement pass found and did.
   struct PassResult {
     double max_error = 0;    ///< largest distance at t = 1 left at a checked target point
+    double clean_error = 0;  ///< the same over the cells and edges left clean for the next pass
     std::size_t folded = 0;  ///< faces folded at t = 1 against the target's normals (cell test)
     bool changed = false;
   };
 
-  /// Refinement passes (at most options_.max_passes, and kMaxPasses): each inserts the target
-  /// points the tolerance asks for; a later pass only finds work where a cell stayed folded.
+  /// Refinement passes (at most options_.max_passes, and kMaxPasses): the first refines every
+  /// cell, a later one only the cells left beyond the tolerance or folded (and their neighbours
+  /// along the edges it puts points on).
   void refine() {
     Metamesh& m = result_;
     tolerance_ = options_.tolerance * bounding_box_diagonal(target_.mesh());
     if (options_.max_passes <= 0) return;
     prepare_target_tables();
+    dirty_cell_.assign(source_.mesh().num_faces(), 1);
+    double worst = 0;
     const int passes = std::min(options_.max_passes, kMaxPasses);
     for (int pass = 0; pass < passes; ++pass) {
       const PassResult r = refine_pass();
       if (r.changed) ++m.refinement_passes;
-      m.max_error = r.max_error / bounding_box_diagonal(target_.mesh());
-      m.converged = r.max_error <= tolerance_;
-      if (!r.changed || r.folded == 0) break;
+      // A later pass checks only its cells: the largest error is the worst of what every pass
+      // left where the later ones did not look again.
+      worst = pass == 0 ? r.max_error : std::max(r.max_error, r.clean_error);
+      if (!r.changed || std::none_of(dirty_cell_.begin(), dirty_cell_.end(), [](char d) { return d; })) break;
     }
+    m.max_error = worst / bounding_box_diagonal(target_.mesh());
+    m.converged = worst <= tolerance_;
   }
 
   /// At most this many refinement passes, whatever the options say: the first does nearly all
-  /// the work, the next ones only retry cells left folded.
+  /// the work, the next ones only retry the cells it left beyond the tolerance or folded.
   static constexpr int kMaxPasses = 3;
   /// A target vertex closer than this to a metamesh vertex or to an edge that stays, relative to
   /// its own shortest edge (in the domain or at t = 1), is not inserted: it would only make a
@@ -325,33 +328,26 @@ private:
            !m.target_scaffold_face[f] && !m.target_scaffold_face[g];
   }
 
-  /// A target vertex to insert, where it lies in the metamesh: a face (kInvalid: not inserted)
-  /// and its t = 0 position there.
-  struct Candidate {
-    Index face = kInvalid;
-    Eigen::Vector3d p0{0, 0, 0};
-  };
-
-  std::vector<Candidate> locate_candidates() const {
-    const Metamesh& m = result_;
+  /// The target vertices to insert this pass, by cell: (cell, target vertex), sorted. Each is
+  /// located in the source's own domain triangulation: its face there lies in one input face.
+  std::vector<std::pair<Index, Index>> locate_candidates() const {
     const Mesh& tm = target_.mesh();
-    std::vector<Candidate> found(tm.num_vertices());
+    std::vector<Index> cell(tm.num_vertices(), kInvalid);
     tbb::parallel_for(tbb::blocked_range<Index>(0, tm.num_vertices(), 512), [&](const auto& r) {
       for (Index q = r.begin(); q != r.end(); ++q) {
         if (!insertable_[q] || inserted_target_[q]) continue;
         const Index p = target_.embedding.vertex_patch[q];
-        const TriangleLocator2::Hit hit = locators_[p].locate(target_.embedding.vertex_uv[q]);
+        const TriangleLocator2::Hit hit = source_.locators[p].locate(target_.embedding.vertex_uv[q]);
         if (hit.triangle == kInvalid) continue;
-        const Index f = m.partition.patches[p].faces[hit.triangle];
-        if (m.target_scaffold_face[f]) continue;
-        std::array<Eigen::Vector3d, 3> corner;
-        for (int k = 0; k < 3; ++k) corner[k] = m.mesh.position(m.mesh.vertex(3 * f + k));
-        const Eigen::Vector3d x = hit.bary[0] * corner[0] + hit.bary[1] * corner[1] + hit.bary[2] * corner[2];
-        found[q].face = f;
-        found[q].p0 = x;
+        const Index c = source_face_[source_.partition.patches[p].faces[hit.triangle]];
+        if (dirty_cell_[c]) cell[q] = c;
       }
     });
-    return found;
+    std::vector<std::pair<Index, Index>> inside;
+    for (Index q = 0; q < tm.num_vertices(); ++q)
+      if (cell[q] != kInvalid) inside.push_back({cell[q], q});
+    std::sort(inside.begin(), inside.end());
+    return inside;
   }
 
   /// A point to put on a splittable edge: its parameter from the edge's lower vertex index to its
@@ -371,20 +367,28 @@ private:
   /// The crossings of the domain segment a -> b of patch p with the target's edges, in order,
   /// walked through the target's domain triangulation (orientation by Simulation of Simplicity, so
   /// the segment never passes exactly through a target vertex). Parameters s from a.
-  void target_crossings(Index p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                        std::vector<EdgePoint>& out) const {
+  void target_crossings(Index p, const Eigen::Vector2d& a, const Eigen::Vector2d& b, std::vector<EdgePoint>& out,
+                        const SurfacePoint* a_on_target = nullptr) const {
     const Mesh& tm = target_.mesh();
     const BasePatch& patch = target_.partition.patches[p];
     const auto& corner_uv = target_.embedding.patches[p].corner_uv;
     if (!((b - a).norm() > 1e-12)) return;
     // Points of the metamesh often lie on target edges or vertices (crossing points, side
-    // vertices): the walk starts a little way along the segment, strictly inside a face.
+    // vertices): the walk starts strictly inside a face, at a when its face is known and holds it
+    // strictly inside, else a little way along the segment.
     Index local = kInvalid;
+    if (a_on_target && a_on_target->face != kInvalid && target_.partition.face_patch[a_on_target->face] == p) {
+      if (std::min({a_on_target->bary[0], a_on_target->bary[1], a_on_target->bary[2]}) > 1e-9)
+        local = target_local_face_[a_on_target->face];
+      else
+        local = walk_to(p, target_local_face_[a_on_target->face], a + 1e-7 * (b - a));
+    }
     for (const double eps : {1e-7, 1e-5, 1e-3}) {
+      if (local != kInvalid) break;
       const TriangleLocator2::Hit hit = target_.locators[p].locate(a + eps * (b - a));
       if (hit.triangle == kInvalid) return;
-      local = hit.triangle;
-      if (hit.distance == 0 && hit.bary.minCoeff() > 1e-9) break;
+      if (hit.distance == 0 && hit.bary.minCoeff() > 1e-9) local = hit.triangle;
+      if (eps == 1e-3) local = hit.triangle;
     }
     const Index ia = tm.num_vertices(), ib = ia + 1;  // ids of a and b for the tie-breaking
     auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& w) { return u.x() * w.y() - u.y() * w.x(); };
@@ -436,6 +440,30 @@ private:
     }
   }
 
+  /// From face `local` of patch p (its index there) to the face holding x strictly inside, by
+  /// crossing the edges x lies beyond (a few steps from a face near x); kInvalid when that does
+  /// not end within a few steps or x lies on an edge.
+  Index walk_to(Index p, Index local, const Eigen::Vector2d& x) const {
+    const Mesh& tm = target_.mesh();
+    const BasePatch& patch = target_.partition.patches[p];
+    const auto& corner_uv = target_.embedding.patches[p].corner_uv;
+    for (int steps = 0; steps < 16; ++steps) {
+      const Index f = patch.faces[local];
+      const Eigen::Vector2d* uv = &corner_uv[3 * std::size_t(local)];
+      int beyond = -1, on = 0;
+      for (int k = 0; k < 3 && beyond < 0; ++k) {
+        const int o = orient2d_exact(uv[(k + 1) % 3].data(), uv[(k + 2) % 3].data(), x.data());
+        if (o < 0) beyond = k;
+        on += o == 0;
+      }
+      if (beyond < 0) return on == 0 ? local : kInvalid;
+      const Index o = tm.opposite(3 * f + beyond);
+      if (o == kInvalid || target_.partition.face_patch[Mesh::face(o)] != p) return kInvalid;
+      local = target_local_face_[Mesh::face(o)];
+    }
+    return kInvalid;
+  }
+
   /// The points of `line` (by increasing s) an edge from a1 to b1 (at t = 1) needs so that every
   /// point of the line lies within the tolerance of the chords between them (Douglas-Peucker),
   /// keeping chosen points kMinSpacing of the local target edge length apart (at both ends);
@@ -482,7 +510,7 @@ private:
     std::vector<Index> edges;                     ///< canonical corners, ascending
     std::vector<std::vector<EdgePoint>> points;   ///< per edge
     std::vector<std::size_t> twin;                ///< per edge: the other copy of a source seam, or none
-    double residual = 0;
+    std::vector<double> residual;                 ///< per edge: the largest distance its points leave
   };
 
   Index canonical(Index c) const { return std::min(c, result_.mesh.opposite(c)); }
@@ -495,38 +523,27 @@ private:
     const Metamesh& m = result_;
     EdgePlan plan;
     for (Index c = 0; c < m.mesh.num_corners(); ++c)
-      if (m.mesh.opposite(c) > c && splittable_edge(c)) plan.edges.push_back(c);
+      if (const Index o = m.mesh.opposite(c); o > c && o != kInvalid && splittable_edge(c) &&
+                                              (dirty_cell_[source_face_[Mesh::face(c)]] ||
+                                               dirty_cell_[source_face_[Mesh::face(o)]]))
+        plan.edges.push_back(c);
     plan.points.resize(plan.edges.size());
     plan.twin.assign(plan.edges.size(), std::size_t(-1));
+    plan.residual.assign(plan.edges.size(), 0.0);
     const DomainView meta = metamesh_view();
-    auto ends = [&](Index c) {
-      const Index x = m.mesh.vertex(Mesh::next(c)), y = m.mesh.vertex(Mesh::prev(c));
-      return std::pair{std::min(x, y), std::max(x, y)};
-    };
-    // The crossings of every edge.
-    std::vector<std::vector<EdgePoint>> crossings(plan.edges.size());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.edges.size(), 64), [&](const auto& r) {
-      for (std::size_t e = r.begin(); e != r.end(); ++e) {
-        const auto [a, b] = ends(plan.edges[e]);
-        const Index p = m.partition.face_patch[Mesh::face(plan.edges[e])];
-        target_crossings(p, meta.uv(a, p), meta.uv(b, p), crossings[e]);
-      }
-    });
-    tbb::enumerable_thread_specific<double> residual(0.0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.edges.size(), 64), [&](const auto& r) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, plan.edges.size(), 256), [&](const auto& r) {
       std::vector<EdgePoint> line;
       for (std::size_t e = r.begin(); e != r.end(); ++e) {
-        const auto [a, b] = ends(plan.edges[e]);
-        const Index p = m.partition.face_patch[Mesh::face(plan.edges[e])];
-        line = crossings[e];
-        std::stable_sort(line.begin(), line.end(), [](const EdgePoint& x, const EdgePoint& y) { return x.s < y.s; });
-        plan.points[e] = choose_edge_points(line, position_at_target(a), position_at_target(b), residual.local());
-        if (const char* watch = std::getenv("MM_EDGE"); watch && (a == Index(std::atoi(watch)) || b == Index(std::atoi(watch)))) {
-          std::fprintf(stderr, "edge %u-%u uv (%.4f %.4f)-(%.4f %.4f) crossings %zu chosen %zu residual %.3g\n", a, b, meta.uv(a, p).x(), meta.uv(a, p).y(), meta.uv(b, p).x(), meta.uv(b, p).y(), line.size(), plan.points[e].size(), residual.local());
-        }
+        const Index c = plan.edges[e];
+        const Index a = std::min(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
+        const Index b = std::max(m.mesh.vertex(Mesh::next(c)), m.mesh.vertex(Mesh::prev(c)));
+        const Index p = m.partition.face_patch[Mesh::face(c)];
+        line.clear();
+        target_crossings(p, meta.uv(a, p), meta.uv(b, p), line, &m.on_target[a]);
+        if (!line.empty())
+          plan.points[e] = choose_edge_points(line, position_at_target(a), position_at_target(b), plan.residual[e]);
       }
     });
-    for (const double r : residual) plan.residual = std::max(plan.residual, r);
     // A source seam's two copies get the same points (both chosen lists, merged by parameter).
     for (std::size_t e = 0; e < plan.edges.size(); ++e) {
       const TwinEdge twin = twin_edge(plan.edges[e], 0);
@@ -589,11 +606,12 @@ private:
     bool locate = false;    ///< on_target and p1 from the domain point
   };
 
-  /// The work of one cell (a source face): its faces, vertices, and what triangulate_cell made.
+  /// The work of one cell (an input face of the source): its faces, vertices, and what
+  /// triangulate_cell made of them.
   struct CellWork {
     Index cell = kInvalid;
-    std::vector<Index> faces;     ///< metamesh faces, ascending
-    std::vector<Index> vertices;  ///< global ids of the cell's points that exist or are edge points
+    std::span<const Index> faces;   ///< metamesh faces, ascending
+    std::vector<Index> vertices;    ///< global ids of the cell's points that exist or are edge points
     std::vector<Index> candidates;  ///< target vertices, in point order after `vertices`
     detail::CellOutput out;
   };
@@ -601,20 +619,18 @@ private:
   PassResult refine_pass() {
     Metamesh& m = result_;
     PassResult result;
-    build_metamesh_locators();
     vertex_normal_.resize(m.mesh.num_vertices());
     tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
       for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
     });
-    const std::vector<Candidate> candidates = locate_candidates();
+    const std::vector<std::pair<Index, Index>> inside = locate_candidates();
     const EdgePlan plan = plan_edge_points();
-    result.max_error = plan.residual;
     const Index first_new = m.mesh.num_vertices();
     std::vector<NewVertex> fresh;
     std::vector<std::vector<Index>> edge_vertices(plan.edges.size());
     make_edge_vertices(plan, first_new, fresh, edge_vertices);
 
-    // Cells: the metamesh faces of each source face (counting sort by source face).
+    // Cells: the metamesh faces of each input face (counting sort by input face).
     const Index nf = m.mesh.num_faces();
     const Index ns = source_.mesh().num_faces();
     std::vector<Index> start(std::size_t(ns) + 1, 0), order(nf);
@@ -624,13 +640,10 @@ private:
       std::vector<Index> at(start.begin(), start.end() - 1);
       for (Index f = 0; f < nf; ++f) order[at[source_face_[f]]++] = f;
     }
-    std::vector<std::pair<Index, Index>> inside;  // (cell, target vertex) of the candidates inside cells
-    for (Index q = 0; q < candidates.size(); ++q)
-      if (candidates[q].face != kInvalid)
-        inside.push_back({source_face_[candidates[q].face], q});
-    std::sort(inside.begin(), inside.end());
+    // A cell is worked on when it is dirty and has something to do (faces to flip, candidates),
+    // or when an edge of it gets points.
     std::vector<char> busy(ns, 0);
-    for (Index s = 0; s < ns; ++s) busy[s] = start[s + 1] - start[s] > 1;
+    for (Index s = 0; s < ns; ++s) busy[s] = dirty_cell_[s] && start[s + 1] - start[s] > 1;
     for (const auto& [cell, q] : inside) busy[cell] = 1;
     for (std::size_t e = 0; e < plan.edges.size(); ++e)
       if (!plan.points[e].empty()) {
@@ -638,35 +651,36 @@ private:
         busy[source_face_[Mesh::face(c)]] = 1;
         busy[source_face_[Mesh::face(m.mesh.opposite(c))]] = 1;
       }
-    std::vector<CellWork> work;
-    for (Index s = 0; s < ns; ++s)
+    std::vector<CellWork> work(std::size_t(std::count(busy.begin(), busy.end(), 1)));
+    for (Index s = 0, i = 0; s < ns; ++s)
       if (busy[s]) {
-        CellWork w;
-        w.cell = s;
-        w.faces.assign(order.begin() + start[s], order.begin() + start[s + 1]);
-        work.push_back(std::move(w));
+        work[i].cell = s;
+        work[i++].faces = std::span<const Index>(order).subspan(start[s], start[s + 1] - start[s]);
       }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 16), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i)
-        triangulate(work[i], plan, edge_vertices, fresh, first_new, candidates, inside);
+      for (std::size_t i = r.begin(); i != r.end(); ++i) triangulate(work[i], plan, edge_vertices, fresh, first_new, inside);
     });
+
+    // What is left for the next pass: the cells beyond the tolerance or folded, and the cells
+    // along edges whose points could not bring them within it.
+    std::vector<char> dirty(ns, 0);
     for (const CellWork& w : work) {
       result.max_error = std::max(result.max_error, w.out.max_error);
       result.folded += w.out.folded;
       result.changed = result.changed || w.out.changed;
+      if (w.out.max_error > tolerance_ || w.out.folded > 0) dirty[w.cell] = 1;
     }
-    result.changed = result.changed || !fresh.empty();
-    if (std::getenv("MM_DEBUG")) {
-      std::size_t located = 0, snapped = 0, inserted = 0, insertable = 0, residual_edges = 0, edge_points = fresh.size();
-      for (Index q = 0; q < candidates.size(); ++q) {
-        insertable += insertable_[q] && !inserted_target_[q];
-        located += candidates[q].face != kInvalid;
+    for (std::size_t e = 0; e < plan.edges.size(); ++e) {
+      result.max_error = std::max(result.max_error, plan.residual[e]);
+      if (plan.residual[e] > tolerance_) {
+        const Index c = plan.edges[e];
+        dirty[source_face_[Mesh::face(c)]] = dirty[source_face_[Mesh::face(m.mesh.opposite(c))]] = 1;
       }
-      for (const CellWork& w : work) inserted += w.out.inserted.size();
-      std::fprintf(stderr, "pass: insertable %zu located %zu snapped %zu inside %zu inserted %zu edge points %zu cells %zu folded %zu residual %.3g err %.3g tol %.3g\n",
-                   insertable, located, snapped, inside.size(), inserted, edge_points, work.size(), result.folded, plan.residual, result.max_error, tolerance_);
-      (void)residual_edges;
     }
+    for (const CellWork& w : work)
+      if (!dirty[w.cell]) result.clean_error = std::max(result.clean_error, w.out.max_error);
+    dirty_cell_ = std::move(dirty);
+    result.changed = result.changed || !fresh.empty();
     if (!result.changed) return result;
     assemble(work, fresh, first_new);
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
@@ -732,7 +746,7 @@ private:
   /// at t = 1 (the cells' check of their inner edges).
   detail::CellCrossing worst_crossing(Index p, const detail::CellPoint& a, const detail::CellPoint& b) const {
     std::vector<EdgePoint> line;
-    target_crossings(p, a.uv, b.uv, line);
+    target_crossings(p, a.uv, b.uv, line, &a.on_target);
     detail::CellCrossing worst;
     for (const EdgePoint& x : line) {
       const double e = detail::point_segment_distance(x.p1, a.p1, b.p1);
@@ -751,7 +765,7 @@ private:
 
   /// One cell's input from the metamesh and the plan, triangulated.
   void triangulate(CellWork& w, const EdgePlan& plan, const std::vector<std::vector<Index>>& edge_vertices,
-                   const std::vector<NewVertex>& fresh, Index first_new, const std::vector<Candidate>& candidates,
+                   const std::vector<NewVertex>& fresh, Index first_new,
                    const std::vector<std::pair<Index, Index>>& inside) const {
     const Metamesh& m = result_;
     const Mesh& tm = target_.mesh();
@@ -772,7 +786,7 @@ private:
       in.normal0 = (b - a).cross(c - a).normalized();
     }
     for (const Index v : w.vertices)
-      in.points.push_back({meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v]});
+      in.points.push_back({meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v], m.on_target[v]});
     in.existing = w.vertices.size();
     for (const Index f : w.faces) {
       in.triangles.push_back({local(m.mesh.vertex(3 * f)), local(m.mesh.vertex(3 * f + 1)),
@@ -798,7 +812,7 @@ private:
         for (std::size_t i = 0; i < ids.size(); ++i) {
           const std::size_t j = forward ? i : ids.size() - 1 - i;
           const NewVertex& v = fresh[ids[j] - first_new];
-          in.points.push_back({v.uv, v.p0, v.p1, v.n1});
+          in.points.push_back({v.uv, v.p0, v.p1, v.n1, v.on_target});
           in.boundary.push_back({local(from), local(to)});
           boundary_ids.push_back(ids[j]);
         }
@@ -808,13 +822,29 @@ private:
     for (auto it = std::lower_bound(inside.begin(), inside.end(), std::pair{w.cell, Index{0}});
          it != inside.end() && it->first == w.cell; ++it) {
       const Index q = it->second;
-      in.points.push_back({target_.embedding.vertex_uv[q], candidates[q].p0, tm.position(q),
-                           Eigen::Vector3d(&target_normals_[3 * std::size_t(q)])});
+      const Eigen::Vector2d& uv = target_.embedding.vertex_uv[q];
+      // The cell's face holding it (the one it is least outside of, against rounding). Its t = 0
+      // point is found when it is inserted.
+      Index holder = 0;
+      double margin = -std::numeric_limits<double>::infinity();
+      for (Index i = 0; i < in.triangles.size() && margin < 0; ++i) {
+        double inside_by = std::numeric_limits<double>::infinity();
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector2d& u = in.points[in.triangles[i][(k + 1) % 3]].uv;
+          const Eigen::Vector2d& v = in.points[in.triangles[i][(k + 2) % 3]].uv;
+          inside_by = std::min(inside_by, orient2d_exact(u.data(), v.data(), uv.data()) >= 0
+                                              ? 0.0
+                                              : -detail::point_segment_distance(uv, u, v));
+        }
+        if (inside_by > margin) margin = inside_by, holder = i;
+      }
+      in.points.push_back({uv, Eigen::Vector3d::Zero(), tm.position(q),
+                           Eigen::Vector3d(&target_normals_[3 * std::size_t(q)]),
+                           vertex_point(tm, target_.partition, q, target_.embedding.vertex_patch[q])});
       in.candidate_target.push_back(q);
       in.candidate_spacing0.push_back(target_spacing0_[q]);
       in.candidate_spacing1.push_back(target_spacing1_[q]);
-      in.candidate_triangle.push_back(
-          Index(std::lower_bound(w.faces.begin(), w.faces.end(), candidates[q].face) - w.faces.begin()));
+      in.candidate_triangle.push_back(holder);
       w.candidates.push_back(q);
     }
     detail::CellOptions options;
@@ -1454,7 +1484,6 @@ private:
   const ParameterizedMesh& target_;
   MetameshOptions options_;
   Metamesh result_;
-  std::vector<TriangleLocator2> locators_;  // per patch, over the metamesh's faces (refinement)
   struct SeamMidpoint {
     Index vertex, a, b;
     double t;
@@ -1468,6 +1497,7 @@ private:
   std::vector<Index> target_local_face_;      // per target face: its index in its patch
   std::vector<double> target_spacing0_, target_spacing1_;  // per target vertex: shortest edge (domain, 3-D)
   std::vector<Eigen::Vector3d> vertex_normal_;  // per metamesh vertex: the target's normal at t = 1
+  std::vector<char> dirty_cell_;                // per input face: refined by the next pass
   double tolerance_ = 0;
 };
 

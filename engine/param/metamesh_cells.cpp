@@ -64,9 +64,19 @@ struct OuterEdge {
   char fixed;
 };
 
-/// Below this (radians) a face counts as a sliver (1 degree); below kDegenerateAngle as
-/// degenerate, never made by a flip.
-constexpr double kSliverAngle = 0.0175;
+/// The sine of a triangle's smallest angle (opposite its shortest edge: twice the area over the
+/// two longer edges): monotone in the angle, which is at most 60 degrees, and cheaper.
+double sin_min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const double ab = (b - a).squaredNorm(), bc = (c - b).squaredNorm(), ca = (a - c).squaredNorm();
+  const double shortest = std::min({ab, bc, ca});
+  const double longer = ab * bc * ca / shortest;  // product of the two longer edges, squared
+  const double area2 = (b - a).cross(c - a).norm();
+  return longer > 0 ? area2 / std::sqrt(longer) : 0.0;
+}
+
+/// Below this sine of its smallest angle a face counts as a sliver (1 degree); below
+/// kDegenerateAngle as degenerate, never made by a flip.
+constexpr double kSliverAngle = 0.0174524;
 constexpr double kDegenerateAngle = 1e-6;
 /// An inner edge is split at a crossing no nearer its ends than this fraction of it.
 constexpr double kCrossingMargin = 0.1;
@@ -148,7 +158,7 @@ private:
   }
 
   double angle_t0(const std::array<Index, 3>& v) const {
-    return min_angle(point(v[0]).p0, point(v[1]).p0, point(v[2]).p0);
+    return sin_min_angle(point(v[0]).p0, point(v[1]).p0, point(v[2]).p0);
   }
 
   /// The worst crossing of the cell's segment a-b with the target's edges (cached per edge).
@@ -166,15 +176,15 @@ private:
     return a < b ? s : 1 - s;
   }
 
-  /// Smallest angle at both ends (at t = 0 only inside the target's scaffold); lowered below any
+  /// Smallest angle (its sine) at both ends (at t = 0 only inside the target's scaffold); lowered below any
   /// faithful triangle's when an inner edge crosses the target beyond the tolerance (the farther,
   /// the lower), and below any unfolded triangle's when the triangle folds at t = 1. `fixed`: its edges that stay (their
   /// crossings were settled with the neighbouring cell).
   double quality(const std::array<Index, 3>& v, char scaffold, const std::array<char, 3>& fixed) {
     const CellPoint &a = point(v[0]), &b = point(v[1]), &c = point(v[2]);
-    double q = min_angle(a.p0, b.p0, c.p0);
+    double q = sin_min_angle(a.p0, b.p0, c.p0);
     if (scaffold) return q;
-    q = std::min(q, min_angle(a.p1, b.p1, c.p1));
+    q = std::min(q, sin_min_angle(a.p1, b.p1, c.p1));
     if (folded(v)) return q - 64;
     double error = 0;
     for (int k = 0; k < 3; ++k)
@@ -433,7 +443,7 @@ private:
   /// Folded at t = 1 or a sliver at either end: its worst point is inserted whatever its error.
   bool bad_triangle(const std::array<Index, 3>& v) const {
     const CellPoint &a = point(v[0]), &b = point(v[1]), &c = point(v[2]);
-    return folded(v) || min_angle(a.p0, b.p0, c.p0) < kSliverAngle || min_angle(a.p1, b.p1, c.p1) < kSliverAngle;
+    return folded(v) || sin_min_angle(a.p0, b.p0, c.p0) < kSliverAngle || sin_min_angle(a.p1, b.p1, c.p1) < kSliverAngle;
   }
 
   /// Per triangle, the point it needs most: a pending candidate inside (item = its point index)
@@ -514,6 +524,7 @@ private:
     p.p0 = (1 - s) * pa.p0 + s * pb.p0;
     p.p1 = x.p1;
     p.n1 = x.n1;
+    p.on_target = x.on_target;
     const double l1 = (pb.p1 - pa.p1).norm();
     if (s < kCrossingMargin || s > 1 - kCrossingMargin || (p.p1 - pa.p1).norm() < kCrossingMargin * l1 ||
         (p.p1 - pb.p1).norm() < kCrossingMargin * l1)

@@ -26,11 +26,12 @@
 
 namespace genusmap::detail {
 
-/// A point of a cell: its domain point, positions at both ends and the target's unit normal at its
-/// t = 1 position (for the fold test).
+/// A point of a cell: its domain point, positions at both ends, the target's unit normal at its
+/// t = 1 position (for the fold test) and where it lies on the target.
 struct CellPoint {
   Eigen::Vector2d uv{0, 0};
   Eigen::Vector3d p0{0, 0, 0}, p1{0, 0, 0}, n1{0, 0, 0};
+  SurfacePoint on_target;  ///< a target face holding it (a start for walks in the target's domain)
 };
 
 /// Where a cell's segment between two points crosses the target's edges farthest from its chord
