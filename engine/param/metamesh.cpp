@@ -260,6 +260,9 @@ private:
   /// Points chosen on one source edge keep this fraction of the local target edge length from
   /// each other and from the ends, at both ends of the morph (no needle along the edge).
   static constexpr double kMinSpacing = 0.1;
+  /// A cell of several faces none of which is below this angle (radians) at either end, nor
+  /// folded, is left as it is unless points go into it.
+  static constexpr double kPoorAngle = 0.05;
   /// Points of a source seam's two copies closer than this (of the edge) are one.
   static constexpr double kSeamSpacing = 1e-3;
 
@@ -619,16 +622,26 @@ private:
   PassResult refine_pass() {
     Metamesh& m = result_;
     PassResult result;
+    auto clock = std::chrono::steady_clock::now();
+    auto lap = [&](const char* what) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::getenv("MM_TIME")) std::fprintf(stderr, "  %s %.4f s\n", what, std::chrono::duration<double>(now - clock).count());
+      clock = now;
+    };
     vertex_normal_.resize(m.mesh.num_vertices());
     tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
       for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
     });
+    lap("normals");
     const std::vector<std::pair<Index, Index>> inside = locate_candidates();
+    lap("candidates");
     const EdgePlan plan = plan_edge_points();
+    lap("plan");
     const Index first_new = m.mesh.num_vertices();
     std::vector<NewVertex> fresh;
     std::vector<std::vector<Index>> edge_vertices(plan.edges.size());
     make_edge_vertices(plan, first_new, fresh, edge_vertices);
+    lap("edge vertices");
 
     // Cells: the metamesh faces of each input face (counting sort by input face).
     const Index nf = m.mesh.num_faces();
@@ -640,26 +653,62 @@ private:
       std::vector<Index> at(start.begin(), start.end() - 1);
       for (Index f = 0; f < nf; ++f) order[at[source_face_[f]]++] = f;
     }
+    lap("cell sort");
     // A cell is worked on when it is dirty and has something to do (faces to flip, candidates),
     // or when an edge of it gets points.
     std::vector<char> busy(ns, 0);
-    for (Index s = 0; s < ns; ++s) busy[s] = dirty_cell_[s] && start[s + 1] - start[s] > 1;
-    for (const auto& [cell, q] : inside) busy[cell] = 1;
+    // A cell of several faces is worth flipping when one of them is poor: below kPoorAngle at
+    // either end, or folded at t = 1.
+    std::vector<char> poor(nf, 0);
+    tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 1024), [&](const auto& r) {
+      for (Index f = r.begin(); f != r.end(); ++f) {
+        const Index s = source_face_[f];
+        if (!dirty_cell_[s]) continue;
+        std::array<Index, 3> v;
+        for (int k = 0; k < 3; ++k) v[k] = m.mesh.vertex(3 * f + k);
+        const Eigen::Vector3d a1 = position_at_target(v[0]), b1 = position_at_target(v[1]), c1 = position_at_target(v[2]);
+        const bool folded = !((b1 - a1).cross(c1 - a1).dot(vertex_normal_[v[0]] + vertex_normal_[v[1]] + vertex_normal_[v[2]]) > 0);
+        poor[f] = detail::min_angle(m.mesh.position(v[0]), m.mesh.position(v[1]), m.mesh.position(v[2])) < kPoorAngle ||
+                  (!m.target_scaffold_face[f] && (folded || detail::min_angle(a1, b1, c1) < kPoorAngle));
+      }
+    });
+    for (Index f = 0; f < nf; ++f)
+      if (poor[f] && start[source_face_[f] + 1] - start[source_face_[f]] > 1) busy[source_face_[f]] = 1;
+    // A target vertex within the tolerance of a face that is not poor changes nothing there.
+    const DomainView meta = metamesh_view();
+    std::vector<char> needed(inside.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, inside.size(), 256), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        const auto [cell, q] = inside[i];
+        const auto faces = std::span<const Index>(order).subspan(start[cell], start[cell + 1] - start[cell]);
+        const Index f = faces[face_holding(faces, target_.embedding.vertex_uv[q], m.partition.face_patch[faces[0]], meta)];
+        const double e = detail::point_triangle_distance(target_.mesh().position(q), position_at_target(m.mesh.vertex(3 * f)),
+                                                         position_at_target(m.mesh.vertex(3 * f + 1)),
+                                                         position_at_target(m.mesh.vertex(3 * f + 2)));
+        needed[i] = e > tolerance_ || poor[f];
+      }
+    });
+    for (std::size_t i = 0; i < inside.size(); ++i)
+      if (needed[i]) busy[inside[i].first] = 1;
     for (std::size_t e = 0; e < plan.edges.size(); ++e)
       if (!plan.points[e].empty()) {
         const Index c = plan.edges[e];
         busy[source_face_[Mesh::face(c)]] = 1;
         busy[source_face_[Mesh::face(m.mesh.opposite(c))]] = 1;
       }
+    lap("busy");
+    if (std::getenv("MM_TIME")) std::fprintf(stderr, "  busy cells %zu of %u, edges %zu, candidates %zu\n", std::size_t(std::count(busy.begin(), busy.end(), 1)), ns, plan.edges.size(), inside.size());
     std::vector<CellWork> work(std::size_t(std::count(busy.begin(), busy.end(), 1)));
     for (Index s = 0, i = 0; s < ns; ++s)
       if (busy[s]) {
         work[i].cell = s;
         work[i++].faces = std::span<const Index>(order).subspan(start[s], start[s + 1] - start[s]);
       }
+    lap("cells prepared");
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 16), [&](const auto& r) {
       for (std::size_t i = r.begin(); i != r.end(); ++i) triangulate(work[i], plan, edge_vertices, fresh, first_new, inside);
     });
+    lap("cells");
 
     // What is left for the next pass: the cells beyond the tolerance or folded, and the cells
     // along edges whose points could not bring them within it.
@@ -683,8 +732,10 @@ private:
     result.changed = result.changed || !fresh.empty();
     if (!result.changed) return result;
     assemble(work, fresh, first_new);
+    lap("assemble");
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
       locate_new(before);
+    lap("chords");
     return result;
   }
 
@@ -763,6 +814,26 @@ private:
     return worst;
   }
 
+  /// The face of `faces` (of one patch) holding domain point x, or the one it is least outside of
+  /// (against rounding): its index in `faces`.
+  static Index face_holding(std::span<const Index> faces, const Eigen::Vector2d& x, Index patch,
+                            const DomainView& meta) {
+    Index holder = 0;
+    double margin = -std::numeric_limits<double>::infinity();
+    for (Index i = 0; i < faces.size() && margin < 0; ++i) {
+      double inside_by = std::numeric_limits<double>::infinity();
+      for (Index c = 3 * faces[i]; c < 3 * faces[i] + 3; ++c) {
+        const Eigen::Vector2d u = meta.uv(meta.mesh.vertex(Mesh::next(c)), patch);
+        const Eigen::Vector2d v = meta.uv(meta.mesh.vertex(Mesh::prev(c)), patch);
+        inside_by = std::min(inside_by, orient2d_exact(u.data(), v.data(), x.data()) >= 0
+                                            ? 0.0
+                                            : -detail::point_segment_distance(x, u, v));
+      }
+      if (inside_by > margin) margin = inside_by, holder = i;
+    }
+    return holder;
+  }
+
   /// One cell's input from the metamesh and the plan, triangulated.
   void triangulate(CellWork& w, const EdgePlan& plan, const std::vector<std::vector<Index>>& edge_vertices,
                    const std::vector<NewVertex>& fresh, Index first_new,
@@ -823,21 +894,8 @@ private:
          it != inside.end() && it->first == w.cell; ++it) {
       const Index q = it->second;
       const Eigen::Vector2d& uv = target_.embedding.vertex_uv[q];
-      // The cell's face holding it (the one it is least outside of, against rounding). Its t = 0
-      // point is found when it is inserted.
-      Index holder = 0;
-      double margin = -std::numeric_limits<double>::infinity();
-      for (Index i = 0; i < in.triangles.size() && margin < 0; ++i) {
-        double inside_by = std::numeric_limits<double>::infinity();
-        for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector2d& u = in.points[in.triangles[i][(k + 1) % 3]].uv;
-          const Eigen::Vector2d& v = in.points[in.triangles[i][(k + 2) % 3]].uv;
-          inside_by = std::min(inside_by, orient2d_exact(u.data(), v.data(), uv.data()) >= 0
-                                              ? 0.0
-                                              : -detail::point_segment_distance(uv, u, v));
-        }
-        if (inside_by > margin) margin = inside_by, holder = i;
-      }
+      // The cell's face holding it; its t = 0 point is found when it is inserted.
+      const Index holder = face_holding(w.faces, uv, patch, meta);
       in.points.push_back({uv, Eigen::Vector3d::Zero(), tm.position(q),
                            Eigen::Vector3d(&target_normals_[3 * std::size_t(q)]),
                            vertex_point(tm, target_.partition, q, target_.embedding.vertex_patch[q])});
