@@ -141,19 +141,25 @@ private:
       while (parent[f] != f) f = parent[f] = parent[parent[f]];
       return f;
     };
+    std::vector<char> join(sm.num_corners(), 0);
+    tbb::parallel_for(tbb::blocked_range<Index>(0, sm.num_corners(), 1024), [&](const auto& r) {
+      for (Index c = r.begin(); c != r.end(); ++c) {
+        const Index o = sm.opposite(c);
+        if (o == kInvalid || o < c) continue;
+        const Index f = Mesh::face(c), g = Mesh::face(o);
+        if (reduction.scaffold_face[f] || reduction.scaffold_face[g] ||
+            source_.partition.face_patch[f] != source_.partition.face_patch[g])
+          continue;
+        const Index a = sm.vertex(Mesh::next(c)), b = sm.vertex(Mesh::prev(c));
+        const Eigen::Vector3d pa = sm.position(a), n = (sm.position(b) - pa).cross(sm.position(sm.vertex(c)) - pa);
+        const Eigen::Vector3d to_d = sm.position(sm.vertex(o)) - pa;
+        if (!(std::abs(n.dot(to_d)) <= 1e-9 * n.norm() * to_d.norm())) continue;  // not coplanar
+        join[c] = !(straight_to_input(b, a) && straight_to_input(a, b));        // not on an input edge
+      }
+    });
     for (Index c = 0; c < sm.num_corners(); ++c) {
-      const Index o = sm.opposite(c);
-      if (o == kInvalid || o < c) continue;
-      const Index f = Mesh::face(c), g = Mesh::face(o);
-      if (reduction.scaffold_face[f] || reduction.scaffold_face[g] ||
-          source_.partition.face_patch[f] != source_.partition.face_patch[g])
-        continue;
-      const Index a = sm.vertex(Mesh::next(c)), b = sm.vertex(Mesh::prev(c));
-      const Eigen::Vector3d pa = sm.position(a), n = (sm.position(b) - pa).cross(sm.position(sm.vertex(c)) - pa);
-      const Eigen::Vector3d to_d = sm.position(sm.vertex(o)) - pa;
-      if (!(std::abs(n.dot(to_d)) <= 1e-9 * n.norm() * to_d.norm())) continue;  // not coplanar
-      if (straight_to_input(b, a) && straight_to_input(a, b)) continue;       // on an input edge
-      const Index rf = find(f), rg = find(g);
+      if (!join[c]) continue;
+      const Index rf = find(Mesh::face(c)), rg = find(Mesh::face(sm.opposite(c)));
       if (rf != rg) parent[std::max(rf, rg)] = std::min(rf, rg);
     }
     source_face_.resize(nf);
@@ -473,6 +479,11 @@ private:
   /// `residual` gets the largest distance left.
   std::vector<EdgePoint> choose_edge_points(const std::vector<EdgePoint>& line, const Eigen::Vector3d& a1,
                                             const Eigen::Vector3d& b1, double& residual) const {
+    // Most edges follow the target within the tolerance as they are.
+    if (std::all_of(line.begin(), line.end(), [&](const EdgePoint& x) {
+          return detail::point_segment_distance(x.p1, a1, b1) <= tolerance_;
+        }))
+      return {};
     const std::size_t n = line.size() + 2;
     auto at = [&](std::size_t i) -> const Eigen::Vector3d& { return i == 0 ? a1 : i + 1 == n ? b1 : line[i - 1].p1; };
     auto param = [&](std::size_t i) { return i == 0 ? 0.0 : i + 1 == n ? 1.0 : line[i - 1].s; };
@@ -1157,13 +1168,21 @@ private:
   };
 
   /// Where point x of patch p lies in the current metamesh: a vertex, or a new vertex made by
-  /// splitting the edge or face holding it. locator: over the patch's faces as they are now.
-  Index insert_point(Index p, const Eigen::Vector2d& x, const TriangleLocator2& locator) {
+  /// splitting the edge or face holding it (the first face of the patch holding it).
+  Index insert_point(Index p, const Eigen::Vector2d& x) {
     Metamesh& m = result_;
-    const TriangleLocator2::Hit hit = locator.locate(x);
-    if (hit.triangle == kInvalid || hit.distance > 0)
-      throw TopologyError("a target loop vertex lies outside its patch of the metamesh");
-    return insert_in_face(m.partition.patches[p].faces[hit.triangle], p, x);
+    // One point per loop copy: a scan of the patch's faces costs less than an index of them.
+    const auto& faces = m.partition.patches[p].faces;
+    const DomainView meta = metamesh_view();
+    for (const Index f : faces) {
+      bool inside = true;
+      for (Index c = 3 * f; c < 3 * f + 3 && inside; ++c) {
+        const Eigen::Vector2d u = meta.uv(m.mesh.vertex(Mesh::next(c)), p), w = meta.uv(m.mesh.vertex(Mesh::prev(c)), p);
+        inside = orient2d_exact(u.data(), w.data(), x.data()) >= 0;
+      }
+      if (inside) return insert_in_face(f, p, x);
+    }
+    throw TopologyError("a target loop vertex lies outside its patch of the metamesh");
   }
 
   /// Point x of face f (in patch p, inside or on it): a corner within the snap distance, else a
@@ -1332,7 +1351,6 @@ private:
   /// Copy `side` of the loop of scaffold patches i, i + 1 inserted into its patch of the metamesh:
   /// its first vertex located, then every loop edge walked through the domain triangulation.
   void trace_loop_copy(std::size_t i, int side, LoopCopies& copies) {
-    const Metamesh& m = result_;
     const GenusReduction& reduction = target_.reduction;
     const DomainView dst = view_of(target_);
     const std::vector<Index>& loop = copies.loop[side];
@@ -1342,15 +1360,9 @@ private:
     const Index p = target_.partition.face_patch[reduction.patches[i + side].first_face];
     std::vector<Eigen::Vector2d> uv(n);
     for (std::size_t j = 0; j < n; ++j) uv[j] = dst.uv(loop[j], p);
-    const auto& faces = m.partition.patches[p].faces;
-    std::vector<Eigen::Vector2d> corners(3 * faces.size());
-    const DomainView meta = metamesh_view();
-    for (std::size_t f = 0; f < faces.size(); ++f)
-      for (int k = 0; k < 3; ++k) corners[3 * f + k] = meta.uv(m.mesh.vertex(3 * faces[f] + k), p);
-    const TriangleLocator2 locator(corners);
     at.assign(n, kInvalid);
     chain.assign(n, {});
-    at[0] = insert_point(p, uv[0], locator);
+    at[0] = insert_point(p, uv[0]);
     for (std::size_t j = 0; j < n; ++j) {
       const std::size_t j1 = (j + 1) % n;
       at[j1] = walk_segment(p, at[j], uv[j], uv[j1], j1 == 0 ? at[0] : kInvalid, chain[j]);
