@@ -265,7 +265,7 @@ private:
   static constexpr double kDropRadius = 0.2;
   /// Points chosen on one source edge keep this fraction of the local target edge length from
   /// each other and from the ends, at both ends of the morph (no needle along the edge).
-  static constexpr double kMinSpacing = 0.1;
+  static constexpr double kMinSpacing = 0.05;
   /// A cell of several faces none of which is below this angle (radians) at either end, nor
   /// folded, is left as it is unless points go into it.
   static constexpr double kPoorAngle = 0.05;
@@ -501,7 +501,8 @@ private:
         worst = std::max(worst, e);
         const EdgePoint& x = line[k - 1];
         const bool spaced = std::min(param(k) - param(i), param(j) - param(k)) >= kMinSpacing * std::min(x.size0, 1.0) &&
-                            std::min((at(k) - at(i)).norm(), (at(j) - at(k)).norm()) >= kMinSpacing * x.size1;
+                            std::min((at(k) - at(i)).norm(), (at(j) - at(k)).norm()) >=
+                                kMinSpacing * std::min(x.size1, (at(j) - at(i)).norm());
         if (spaced && e > pick_error) pick_error = e, pick = k;
       }
       if (worst <= tolerance_) continue;
@@ -541,6 +542,18 @@ private:
                                               (dirty_cell_[source_face_[Mesh::face(c)]] ||
                                                dirty_cell_[source_face_[Mesh::face(o)]]))
         plan.edges.push_back(c);
+    // The two copies of a source seam edge get points together, or neither does.
+    {
+      std::vector<Index> twins, unsplittable;
+      for (const Index c : plan.edges)
+        if (const TwinEdge twin = twin_edge(c, 0); twin.corner != kInvalid)
+          (splittable_edge(twin.corner) ? twins : unsplittable).push_back(splittable_edge(twin.corner) ? canonical(twin.corner) : c);
+      plan.edges.insert(plan.edges.end(), twins.begin(), twins.end());
+      std::sort(plan.edges.begin(), plan.edges.end());
+      plan.edges.erase(std::unique(plan.edges.begin(), plan.edges.end()), plan.edges.end());
+      std::sort(unsplittable.begin(), unsplittable.end());
+      std::erase_if(plan.edges, [&](Index c) { return std::binary_search(unsplittable.begin(), unsplittable.end(), c); });
+    }
     plan.points.resize(plan.edges.size());
     plan.twin.assign(plan.edges.size(), std::size_t(-1));
     plan.residual.assign(plan.edges.size(), 0.0);
@@ -739,6 +752,12 @@ private:
     }
     for (const CellWork& w : work)
       if (!dirty[w.cell]) result.clean_error = std::max(result.clean_error, w.out.max_error);
+    if (std::getenv("MM_TIME")) {
+      double pr = 0, ce = 0;
+      for (double r : plan.residual) pr = std::max(pr, r);
+      for (const CellWork& w : work) ce = std::max(ce, w.out.max_error);
+      std::fprintf(stderr, "  residual: edges %.4g cells %.4g (tol %.4g)\n", pr, ce, tolerance_);
+    }
     dirty_cell_ = std::move(dirty);
     result.changed = result.changed || !fresh.empty();
     if (!result.changed) return result;
@@ -818,6 +837,13 @@ private:
       worst.u = x.u;
       worst.w = x.w;
       worst.lambda = x.lambda;
+      const Mesh& tm = target_.mesh();
+      const Index f = x.on_target.face;
+      for (int k = 0; k < 3; ++k)
+        if (x.on_target.bary[k] == 0) {
+          worst.z0 = tm.vertex(3 * f + k);
+          if (const Index o = tm.opposite(3 * f + k); o != kInvalid) worst.z1 = tm.vertex(o);
+        }
       worst.on_target = x.on_target;
       worst.p1 = x.p1;
       worst.n1 = target_normal(x.on_target);
@@ -919,6 +945,7 @@ private:
     detail::CellOptions options;
     options.tolerance = tolerance_;
     options.drop_radius = kDropRadius;
+    options.insert_crossings = true;
     options.worst_crossing = [&](const detail::CellPoint& a, const detail::CellPoint& b) {
       return worst_crossing(patch, a, b);
     };
@@ -1157,9 +1184,6 @@ private:
   static constexpr double kSnap = 1e-4;
   /// Domain distance (the patch disk has radius 1) under which it is moved likewise.
   static constexpr double kSnapDistance = 1e-6;
-  /// Fraction of a chain segment under which a loop copy's crossing takes the other copy's point
-  /// (point_on_chain).
-  static constexpr double kChainSnap = 0.2;
   /// One point of a target loop copy inserted into the metamesh: the metamesh vertex and its
   /// parameter along the loop edge (0 at the edge's first loop vertex, 1 at its second).
   struct ChainPoint {
@@ -1434,21 +1458,16 @@ private:
     return s;
   }
 
-  /// The inner point of `line` nearest q's parameter, within kChainSnap of q's segment of the
-  /// line (or kSnap), not yet `taken`; vertex kInvalid when there is none. Both copies of a loop
-  /// get each other's crossings: a crossing this close to one of the other copy's is that point
-  /// (its t = 1 position moves along the loop edge by less than this much of the segment), where
-  /// a point of its own would make two chain points a needle apart.
+  /// An inner point of `line` within kSnap of q's parameter and not yet `taken`, next to q's
+  /// segment; vertex kInvalid when there is none.
   template <class Taken>
   static ChainPoint point_on_chain(const std::vector<ChainPoint>& line, const ChainPoint& q, Taken&& taken) {
     const std::size_t s = chain_segment(line, q);
-    const double near = std::max(kSnap, kChainSnap * (line[s + 1].lambda - line[s].lambda));
     ChainPoint match{q.lambda, kInvalid};
-    double best = near;
     for (const std::size_t e : {s, s + 1})
-      if (const double d = std::abs(line[e].lambda - q.lambda);
-          d < best && line[e].lambda > 0 && line[e].lambda < 1 && !taken(line[e].vertex))
-        match = line[e], best = d;
+      if (std::abs(line[e].lambda - q.lambda) < kSnap && line[e].lambda > 0 && line[e].lambda < 1 &&
+          !taken(line[e].vertex))
+        match = line[e];
     return match;
   }
 

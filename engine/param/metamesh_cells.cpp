@@ -482,8 +482,9 @@ private:
       if (o == 0) on_edge = j;
       if (o < 0) ++outside;
     }
-    if (would_make_sliver(point(c), tri, options_.drop_radius * in_.candidate_spacing0[k],
-                          options_.drop_radius * in_.candidate_spacing1[k]) ||
+    // Needed by the tolerance, it goes in unless it all but coincides with what is there.
+    const double radius = error(c, t) > options_.tolerance ? 0.1 * options_.drop_radius : options_.drop_radius;
+    if (would_make_sliver(point(c), tri, radius * in_.candidate_spacing0[k], radius * in_.candidate_spacing1[k]) ||
         outside > 0 || (on_edge >= 0 && tri.fixed[on_edge])) {
       state_[k] = 2;
       return false;
@@ -516,6 +517,10 @@ private:
   /// unless that is within kCrossingMargin of an end (of the edge's length at either end of the
   /// morph): it would only make slivers.
   bool insert_crossing(Index t, int k, const CellCrossing& x, CellOutput& out) {
+    // One point per target edge and cell: the points on a target edge are not a finite set, and
+    // the edges a point makes cross the same target edges again.
+    const std::uint64_t target_edge = undirected(x.u, x.w);
+    if (!crossed_.insert(target_edge).second) return false;
     const Index a = tris_[t].v[(k + 1) % 3], b = tris_[t].v[(k + 2) % 3];
     const double s = a < b ? x.s : 1 - x.s;  // from a
     const CellPoint &pa = point(a), &pb = point(b);
@@ -556,7 +561,7 @@ private:
         const Index a = tris_[t].v[(k + 1) % 3], b = tris_[t].v[(k + 2) % 3];
         const CellCrossing x = crossing(a, b);
         bool done = false;
-        for (const Index q : {x.lambda <= 0.5 ? x.u : x.w, x.lambda <= 0.5 ? x.w : x.u}) {
+        for (const Index q : {x.lambda <= 0.5 ? x.u : x.w, x.lambda <= 0.5 ? x.w : x.u, x.z0, x.z1}) {
           const auto it = std::lower_bound(by_target_.begin(), by_target_.end(), std::pair{q, Index{0}});
           if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0) continue;
           done = insert_candidate(it->second, out);
@@ -581,7 +586,7 @@ private:
       double dropped = 0, pending = 0;
       for (Index t = 0; t < tris_.size(); ++t)
         for (const Index c : bucket_[t]) (state_[candidate(c)] == 2 ? dropped : pending) = std::max(state_[candidate(c)] == 2 ? dropped : pending, error(c, t));
-      if (std::max({dropped, pending, residual_}) > 0.05)
+      if (std::max({dropped, pending, residual_}) > std::atof(std::getenv("MM_DEBUG5")))
         std::fprintf(stderr, "cell: dropped %.3g pending %.3g inner residual %.3g budget %zu candidates %zu tris %zu\n", dropped, pending, residual_, budget_, state_.size(), tris_.size());
     }
     for (Index t = 0; t < tris_.size(); ++t) {
@@ -609,6 +614,7 @@ private:
   std::vector<std::pair<Index, Index>> by_target_;  // (target vertex, point index) of the candidates
   std::unordered_map<std::uint64_t, CellCrossing> cache_;  // per edge (lookups only: no order)
   std::set<std::uint64_t> unfixable_;  // inner edges whose worst crossing would only make a sliver
+  std::set<std::uint64_t> crossed_;    // target edges a crossing point was put on
   double residual_ = 0;
   std::size_t budget_ = 0;
   std::size_t flips_ = 0;

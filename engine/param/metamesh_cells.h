@@ -7,8 +7,8 @@
 /// refined until the target lies within the tolerance of it at t = 1 wherever the target's
 /// piecewise-linear surface can be farthest from it: at the target vertices inside (candidates,
 /// inserted when needed) and where the cell's inner edges cross target edges (checked with the
-/// caller's `worst_crossing`; the crossed edge's nearer end goes in, or the crossing itself when
-/// that end is no candidate of the cell). Edge flips keep the cell from
+/// caller's `worst_crossing`; the crossed edge's nearer end goes in, else its other end or the
+/// third corner of a target face beside it, or the crossing itself when none is a candidate). Edge flips keep the cell from
 /// folding at t = 1, away from crossings that miss the target, and raise the smallest angle at
 /// both ends.
 ///
@@ -40,6 +40,7 @@ struct CellPoint {
 struct CellCrossing {
   double error = 0, s = 0;
   Index u = kInvalid, w = kInvalid;  ///< the crossed target edge's ends
+  Index z0 = kInvalid, z1 = kInvalid;  ///< the third corners of the target faces on either side
   double lambda = 0;                 ///< the crossing's parameter from u to w
   SurfacePoint on_target;            ///< the crossing on the target
   Eigen::Vector3d p1{0, 0, 0}, n1{0, 0, 0};
