@@ -566,7 +566,8 @@ private:
           if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0) continue;
           done = insert_candidate(it->second, out);
         }
-        if (!done && options_.insert_crossings) done = insert_crossing(t, k, x, out);
+        // A crossing point only where the tolerance needs it: for a poor face it would make more.
+        if (!done && options_.insert_crossings && x.error > options_.tolerance) done = insert_crossing(t, k, x, out);
         if (!done) {
           unfixable_.insert(undirected(a, b));
           residual_ = std::max(residual_, x.error);
