@@ -3,10 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <chrono>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <span>
 #include <utility>
@@ -41,23 +38,13 @@ public:
       : source_(source), target_(target), options_(options) {}
 
   Metamesh run() {
-    auto clock = std::chrono::steady_clock::now();
-    auto lap = [&](const char* what) {
-      const auto now = std::chrono::steady_clock::now();
-      if (std::getenv("MM_TIME")) std::fprintf(stderr, "  %s %.3f s\n", what, std::chrono::duration<double>(now - clock).count());
-      clock = now;
-    };
     start_from_source();
-    lap("start");
     locate_on_target(0);
-    lap("locate");
     same_target_on_twins();
     insert_target_loops();
-    lap("loops");
     if (const Index before = result_.mesh.num_vertices();
         (split_twin_chords(), result_.mesh.num_vertices() > before))
       locate_new(before);
-    lap("chords");
     refine();
     return std::move(result_);
   }
@@ -151,10 +138,11 @@ private:
             source_.partition.face_patch[f] != source_.partition.face_patch[g])
           continue;
         const Index a = sm.vertex(Mesh::next(c)), b = sm.vertex(Mesh::prev(c));
-        const Eigen::Vector3d pa = sm.position(a), n = (sm.position(b) - pa).cross(sm.position(sm.vertex(c)) - pa);
+        const Eigen::Vector3d pa = sm.position(a),
+                              n = (sm.position(b) - pa).cross(sm.position(sm.vertex(c)) - pa);
         const Eigen::Vector3d to_d = sm.position(sm.vertex(o)) - pa;
         if (!(std::abs(n.dot(to_d)) <= 1e-9 * n.norm() * to_d.norm())) continue;  // not coplanar
-        join[c] = !(straight_to_input(b, a) && straight_to_input(a, b));        // not on an input edge
+        join[c] = !(straight_to_input(b, a) && straight_to_input(a, b));          // not on an input edge
       }
     });
     for (Index c = 0; c < sm.num_corners(); ++c) {
@@ -185,7 +173,8 @@ private:
       const Eigen::Vector3d n = (b - a).cross(c - a);
       const double area = n.squaredNorm();
       if (!(area > 0)) continue;
-      std::array<double, 3> bary = {(c - b).cross(x - b).dot(n) / area, (a - c).cross(x - c).dot(n) / area, 0};
+      std::array<double, 3> bary = {(c - b).cross(x - b).dot(n) / area, (a - c).cross(x - c).dot(n) / area,
+                                    0};
       bary[2] = 1 - bary[0] - bary[1];
       const double margin = std::min({bary[0], bary[1], bary[2]});
       if (margin <= best_margin) continue;
@@ -225,11 +214,9 @@ private:
 
   // ---- Refinement: target points inserted cell by cell ---------------------------------------
 
-  /// What one refinement pass found and did.
+  /// What one refinement pass did.
   struct PassResult {
-    double max_error = 0;    ///< largest distance at t = 1 left at a checked target point
-    double clean_error = 0;  ///< the same over the cells and edges left clean for the next pass
-    std::size_t folded = 0;  ///< faces folded at t = 1 against the target's normals (cell test)
+    std::size_t folded = 0;  ///< faces left folded at t = 1 against the target's normals (cell test)
     bool changed = false;
   };
 
@@ -242,16 +229,14 @@ private:
     if (options_.max_passes <= 0) return;
     prepare_target_tables();
     dirty_cell_.assign(source_.mesh().num_faces(), 1);
-    double worst = 0;
+    cell_error_.assign(source_.mesh().num_faces(), 0.0);
     const int passes = std::min(options_.max_passes, kMaxPasses);
     for (int pass = 0; pass < passes; ++pass) {
       const PassResult r = refine_pass();
       if (r.changed) ++m.refinement_passes;
-      // A later pass checks only its cells: the largest error is the worst of what every pass
-      // left where the later ones did not look again.
-      worst = pass == 0 ? r.max_error : std::max(r.max_error, r.clean_error);
       if (!r.changed || std::none_of(dirty_cell_.begin(), dirty_cell_.end(), [](char d) { return d; })) break;
     }
+    const double worst = *std::max_element(cell_error_.begin(), cell_error_.end());
     m.max_error = worst / bounding_box_diagonal(target_.mesh());
     m.converged = worst <= tolerance_;
   }
@@ -283,7 +268,8 @@ private:
     for (Index q = 0; q < n; ++q) {
       const Index p = target_.embedding.vertex_patch[q];
       if (target_.reduction.scaffold_vertex[q] || target_.partition.vertex_side[q] != kInvalid ||
-          target_.partition.vertex_corner[q] != kInvalid || p == kInvalid || target_.partition.is_tunnel_patch(p))
+          target_.partition.vertex_corner[q] != kInvalid || p == kInvalid ||
+          target_.partition.is_tunnel_patch(p))
         insertable_[q] = 0;
     }
     for (const ScaffoldPatch& patch : target_.reduction.patches)
@@ -376,8 +362,8 @@ private:
   /// The crossings of the domain segment a -> b of patch p with the target's edges, in order,
   /// walked through the target's domain triangulation (orientation by Simulation of Simplicity, so
   /// the segment never passes exactly through a target vertex). Parameters s from a.
-  void target_crossings(Index p, const Eigen::Vector2d& a, const Eigen::Vector2d& b, std::vector<EdgePoint>& out,
-                        const SurfacePoint* a_on_target = nullptr) const {
+  void target_crossings(Index p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                        std::vector<EdgePoint>& out, const SurfacePoint* a_on_target = nullptr) const {
     const Mesh& tm = target_.mesh();
     const BasePatch& patch = target_.partition.patches[p];
     const auto& corner_uv = target_.embedding.patches[p].corner_uv;
@@ -386,7 +372,8 @@ private:
     // vertices): the walk starts strictly inside a face, at a when its face is known and holds it
     // strictly inside, else a little way along the segment.
     Index local = kInvalid;
-    if (a_on_target && a_on_target->face != kInvalid && target_.partition.face_patch[a_on_target->face] == p) {
+    if (a_on_target && a_on_target->face != kInvalid &&
+        target_.partition.face_patch[a_on_target->face] == p) {
       if (std::min({a_on_target->bary[0], a_on_target->bary[1], a_on_target->bary[2]}) > 1e-9)
         local = target_local_face_[a_on_target->face];
       else
@@ -400,7 +387,9 @@ private:
       if (eps == 1e-3) local = hit.triangle;
     }
     const Index ia = tm.num_vertices(), ib = ia + 1;  // ids of a and b for the tie-breaking
-    auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& w) { return u.x() * w.y() - u.y() * w.x(); };
+    auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& w) {
+      return u.x() * w.y() - u.y() * w.x();
+    };
     double last = 0;
     for (std::size_t steps = 0; steps <= patch.faces.size(); ++steps) {
       const Index f = patch.faces[local];
@@ -485,7 +474,9 @@ private:
         }))
       return {};
     const std::size_t n = line.size() + 2;
-    auto at = [&](std::size_t i) -> const Eigen::Vector3d& { return i == 0 ? a1 : i + 1 == n ? b1 : line[i - 1].p1; };
+    auto at = [&](std::size_t i) -> const Eigen::Vector3d& {
+      return i == 0 ? a1 : i + 1 == n ? b1 : line[i - 1].p1;
+    };
     auto param = [&](std::size_t i) { return i == 0 ? 0.0 : i + 1 == n ? 1.0 : line[i - 1].s; };
     std::vector<char> chosen(n, 0);
     std::vector<std::pair<std::size_t, std::size_t>> stack = {{0, n - 1}};
@@ -500,9 +491,10 @@ private:
         const double e = detail::point_segment_distance(at(k), at(i), at(j));
         worst = std::max(worst, e);
         const EdgePoint& x = line[k - 1];
-        const bool spaced = std::min(param(k) - param(i), param(j) - param(k)) >= kMinSpacing * std::min(x.size0, 1.0) &&
-                            std::min((at(k) - at(i)).norm(), (at(j) - at(k)).norm()) >=
-                                kMinSpacing * std::min(x.size1, (at(j) - at(i)).norm());
+        const bool spaced =
+            std::min(param(k) - param(i), param(j) - param(k)) >= kMinSpacing * std::min(x.size0, 1.0) &&
+            std::min((at(k) - at(i)).norm(), (at(j) - at(k)).norm()) >=
+                kMinSpacing * std::min(x.size1, (at(j) - at(i)).norm());
         if (spaced && e > pick_error) pick_error = e, pick = k;
       }
       if (worst <= tolerance_) continue;
@@ -522,37 +514,40 @@ private:
 
   /// Per splittable edge (canonical corner: the lower of its two), the points it gets, by s.
   struct EdgePlan {
-    std::vector<Index> edges;                     ///< canonical corners, ascending
-    std::vector<std::vector<EdgePoint>> points;   ///< per edge
-    std::vector<std::size_t> twin;                ///< per edge: the other copy of a source seam, or none
-    std::vector<double> residual;                 ///< per edge: the largest distance its points leave
+    std::vector<Index> edges;                    ///< canonical corners, ascending
+    std::vector<std::vector<EdgePoint>> points;  ///< per edge
+    std::vector<std::size_t> twin;               ///< per edge: the other copy of a source seam, or none
+    std::vector<double> residual;                ///< per edge: the largest distance its points leave
   };
 
   Index canonical(Index c) const { return std::min(c, result_.mesh.opposite(c)); }
   std::size_t edge_slot(const EdgePlan& plan, Index c) const {
     const auto it = std::lower_bound(plan.edges.begin(), plan.edges.end(), canonical(c));
-    return it != plan.edges.end() && *it == canonical(c) ? std::size_t(it - plan.edges.begin()) : plan.edges.size();
+    return it != plan.edges.end() && *it == canonical(c) ? std::size_t(it - plan.edges.begin())
+                                                         : plan.edges.size();
   }
 
   EdgePlan plan_edge_points() {
     const Metamesh& m = result_;
     EdgePlan plan;
     for (Index c = 0; c < m.mesh.num_corners(); ++c)
-      if (const Index o = m.mesh.opposite(c); o > c && o != kInvalid && splittable_edge(c) &&
-                                              (dirty_cell_[source_face_[Mesh::face(c)]] ||
-                                               dirty_cell_[source_face_[Mesh::face(o)]]))
+      if (const Index o = m.mesh.opposite(c);
+          o > c && o != kInvalid && splittable_edge(c) &&
+          (dirty_cell_[source_face_[Mesh::face(c)]] || dirty_cell_[source_face_[Mesh::face(o)]]))
         plan.edges.push_back(c);
     // The two copies of a source seam edge get points together, or neither does.
     {
       std::vector<Index> twins, unsplittable;
       for (const Index c : plan.edges)
         if (const TwinEdge twin = twin_edge(c, 0); twin.corner != kInvalid)
-          (splittable_edge(twin.corner) ? twins : unsplittable).push_back(splittable_edge(twin.corner) ? canonical(twin.corner) : c);
+          (splittable_edge(twin.corner) ? twins : unsplittable)
+              .push_back(splittable_edge(twin.corner) ? canonical(twin.corner) : c);
       plan.edges.insert(plan.edges.end(), twins.begin(), twins.end());
       std::sort(plan.edges.begin(), plan.edges.end());
       plan.edges.erase(std::unique(plan.edges.begin(), plan.edges.end()), plan.edges.end());
       std::sort(unsplittable.begin(), unsplittable.end());
-      std::erase_if(plan.edges, [&](Index c) { return std::binary_search(unsplittable.begin(), unsplittable.end(), c); });
+      std::erase_if(plan.edges,
+                    [&](Index c) { return std::binary_search(unsplittable.begin(), unsplittable.end(), c); });
     }
     plan.points.resize(plan.edges.size());
     plan.twin.assign(plan.edges.size(), std::size_t(-1));
@@ -568,7 +563,8 @@ private:
         line.clear();
         target_crossings(p, meta.uv(a, p), meta.uv(b, p), line, &m.on_target[a]);
         if (!line.empty())
-          plan.points[e] = choose_edge_points(line, position_at_target(a), position_at_target(b), plan.residual[e]);
+          plan.points[e] =
+              choose_edge_points(line, position_at_target(a), position_at_target(b), plan.residual[e]);
       }
     });
     // A source seam's two copies get the same points (both chosen lists, merged by parameter).
@@ -646,26 +642,16 @@ private:
   PassResult refine_pass() {
     Metamesh& m = result_;
     PassResult result;
-    auto clock = std::chrono::steady_clock::now();
-    auto lap = [&](const char* what) {
-      const auto now = std::chrono::steady_clock::now();
-      if (std::getenv("MM_TIME")) std::fprintf(stderr, "  %s %.4f s\n", what, std::chrono::duration<double>(now - clock).count());
-      clock = now;
-    };
     vertex_normal_.resize(m.mesh.num_vertices());
     tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
       for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
     });
-    lap("normals");
     const std::vector<std::pair<Index, Index>> inside = locate_candidates();
-    lap("candidates");
     const EdgePlan plan = plan_edge_points();
-    lap("plan");
     const Index first_new = m.mesh.num_vertices();
     std::vector<NewVertex> fresh;
     std::vector<std::vector<Index>> edge_vertices(plan.edges.size());
     make_edge_vertices(plan, first_new, fresh, edge_vertices);
-    lap("edge vertices");
 
     // Cells: the metamesh faces of each input face (counting sort by input face).
     const Index nf = m.mesh.num_faces();
@@ -677,7 +663,6 @@ private:
       std::vector<Index> at(start.begin(), start.end() - 1);
       for (Index f = 0; f < nf; ++f) order[at[source_face_[f]]++] = f;
     }
-    lap("cell sort");
     // A cell is worked on when it is dirty and has something to do (faces to flip, candidates),
     // or when an edge of it gets points.
     std::vector<char> busy(ns, 0);
@@ -690,9 +675,12 @@ private:
         if (!dirty_cell_[s]) continue;
         std::array<Index, 3> v;
         for (int k = 0; k < 3; ++k) v[k] = m.mesh.vertex(3 * f + k);
-        const Eigen::Vector3d a1 = position_at_target(v[0]), b1 = position_at_target(v[1]), c1 = position_at_target(v[2]);
-        const bool folded = !((b1 - a1).cross(c1 - a1).dot(vertex_normal_[v[0]] + vertex_normal_[v[1]] + vertex_normal_[v[2]]) > 0);
-        poor[f] = detail::min_angle(m.mesh.position(v[0]), m.mesh.position(v[1]), m.mesh.position(v[2])) < kPoorAngle ||
+        const Eigen::Vector3d a1 = position_at_target(v[0]), b1 = position_at_target(v[1]),
+                              c1 = position_at_target(v[2]);
+        const bool folded = !((b1 - a1).cross(c1 - a1).dot(vertex_normal_[v[0]] + vertex_normal_[v[1]] +
+                                                           vertex_normal_[v[2]]) > 0);
+        poor[f] = detail::min_angle(m.mesh.position(v[0]), m.mesh.position(v[1]), m.mesh.position(v[2])) <
+                      kPoorAngle ||
                   (!m.target_scaffold_face[f] && (folded || detail::min_angle(a1, b1, c1) < kPoorAngle));
       }
     });
@@ -705,10 +693,11 @@ private:
       for (std::size_t i = r.begin(); i != r.end(); ++i) {
         const auto [cell, q] = inside[i];
         const auto faces = std::span<const Index>(order).subspan(start[cell], start[cell + 1] - start[cell]);
-        const Index f = faces[face_holding(faces, target_.embedding.vertex_uv[q], m.partition.face_patch[faces[0]], meta)];
-        const double e = detail::point_triangle_distance(target_.mesh().position(q), position_at_target(m.mesh.vertex(3 * f)),
-                                                         position_at_target(m.mesh.vertex(3 * f + 1)),
-                                                         position_at_target(m.mesh.vertex(3 * f + 2)));
+        const Index f = faces[face_holding(faces, target_.embedding.vertex_uv[q],
+                                           m.partition.face_patch[faces[0]], meta)];
+        const double e = detail::point_triangle_distance(
+            target_.mesh().position(q), position_at_target(m.mesh.vertex(3 * f)),
+            position_at_target(m.mesh.vertex(3 * f + 1)), position_at_target(m.mesh.vertex(3 * f + 2)));
         needed[i] = e > tolerance_ || poor[f];
       }
     });
@@ -720,52 +709,41 @@ private:
         busy[source_face_[Mesh::face(c)]] = 1;
         busy[source_face_[Mesh::face(m.mesh.opposite(c))]] = 1;
       }
-    lap("busy");
-    if (std::getenv("MM_TIME")) std::fprintf(stderr, "  busy cells %zu of %u, edges %zu, candidates %zu\n", std::size_t(std::count(busy.begin(), busy.end(), 1)), ns, plan.edges.size(), inside.size());
     std::vector<CellWork> work(std::size_t(std::count(busy.begin(), busy.end(), 1)));
     for (Index s = 0, i = 0; s < ns; ++s)
       if (busy[s]) {
         work[i].cell = s;
         work[i++].faces = std::span<const Index>(order).subspan(start[s], start[s + 1] - start[s]);
       }
-    lap("cells prepared");
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, work.size(), 16), [&](const auto& r) {
-      for (std::size_t i = r.begin(); i != r.end(); ++i) triangulate(work[i], plan, edge_vertices, fresh, first_new, inside);
+      for (std::size_t i = r.begin(); i != r.end(); ++i)
+        triangulate(work[i], plan, edge_vertices, fresh, first_new, inside);
     });
-    lap("cells");
 
     // What is left for the next pass: the cells beyond the tolerance or folded, and the cells
     // along edges whose points could not bring them within it.
+    // Each cell's error is what this pass left in it (or, not worked on, what an earlier one did)
+    // and along its edges.
     std::vector<char> dirty(ns, 0);
     for (const CellWork& w : work) {
-      result.max_error = std::max(result.max_error, w.out.max_error);
       result.folded += w.out.folded;
       result.changed = result.changed || w.out.changed;
-      if (w.out.max_error > tolerance_ || w.out.folded > 0) dirty[w.cell] = 1;
+      cell_error_[w.cell] = w.out.max_error;
+      if (w.out.folded > 0) dirty[w.cell] = 1;
     }
     for (std::size_t e = 0; e < plan.edges.size(); ++e) {
-      result.max_error = std::max(result.max_error, plan.residual[e]);
-      if (plan.residual[e] > tolerance_) {
-        const Index c = plan.edges[e];
-        dirty[source_face_[Mesh::face(c)]] = dirty[source_face_[Mesh::face(m.mesh.opposite(c))]] = 1;
-      }
+      const Index c = plan.edges[e];
+      for (const Index s : {source_face_[Mesh::face(c)], source_face_[Mesh::face(m.mesh.opposite(c))]})
+        cell_error_[s] = std::max(cell_error_[s], plan.residual[e]);
     }
-    for (const CellWork& w : work)
-      if (!dirty[w.cell]) result.clean_error = std::max(result.clean_error, w.out.max_error);
-    if (std::getenv("MM_TIME")) {
-      double pr = 0, ce = 0;
-      for (double r : plan.residual) pr = std::max(pr, r);
-      for (const CellWork& w : work) ce = std::max(ce, w.out.max_error);
-      std::fprintf(stderr, "  residual: edges %.4g cells %.4g (tol %.4g)\n", pr, ce, tolerance_);
-    }
+    for (Index s = 0; s < ns; ++s)
+      if (cell_error_[s] > tolerance_) dirty[s] = 1;
     dirty_cell_ = std::move(dirty);
     result.changed = result.changed || !fresh.empty();
     if (!result.changed) return result;
     assemble(work, fresh, first_new);
-    lap("assemble");
     if (const Index before = m.mesh.num_vertices(); (split_twin_chords(), m.mesh.num_vertices() > before))
       locate_new(before);
-    lap("chords");
     return result;
   }
 
@@ -889,16 +867,18 @@ private:
     detail::CellInput in;
     {
       const Index f = w.faces[0];
-      const Eigen::Vector3d a = m.mesh.position(m.mesh.vertex(3 * f)), b = m.mesh.position(m.mesh.vertex(3 * f + 1)),
+      const Eigen::Vector3d a = m.mesh.position(m.mesh.vertex(3 * f)),
+                            b = m.mesh.position(m.mesh.vertex(3 * f + 1)),
                             c = m.mesh.position(m.mesh.vertex(3 * f + 2));
       in.normal0 = (b - a).cross(c - a).normalized();
     }
     for (const Index v : w.vertices)
-      in.points.push_back({meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v], m.on_target[v]});
+      in.points.push_back(
+          {meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v], m.on_target[v]});
     in.existing = w.vertices.size();
     for (const Index f : w.faces) {
-      in.triangles.push_back({local(m.mesh.vertex(3 * f)), local(m.mesh.vertex(3 * f + 1)),
-                              local(m.mesh.vertex(3 * f + 2))});
+      in.triangles.push_back(
+          {local(m.mesh.vertex(3 * f)), local(m.mesh.vertex(3 * f + 1)), local(m.mesh.vertex(3 * f + 2))});
       in.scaffold.push_back(m.target_scaffold_face[f]);
       std::array<char, 3> fixed{};
       for (int k = 0; k < 3; ++k) {
@@ -1020,7 +1000,8 @@ private:
     m.mesh = Mesh(positions, triangles);
     m.mesh.build_corner_table();
     for (auto& patch : m.partition.patches) patch.faces.clear();
-    for (Index f = 0; f < m.mesh.num_faces(); ++f) m.partition.patches[m.partition.face_patch[f]].faces.push_back(f);
+    for (Index f = 0; f < m.mesh.num_faces(); ++f)
+      m.partition.patches[m.partition.face_patch[f]].faces.push_back(f);
     const std::size_t nv = m.mesh.num_vertices();
     m.partition.vertex_corner.resize(nv, kInvalid);
     m.partition.vertex_side.resize(nv, kInvalid);
@@ -1045,11 +1026,11 @@ private:
     tbb::parallel_for(tbb::blocked_range<Index>(first_new, Index(nv), 512), [&](const auto& r) {
       for (Index v = r.begin(); v != r.end(); ++v) {
         const NewVertex& x = fresh[v - first_new];
-        m.on_source[v] = x.cell != kInvalid ? point_in_input_face(x.cell, x.p0) : src.locate(meta.vertex_domain(v));
+        m.on_source[v] =
+            x.cell != kInvalid ? point_in_input_face(x.cell, x.p0) : src.locate(meta.vertex_domain(v));
       }
     });
   }
-
 
   // ---- Seam-aware editing -----------------------------------------------------------------
 
@@ -1201,7 +1182,8 @@ private:
     for (const Index f : faces) {
       bool inside = true;
       for (Index c = 3 * f; c < 3 * f + 3 && inside; ++c) {
-        const Eigen::Vector2d u = meta.uv(m.mesh.vertex(Mesh::next(c)), p), w = meta.uv(m.mesh.vertex(Mesh::prev(c)), p);
+        const Eigen::Vector2d u = meta.uv(m.mesh.vertex(Mesh::next(c)), p),
+                              w = meta.uv(m.mesh.vertex(Mesh::prev(c)), p);
         inside = orient2d_exact(u.data(), w.data(), x.data()) >= 0;
       }
       if (inside) return insert_in_face(f, p, x);
@@ -1579,14 +1561,15 @@ private:
   };
   std::vector<SeamMidpoint> seam_midpoints_;  // target seam points split since the last locate_new()
   std::vector<Index> source_face_;            // per metamesh face: its input face (lowest prepared face)
-  std::vector<Index> input_face_start_, input_faces_;  // per input face: its prepared faces (CSR)
-  std::vector<char> insertable_;              // per target vertex: the refinement may insert it
-  std::vector<char> inserted_target_;         // per target vertex: a metamesh vertex already
-  std::vector<double> target_normals_;        // 3 per target vertex
-  std::vector<Index> target_local_face_;      // per target face: its index in its patch
+  std::vector<Index> input_face_start_, input_faces_;      // per input face: its prepared faces (CSR)
+  std::vector<char> insertable_;                           // per target vertex: the refinement may insert it
+  std::vector<char> inserted_target_;                      // per target vertex: a metamesh vertex already
+  std::vector<double> target_normals_;                     // 3 per target vertex
+  std::vector<Index> target_local_face_;                   // per target face: its index in its patch
   std::vector<double> target_spacing0_, target_spacing1_;  // per target vertex: shortest edge (domain, 3-D)
   std::vector<Eigen::Vector3d> vertex_normal_;  // per metamesh vertex: the target's normal at t = 1
   std::vector<char> dirty_cell_;                // per input face: refined by the next pass
+  std::vector<double> cell_error_;              // per input face: largest distance left at its checks
   double tolerance_ = 0;
 };
 

@@ -5,8 +5,6 @@
 #include <cmath>
 #include <cstdint>
 #include <queue>
-#include <cstdio>
-#include <cstdlib>
 #include <set>
 #include <span>
 #include <tuple>
@@ -118,7 +116,8 @@ public:
       where_[k] = in.candidate_triangle[k];
     }
     budget_ = 4 * (in.points.size() + n) + 64;
-    for (std::size_t k = 0; k < candidates; ++k) by_target_.push_back({in.candidate_target[k], Index(candidates_begin_ + k)});
+    for (std::size_t k = 0; k < candidates; ++k)
+      by_target_.push_back({in.candidate_target[k], Index(candidates_begin_ + k)});
     std::sort(by_target_.begin(), by_target_.end());
   }
 
@@ -137,7 +136,8 @@ public:
       out.scaffold.push_back(t.scaffold);
       if (!t.scaffold && folded(t.v)) ++out.folded;
     }
-    out.changed = flips_ > 0 || !out.inserted.empty() || in_.boundary_points > 0 || !out.crossing_points.empty();
+    out.changed =
+        flips_ > 0 || !out.inserted.empty() || in_.boundary_points > 0 || !out.crossing_points.empty();
     std::sort(out.inserted.begin(), out.inserted.end());
     for (const Index c : out.inserted) out.inserted_p0.push_back(point(c).p0);
     return out;
@@ -167,7 +167,8 @@ private:
     if (const auto it = cache_.find(key); it != cache_.end()) return it->second;
     CellCrossing found;  // s from the lower point index
     if (options_.worst_crossing)
-      found = a < b ? options_.worst_crossing(point(a), point(b)) : options_.worst_crossing(point(b), point(a));
+      found =
+          a < b ? options_.worst_crossing(point(a), point(b)) : options_.worst_crossing(point(b), point(a));
     return cache_.emplace(key, found).first->second;
   }
   /// The crossing's parameter measured from a.
@@ -178,8 +179,8 @@ private:
 
   /// Smallest angle (its sine) at both ends (at t = 0 only inside the target's scaffold); lowered below any
   /// faithful triangle's when an inner edge crosses the target beyond the tolerance (the farther,
-  /// the lower), and below any unfolded triangle's when the triangle folds at t = 1. `fixed`: its edges that stay (their
-  /// crossings were settled with the neighbouring cell).
+  /// the lower), and below any unfolded triangle's when the triangle folds at t = 1. `fixed`: its edges that
+  /// stay (their crossings were settled with the neighbouring cell).
   double quality(const std::array<Index, 3>& v, char scaffold, const std::array<char, 3>& fixed) {
     const CellPoint &a = point(v[0]), &b = point(v[1]), &c = point(v[2]);
     double q = sin_min_angle(a.p0, b.p0, c.p0);
@@ -219,8 +220,8 @@ private:
   /// boundary edge (half of a split boundary edge). The halves of a split edge a-b (at x) keep its
   /// fixed flag. Candidates of old go to the fresh triangle holding them. Returns fresh's slots.
   std::vector<Index> replace(std::span<const Index> old, std::span<const std::array<Index, 3>> fresh,
-                             std::span<const char> scaffold, Index split_a = kInvalid, Index split_b = kInvalid,
-                             Index x = kInvalid, char split_fixed = 1) {
+                             std::span<const char> scaffold, Index split_a = kInvalid,
+                             Index split_b = kInvalid, Index x = kInvalid, char split_fixed = 1) {
     std::vector<OuterEdge> outer;
     std::vector<Index> moved;
     for (const Index t : old) {
@@ -340,7 +341,8 @@ private:
       bool done = false;
       for (Index t = 0; t < tris_.size() && !done; ++t)
         for (int k = 0; k < 3 && !done; ++k)
-          if (tris_[t].nb[k] == kInvalid && tris_[t].v[(k + 1) % 3] == from && tris_[t].v[(k + 2) % 3] == on.to) {
+          if (tris_[t].nb[k] == kInvalid && tris_[t].v[(k + 1) % 3] == from &&
+              tris_[t].v[(k + 2) % 3] == on.to) {
             split_edge(t, k, x);
             done = true;
           }
@@ -365,7 +367,8 @@ private:
   /// d strictly inside the domain circumcircle of the counter-clockwise (c, a, b), with a margin
   /// against rounding (no exact predicate needed: a wrong answer costs a flip, not validity).
   bool in_circle(Index c, Index a, Index b, Index d) const {
-    const Eigen::Vector2d pc = point(c).uv - point(d).uv, pa = point(a).uv - point(d).uv, pb = point(b).uv - point(d).uv;
+    const Eigen::Vector2d pc = point(c).uv - point(d).uv, pa = point(a).uv - point(d).uv,
+                          pb = point(b).uv - point(d).uv;
     const double det = pc.squaredNorm() * (pa.x() * pb.y() - pa.y() * pb.x()) -
                        pa.squaredNorm() * (pc.x() * pb.y() - pc.y() * pb.x()) +
                        pb.squaredNorm() * (pc.x() * pa.y() - pc.y() * pa.x());
@@ -400,8 +403,8 @@ private:
         } else if (t0_after < std::min(kSliverAngle, t0_before)) {
           continue;
         }
-        const double before =
-            std::min(quality(a_tri.v, a_tri.scaffold, a_tri.fixed), quality(b_tri.v, b_tri.scaffold, b_tri.fixed));
+        const double before = std::min(quality(a_tri.v, a_tri.scaffold, a_tri.fixed),
+                                       quality(b_tri.v, b_tri.scaffold, b_tri.fixed));
         // The new faces' edges: (c, a) and (b, c) of t, (a, d) and (d, b) of u, and (c, d).
         const std::array<char, 3> fixed_cad = {b_tri.fixed[(j + 1) % 3], 0, a_tri.fixed[(k + 2) % 3]};
         const std::array<char, 3> fixed_dbc = {a_tri.fixed[(k + 1) % 3], 0, b_tri.fixed[(j + 2) % 3]};
@@ -434,7 +437,8 @@ private:
     for (int j = 0; j < 3; ++j) {
       const CellPoint &v = point(t.v[j]), &a = point(t.v[(j + 1) % 3]), &b = point(t.v[(j + 2) % 3]);
       if ((x.uv - v.uv).norm() < r0 || (x.p1 - v.p1).norm() < r1) return true;
-      if (t.fixed[j] && (point_segment_distance(x.uv, a.uv, b.uv) < r0 || point_segment_distance(x.p1, a.p1, b.p1) < r1))
+      if (t.fixed[j] &&
+          (point_segment_distance(x.uv, a.uv, b.uv) < r0 || point_segment_distance(x.p1, a.p1, b.p1) < r1))
         return true;
     }
     return false;
@@ -443,7 +447,8 @@ private:
   /// Folded at t = 1 or a sliver at either end: its worst point is inserted whatever its error.
   bool bad_triangle(const std::array<Index, 3>& v) const {
     const CellPoint &a = point(v[0]), &b = point(v[1]), &c = point(v[2]);
-    return folded(v) || sin_min_angle(a.p0, b.p0, c.p0) < kSliverAngle || sin_min_angle(a.p1, b.p1, c.p1) < kSliverAngle;
+    return folded(v) || sin_min_angle(a.p0, b.p0, c.p0) < kSliverAngle ||
+           sin_min_angle(a.p1, b.p1, c.p1) < kSliverAngle;
   }
 
   /// Per triangle, the point it needs most: a pending candidate inside (item = its point index)
@@ -483,8 +488,10 @@ private:
       if (o < 0) ++outside;
     }
     // Needed by the tolerance, it goes in unless it all but coincides with what is there.
-    const double radius = error(c, t) > options_.tolerance ? 0.1 * options_.drop_radius : options_.drop_radius;
-    if (would_make_sliver(point(c), tri, radius * in_.candidate_spacing0[k], radius * in_.candidate_spacing1[k]) ||
+    const double radius =
+        error(c, t) > options_.tolerance ? 0.1 * options_.drop_radius : options_.drop_radius;
+    if (would_make_sliver(point(c), tri, radius * in_.candidate_spacing0[k],
+                          radius * in_.candidate_spacing1[k]) ||
         outside > 0 || (on_edge >= 0 && tri.fixed[on_edge])) {
       state_[k] = 2;
       return false;
@@ -495,7 +502,9 @@ private:
     {
       const Eigen::Vector2d &x = point(c).uv, &u0 = point(tri.v[0]).uv, &u1 = point(tri.v[1]).uv,
                             &u2 = point(tri.v[2]).uv;
-      auto cross = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) { return p.x() * q.y() - p.y() * q.x(); };
+      auto cross = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+        return p.x() * q.y() - p.y() * q.x();
+      };
       const double area = cross(u1 - u0, u2 - u0);
       double b0 = cross(u1 - x, u2 - x) / area, b1 = cross(u2 - x, u0 - x) / area;
       if (on_edge == 0) b0 = 0;
@@ -563,11 +572,13 @@ private:
         bool done = false;
         for (const Index q : {x.lambda <= 0.5 ? x.u : x.w, x.lambda <= 0.5 ? x.w : x.u, x.z0, x.z1}) {
           const auto it = std::lower_bound(by_target_.begin(), by_target_.end(), std::pair{q, Index{0}});
-          if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0) continue;
+          if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0)
+            continue;
           done = insert_candidate(it->second, out);
         }
         // A crossing point only where the tolerance needs it: for a poor face it would make more.
-        if (!done && options_.insert_crossings && x.error > options_.tolerance) done = insert_crossing(t, k, x, out);
+        if (!done && options_.insert_crossings && x.error > options_.tolerance)
+          done = insert_crossing(t, k, x, out);
         if (!done) {
           unfixable_.insert(undirected(a, b));
           residual_ = std::max(residual_, x.error);
@@ -583,13 +594,6 @@ private:
       for (const Index s : touched_) push(queue, s);
     }
     out.max_error = residual_;
-    if (std::getenv("MM_DEBUG5")) {
-      double dropped = 0, pending = 0;
-      for (Index t = 0; t < tris_.size(); ++t)
-        for (const Index c : bucket_[t]) (state_[candidate(c)] == 2 ? dropped : pending) = std::max(state_[candidate(c)] == 2 ? dropped : pending, error(c, t));
-      if (std::max({dropped, pending, residual_}) > std::atof(std::getenv("MM_DEBUG5")))
-        std::fprintf(stderr, "cell: dropped %.3g pending %.3g inner residual %.3g budget %zu candidates %zu tris %zu\n", dropped, pending, residual_, budget_, state_.size(), tris_.size());
-    }
     for (Index t = 0; t < tris_.size(); ++t) {
       if (tris_[t].scaffold) continue;
       for (const Index c : bucket_[t]) out.max_error = std::max(out.max_error, error(c, t));
@@ -609,10 +613,10 @@ private:
   std::vector<Tri> tris_;
   std::vector<std::vector<Index>> bucket_;  // per triangle: the candidates inside it
   std::vector<Index> version_;              // per triangle slot: bumped when replaced
-  std::vector<char> state_;   // per candidate: 0 pending, 1 inserted, 2 dropped (kept in its bucket)
-  std::vector<Index> where_;  // per candidate: the triangle whose bucket holds it
+  std::vector<char> state_;     // per candidate: 0 pending, 1 inserted, 2 dropped (kept in its bucket)
+  std::vector<Index> where_;    // per candidate: the triangle whose bucket holds it
   std::vector<Index> touched_;  // triangles replaced since the last insertion
-  std::vector<std::pair<Index, Index>> by_target_;  // (target vertex, point index) of the candidates
+  std::vector<std::pair<Index, Index>> by_target_;         // (target vertex, point index) of the candidates
   std::unordered_map<std::uint64_t, CellCrossing> cache_;  // per edge (lookups only: no order)
   std::set<std::uint64_t> unfixable_;  // inner edges whose worst crossing would only make a sliver
   std::set<std::uint64_t> crossed_;    // target edges a crossing point was put on

@@ -8,8 +8,8 @@
 /// piecewise-linear surface can be farthest from it: at the target vertices inside (candidates,
 /// inserted when needed) and where the cell's inner edges cross target edges (checked with the
 /// caller's `worst_crossing`; the crossed edge's nearer end goes in, else its other end or the
-/// third corner of a target face beside it, or the crossing itself when none is a candidate). Edge flips keep the cell from
-/// folding at t = 1, away from crossings that miss the target, and raise the smallest angle at
+/// third corner of a target face beside it, or the crossing itself when none is a candidate). Edge flips keep
+/// the cell from folding at t = 1, away from crossings that miss the target, and raise the smallest angle at
 /// both ends.
 ///
 /// Local to the metamesh builder (namespace detail); pure geometry, one cell at a time, so cells
@@ -39,10 +39,10 @@ struct CellPoint {
 /// target edge crossed there and the crossing point on the target.
 struct CellCrossing {
   double error = 0, s = 0;
-  Index u = kInvalid, w = kInvalid;  ///< the crossed target edge's ends
+  Index u = kInvalid, w = kInvalid;    ///< the crossed target edge's ends
   Index z0 = kInvalid, z1 = kInvalid;  ///< the third corners of the target faces on either side
-  double lambda = 0;                 ///< the crossing's parameter from u to w
-  SurfacePoint on_target;            ///< the crossing on the target
+  double lambda = 0;                   ///< the crossing's parameter from u to w
+  SurfacePoint on_target;              ///< the crossing on the target
   Eigen::Vector3d p1{0, 0, 0}, n1{0, 0, 0};
 };
 
@@ -100,10 +100,10 @@ struct CellOutput {
   /// points.size() + i, in that order, with their points on the target.
   std::vector<CellPoint> crossing_points;
   std::vector<SurfacePoint> crossing_targets;
-  double max_error = 0;   ///< largest distance at t = 1 left at a target point checked
-  std::size_t flips = 0;  ///< edge flips made
-  std::size_t folded = 0; ///< triangles whose t = 1 normal opposes the target's at the end
-  bool changed = false;   ///< triangles differ from the input
+  double max_error = 0;    ///< largest distance at t = 1 left at a target point checked
+  std::size_t flips = 0;   ///< edge flips made
+  std::size_t folded = 0;  ///< triangles whose t = 1 normal opposes the target's at the end
+  bool changed = false;    ///< triangles differ from the input
 };
 
 CellOutput triangulate_cell(const CellInput& cell, const CellOptions& options);
