@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <queue>
 #include <set>
 #include <span>
@@ -76,7 +77,10 @@ double sin_min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const E
 /// kDegenerateAngle as degenerate, never made by a flip.
 constexpr double kSliverAngle = 0.0174524;
 constexpr double kDegenerateAngle = 1e-6;
-/// An inner edge is split at a crossing no nearer its ends than this fraction of it.
+/// Points one target edge may get in one cell (crossings with inner edges).
+constexpr int kCrossingsPerEdge = 2;
+/// A crossing point this fraction of an inner edge away from its ends (at both ends of the
+/// morph) makes no sliver worse than the faces it splits.
 constexpr double kCrossingMargin = 0.1;
 
 class CellTriangulation {
@@ -522,31 +526,51 @@ private:
     return true;
   }
 
+  /// Whether splitting the edge opposite corner k of triangle t at p makes faces no thinner than
+  /// twice the sliver angle, at t = 0 and (off the target's scaffold) at t = 1.
+  bool splits_well(Index t, int k, const CellPoint& p) const {
+    const Index c = tris_[t].v[k], a = tris_[t].v[(k + 1) % 3], b = tris_[t].v[(k + 2) % 3];
+    std::vector<std::pair<Index, char>> apex = {{c, tris_[t].scaffold}};
+    if (const Index u = tris_[t].nb[k]; u != kInvalid) {
+      int j = 0;
+      while (tris_[u].nb[j] != t) ++j;
+      apex.push_back({tris_[u].v[j], tris_[u].scaffold});
+    }
+    for (const auto& [d, scaffold] : apex)
+      for (const Index e : {a, b}) {
+        if (sin_min_angle(point(d).p0, point(e).p0, p.p0) < 2 * kSliverAngle) return false;
+        if (!scaffold && sin_min_angle(point(d).p1, point(e).p1, p.p1) < 2 * kSliverAngle) return false;
+      }
+    return true;
+  }
+
   /// Splits the inner edge opposite corner k of triangle t at its crossing x with a target edge,
-  /// unless that is within kCrossingMargin of an end (of the edge's length at either end of the
-  /// morph): it would only make slivers.
+  /// when that makes no sliver.
   bool insert_crossing(Index t, int k, const CellCrossing& x, CellOutput& out) {
-    // One point per target edge and cell: the points on a target edge are not a finite set, and
-    // the edges a point makes cross the same target edges again.
-    const std::uint64_t target_edge = undirected(x.u, x.w);
-    if (!crossed_.insert(target_edge).second) return false;
     const Index a = tris_[t].v[(k + 1) % 3], b = tris_[t].v[(k + 2) % 3];
-    const double s = a < b ? x.s : 1 - x.s;  // from a
     const CellPoint &pa = point(a), &pb = point(b);
+    const double s = a < b ? x.s : 1 - x.s;  // from a
     CellPoint p;
     p.uv = (1 - s) * pa.uv + s * pb.uv;
     p.p0 = (1 - s) * pa.p0 + s * pb.p0;
     p.p1 = x.p1;
     p.n1 = x.n1;
     p.on_target = x.on_target;
+    // At most kCrossingsPerEdge points per target edge and cell (the points on a target edge are
+    // not a finite set, and the edges a point makes cross the same target edges again), and only
+    // where it makes no sliver
+    // (the first away from the edge's ends, or any where the faces it makes are no slivers at
+    // either end).
+    auto& count = crossed_[undirected(x.u, x.w)];
     const double l1 = (pb.p1 - pa.p1).norm();
-    if (s < kCrossingMargin || s > 1 - kCrossingMargin || (p.p1 - pa.p1).norm() < kCrossingMargin * l1 ||
-        (p.p1 - pb.p1).norm() < kCrossingMargin * l1)
-      return false;
+    const bool away = s >= kCrossingMargin && s <= 1 - kCrossingMargin &&
+                      std::min((p.p1 - pa.p1).norm(), (p.p1 - pb.p1).norm()) >= kCrossingMargin * l1;
+    if (count >= kCrossingsPerEdge || !((away && count == 0) || splits_well(t, k, p))) return false;
+    ++count;
     const Index id = Index(points_.size());
     points_.push_back(p);
     out.crossing_points.push_back(p);
-    out.crossing_targets.push_back(x.on_target);
+    out.crossing_targets.push_back(p.on_target);
     --budget_;
     legalize(split_edge(t, k, id));
     return true;
@@ -618,8 +642,8 @@ private:
   std::vector<Index> touched_;  // triangles replaced since the last insertion
   std::vector<std::pair<Index, Index>> by_target_;         // (target vertex, point index) of the candidates
   std::unordered_map<std::uint64_t, CellCrossing> cache_;  // per edge (lookups only: no order)
-  std::set<std::uint64_t> unfixable_;  // inner edges whose worst crossing would only make a sliver
-  std::set<std::uint64_t> crossed_;    // target edges a crossing point was put on
+  std::set<std::uint64_t> unfixable_;     // inner edges whose worst crossing would only make a sliver
+  std::map<std::uint64_t, int> crossed_;  // per target edge: the crossing points put on it
   double residual_ = 0;
   std::size_t budget_ = 0;
   std::size_t flips_ = 0;
