@@ -267,10 +267,11 @@ private:
     inserted_target_.assign(n, 0);
     for (Index q = 0; q < n; ++q) {
       const Index p = target_.embedding.vertex_patch[q];
-      if (target_.reduction.scaffold_vertex[q] || target_.partition.vertex_side[q] != kInvalid ||
-          target_.partition.vertex_corner[q] != kInvalid || p == kInvalid ||
-          target_.partition.is_tunnel_patch(p))
+      if (target_.partition.vertex_side[q] != kInvalid || target_.partition.vertex_corner[q] != kInvalid ||
+          p == kInvalid || target_.partition.is_tunnel_patch(p))
         insertable_[q] = 0;
+      else if (target_.reduction.scaffold_vertex[q])
+        insertable_[q] = 2;  // only into the target's scaffold, where a face is a sliver at t = 0
     }
     for (const ScaffoldPatch& patch : target_.reduction.patches)
       for (const Index v : patch.boundary) insertable_[v] = 0;
@@ -686,6 +687,9 @@ private:
     });
     for (Index f = 0; f < nf; ++f)
       if (poor[f] && start[source_face_[f] + 1] - start[source_face_[f]] > 1) busy[source_face_[f]] = 1;
+    // A cell a pass left beyond the tolerance is worked on again when it has inner edges.
+    for (Index s = 0; s < ns; ++s)
+      if (dirty_cell_[s] && cell_error_[s] > tolerance_ && start[s + 1] - start[s] > 1) busy[s] = 1;
     // A target vertex within the tolerance of a face that is not poor changes nothing there.
     const DomainView meta = metamesh_view();
     std::vector<char> needed(inside.size(), 0);
@@ -917,6 +921,7 @@ private:
                            Eigen::Vector3d(&target_normals_[3 * std::size_t(q)]),
                            vertex_point(tm, target_.partition, q, target_.embedding.vertex_patch[q])});
       in.candidate_target.push_back(q);
+      in.candidate_scaffold.push_back(insertable_[q] == 2);
       in.candidate_spacing0.push_back(target_spacing0_[q]);
       in.candidate_spacing1.push_back(target_spacing1_[q]);
       in.candidate_triangle.push_back(holder);
@@ -1165,6 +1170,9 @@ private:
   static constexpr double kSnap = 1e-4;
   /// Domain distance (the patch disk has radius 1) under which it is moved likewise.
   static constexpr double kSnapDistance = 1e-6;
+  /// Points of a target loop edge's two copies nearer each other than this fraction of their
+  /// distances to their neighbours are one point (its position at t = 1 is copy 0's).
+  static constexpr double kChainSnap = 0.25;
   /// One point of a target loop copy inserted into the metamesh: the metamesh vertex and its
   /// parameter along the loop edge (0 at the edge's first loop vertex, 1 at its second).
   struct ChainPoint {
@@ -1397,34 +1405,79 @@ private:
     const auto& at = copies.at;
     const std::size_t n = loop[0].size();
     std::array<std::vector<ChainPoint>, 2> pts = {copies.chain[0][j], copies.chain[1][j]};
-    std::vector<std::pair<ChainPoint, ChainPoint>> pairs;
-    for (int side = 0; side < 2; ++side) {
-      const int other = 1 - side;
-      for (const ChainPoint& q : pts[side]) {
-        // Already paired (from the other side's pass, or equal parameters)?
-        bool paired = false;
-        for (const auto& pr : pairs)
-          if ((side == 0 ? pr.first : pr.second).vertex == q.vertex) paired = true;
-        if (paired) continue;
-        const std::vector<ChainPoint> line = edge_chain(at[other][j], pts[other], at[other][(j + 1) % n]);
-        auto taken = [&](Index v) {
-          for (const auto& pr : pairs)
-            if ((other == 0 ? pr.first : pr.second).vertex == v) return true;
-          return false;
-        };
-        ChainPoint match = point_on_chain(line, q, taken);
-        if (match.vertex == kInvalid) {
-          match.vertex = split_chain_at(line, q);
-          pts[other].push_back(match);
+    auto by_lambda = [](const ChainPoint& x, const ChainPoint& y) { return x.lambda < y.lambda; };
+    for (auto& p : pts) std::stable_sort(p.begin(), p.end(), by_lambda);
+    // The smaller distance from point i of a copy's chain to its neighbours there (or the ends).
+    auto gap = [](const std::vector<ChainPoint>& p, std::size_t i) {
+      const double before = p[i].lambda - (i == 0 ? 0.0 : p[i - 1].lambda);
+      const double after = (i + 1 == p.size() ? 1.0 : p[i + 1].lambda) - p[i].lambda;
+      return std::min(before, after);
+    };
+    // Both chains merged in parameter order: a point of one copy and one of the other much closer
+    // to each other than to their neighbours are one point (a point of its own beside the other
+    // would make a needle); each other point gets a new point on the other copy. In order, so
+    // the pairs never cross.
+    struct Pairing {
+      std::array<ChainPoint, 2> point;
+      int split = -1;  // the copy whose point is to be made (split into its chain), or -1
+    };
+    std::vector<Pairing> merged;
+    for (std::size_t i0 = 0, i1 = 0; i0 < pts[0].size() || i1 < pts[1].size();) {
+      if (i0 < pts[0].size() && i1 < pts[1].size()) {
+        const double d = std::abs(pts[0][i0].lambda - pts[1][i1].lambda);
+        if (d < kSnap || d < kChainSnap * std::min(gap(pts[0], i0), gap(pts[1], i1))) {
+          merged.push_back({{pts[0][i0++], pts[1][i1++]}, -1});
+          continue;
         }
-        pairs.push_back(side == 0 ? std::pair{q, match} : std::pair{match, q});
+      }
+      if (i1 >= pts[1].size() || (i0 < pts[0].size() && pts[0][i0].lambda < pts[1][i1].lambda)) {
+        merged.push_back({{pts[0][i0], ChainPoint{pts[0][i0].lambda, kInvalid}}, 1});
+        ++i0;
+      } else {
+        merged.push_back({{ChainPoint{pts[1][i1].lambda, kInvalid}, pts[1][i1]}, 0});
+        ++i1;
       }
     }
-    for (const auto& [q0, q1] : pairs) {
-      m.target_twin[q0.vertex] = q1.vertex;
-      m.target_twin[q1.vertex] = q0.vertex;
-      fixes.push_back({q0.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
-      fixes.push_back({q1.vertex, loop[0][j], loop[0][(j + 1) % n], q0.lambda});
+    // The new points of each copy: where the other copy's points are, but spread to keep a
+    // fraction of their chain segment apart (else two chain points a needle apart; at t = 1 each
+    // is its twin's point all the same). Per segment between two existing points of the copy, the
+    // positions nearest the wanted ones with that spacing (a forward and a backward pass).
+    for (int side = 0; side < 2; ++side) {
+      const std::vector<ChainPoint> line = edge_chain(at[side][j], pts[side], at[side][(j + 1) % n]);
+      std::vector<std::pair<std::size_t, std::size_t>> runs;  // (segment, entry), in order
+      for (std::size_t e = 0; e < merged.size(); ++e)
+        if (merged[e].split == side) runs.push_back({chain_segment(line, merged[e].point[1 - side]), e});
+      for (std::size_t r = 0; r < runs.size();) {
+        std::size_t end = r;
+        while (end < runs.size() && runs[end].first == runs[r].first) ++end;
+        const double from = line[runs[r].first].lambda, to = line[runs[r].first + 1].lambda;
+        const double spacing = kChainSnap * (to - from) / double(end - r + 1);
+        double last = from;
+        for (std::size_t i = r; i < end; ++i)
+          last = merged[runs[i].second].point[side].lambda =
+              std::max(merged[runs[i].second].point[1 - side].lambda, last + spacing);
+        double next = to;
+        for (std::size_t i = end; i-- > r;)
+          next = merged[runs[i].second].point[side].lambda =
+              std::min(merged[runs[i].second].point[side].lambda, next - spacing);
+        r = end;
+      }
+      for (Pairing& p : merged) {
+        if (p.split != side) continue;
+        const std::vector<ChainPoint> now = edge_chain(at[side][j], pts[side], at[side][(j + 1) % n]);
+        p.point[side].vertex = split_chain_at(now, p.point[side]);
+        pts[side].push_back(p.point[side]);
+      }
+    }
+    for (const Pairing& p : merged) {
+      // At t = 1 both are the loop edge's point at the existing point's parameter (copy 0's
+      // when both existed).
+      const double lambda = p.point[p.split == 0 ? 1 : 0].lambda;
+      const Index v0 = p.point[0].vertex, v1 = p.point[1].vertex;
+      m.target_twin[v0] = v1;
+      m.target_twin[v1] = v0;
+      fixes.push_back({v0, loop[0][j], loop[0][(j + 1) % n], lambda});
+      fixes.push_back({v1, loop[0][j], loop[0][(j + 1) % n], lambda});
     }
     for (int side = 0; side < 2; ++side) {
       const std::vector<ChainPoint> line = edge_chain(at[side][j], pts[side], at[side][(j + 1) % n]);
@@ -1438,19 +1491,6 @@ private:
     std::size_t s = 0;
     while (s + 2 < line.size() && line[s + 1].lambda <= q.lambda) ++s;
     return s;
-  }
-
-  /// An inner point of `line` within kSnap of q's parameter and not yet `taken`, next to q's
-  /// segment; vertex kInvalid when there is none.
-  template <class Taken>
-  static ChainPoint point_on_chain(const std::vector<ChainPoint>& line, const ChainPoint& q, Taken&& taken) {
-    const std::size_t s = chain_segment(line, q);
-    ChainPoint match{q.lambda, kInvalid};
-    for (const std::size_t e : {s, s + 1})
-      if (std::abs(line[e].lambda - q.lambda) < kSnap && line[e].lambda > 0 && line[e].lambda < 1 &&
-          !taken(line[e].vertex))
-        match = line[e];
-    return match;
   }
 
   /// A new vertex of the chain `line` at q's parameter, splitting the chain edge holding it.

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <queue>
 #include <set>
@@ -461,11 +462,25 @@ private:
   using Entry = std::tuple<int, double, Index, Index, Index>;  // bad, error, triangle, version, item
 
   void push(std::priority_queue<Entry>& queue, Index t) {
-    if (tris_[t].scaffold) return;
+    if (tris_[t].scaffold) {
+      // Inside the target's scaffold only t = 0 shows: a sliver there takes the candidate
+      // farthest from its corners (the scaffold's own vertices are candidates there).
+      if (!(angle_t0(tris_[t].v) < kSliverAngle)) return;
+      double farthest = 0;
+      Index item = kInvalid;
+      for (const Index c : bucket_[t]) {
+        if (state_[candidate(c)] != 0 || !in_.candidate_scaffold[candidate(c)]) continue;
+        double nearest = std::numeric_limits<double>::infinity();
+        for (const Index v : tris_[t].v) nearest = std::min(nearest, (point(c).uv - point(v).uv).norm());
+        if (nearest > farthest) farthest = nearest, item = c;
+      }
+      if (item != kInvalid) queue.push({1, farthest, t, version_[t], item});
+      return;
+    }
     double worst = 0;
     Index item = kInvalid;
     for (const Index c : bucket_[t])
-      if (state_[candidate(c)] == 0)
+      if (state_[candidate(c)] == 0 && !in_.candidate_scaffold[candidate(c)])
         if (const double e = error(c, t); e > worst) worst = e, item = c;
     for (int k = 0; k < 3; ++k) {
       if (tris_[t].fixed[k] || unfixable_.count(undirected(tris_[t].v[(k + 1) % 3], tris_[t].v[(k + 2) % 3])))
@@ -596,7 +611,8 @@ private:
         bool done = false;
         for (const Index q : {x.lambda <= 0.5 ? x.u : x.w, x.lambda <= 0.5 ? x.w : x.u, x.z0, x.z1}) {
           const auto it = std::lower_bound(by_target_.begin(), by_target_.end(), std::pair{q, Index{0}});
-          if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0)
+          if (done || it == by_target_.end() || it->first != q || state_[candidate(it->second)] != 0 ||
+              in_.candidate_scaffold[candidate(it->second)])
             continue;
           done = insert_candidate(it->second, out);
         }
@@ -620,7 +636,8 @@ private:
     out.max_error = residual_;
     for (Index t = 0; t < tris_.size(); ++t) {
       if (tris_[t].scaffold) continue;
-      for (const Index c : bucket_[t]) out.max_error = std::max(out.max_error, error(c, t));
+      for (const Index c : bucket_[t])
+        if (!in_.candidate_scaffold[candidate(c)]) out.max_error = std::max(out.max_error, error(c, t));
       for (int k = 0; k < 3; ++k)
         if (!tris_[t].fixed[k]) {
           const Index a = tris_[t].v[(k + 1) % 3], b = tris_[t].v[(k + 2) % 3];

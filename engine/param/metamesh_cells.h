@@ -74,6 +74,9 @@ struct CellInput {
   std::vector<Index> candidate_triangle;
   std::vector<double> candidate_spacing0, candidate_spacing1;
   std::vector<Index> candidate_target;  ///< per candidate: its target vertex
+  /// Per candidate: a vertex inside the target's scaffold (only inserted into a scaffold face that
+  /// is a sliver at t = 0).
+  std::vector<char> candidate_scaffold;
 };
 
 struct CellOptions {
