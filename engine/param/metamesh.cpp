@@ -46,6 +46,7 @@ public:
         (split_twin_chords(), result_.mesh.num_vertices() > before))
       locate_new(before);
     refine();
+    points_on_source();
     return std::move(result_);
   }
 
@@ -158,6 +159,17 @@ private:
     input_faces_.resize(nf);
     std::vector<Index> at(input_face_start_.begin(), input_face_start_.end() - 1);
     for (Index f = 0; f < nf; ++f) input_faces_[at[source_face_[f]]++] = f;
+  }
+
+  /// Every added vertex's point on the source: where it is at t = 0, in the input face of a face
+  /// around it (the domain is piecewise linear over an input face of several prepared faces, so
+  /// the point at its domain point can lie elsewhere in the face's plane).
+  void points_on_source() {
+    Metamesh& m = result_;
+    tbb::parallel_for(tbb::blocked_range<Index>(m.source_vertices, m.mesh.num_vertices(), 512), [&](const auto& r) {
+      for (Index v = r.begin(); v != r.end(); ++v)
+        m.on_source[v] = point_in_input_face(source_face_[Mesh::face(m.mesh.vertex_corner(v))], m.mesh.position(v));
+    });
   }
 
   /// The point of the source's prepared mesh at x, a point of the plane of input face `cell`
