@@ -166,10 +166,12 @@ private:
   /// the point at its domain point can lie elsewhere in the face's plane).
   void points_on_source() {
     Metamesh& m = result_;
-    tbb::parallel_for(tbb::blocked_range<Index>(m.source_vertices, m.mesh.num_vertices(), 512), [&](const auto& r) {
-      for (Index v = r.begin(); v != r.end(); ++v)
-        m.on_source[v] = point_in_input_face(source_face_[Mesh::face(m.mesh.vertex_corner(v))], m.mesh.position(v));
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<Index>(m.source_vertices, m.mesh.num_vertices(), 512), [&](const auto& r) {
+          for (Index v = r.begin(); v != r.end(); ++v)
+            m.on_source[v] =
+                point_in_input_face(source_face_[Mesh::face(m.mesh.vertex_corner(v))], m.mesh.position(v));
+        });
   }
 
   /// The point of the source's prepared mesh at x, a point of the plane of input face `cell`
@@ -889,8 +891,8 @@ private:
       in.normal0 = (b - a).cross(c - a).normalized();
     }
     for (const Index v : w.vertices)
-      in.points.push_back(
-          {meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v], m.on_target[v]});
+      in.points.push_back({meta.uv(v, patch), m.mesh.position(v), position_at_target(v), vertex_normal_[v],
+                           m.on_target[v], m.source_twin[v] != kInvalid || m.target_twin[v] != kInvalid});
     in.existing = w.vertices.size();
     for (const Index f : w.faces) {
       in.triangles.push_back(
@@ -916,7 +918,7 @@ private:
         for (std::size_t i = 0; i < ids.size(); ++i) {
           const std::size_t j = forward ? i : ids.size() - 1 - i;
           const NewVertex& v = fresh[ids[j] - first_new];
-          in.points.push_back({v.uv, v.p0, v.p1, v.n1, v.on_target});
+          in.points.push_back({v.uv, v.p0, v.p1, v.n1, v.on_target, v.twin != kInvalid});
           in.boundary.push_back({local(from), local(to)});
           boundary_ids.push_back(ids[j]);
         }

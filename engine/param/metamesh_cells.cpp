@@ -398,6 +398,7 @@ private:
         while (b_tri.nb[j] != t) ++j;
         const Index c = a_tri.v[k], a = a_tri.v[(k + 1) % 3], b = a_tri.v[(k + 2) % 3], d = b_tri.v[j];
         if (orient(c, a, d) <= 0 || orient(d, b, c) <= 0 || !orient0(c, a, d) || !orient0(d, b, c)) continue;
+        if (point(c).seam && point(d).seam) continue;
         // Rounding lets the orientation test pass for points along one source edge: a flip never
         // makes a degenerate face, nor a sliver at t = 0 worse than the pair had.
         const double t0_before = std::min(angle_t0(a_tri.v), angle_t0(b_tri.v));

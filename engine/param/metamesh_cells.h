@@ -32,6 +32,10 @@ struct CellPoint {
   Eigen::Vector2d uv{0, 0};
   Eigen::Vector3d p0{0, 0, 0}, p1{0, 0, 0}, n1{0, 0, 0};
   SurfacePoint on_target;  ///< a target face holding it (a start for walks in the target's domain)
+  /// On a seam (a cut loop of either input): no flip joins two such points by an edge off the
+  /// seams (the morph's zero sets run along the seams; a face with three seam points would fold
+  /// into nothing).
+  bool seam = false;
 };
 
 /// Where a cell's segment between two points crosses the target's edges farthest from its chord
