@@ -243,15 +243,16 @@ TEST_CASE("end frames of the map-quality issue's real pairs", "[metamesh][refine
     EndLimits limits;
   };
   const std::vector<Case> cases = {
-      {"kitten-750v.obj", "bunny-3k.off", {2, 0.0015, 0.01, 0.01, 0.005}},
+      {"kitten-750v.obj", "bunny-3k.off", {2, 0.0012, 0.01, 0.01, 0.005}},
       {"bunny-30k.obj", "kitten-750v.obj", {2, 0.001, 0.01, 0.01, 0.005}},
-      {"3holes.off", "fertility.off", {2, 0.001, 0.04, 0.02, 0.005}},
-      {"fertility.off", "armadillo-14k.obj", {2, 0.003, 0.01, 0.01, 0.005}},
-      {"skull-5k.obj", "elephant.obj", {2, 0.004, 0.025, 0.025, 0.005}},
-      {"fish-945v.obj", "knight-502v.off", {4, 0.002, 0.01, 0.01, 0.006}},
-      {"torus-2304v.obj", "spot.obj", {2.5, 0.009, 0.01, 0.15, 0.005}},
-      {"spot.obj", "cow.off", {2.6, 0.011, 0.12, 0.05, 0.013}},
+      {"3holes.off", "fertility.off", {2, 0.001, 0.035, 0.02, 0.005}},
+      {"fertility.off", "armadillo-14k.obj", {2, 0.0022, 0.01, 0.01, 0.005}},
+      {"skull-5k.obj", "elephant.obj", {2, 0.003, 0.025, 0.025, 0.005}},
+      {"fish-945v.obj", "knight-502v.off", {4, 0.0012, 0.01, 0.01, 0.005}},
+      {"torus-2304v.obj", "spot.obj", {2.5, 0.008, 0.01, 0.15, 0.005}},
+      {"spot.obj", "cow.off", {2.6, 0.008, 0.12, 0.045, 0.005}},
   };
+
   for (const Case& c : cases) {
     INFO(c.from << " -> " << c.to);
     const Mesh source = load(c.from), target = load(c.to);

@@ -575,13 +575,15 @@ private:
     // At most kCrossingsPerEdge points per target edge and cell (the points on a target edge are
     // not a finite set, and the edges a point makes cross the same target edges again), and only
     // where it makes no sliver
-    // (the first away from the edge's ends, or any where the faces it makes are no slivers at
-    // either end).
+    // (away from the edge's ends, the second only twice beyond the tolerance, or where the faces
+    // it makes are no slivers at either end).
     auto& count = crossed_[undirected(x.u, x.w)];
     const double l1 = (pb.p1 - pa.p1).norm();
     const bool away = s >= kCrossingMargin && s <= 1 - kCrossingMargin &&
                       std::min((p.p1 - pa.p1).norm(), (p.p1 - pb.p1).norm()) >= kCrossingMargin * l1;
-    if (count >= kCrossingsPerEdge || !((away && count == 0) || splits_well(t, k, p))) return false;
+    if (count >= kCrossingsPerEdge ||
+        !((away && (count == 0 || x.error > 2 * options_.tolerance)) || splits_well(t, k, p)))
+      return false;
     ++count;
     const Index id = Index(points_.size());
     points_.push_back(p);
