@@ -340,22 +340,23 @@ private:
 
   /// The target vertices to insert this pass, by cell: (cell, target vertex), sorted. Each is
   /// located in the source's own domain triangulation: its face there lies in one input face.
-  std::vector<std::pair<Index, Index>> locate_candidates() const {
+  std::vector<std::pair<Index, Index>> locate_candidates() {
     const Mesh& tm = target_.mesh();
-    std::vector<Index> cell(tm.num_vertices(), kInvalid);
-    tbb::parallel_for(tbb::blocked_range<Index>(0, tm.num_vertices(), 512), [&](const auto& r) {
-      for (Index q = r.begin(); q != r.end(); ++q) {
-        if (!insertable_[q] || inserted_target_[q]) continue;
-        const Index p = target_.embedding.vertex_patch[q];
-        const TriangleLocator2::Hit hit = source_.locators[p].locate(target_.embedding.vertex_uv[q]);
-        if (hit.triangle == kInvalid) continue;
-        const Index c = source_face_[source_.partition.patches[p].faces[hit.triangle]];
-        if (dirty_cell_[c]) cell[q] = c;
-      }
-    });
+    if (candidate_cell_.empty()) {  // the same input faces every pass
+      candidate_cell_.assign(tm.num_vertices(), kInvalid);
+      tbb::parallel_for(tbb::blocked_range<Index>(0, tm.num_vertices(), 512), [&](const auto& r) {
+        for (Index q = r.begin(); q != r.end(); ++q) {
+          if (!insertable_[q]) continue;
+          const Index p = target_.embedding.vertex_patch[q];
+          const TriangleLocator2::Hit hit = source_.locators[p].locate(target_.embedding.vertex_uv[q]);
+          if (hit.triangle != kInvalid) candidate_cell_[q] = source_face_[source_.partition.patches[p].faces[hit.triangle]];
+        }
+      });
+    }
     std::vector<std::pair<Index, Index>> inside;
     for (Index q = 0; q < tm.num_vertices(); ++q)
-      if (cell[q] != kInvalid) inside.push_back({cell[q], q});
+      if (const Index c = candidate_cell_[q]; c != kInvalid && !inserted_target_[q] && dirty_cell_[c])
+        inside.push_back({c, q});
     std::sort(inside.begin(), inside.end());
     return inside;
   }
@@ -640,7 +641,6 @@ private:
     SurfacePoint on_target;
     Index target_vertex = kInvalid;
     Index twin = kInvalid;  ///< source twin (a point of a source seam's other copy)
-    Index cell = kInvalid;  ///< for an inserted target vertex: its cell (on_source from p0 there)
     bool locate = false;    ///< on_target and p1 from the domain point
   };
 
@@ -975,7 +975,6 @@ private:
         v.p1 = tm.position(q);
         v.on_target = vertex_point(tm, target_.partition, q, v.patch);
         v.target_vertex = q;
-        v.cell = w.cell;
         global[i] = first_new + Index(fresh.size());
         fresh.push_back(v);
       }
@@ -1040,15 +1039,6 @@ private:
       for (int k = 0; k < 3; ++k) m.target[3 * std::size_t(v) + k] = x.p1[k];
       if (x.target_vertex != kInvalid) inserted_target_[x.target_vertex] = 1;
     }
-    const DomainView src = view_of(source_);
-    const DomainView meta = metamesh_view();
-    tbb::parallel_for(tbb::blocked_range<Index>(first_new, Index(nv), 512), [&](const auto& r) {
-      for (Index v = r.begin(); v != r.end(); ++v) {
-        const NewVertex& x = fresh[v - first_new];
-        m.on_source[v] =
-            x.cell != kInvalid ? point_in_input_face(x.cell, x.p0) : src.locate(meta.vertex_domain(v));
-      }
-    });
   }
 
   // ---- Seam-aware editing -----------------------------------------------------------------
@@ -1152,17 +1142,13 @@ private:
     return v;
   }
 
-  /// Locations on both inputs of vertices first.. (and their positions at t = 1).
+  /// Locations on the target of vertices first.. (and their positions at t = 1); their points on
+  /// the source are found once at the end (points_on_source).
   void locate_new(Index first) {
     Metamesh& m = result_;
     m.on_source.resize(m.mesh.num_vertices());
     m.on_target.resize(m.mesh.num_vertices());
     m.target.resize(3 * std::size_t(m.mesh.num_vertices()));
-    const DomainView src = view_of(source_);
-    tbb::parallel_for(tbb::blocked_range<Index>(first, m.mesh.num_vertices(), 512), [&](const auto& r) {
-      for (Index v = r.begin(); v != r.end(); ++v)
-        m.on_source[v] = src.locate(metamesh_view().vertex_domain(v));
-    });
     locate_on_target(first);
     // Target seam points lie on a target edge, whose image is linear: their position at t = 1 is
     // the same mix of its ends on both copies (the ends are bit-identical on both copies).
@@ -1623,6 +1609,7 @@ private:
   std::vector<double> target_spacing0_, target_spacing1_;  // per target vertex: shortest edge (domain, 3-D)
   std::vector<Eigen::Vector3d> vertex_normal_;  // per metamesh vertex: the target's normal at t = 1
   std::vector<char> dirty_cell_;                // per input face: refined by the next pass
+  std::vector<Index> candidate_cell_;           // per target vertex: the input face its domain point is in
   std::vector<double> cell_error_;              // per input face: largest distance left at its checks
   double tolerance_ = 0;
 };
