@@ -35,10 +35,15 @@
 ///
 /// Why not the seed's refinement (edge bisection where the error is large, up to 48 passes): on a
 /// distorted map it chases the stretch with slivers (spot -> cow: 10.7 x the vertices, 38% slivers
-/// at t = 1, 10% of the end frame folded, tolerance not reached); the points here are the target's
-/// own, so the end frame follows the target's faces (spot -> cow: 2.4 x, 0.8% folded, coverage
-/// 0.25% / 0.4% of the diagonal), and where the map is good the metamesh stays near the larger
-/// input's size (kitten-750v -> bunny-3k: 1.03 x, 0.1% folded, 0.8% slivers).
+/// at t = 1, 10% of the end frame folded, 1.25% / 1.55% of the diagonal uncovered); the points here
+/// are the target's own and the crossings of its edges, so the end frame follows the target's
+/// faces (spot -> cow: 2.4 x, 0.66% folded, 3.8% slivers at t = 1, coverage 0.25% / 0.31%), and
+/// where the map is good the metamesh stays near the larger input's size (kitten-750v -> bunny-3k:
+/// 1.04 x, 0.10% folded, 0.9% / 0.8% slivers; bunny-30k -> kitten-750v: 1.07 x, 0.03%, 0.1%).
+/// Tried and left: moving target vertices near a source edge onto it (the vertex union's snap):
+/// two moved vertices can swap their order along the edge at t = 1 and fold the faces between
+/// (kitten-750v -> bunny-3k: 0.79% folded with it, 0.02% without), and inserting every target
+/// vertex (the full union) exceeds twice the larger input on pairs of similar size (spot -> cow).
 ///
 /// Every metamesh vertex is located in both inputs' patch domains (the same domain on both meshes,
 /// bijective patch embeddings), which gives its face and barycentric coordinates on each input.
