@@ -42,8 +42,9 @@
 /// 1.04 x, 0.10% folded, 0.9% / 0.8% slivers; bunny-30k -> kitten-750v: 1.07 x, 0.03%, 0.1%).
 /// Tried and left: moving target vertices near a source edge onto it (the vertex union's snap):
 /// two moved vertices can swap their order along the edge at t = 1 and fold the faces between
-/// (kitten-750v -> its twice Loop-subdivided copy: 0.79% folded with it, 0.02% without), and inserting every
-/// target vertex (the full union) exceeds twice the larger input on pairs of similar size (spot -> cow).
+/// (kitten-750v -> its twice Loop-subdivided copy: 0.79% folded with it, 0.02% without); and
+/// inserting every target vertex (the full union) exceeds twice the larger input on pairs of
+/// similar size (spot -> cow).
 ///
 /// Every metamesh vertex is located in both inputs' patch domains (the same domain on both meshes,
 /// bijective patch embeddings), which gives its face and barycentric coordinates on each input.
