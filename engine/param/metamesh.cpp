@@ -262,8 +262,10 @@ private:
   /// its own shortest edge (in the domain or at t = 1), is not inserted: it would only make a
   /// sliver, and the metamesh is that close to it already.
   static constexpr double kDropRadius = 0.2;
-  /// Points chosen on one source edge keep this fraction of the local target edge length from
-  /// each other and from the ends, at both ends of the morph (no needle along the edge).
+  /// Points chosen on one source edge keep this fraction of the local size from each other and
+  /// from the ends: at t = 0 of the crossed target edge's length (in the domain, at most the
+  /// edge's own), at t = 1 of that edge's length or of the span being split, the smaller (no
+  /// needle along the edge).
   static constexpr double kMinSpacing = 0.05;
   /// A cell of several faces none of which is below this angle (radians) at either end, nor
   /// folded, is left as it is unless points go into it.
@@ -349,7 +351,8 @@ private:
           if (!insertable_[q]) continue;
           const Index p = target_.embedding.vertex_patch[q];
           const TriangleLocator2::Hit hit = source_.locators[p].locate(target_.embedding.vertex_uv[q]);
-          if (hit.triangle != kInvalid) candidate_cell_[q] = source_face_[source_.partition.patches[p].faces[hit.triangle]];
+          if (hit.triangle != kInvalid)
+            candidate_cell_[q] = source_face_[source_.partition.patches[p].faces[hit.triangle]];
         }
       });
     }
@@ -362,15 +365,15 @@ private:
   }
 
   /// A point to put on a splittable edge: its parameter from the edge's lower vertex index to its
-  /// higher, and where it lies on the target (a crossing with a target edge, a target vertex, or
-  /// for the twin copy of a source seam to be located from the domain).
+  /// higher, and where it lies on the target (a crossing with a target edge, or for the twin copy
+  /// of a source seam a point located from the domain).
   struct EdgePoint {
     double s = 0;
     Eigen::Vector3d p1{0, 0, 0};
     SurfacePoint on_target;
     bool from_twin = false;
-    /// The crossed target edge: its ends, the crossing's parameter along it, its length in s
-    /// units (domain) and at t = 1: the local size the spacing is measured against.
+    /// The crossed target edge: its ends, the crossing's parameter along it, its length in the
+    /// domain (length0; size0 in s units) and at t = 1 (size1).
     Index u = kInvalid, w = kInvalid;
     double lambda = 0, size0 = 0, size1 = 0, length0 = 0;
   };
@@ -480,8 +483,8 @@ private:
 
   /// The points of `line` (by increasing s) an edge from a1 to b1 (at t = 1) needs so that every
   /// point of the line lies within the tolerance of the chords between them (Douglas-Peucker),
-  /// keeping chosen points kMinSpacing of the local target edge length apart (at both ends);
-  /// `residual` gets the largest distance left.
+  /// keeping chosen points kMinSpacing of the local size apart (at both ends); `residual` gets
+  /// the largest distance left.
   std::vector<EdgePoint> choose_edge_points(const std::vector<EdgePoint>& line, const Eigen::Vector3d& a1,
                                             const Eigen::Vector3d& b1, double& residual) const {
     // Most edges follow the target within the tolerance as they are.
