@@ -741,10 +741,8 @@ private:
         triangulate(work[i], plan, edge_vertices, fresh, first_new, inside);
     });
 
-    // What is left for the next pass: the cells beyond the tolerance or folded, and the cells
-    // along edges whose points could not bring them within it.
-    // Each cell's error is what this pass left in it (or, not worked on, what an earlier one did)
-    // and along its edges.
+    // Each cell's error is what this pass left in it (or, not worked on, what an earlier pass did)
+    // and along its edges; the next pass takes the cells beyond the tolerance or folded.
     std::vector<char> dirty(ns, 0);
     for (const CellWork& w : work) {
       result.folded += w.out.folded;
