@@ -697,9 +697,10 @@ private:
                               c1 = position_at_target(v[2]);
         const bool folded = !((b1 - a1).cross(c1 - a1).dot(vertex_normal_[v[0]] + vertex_normal_[v[1]] +
                                                            vertex_normal_[v[2]]) > 0);
-        poor[f] = detail::min_angle(m.mesh.position(v[0]), m.mesh.position(v[1]), m.mesh.position(v[2])) <
-                      kPoorAngle ||
-                  (!m.target_scaffold_face[f] && (folded || detail::min_angle(a1, b1, c1) < kPoorAngle));
+        const double poor_sine = std::sin(kPoorAngle);
+        poor[f] = detail::sin_min_angle(m.mesh.position(v[0]), m.mesh.position(v[1]), m.mesh.position(v[2])) <
+                      poor_sine ||
+                  (!m.target_scaffold_face[f] && (folded || detail::sin_min_angle(a1, b1, c1) < poor_sine));
       }
     });
     for (Index f = 0; f < nf; ++f)

@@ -25,6 +25,14 @@ double min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen
   return std::min({angle(a, b, c), angle(b, c, a), angle(c, a, b)});
 }
 
+double sin_min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const double ab = (b - a).squaredNorm(), bc = (c - b).squaredNorm(), ca = (a - c).squaredNorm();
+  const double shortest = std::min({ab, bc, ca});
+  const double longer = ab * bc * ca / shortest;  // product of the two longer edges, squared
+  const double area2 = (b - a).cross(c - a).norm();
+  return longer > 0 ? area2 / std::sqrt(longer) : 0.0;
+}
+
 double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                const Eigen::Vector3d& c) {
   // Voronoi regions of the triangle's features (Ericson, Real-Time Collision Detection, 5.1.5).
@@ -63,16 +71,6 @@ struct OuterEdge {
   Index from, to, neighbour;
   char fixed;
 };
-
-/// The sine of a triangle's smallest angle (opposite its shortest edge: twice the area over the
-/// two longer edges): monotone in the angle, which is at most 60 degrees, and cheaper.
-double sin_min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const double ab = (b - a).squaredNorm(), bc = (c - b).squaredNorm(), ca = (a - c).squaredNorm();
-  const double shortest = std::min({ab, bc, ca});
-  const double longer = ab * bc * ca / shortest;  // product of the two longer edges, squared
-  const double area2 = (b - a).cross(c - a).norm();
-  return longer > 0 ? area2 / std::sqrt(longer) : 0.0;
-}
 
 /// Below this sine of its smallest angle a face counts as a sliver (1 degree); below
 /// kDegenerateAngle as degenerate, never made by a flip.

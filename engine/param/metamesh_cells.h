@@ -118,6 +118,10 @@ CellOutput triangulate_cell(const CellInput& cell, const CellOptions& options);
 /// Smallest angle of a 3-D triangle (radians); 0 for a degenerate one.
 double min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 
+/// Sine of the smallest angle (twice the area over the two longer edges): monotone in the angle,
+/// which is at most 60 degrees, and cheaper to compute.
+double sin_min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
 /// Distance from p to the triangle abc in 3-D.
 double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                const Eigen::Vector3d& c);
