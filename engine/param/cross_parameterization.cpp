@@ -216,16 +216,16 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   for (const ParameterizedMesh* m : {&out.source, &out.target}) check_twin_sides(*m);
 
   stage = std::chrono::steady_clock::now();
-  detail::invoke_both(
-      [&] {
-        out.source.embedding = embed_patches(out.source.mesh(), out.source.partition);
-        build_locators(out.source);
-      },
-      [&] {
-        out.target.embedding = embed_patches(out.target.mesh(), out.target.partition);
-        build_locators(out.target);
-      });
+  const auto embed = [&](ParameterizedMesh& m) {
+    m.embedding = embed_patches(m.mesh(), m.partition);
+    if (options.optimize_embeddings)
+      optimize_embedding(m.mesh(), m.partition, m.embedding, options.embedding_optimization);
+    build_locators(m);
+  };
+  detail::invoke_both([&] { embed(out.source); }, [&] { embed(out.target); });
   out.seconds.embedding = seconds_since(stage);
+  out.seconds.embedding_optimization =
+      std::max(out.source.embedding.optimization_seconds, out.target.embedding.optimization_seconds);
 
   stage = std::chrono::steady_clock::now();
   out.metamesh = build_metamesh(out.source, out.target, options.metamesh);

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "embedding_optimization.h"
 #include "jacobi_loops.h"
 #include "landmarks.h"
 #include "metamesh.h"
@@ -30,6 +31,10 @@ struct CrossParameterizationOptions {
   /// After the landmarks: merge adjacent patches where the union is a disk and every corner stays
   /// one (merge_landmark_patches), to lower the constraint distortion.
   bool merge_patches = true;
+  /// After the Tutte solve, lower each patch embedding's symmetric Dirichlet energy with its
+  /// boundary fixed (optimize_embedding); off: the Tutte embeddings as they are.
+  bool optimize_embeddings = true;
+  EmbeddingOptimizationOptions embedding_optimization;
 };
 
 struct CrossParameterization {
@@ -54,6 +59,9 @@ struct CrossParameterization {
     double source_loops = 0, source_reduction = 0, source_silhouette = 0;
     double target_loops = 0, target_reduction = 0, target_silhouette = 0;
     double prepare = 0, landmarks = 0, align = 0, embedding = 0, metamesh = 0, map = 0, total = 0;
+    /// Inside `embedding`: the distortion optimisation, the slower of the two meshes (they run in
+    /// parallel).
+    double embedding_optimization = 0;
   } seconds;
 };
 

@@ -51,6 +51,14 @@ struct PatchEmbedding {
   double min_area = 0;  ///< smallest signed domain area of a face
   std::size_t interior_vertices = 0, boundary_vertices = 0;
   PatchWeights weights = PatchWeights::kCotangent;  ///< the solve that was kept
+  /// The distortion of the map from the patch's 3-D faces (scaled to the domain's area) onto its
+  /// domain: area-weighted mean symmetric Dirichlet energy (4 for an isometry), after the Tutte
+  /// solve and as it is now. Set by optimize_embedding (embedding_optimization.h); 0 before.
+  double tutte_energy = 0, energy = 0;
+  int optimization_iterations = 0;  ///< accepted SLIM steps (optimize_embedding)
+  /// Faces whose 3-D triangle has (nearly) no area, given a regularised reference shape by
+  /// optimize_embedding (see there).
+  std::size_t degenerate_faces = 0;
 };
 
 struct MeshEmbedding {
@@ -60,7 +68,8 @@ struct MeshEmbedding {
   /// A vertex in no face of any patch has kInvalid and a NaN point.
   std::vector<Index> vertex_patch;
   std::vector<Eigen::Vector2d> vertex_uv;
-  double seconds = 0;  ///< wall time of the call
+  double seconds = 0;               ///< wall time of embed_patches
+  double optimization_seconds = 0;  ///< wall time of optimize_embedding, 0 when not run
 };
 
 /// \pre base_partition_defect(mesh, partition) is empty; corner table built. \throw TopologyError
