@@ -14,7 +14,9 @@
 #include <string>
 #include <vector>
 
+#include <tbb/global_control.h>
 #include <Eigen/Geometry>
+#include <ctime>
 
 #include "cross_parameterization.h"
 #include "mesh_io.h"
@@ -119,6 +121,17 @@ Composite composite_energy(const Metamesh& meta) {
   return c;
 }
 
+std::string composite_text(const CompositeOptimization& c) {
+  std::string text;
+  char item[96];
+  for (const auto& p : c.patches) {
+    std::snprintf(item, sizeof item, " [%.4g] %.4g->%.4g (%d)", p.estimate, p.energy_before, p.energy_after,
+                  p.iterations);
+    text += item;
+  }
+  return text;
+}
+
 struct Pair {
   std::string name;
   Mesh source, target;
@@ -175,11 +188,25 @@ TEST_CASE("embedding optimisation report on the issue's pairs", "[.][embedding_o
       CrossParameterizationOptions options;
       options.optimize_embeddings = optimize;
       if (const char* it = std::getenv("GENUSMAP_REPORT_ITERATIONS"))
-        options.embedding_optimization.max_iterations = std::atoi(it);
+        options.embedding_optimization.schedule.max_iterations = std::atoi(it);
+      options.optimize_composite = std::getenv("GENUSMAP_REPORT_NO_COMPOSITE") == nullptr;
+      if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_ITERATIONS"))
+        options.composite_optimization.schedule.max_iterations = std::atoi(c);
+      if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_COUPLED_ABOVE"))
+        options.composite_optimization.schedule.coupled_above = std::atof(c);
+      if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_DECREASE"))
+        options.composite_optimization.schedule.min_relative_decrease = std::atof(c);
+      if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_ABOVE"))
+        options.composite_optimization.run_above = std::atof(c);
+      if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_COUPLED"))
+        options.composite_optimization.schedule.max_coupled_iterations = std::atoi(c);
       if (const char* c = std::getenv("GENUSMAP_REPORT_COUPLED"))
-        options.embedding_optimization.max_coupled_iterations = std::atoi(c);
+        options.embedding_optimization.schedule.max_coupled_iterations = std::atoi(c);
+      if (const char* c = std::getenv("GENUSMAP_REPORT_REFACTOR"))
+        options.embedding_optimization.schedule.refactor_every =
+            options.composite_optimization.schedule.refactor_every = std::atoi(c);
       if (const char* c = std::getenv("GENUSMAP_REPORT_COUPLED_ABOVE"))
-        options.embedding_optimization.coupled_above = std::atof(c);
+        options.embedding_optimization.schedule.coupled_above = std::atof(c);
       const auto start = std::chrono::steady_clock::now();
       const CrossParameterization map = cross_parameterize(pair.source, pair.target, options);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -197,12 +224,13 @@ TEST_CASE("embedding optimisation report on the issue's pairs", "[.][embedding_o
       std::printf(
           "%-40s %-9s src E %.4g -> %.4g  dst E %.4g -> %.4g  composite mean %.4g p95 %.4g max %.3g (%zu "
           "collapsed)  meta %u (%.2fx) %s  flipped %zu  iters<=%zu degenerate %zu  embed %.3f s (opt %.3f) "
-          "metamesh %.3f s  map %.3f s\n",
+          "metamesh %.3f s  map %.3f s  composite opt %.3f s:%s\n",
           pair.name.c_str(), optimize ? "optimized" : "tutte", s.tutte, optimize ? s.optimized : s.tutte,
           t.tutte, optimize ? t.optimized : t.tutte, c.mean, c.p95, c.max, c.collapsed,
           map.metamesh.mesh.num_vertices(), ratio, map.metamesh.converged ? "converged" : "NOT converged",
           flipped, iterations, degenerate, map.seconds.embedding, map.seconds.embedding_optimization,
-          map.seconds.metamesh, seconds);
+          map.seconds.metamesh, seconds, map.seconds.composite_optimization,
+          composite_text(map.composite).c_str());
       std::fflush(stdout);
       CHECK(flipped == 0);
     }
@@ -245,4 +273,156 @@ TEST_CASE("embedding optimisation trace", "[.][embedding_optimization_trace]") {
         }
       }
     }
+}
+
+// Debugging aid, not part of the suite: writes every patch domain of both meshes of one pair as SVG,
+// faces coloured by log10 of their own symmetric Dirichlet energy (GENUSMAP_TRACE_SOURCE/TARGET).
+TEST_CASE("embedding optimisation domains as SVG", "[.][embedding_optimization_svg]") {
+  const char* s = std::getenv("GENUSMAP_TRACE_SOURCE");
+  const char* t = std::getenv("GENUSMAP_TRACE_TARGET");
+  if (!s || !t || shared_meshes().empty()) return;
+  Mesh source = io::read_mesh(shared_meshes() / s).mesh, target = io::read_mesh(shared_meshes() / t).mesh;
+  source.build_corner_table();
+  target.build_corner_table();
+  CrossParameterizationOptions options;
+  options.optimize_composite = std::getenv("GENUSMAP_REPORT_NO_COMPOSITE") == nullptr;
+  const CrossParameterization map = cross_parameterize(source, target, options);
+  for (const ParameterizedMesh* m : {&map.source, &map.target})
+    for (std::size_t p = 0; p < m->partition.patches.size(); ++p) {
+      const PatchDistortionProblem problem =
+          patch_distortion_problem(m->mesh(), m->partition, m->embedding, p);
+      const std::string name =
+          std::string("/tmp/slim_") + (m == &map.source ? "src" : "dst") + std::to_string(p);
+      FILE* out = std::fopen((name + ".svg").c_str(), "w");
+      std::fprintf(out,
+                   "<svg xmlns='http://www.w3.org/2000/svg' width='2000' height='2000' viewBox='-1.02 -1.02 "
+                   "2.04 2.04'>\n");
+      for (std::size_t f = 0; f < problem.weight.size(); ++f) {
+        const Eigen::Vector2d& a = problem.uv[problem.triangles[3 * f]];
+        Eigen::Matrix2d d;
+        d.col(0) = problem.uv[problem.triangles[3 * f + 1]] - a;
+        d.col(1) = problem.uv[problem.triangles[3 * f + 2]] - a;
+        const double e = numeric::symmetric_dirichlet(d * problem.reference_inverse[f]);
+        const double level = std::clamp(std::log10(e / 4) / 3, 0.0, 1.0);
+        const bool scaffold = m->reduction.scaffold_face[m->partition.patches[p].faces[f]];
+        std::fprintf(out, "<polygon points='");
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector2d& q = problem.uv[problem.triangles[3 * f + k]];
+          std::fprintf(out, "%g,%g ", q.x(), -q.y());
+        }
+        std::fprintf(out, "' fill='rgb(%d,%d,%d)' stroke='black' stroke-width='0.0005'/>\n", int(255 * level),
+                     scaffold ? 128 : 0, int(255 * (1 - level)));
+      }
+      std::fprintf(out, "</svg>\n");
+      std::fclose(out);
+      std::system(("convert -density 100 " + name + ".svg " + name + ".png").c_str());
+    }
+}
+
+TEST_CASE("embedding optimisation coverage debug", "[.][embedding_optimization_cover]") {
+  const char* s = std::getenv("GENUSMAP_TRACE_SOURCE");
+  const char* t = std::getenv("GENUSMAP_TRACE_TARGET");
+  if (!s || !t || shared_meshes().empty()) return;
+  Mesh source = io::read_mesh(shared_meshes() / s).mesh, target = io::read_mesh(shared_meshes() / t).mesh;
+  source.build_corner_table();
+  target.build_corner_table();
+  for (int mode = 0; mode < 3; ++mode) {
+    CrossParameterizationOptions options;
+    options.optimize_embeddings = mode > 0;
+    options.optimize_composite = mode > 1;
+    const CrossParameterization map = cross_parameterize(source, target, options);
+    for (const ParameterizedMesh* m : {&map.source, &map.target})
+      for (std::size_t p = 0; p < m->partition.patches.size(); ++p) {
+        const PatchEmbedding& e = m->embedding.patches[p];
+        double sum = 0;
+        for (std::size_t f = 0; 3 * f < e.corner_uv.size(); ++f) {
+          const Eigen::Vector2d u = e.corner_uv[3 * f + 1] - e.corner_uv[3 * f],
+                                v = e.corner_uv[3 * f + 2] - e.corner_uv[3 * f];
+          sum += 0.5 * (u.x() * v.y() - u.y() * v.x());
+        }
+        std::printf("mode %d %s patch %zu: flipped %zu min area %.3g area sum %.15g faces %zu\n", mode,
+                    m == &map.source ? "src" : "dst", p, e.flipped, e.min_area, sum, e.corner_uv.size() / 3);
+      }
+    const Metamesh& meta = map.metamesh;
+    double worst = 0;
+    for (Index v = 0; v < meta.mesh.num_vertices(); ++v)
+      if (meta.partition.vertex_side[v] == kInvalid && meta.partition.vertex_corner[v] == kInvalid) {
+        const auto hit = map.target.locators[meta.vertex_patch[v]].locate(meta.vertex_uv[v]);
+        worst = std::max(worst, hit.distance);
+        const auto hs = map.source.locators[meta.vertex_patch[v]].locate(meta.vertex_uv[v]);
+        if (hit.distance > 0 || hs.distance > 0)
+          std::printf(
+              "  vertex %u (source vertices %u) patch %u uv %.17g %.17g |uv| %.17g target distance %.3g "
+              "source distance %.3g\n",
+              v, meta.source_vertices, meta.vertex_patch[v], meta.vertex_uv[v].x(), meta.vertex_uv[v].y(),
+              meta.vertex_uv[v].norm(), hit.distance, hs.distance);
+      }
+    std::printf("mode %d worst locate distance %.3g\n", mode, worst);
+  }
+}
+
+namespace {
+double thread_cpu() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+}  // namespace
+
+// CPU seconds of the embedding stages on one thread (robust against a loaded machine).
+TEST_CASE("embedding optimisation cost", "[.][embedding_optimization_cost]") {
+  for (const Pair& pair : report_pairs()) {
+    CrossParameterizationOptions options;
+    options.optimize_embeddings = false;
+    CrossParameterization map = cross_parameterize(pair.source, pair.target, options);
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    EmbeddingOptimizationOptions eo;
+    if (const char* it = std::getenv("GENUSMAP_REPORT_ITERATIONS"))
+      eo.schedule.max_iterations = std::atoi(it);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COUPLED"))
+      eo.schedule.max_coupled_iterations = std::atoi(c);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COUPLED_ABOVE"))
+      eo.schedule.coupled_above = std::atof(c);
+    CompositeOptimizationOptions co;
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_ITERATIONS"))
+      co.schedule.max_iterations = std::atoi(c);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_COUPLED"))
+      co.schedule.max_coupled_iterations = std::atoi(c);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_COUPLED_ABOVE"))
+      co.schedule.coupled_above = std::atof(c);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_ABOVE")) co.run_above = std::atof(c);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_REFACTOR"))
+      eo.schedule.refactor_every = co.schedule.refactor_every = std::atoi(c);
+    if (const char* c = std::getenv("GENUSMAP_REPORT_COMPOSITE_DECREASE"))
+      co.schedule.min_relative_decrease = std::atof(c);
+    double tutte = 0, optimize = 0;
+    const bool direct = std::getenv("GENUSMAP_REPORT_DIRECT") != nullptr;
+    const bool no_composite = std::getenv("GENUSMAP_REPORT_NO_COMPOSITE") != nullptr;
+    for (ParameterizedMesh* m : {&map.source, &map.target}) {
+      double t0 = thread_cpu();
+      m->embedding = embed_patches(m->mesh(), m->partition);
+      double t1 = thread_cpu();
+      if (!direct || m == &map.source) optimize_embedding(m->mesh(), m->partition, m->embedding, eo);
+      double t2 = thread_cpu();
+      build_locators(*m);
+      tutte += t1 - t0;
+      optimize += t2 - t1;
+    }
+    const double t3 = thread_cpu();
+    CompositeOptimization c;
+    if (!no_composite) c = optimize_composite(map.source, map.target, co);
+    const double composite = thread_cpu() - t3;
+    const double faces = pair.source.num_faces() + pair.target.num_faces();
+    map.metamesh = build_metamesh(map.source, map.target, MetameshOptions{});
+    const Composite q = composite_energy(map.metamesh);
+    std::printf(
+        "%-40s %7.0f faces: CPU Tutte %.3f s, optimisation %.3f s (%.2f s per 100k faces), composite %.3f s "
+        "(%.2f s per 100k):%s  | metamesh composite mean %.4g p95 %.4g, %.2fx %s\n",
+        pair.name.c_str(), faces, tutte, optimize, optimize / faces * 1e5, composite, composite / faces * 1e5,
+        composite_text(c).c_str(), q.mean, q.p95,
+        double(map.metamesh.mesh.num_vertices()) /
+            double(std::max(pair.source.num_vertices(), pair.target.num_vertices())),
+        map.metamesh.converged ? "converged" : "NOT converged");
+    std::fflush(stdout);
+  }
 }

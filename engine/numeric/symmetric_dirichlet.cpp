@@ -182,37 +182,42 @@ void SymmetricDirichletSolver::build_coupled() {
   coupled_built_ = true;
 }
 
-double SymmetricDirichletSolver::energy(std::span<const Eigen::Vector2d> x,
-                                        const DistortionTerms& terms) const {
-  double sum = 0;
-  for (std::size_t f = 0; f < triangles_.size() / 3; ++f) {
-    const Eigen::Matrix2d d = edges(triangles_, x, f);
+double distortion_energy(std::span<const Index> triangles, std::span<const Eigen::Vector2d> x,
+                         const DistortionTerms& terms) {
+  for (std::size_t f = 0; f < triangles.size() / 3; ++f) {
+    const Eigen::Matrix2d d = edges(triangles, x, f);
     if (!(0.5 * cross2(d.col(0), d.col(1)) > 0)) return kInfinity;
-    const Eigen::Matrix2d k = terms.left.empty() ? Eigen::Matrix2d(d * terms.right[f])
-                                                 : Eigen::Matrix2d(terms.left[f] * d * terms.right[f]);
-    sum += terms.weight[f] * symmetric_dirichlet(k);
+  }
+  double sum = 0;
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    const Eigen::Matrix2d d = edges(triangles, x, terms.face_of(i));
+    const Eigen::Matrix2d k = terms.left.empty() ? Eigen::Matrix2d(d * terms.right[i])
+                                                 : Eigen::Matrix2d(terms.left[i] * d * terms.right[i]);
+    sum += terms.weight[i] * symmetric_dirichlet(k);
   }
   return sum;
 }
 
 SymmetricDirichletSolver::Step SymmetricDirichletSolver::iterate(std::span<Eigen::Vector2d> x,
                                                                  const DistortionTerms& terms,
-                                                                 SlimCoupling coupling) {
+                                                                 SlimCoupling coupling, Hessian hessian) {
   Step step;
   const bool isotropic = coupling == SlimCoupling::kIsotropic;
   if (!isotropic && !coupled_built_) build_coupled();
   System& system = isotropic ? scalar_ : coupled_;
   const SparseRows& scalar = scalar_.matrix;
+  const bool assemble = hessian == Hessian::kNew || !system.factorised;
   std::vector<double>& value = system.matrix.value;
-  std::fill(value.begin(), value.end(), 0.0);
+  if (assemble) std::fill(value.begin(), value.end(), 0.0);
   std::fill(gradient_.begin(), gradient_.end(), Eigen::Vector2d::Zero());
   double sum = 0;
-  for (std::size_t f = 0; f < triangles_.size() / 3; ++f) {
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    const Index f = terms.face_of(i);
     const Eigen::Matrix2d d = edges(triangles_, x, f);
-    const Eigen::Matrix2d& b = terms.right[f];
-    const Eigen::Matrix2d a = terms.left.empty() ? Eigen::Matrix2d::Identity() : terms.left[f];
+    const Eigen::Matrix2d& b = terms.right[i];
+    const Eigen::Matrix2d a = terms.left.empty() ? Eigen::Matrix2d::Identity() : terms.left[i];
     const Eigen::Matrix2d k = a * d * b;
-    const double w = terms.weight[f];
+    const double w = terms.weight[i];
     sum += w * symmetric_dirichlet(k);
     // dE/dD = w A^T (dSD/dK) B^T; D's columns are x_b - x_a and x_c - x_a.
     const Eigen::Matrix2d p = w * a.transpose() * symmetric_dirichlet_gradient(k) * b.transpose();
@@ -220,6 +225,7 @@ SymmetricDirichletSolver::Step SymmetricDirichletSolver::iterate(std::span<Eigen
     if (ia < free_) gradient_[ia] -= p.col(0) + p.col(1);
     if (ib < free_) gradient_[ib] += p.col(0);
     if (ic < free_) gradient_[ic] += p.col(1);
+    if (!assemble) continue;
 
     // Proxy Hessian: 2 w (g_k . g_l) M for corners k, l, g the gradients of the reference
     // triangle's hat functions (B's rows for b and c, minus their sum for a).
@@ -249,7 +255,10 @@ SymmetricDirichletSolver::Step SymmetricDirichletSolver::iterate(std::span<Eigen
   }
   step.energy_before = step.energy_after = sum;
   if (free_ == 0 || !std::isfinite(sum)) return step;
-  if (!system.cholesky.factorize(system.matrix, system.tree)) return step;
+  if (assemble) {
+    system.factorised = system.cholesky.factorize(system.matrix, system.tree);
+    if (!system.factorised) return step;
+  }
 
   // The coupled system has one right-hand side: the second column rides along as zeros.
   Eigen::MatrixX2d rhs = Eigen::MatrixX2d::Zero(isotropic ? free_ : 2 * free_, 2);

@@ -56,12 +56,23 @@ double symmetric_dirichlet(const Eigen::Matrix2d& k);
 double max_flip_free_step(std::span<const Index> triangles, std::span<const Eigen::Vector2d> x,
                           std::span<const Eigen::Vector2d> d);
 
-/// One face's terms: K_f = left[f] D_f right[f], weight w_f > 0. An empty `left` is the identity.
+/// The energy's terms: term i is w_i SD(left[i] D_f right[i]) of face f = face[i], w_i > 0. An
+/// empty `face` is one term per face (f = i); an empty `left` is the identity. Several terms may
+/// sample one face (the composite map, whose other mesh's Jacobian varies across a face).
 struct DistortionTerms {
   std::span<const Eigen::Matrix2d> right;
   std::span<const double> weight;
   std::span<const Eigen::Matrix2d> left;
+  std::span<const Index> face;
+
+  std::size_t size() const { return weight.size(); }
+  Index face_of(std::size_t i) const { return face.empty() ? Index(i) : face[i]; }
 };
+
+/// sum_i w_i SD(K_i) at x, infinite when a triangle's signed area (0.5 cross(b - a, c - a) as
+/// computed) is not positive.
+double distortion_energy(std::span<const Index> triangles, std::span<const Eigen::Vector2d> x,
+                         const DistortionTerms& terms);
 
 class SymmetricDirichletSolver {
 public:
@@ -71,9 +82,10 @@ public:
   /// face and reaches a fixed vertex through face edges (the proxy is then positive definite).
   SymmetricDirichletSolver(std::span<const Index> triangles, Index vertices, Index free_vertices);
 
-  /// sum_f w_f SD(K_f), infinite when a triangle's signed area (0.5 cross(b - a, c - a) as
-  /// computed) is not positive.
-  double energy(std::span<const Eigen::Vector2d> x, const DistortionTerms& terms) const;
+  /// distortion_energy() of this solver's triangles.
+  double energy(std::span<const Eigen::Vector2d> x, const DistortionTerms& terms) const {
+    return distortion_energy(triangles_, x, terms);
+  }
 
   struct Step {
     double energy_before = 0, energy_after = 0;  ///< sums, as energy()
@@ -82,9 +94,17 @@ public:
     int halvings = 0;                            ///< Armijo backtracking steps
     bool moved = false;                          ///< false: no step decreased the energy (x unchanged)
   };
+  /// How an iteration gets its proxy Hessian.
+  enum class Hessian : std::uint8_t {
+    kNew,    ///< assembled at x and factorised
+    kReuse,  ///< the last factorisation of this coupling (a quasi-Newton step: still a descent
+             ///< direction, as any positive-definite matrix gives, at about a third of the cost);
+             ///< a new one when there is none
+  };
   /// One SLIM iteration with the flip-free line search, x updated in place (free vertices only).
-  /// \pre energy(x, terms) finite; terms sized to the faces.
-  Step iterate(std::span<Eigen::Vector2d> x, const DistortionTerms& terms, SlimCoupling coupling);
+  /// \pre energy(x, terms) finite; every face in at least one term.
+  Step iterate(std::span<Eigen::Vector2d> x, const DistortionTerms& terms, SlimCoupling coupling,
+               Hessian hessian = Hessian::kNew);
 
   Index faces() const { return Index(triangles_.size() / 3); }
 
@@ -94,6 +114,7 @@ private:
     DissectionTree tree;
     SparseRows matrix;
     MultifrontalCholesky cholesky;
+    bool factorised = false;
   };
   void build_coupled();
 

@@ -223,9 +223,13 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
     build_locators(m);
   };
   detail::invoke_both([&] { embed(out.source); }, [&] { embed(out.target); });
-  out.seconds.embedding = seconds_since(stage);
   out.seconds.embedding_optimization =
       std::max(out.source.embedding.optimization_seconds, out.target.embedding.optimization_seconds);
+  if (options.optimize_embeddings && options.optimize_composite) {
+    out.composite = optimize_composite(out.source, out.target, options.composite_optimization);
+    out.seconds.composite_optimization = out.composite.seconds;
+  }
+  out.seconds.embedding = seconds_since(stage);
 
   stage = std::chrono::steady_clock::now();
   out.metamesh = build_metamesh(out.source, out.target, options.metamesh);

@@ -35,6 +35,10 @@ struct CrossParameterizationOptions {
   /// boundary fixed (optimize_embedding); off: the Tutte embeddings as they are.
   bool optimize_embeddings = true;
   EmbeddingOptimizationOptions embedding_optimization;
+  /// Then move the target's interior domain points to lower the composite map's distortion
+  /// (optimize_composite); needs optimize_embeddings.
+  bool optimize_composite = true;
+  CompositeOptimizationOptions composite_optimization;
 };
 
 struct CrossParameterization {
@@ -48,7 +52,8 @@ struct CrossParameterization {
   std::vector<TunnelPair> tunnels;
   /// The silhouette landmarks as given; pair i is base corner 4 + i.
   std::vector<LandmarkPair> silhouette_landmarks;
-  std::size_t merged_sides = 0;  ///< sides removed by merging patches (0 without landmarks)
+  std::size_t merged_sides = 0;     ///< sides removed by merging patches (0 without landmarks)
+  CompositeOptimization composite;  ///< the composite map's optimisation, per patch (empty when off)
   Metamesh metamesh;
   /// The map in both directions: per vertex of source.mesh(), its image on target.mesh(), and the
   /// reverse. Input vertex v is vertex v of the prepared mesh.
@@ -60,8 +65,8 @@ struct CrossParameterization {
     double target_loops = 0, target_reduction = 0, target_silhouette = 0;
     double prepare = 0, landmarks = 0, align = 0, embedding = 0, metamesh = 0, map = 0, total = 0;
     /// Inside `embedding`: the distortion optimisation, the slower of the two meshes (they run in
-    /// parallel).
-    double embedding_optimization = 0;
+    /// parallel), and the composite map's optimisation after it.
+    double embedding_optimization = 0, composite_optimization = 0;
   } seconds;
 };
 

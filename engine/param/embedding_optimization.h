@@ -26,6 +26,7 @@
 
 #include "base_partition.h"
 #include "mesh.h"
+#include "parameterized_mesh.h"
 #include "patch_embedding.h"
 #include "symmetric_dirichlet.h"
 
@@ -35,14 +36,22 @@ namespace genusmap {
 /// most about 0.1 degrees at the base is raised to it.
 inline constexpr double kReferenceHeightFloor = 1e-3;
 
-struct EmbeddingOptimizationOptions {
-  int max_iterations = 10;  ///< SLIM steps per patch at most
-  /// Of those, coupled steps (numeric::SlimCoupling) at most, taken while the patch's mean energy
-  /// is above `coupled_above`; the other steps are isotropic.
-  int max_coupled_iterations = 4;
+/// Which SLIM steps a patch gets (numeric::SymmetricDirichletSolver): coupled ones while its mean
+/// energy is above `coupled_above` (at most `max_coupled_iterations`; they descend much further
+/// per step where a Tutte map compressed a protrusion by orders of magnitude, at about four times
+/// the cost), isotropic ones after, each `refactor_every`-th with a new Hessian and the others
+/// reusing the last one. It stops after `max_iterations` steps, or when a step lowers the energy by
+/// less than `min_relative_decrease` of it.
+struct SlimSchedule {
+  int max_iterations = 6;
+  int max_coupled_iterations = 3;
   double coupled_above = 8;
-  /// Stop when a step lowers the energy by less than this fraction of it.
+  int refactor_every = 2;
   double min_relative_decrease = 1e-3;
+};
+
+struct EmbeddingOptimizationOptions {
+  SlimSchedule schedule;
 };
 
 /// One patch's problem for the solver: its vertices (interior first, then the boundary), its faces
@@ -73,5 +82,45 @@ PatchDistortionProblem patch_distortion_problem(const Mesh& mesh, const BasePart
 /// is infinite). Boundary points are not touched. \pre embedding = embed_patches(mesh, partition).
 void optimize_embedding(const Mesh& mesh, const BasePartition& partition, MeshEmbedding& embedding,
                         const EmbeddingOptimizationOptions& options = {});
+
+/// The composite map (inter-surface mapping, Schreiner, Asirvatham, Praun, Hoppe 2004): what the
+/// morph shows is source -> target, the source's embedding followed by the inverse of the
+/// target's. With the source's embedding fixed, the target's interior domain points move to lower
+/// its symmetric Dirichlet energy, by the same SLIM steps and flip-free line search (so the
+/// target's embedding stays a bijection, its boundary fixed). The composite Jacobian at a point of
+/// target face f is K = A D_f B_f: B_f D_f the target's embedding of f (its 3-D triangle scaled to
+/// the source's surface area, both off the scaffolds), A the inverse Jacobian of the source's
+/// face holding the point in the domain. The energy samples both meshes, so neither one's finer
+/// faces go unseen: each target face at its domain centroid (weight: its scaled area) and each
+/// source face at its centroid (weight: its area), located in the other mesh's patch; the
+/// locations (so A and the face a source sample acts on) are renewed before every step.
+struct CompositeOptimizationOptions {
+  SlimSchedule schedule{4, 2, 8, 2, 1e-2};
+  /// A patch whose estimated composite energy is at most this is left as it is: the steps cost
+  /// about as much as the embedding's and gain little where both embeddings already agree.
+  double run_above = 8;
+};
+
+struct CompositeOptimization {
+  struct Patch {
+    /// The estimate that decided whether the patch is optimised (target samples alone, at most
+    /// a few thousand), compared with CompositeOptimizationOptions::run_above.
+    double estimate = 0;
+    /// Sampled composite energy (area-weighted mean over both meshes' samples) before the first
+    /// step and after the last, each with the locations of its own time; 0 for a patch left as
+    /// it was.
+    double energy_before = 0, energy_after = 0;
+    int iterations = 0;
+  };
+  std::vector<Patch> patches;
+  double seconds = 0;
+};
+
+/// Moves the interior domain points of `target` (embedding.patches[p].corner_uv, vertex_uv) to
+/// lower the composite map's distortion; rebuilds target's locators. Patches in parallel, each
+/// deterministic. A patch whose embedding starts with a non-positive face is left as it is.
+/// \pre both embedded on one layout with aligned sides, the source's locators built.
+CompositeOptimization optimize_composite(const ParameterizedMesh& source, ParameterizedMesh& target,
+                                         const CompositeOptimizationOptions& options = {});
 
 }  // namespace genusmap
