@@ -32,9 +32,12 @@
 
 namespace genusmap {
 
-/// Relative height floor of a reference triangle (height over longest edge): an apex angle of at
-/// most about 0.1 degrees at the base is raised to it.
-inline constexpr double kReferenceHeightFloor = 1e-3;
+/// Relative height floor of a reference triangle (height over longest edge): only faces flat to
+/// about a micro-radian are raised to it. Needles of real meshes and the fans that side alignment
+/// makes (a face split at many points of a side) keep their shapes: raising those (at 1e-3, tried)
+/// gives a fan shapes that cannot meet around their apex, and a torus-25v -> bunny-30k metamesh
+/// that no longer converged.
+inline constexpr double kReferenceHeightFloor = 1e-6;
 
 /// Which SLIM steps a patch gets (numeric::SymmetricDirichletSolver): coupled ones while its mean
 /// energy is above `coupled_above` (at most `max_coupled_iterations`; they descend much further
