@@ -5,7 +5,9 @@
 // With --faces N (the suite, bench_report.h): the genus-3 -> genus-1 pair (--genus G: G -> 1) of N
 // faces on --threads (2 and 1), best of --repeats, and the baseline of the embedding stage: the
 // same Tutte systems of the source's patches (matrix and both right-hand sides) solved by CHOLMOD
-// against the engine's embed_patches, both on 2 threads with the patches in parallel.
+// against the engine's embed_patches, both on 2 threads with the patches in parallel. The
+// embedding stage's time includes the distortion optimisation after the Tutte solve and the
+// composite map's (printed apart).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -53,9 +55,11 @@ void print(const char* name, const CrossParameterization& best, int threads, int
       s.prepare, s.source_loops, s.source_reduction, s.source_silhouette, s.target_loops, s.target_reduction,
       s.target_silhouette);
   std::printf(
-      "  align %.3f s, embedding %.3f s, metamesh %.3f s (%d passes, %u -> %u vertices), map %.3f s\n",
-      s.align, s.embedding, s.metamesh, best.metamesh.refinement_passes, best.metamesh.source_vertices,
-      best.metamesh.mesh.num_vertices(), s.map);
+      "  align %.3f s, embedding %.3f s (of it: distortion optimisation %.3f s, composite %.3f s), metamesh "
+      "%.3f s (%d passes, %u -> %u vertices), map %.3f s\n",
+      s.align, s.embedding, s.embedding_optimization, s.composite_optimization, s.metamesh,
+      best.metamesh.refinement_passes, best.metamesh.source_vertices, best.metamesh.mesh.num_vertices(),
+      s.map);
   std::fflush(stdout);
 }
 
@@ -84,10 +88,12 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
   const std::size_t patches = m.partition.patches.size();
   const double genusmap_seconds =
       bench::best_seconds(repeats, [&] { (void)embed_patches(m.mesh(), m.partition); });
+  // The map's embedding is optimised after the Tutte solve: compare with the Tutte solve itself.
+  const MeshEmbedding tutte = embed_patches(m.mesh(), m.partition);
   const auto assembly_start = bench::Clock::now();
   std::vector<bench::LaplaceSystem> systems(patches);
   tbb::parallel_for(std::size_t(0), patches, [&](std::size_t p) {
-    systems[p] = bench::tutte_system(m.mesh(), m.partition, m.embedding, p);
+    systems[p] = bench::tutte_system(m.mesh(), m.partition, tutte, p);
   });
   const double assembly_seconds = bench::seconds_since(assembly_start);
   std::vector<bench::CholmodSolve> solved(patches);
@@ -104,12 +110,12 @@ void embedding_baseline(const ParameterizedMesh& m, int repeats, bench::Report& 
     unknowns += systems[p].vertex.size();
     nonzeros += systems[p].matrix.nonZeros();
     ok = ok && solved[p].ok;
-    if (m.embedding.patches[p].weights != PatchWeights::kCotangent) {
+    if (tutte.patches[p].weights != PatchWeights::kCotangent) {
       ++mean_value_patches;  // embedded again with mean-value weights: another system
       continue;
     }
     for (std::size_t i = 0; solved[p].ok && i < systems[p].vertex.size(); ++i) {
-      const Eigen::Vector2d engine = m.embedding.vertex_uv[systems[p].vertex[i]];
+      const Eigen::Vector2d engine = tutte.vertex_uv[systems[p].vertex[i]];
       largest =
           std::max(largest, (engine - solved[p].x.row(Eigen::Index(i)).transpose()).cwiseAbs().maxCoeff());
     }
@@ -154,7 +160,10 @@ void run_size(const bench::SuiteOptions& options) {
     const auto& t = best.seconds;
     report.stage_seconds("prepare (loops, reduction, silhouettes)", pair.faces, threads, t.prepare);
     report.stage_seconds("align sides", pair.faces, threads, t.align);
-    report.stage_seconds("embedding (Tutte, both meshes)", pair.faces, threads, t.embedding);
+    report.stage_seconds("embedding (Tutte + optimisation, both meshes)", pair.faces, threads, t.embedding);
+    report.stage_seconds("embedding distortion optimisation (slower mesh)", pair.faces, threads,
+                         t.embedding_optimization);
+    report.stage_seconds("composite map optimisation", pair.faces, threads, t.composite_optimization);
     report.stage_seconds("metamesh", pair.faces, threads, t.metamesh);
     report.stage_seconds("map both ways", pair.faces, threads, t.map);
     report.stage_seconds("map total", pair.faces, threads, t.total);

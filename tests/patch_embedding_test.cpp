@@ -20,6 +20,7 @@
 #include <tbb/global_control.h>
 
 #include "base_partition.h"
+#include "embedding_optimization.h"
 #include "errors.h"
 #include "fixtures.h"
 #include "mesh.h"
@@ -693,6 +694,136 @@ TEST_CASE("symmetric_dirichlet", "[patch_embedding]") {
     CHECK(symmetric_dirichlet(a, b, c, o, m, d) == std::numeric_limits<double>::infinity());
     CHECK(symmetric_dirichlet(a, a, c, a, b, c) == std::numeric_limits<double>::infinity());
   }
+}
+
+/// optimize_embedding on a copy of the Tutte embedding: valid, the boundary where it was (bit for
+/// bit), every patch's energy lowered.
+MeshEmbedding optimized_copy(const Case& c, const MeshEmbedding& tutte) {
+  MeshEmbedding optimized = tutte;
+  optimize_embedding(c.mesh, c.partition, optimized);
+  require_valid_embedding(c.mesh, c.partition, optimized);
+  for (std::size_t p = 0; p < tutte.patches.size(); ++p) {
+    INFO("patch " << p);
+    const PatchEmbedding &before = tutte.patches[p], &after = optimized.patches[p];
+    for (std::size_t i = 0; i < before.corner_uv.size(); ++i) {
+      const Index v = c.mesh.vertex(3 * c.partition.patches[p].faces[i / 3] + Index(i % 3));
+      if (c.partition.vertex_corner[v] != kInvalid || c.partition.vertex_side[v] != kInvalid)
+        REQUIRE(same_bits(before.corner_uv[i], after.corner_uv[i]));
+    }
+    CHECK(after.tutte_energy > 4);
+    CHECK(after.energy < after.tutte_energy);
+    CHECK(after.energy >= 4);
+  }
+  return optimized;
+}
+
+/// An icosphere whose cap above z = 0.5 is stretched 8 times along z: a finger about 4 long on
+/// a unit ball, cut near its equator. A harmonic map shrinks the finger towards its tip by about
+/// exp(2 pi length / circumference).
+Case finger_case() {
+  Case c{make_sphere(4), {}};
+  for (double& z : c.mesh.z())
+    if (z > 0.5) z = 0.5 + 8 * (z - 0.5);
+  c.mesh.build_corner_table();
+  const std::vector<Index> loop = loop_near_plane(c.mesh, 2);
+  c.partition = partition_along_loop(c.mesh, loop, evenly_spaced(loop.size(), 4));
+  return c;
+}
+
+TEST_CASE("optimize_embedding undoes a protrusion's compression, bijectively",
+          "[patch_embedding][embedding_optimization]") {
+  const Case c = finger_case();
+  const MeshEmbedding tutte = embed_patches(c.mesh, c.partition);
+  const MeshEmbedding optimized = optimized_copy(c, tutte);
+  // The patch holding the finger: the one the Tutte map distorts most.
+  const std::size_t p = optimized.patches[0].tutte_energy > optimized.patches[1].tutte_energy ? 0 : 1;
+  const PatchEmbedding& e = optimized.patches[p];
+  CAPTURE(p, e.tutte_energy, e.energy, tutte.patches[p].min_area, e.min_area);
+  // Measured: 25.3 -> 7.7, the smallest face 6.3 times larger.
+  CHECK(e.energy < e.tutte_energy / 3);
+  CHECK(e.energy < 9);
+  CHECK(e.min_area > 4 * tutte.patches[p].min_area);
+}
+
+TEST_CASE("optimize_embedding lowers the distortion of capsules and spheres too",
+          "[patch_embedding][embedding_optimization]") {
+  // A capsule cup has ten times the area of its rim's disk: with the rim fixed on the circle much
+  // of its distortion is the boundary's, which no interior motion removes.
+  for (const Case& c : {sphere_case(4, 4, 0, 10.0), sphere_case(4, 4, 2, 10.0), sphere_case(4, 3, 1)}) {
+    const MeshEmbedding optimized = optimized_copy(c, embed_patches(c.mesh, c.partition));
+    for (const PatchEmbedding& e : optimized.patches) {
+      CAPTURE(e.tutte_energy, e.energy);
+      CHECK(e.energy - 4 < 0.9 * (e.tutte_energy - 4));
+    }
+  }
+}
+
+TEST_CASE("optimize_embedding is deterministic whatever the thread count",
+          "[patch_embedding][embedding_optimization]") {
+  const Case c = sphere_case(4, 4, 0, 4.0);
+  MeshEmbedding a = embed_patches(c.mesh, c.partition), b = a;
+  optimize_embedding(c.mesh, c.partition, a);
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    optimize_embedding(c.mesh, c.partition, b);
+  }
+  for (Index v = 0; v < c.mesh.num_vertices(); ++v) REQUIRE(same_bits(a.vertex_uv[v], b.vertex_uv[v]));
+  for (std::size_t p = 0; p < a.patches.size(); ++p) {
+    for (std::size_t i = 0; i < a.patches[p].corner_uv.size(); ++i)
+      REQUIRE(same_bits(a.patches[p].corner_uv[i], b.patches[p].corner_uv[i]));
+    REQUIRE(same_bits(a.patches[p].energy, b.patches[p].energy));
+  }
+}
+
+TEST_CASE("degenerate 3-D triangles get a finite energy and the embedding stays bijective",
+          "[patch_embedding][embedding_optimization]") {
+  Case c = sphere_case(4, 4);
+  // Two faces of patch 0 whose corners are all interior, sharing no vertex: one made flat (a corner
+  // moved onto another: no height over its longest edge), one shrunk to a point (all three
+  // corners at one place: the equilateral fallback).
+  const auto interior = [&](Index v) {
+    return c.partition.vertex_corner[v] == kInvalid && c.partition.vertex_side[v] == kInvalid;
+  };
+  std::vector<Index> chosen;
+  std::set<Index> used;
+  for (const Index f : c.partition.patches[0].faces) {
+    bool ok = true;
+    for (Index k = 0; k < 3; ++k)
+      ok = ok && interior(c.mesh.vertex(3 * f + k)) && !used.count(c.mesh.vertex(3 * f + k));
+    if (!ok) continue;
+    // Keep the two faces apart: no shared neighbours either.
+    for (Index k = 0; k < 3; ++k) {
+      const Index v = c.mesh.vertex(3 * f + k);
+      Index corner = c.mesh.vertex_corner(v);
+      const Index first = corner;
+      do {
+        used.insert(c.mesh.vertex(Mesh::next(corner)));
+        corner = c.mesh.swing_next(corner);
+      } while (corner != first && corner != kInvalid);
+    }
+    chosen.push_back(f);
+    if (chosen.size() == 2) break;
+  }
+  REQUIRE(chosen.size() == 2);
+  const Index flat = chosen[0], point = chosen[1];
+  const auto corner = [&](Index f, Index k) { return c.mesh.vertex(3 * f + k); };
+  c.mesh.set_position(corner(flat, 0), c.mesh.position(corner(flat, 2)));  // no height
+  for (Index k = 1; k < 3; ++k) c.mesh.set_position(corner(point, k), c.mesh.position(corner(point, 0)));
+  for (const Index f : {flat, point}) {
+    const Eigen::Vector3d a = c.mesh.position(corner(f, 0)), b = c.mesh.position(corner(f, 1)),
+                          d = c.mesh.position(corner(f, 2));
+    REQUIRE((b - a).cross(d - a).norm() == 0);
+  }
+  const MeshEmbedding tutte = embed_patches(c.mesh, c.partition);
+  require_valid_embedding(c.mesh, c.partition, tutte);
+  const MeshEmbedding optimized = optimized_copy(c, tutte);
+  const PatchEmbedding& e = optimized.patches[0];
+  // The flat face and the point (whose neighbours' edges to it are now 0 long, so they
+  // are flat too).
+  CHECK(e.degenerate_faces >= 2);
+  CHECK(std::isfinite(e.tutte_energy));
+  CHECK(std::isfinite(e.energy));
+  CHECK(optimized.patches[1].degenerate_faces == 0);
 }
 
 // Not part of the suite: `genusmap_tests "[patch_embedding_timing]"` prints the time of

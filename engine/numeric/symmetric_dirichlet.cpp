@@ -286,7 +286,7 @@ SymmetricDirichletSolver::Step SymmetricDirichletSolver::iterate(std::span<Eigen
   for (int halving = 0; halving <= kMaxHalvings; ++halving, t *= 0.5) {
     for (Index v = 0; v < free_; ++v) trial_[v] = x[v] + t * direction_[v];
     const double e = energy(trial_, terms);
-    if (e <= sum + kArmijo * t * slope) {
+    if (e < sum && e <= sum + kArmijo * t * slope) {
       std::copy(trial_.begin(), trial_.begin() + free_, x.begin());
       step.energy_after = e;
       step.step = t;

@@ -21,7 +21,7 @@
 /// keeps M_f and solves the coupled 2n system. Either way the direction descends, as H is positive
 /// definite. The step: the largest before any triangle's signed area reaches zero (Smith and
 /// Schaefer, "Bijective parameterization with free boundaries", ACM TOG 2015, s.4), times 0.8, at
-/// most 1, then halved until the energy decreases enough (Armijo, 1e-4). Every accepted iterate has
+/// most 1, then halved until the energy decreases, and by enough (Armijo, 1e-4). Every accepted iterate has
 /// every triangle positive (checked on the computed coordinates), so a triangulation that starts
 /// locally injective with its boundary fixed on a convex polygon stays a bijection onto it.
 ///

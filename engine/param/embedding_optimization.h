@@ -47,7 +47,7 @@ inline constexpr double kReferenceHeightFloor = 1e-6;
 /// less than `min_relative_decrease` of it.
 struct SlimSchedule {
   int max_iterations = 6;
-  int max_coupled_iterations = 3;
+  int max_coupled_iterations = 4;
   double coupled_above = 8;
   int refactor_every = 2;
   double min_relative_decrease = 1e-3;
@@ -70,7 +70,7 @@ struct PatchDistortionProblem {
   std::size_t degenerate_faces = 0;
   double scale = 1;  ///< the 3-D patch's lengths times this have the domain's area
 
-  numeric::DistortionTerms terms() const { return {reference_inverse, weight, {}}; }
+  numeric::DistortionTerms terms() const { return {reference_inverse, weight, {}, {}}; }
   /// Area-weighted mean energy at uv (infinite when a face is not positive).
   double mean_energy(const numeric::SymmetricDirichletSolver& solver) const;
 };
