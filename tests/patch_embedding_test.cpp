@@ -700,7 +700,9 @@ TEST_CASE("symmetric_dirichlet", "[patch_embedding]") {
 /// bit), every patch's energy lowered.
 MeshEmbedding optimized_copy(const Case& c, const MeshEmbedding& tutte) {
   MeshEmbedding optimized = tutte;
-  optimize_embedding(c.mesh, c.partition, optimized);
+  EmbeddingOptimizationOptions every_patch;
+  every_patch.run_above = 0;  // also the nearly isometric ones the default leaves alone
+  optimize_embedding(c.mesh, c.partition, optimized, every_patch);
   require_valid_embedding(c.mesh, c.partition, optimized);
   for (std::size_t p = 0; p < tutte.patches.size(); ++p) {
     INFO("patch " << p);
@@ -756,17 +758,33 @@ TEST_CASE("optimize_embedding lowers the distortion of capsules and spheres too"
       CHECK(e.energy - 4 < 0.9 * (e.tutte_energy - 4));
     }
   }
+  // By default a patch this close to an isometry (measured 4.33 and 4.36) is left as it is.
+  const Case sphere = sphere_case(4, 3, 1);
+  const MeshEmbedding tutte = embed_patches(sphere.mesh, sphere.partition);
+  MeshEmbedding kept = tutte;
+  optimize_embedding(sphere.mesh, sphere.partition, kept);
+  for (std::size_t p = 0; p < 2; ++p) {
+    const PatchEmbedding& e = kept.patches[p];
+    CHECK(e.tutte_energy < EmbeddingOptimizationOptions{}.run_above);
+    CHECK(e.energy == e.tutte_energy);
+    CHECK(e.optimization_iterations == 0);
+    for (std::size_t i = 0; i < e.corner_uv.size(); ++i)
+      REQUIRE(same_bits(e.corner_uv[i], tutte.patches[p].corner_uv[i]));
+  }
 }
 
 TEST_CASE("optimize_embedding is deterministic whatever the thread count",
           "[patch_embedding][embedding_optimization]") {
   const Case c = sphere_case(4, 4, 0, 4.0);
   MeshEmbedding a = embed_patches(c.mesh, c.partition), b = a;
-  optimize_embedding(c.mesh, c.partition, a);
+  EmbeddingOptimizationOptions every_patch;
+  every_patch.run_above = 0;
+  optimize_embedding(c.mesh, c.partition, a, every_patch);
   {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-    optimize_embedding(c.mesh, c.partition, b);
+    optimize_embedding(c.mesh, c.partition, b, every_patch);
   }
+  CHECK(a.patches[0].optimization_iterations > 0);
   for (Index v = 0; v < c.mesh.num_vertices(); ++v) REQUIRE(same_bits(a.vertex_uv[v], b.vertex_uv[v]));
   for (std::size_t p = 0; p < a.patches.size(); ++p) {
     for (std::size_t i = 0; i < a.patches[p].corner_uv.size(); ++i)

@@ -209,13 +209,14 @@ void optimize_embedding(const Mesh& mesh, const BasePartition& partition, MeshEm
           PatchDistortionProblem problem = patch_distortion_problem(mesh, partition, embedding, p);
           e.degenerate_faces = problem.degenerate_faces;
           e.optimization_iterations = 0;
-          numeric::SymmetricDirichletSolver solver(problem.triangles, Index(problem.vertex.size()),
-                                                   problem.free_vertices);
           double total = 0;
           for (const double w : problem.weight) total += w;
-          double energy = solver.energy(problem.uv, problem.terms());
+          double energy = numeric::distortion_energy(problem.triangles, problem.uv, problem.terms());
           e.tutte_energy = e.energy = total > 0 ? energy / total : 0.0;
-          if (!std::isfinite(energy) || problem.free_vertices == 0) continue;
+          if (!std::isfinite(energy) || problem.free_vertices == 0 || !(e.tutte_energy > options.run_above))
+            continue;
+          numeric::SymmetricDirichletSolver solver(problem.triangles, Index(problem.vertex.size()),
+                                                   problem.free_vertices);
           const ScheduleResult run = run_schedule(solver, problem.uv, options.schedule, energy,
                                                   [&](int) { return problem.terms(); });
           e.optimization_iterations = run.iterations;

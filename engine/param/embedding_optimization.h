@@ -55,6 +55,10 @@ struct SlimSchedule {
 
 struct EmbeddingOptimizationOptions {
   SlimSchedule schedule;
+  /// A patch whose Tutte embedding's mean energy is at most this is left as it is: within about
+  /// 10% of an isometry (generated plates: 4.1-4.3) the steps gain a few percent at the cost of
+  /// three Tutte solves; real meshes' patches start at 9 to 1e7.
+  double run_above = 5;
 };
 
 /// One patch's problem for the solver: its vertices (interior first, then the boundary), its faces
@@ -81,8 +85,9 @@ PatchDistortionProblem patch_distortion_problem(const Mesh& mesh, const BasePart
 
 /// Optimises every patch of `embedding` in place (corner_uv, vertex_uv of interior vertices,
 /// flipped, min_area) and fills tutte_energy, energy, optimization_iterations, degenerate_faces and
-/// optimization_seconds. A patch that starts with a non-positive face is left as it is (its energy
-/// is infinite). Boundary points are not touched. \pre embedding = embed_patches(mesh, partition).
+/// optimization_seconds. A patch that starts with a non-positive face (its energy is infinite) or
+/// at most options.run_above is left as it is. Boundary points are not touched. \pre embedding =
+/// embed_patches(mesh, partition).
 void optimize_embedding(const Mesh& mesh, const BasePartition& partition, MeshEmbedding& embedding,
                         const EmbeddingOptimizationOptions& options = {});
 
