@@ -2,7 +2,10 @@
 // the map-quality issue (and a generated 100k pair), the patch embeddings' symmetric Dirichlet
 // energy after the Tutte solve and after the optimisation, the composite map's energy over the
 // metamesh, the metamesh's size and whether it converged, and the stage times, with the
-// optimisation off and on. GENUSMAP_REPORT_PAIRS="a.obj:b.off,..." picks other shared pairs.
+// optimisation off and on; `"[embedding_optimization_cost]"` the stages' CPU seconds on one
+// thread and the metamesh built on their result. GENUSMAP_REPORT_PAIRS="a.obj:b.off,..." picks
+// other shared pairs ("generated:100k" the generated one); GENUSMAP_REPORT_* variables (read
+// below) change the schedules, to compare them.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -234,130 +237,6 @@ TEST_CASE("embedding optimisation report on the issue's pairs", "[.][embedding_o
       std::fflush(stdout);
       CHECK(flipped == 0);
     }
-  }
-}
-
-TEST_CASE("embedding optimisation trace", "[.][embedding_optimization_trace]") {
-  const char* s = std::getenv("GENUSMAP_TRACE_SOURCE");
-  const char* t = std::getenv("GENUSMAP_TRACE_TARGET");
-  if (!s || !t || shared_meshes().empty()) return;
-  Mesh source = io::read_mesh(shared_meshes() / s).mesh, target = io::read_mesh(shared_meshes() / t).mesh;
-  source.build_corner_table();
-  target.build_corner_table();
-  CrossParameterizationOptions options;
-  options.optimize_embeddings = false;
-  const CrossParameterization map = cross_parameterize(source, target, options);
-  const int iterations =
-      std::getenv("GENUSMAP_REPORT_ITERATIONS") ? std::atoi(std::getenv("GENUSMAP_REPORT_ITERATIONS")) : 30;
-  for (const ParameterizedMesh* m : {&map.source, &map.target})
-    for (std::size_t p = 0; p < m->partition.patches.size(); ++p) {
-      for (const auto coupling : {numeric::SlimCoupling::kIsotropic, numeric::SlimCoupling::kAnisotropic}) {
-        PatchDistortionProblem problem = patch_distortion_problem(m->mesh(), m->partition, m->embedding, p);
-        const auto start = std::chrono::steady_clock::now();
-        numeric::SymmetricDirichletSolver solver(problem.triangles, Index(problem.vertex.size()),
-                                                 problem.free_vertices);
-        double total = 0;
-        for (double w : problem.weight) total += w;
-        std::printf("%s patch %zu (%u free, %zu faces) %s: E %.4g setup %.3f s\n",
-                    m == &map.source ? "src" : "dst", p, problem.free_vertices, problem.weight.size(),
-                    coupling == numeric::SlimCoupling::kIsotropic ? "iso" : "aniso",
-                    problem.mean_energy(solver),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-        for (int it = 0; it < iterations; ++it) {
-          const auto a = std::chrono::steady_clock::now();
-          const auto step = solver.iterate(problem.uv, problem.terms(), coupling);
-          std::printf("  it %2d: E %.6g step %.3g (max %.3g, %d halvings) %.1f ms\n", it,
-                      step.energy_after / total, step.step, step.max_step, step.halvings,
-                      1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
-          if (!step.moved) break;
-        }
-      }
-    }
-}
-
-// Debugging aid, not part of the suite: writes every patch domain of both meshes of one pair as SVG,
-// faces coloured by log10 of their own symmetric Dirichlet energy (GENUSMAP_TRACE_SOURCE/TARGET).
-TEST_CASE("embedding optimisation domains as SVG", "[.][embedding_optimization_svg]") {
-  const char* s = std::getenv("GENUSMAP_TRACE_SOURCE");
-  const char* t = std::getenv("GENUSMAP_TRACE_TARGET");
-  if (!s || !t || shared_meshes().empty()) return;
-  Mesh source = io::read_mesh(shared_meshes() / s).mesh, target = io::read_mesh(shared_meshes() / t).mesh;
-  source.build_corner_table();
-  target.build_corner_table();
-  CrossParameterizationOptions options;
-  options.optimize_composite = std::getenv("GENUSMAP_REPORT_NO_COMPOSITE") == nullptr;
-  const CrossParameterization map = cross_parameterize(source, target, options);
-  for (const ParameterizedMesh* m : {&map.source, &map.target})
-    for (std::size_t p = 0; p < m->partition.patches.size(); ++p) {
-      const PatchDistortionProblem problem =
-          patch_distortion_problem(m->mesh(), m->partition, m->embedding, p);
-      const std::string name =
-          std::string("/tmp/slim_") + (m == &map.source ? "src" : "dst") + std::to_string(p);
-      FILE* out = std::fopen((name + ".svg").c_str(), "w");
-      std::fprintf(out,
-                   "<svg xmlns='http://www.w3.org/2000/svg' width='2000' height='2000' viewBox='-1.02 -1.02 "
-                   "2.04 2.04'>\n");
-      for (std::size_t f = 0; f < problem.weight.size(); ++f) {
-        const Eigen::Vector2d& a = problem.uv[problem.triangles[3 * f]];
-        Eigen::Matrix2d d;
-        d.col(0) = problem.uv[problem.triangles[3 * f + 1]] - a;
-        d.col(1) = problem.uv[problem.triangles[3 * f + 2]] - a;
-        const double e = numeric::symmetric_dirichlet(d * problem.reference_inverse[f]);
-        const double level = std::clamp(std::log10(e / 4) / 3, 0.0, 1.0);
-        const bool scaffold = m->reduction.scaffold_face[m->partition.patches[p].faces[f]];
-        std::fprintf(out, "<polygon points='");
-        for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector2d& q = problem.uv[problem.triangles[3 * f + k]];
-          std::fprintf(out, "%g,%g ", q.x(), -q.y());
-        }
-        std::fprintf(out, "' fill='rgb(%d,%d,%d)' stroke='black' stroke-width='0.0005'/>\n", int(255 * level),
-                     scaffold ? 128 : 0, int(255 * (1 - level)));
-      }
-      std::fprintf(out, "</svg>\n");
-      std::fclose(out);
-      std::system(("convert -density 100 " + name + ".svg " + name + ".png").c_str());
-    }
-}
-
-TEST_CASE("embedding optimisation coverage debug", "[.][embedding_optimization_cover]") {
-  const char* s = std::getenv("GENUSMAP_TRACE_SOURCE");
-  const char* t = std::getenv("GENUSMAP_TRACE_TARGET");
-  if (!s || !t || shared_meshes().empty()) return;
-  Mesh source = io::read_mesh(shared_meshes() / s).mesh, target = io::read_mesh(shared_meshes() / t).mesh;
-  source.build_corner_table();
-  target.build_corner_table();
-  for (int mode = 0; mode < 3; ++mode) {
-    CrossParameterizationOptions options;
-    options.optimize_embeddings = mode > 0;
-    options.optimize_composite = mode > 1;
-    const CrossParameterization map = cross_parameterize(source, target, options);
-    for (const ParameterizedMesh* m : {&map.source, &map.target})
-      for (std::size_t p = 0; p < m->partition.patches.size(); ++p) {
-        const PatchEmbedding& e = m->embedding.patches[p];
-        double sum = 0;
-        for (std::size_t f = 0; 3 * f < e.corner_uv.size(); ++f) {
-          const Eigen::Vector2d u = e.corner_uv[3 * f + 1] - e.corner_uv[3 * f],
-                                v = e.corner_uv[3 * f + 2] - e.corner_uv[3 * f];
-          sum += 0.5 * (u.x() * v.y() - u.y() * v.x());
-        }
-        std::printf("mode %d %s patch %zu: flipped %zu min area %.3g area sum %.15g faces %zu\n", mode,
-                    m == &map.source ? "src" : "dst", p, e.flipped, e.min_area, sum, e.corner_uv.size() / 3);
-      }
-    const Metamesh& meta = map.metamesh;
-    double worst = 0;
-    for (Index v = 0; v < meta.mesh.num_vertices(); ++v)
-      if (meta.partition.vertex_side[v] == kInvalid && meta.partition.vertex_corner[v] == kInvalid) {
-        const auto hit = map.target.locators[meta.vertex_patch[v]].locate(meta.vertex_uv[v]);
-        worst = std::max(worst, hit.distance);
-        const auto hs = map.source.locators[meta.vertex_patch[v]].locate(meta.vertex_uv[v]);
-        if (hit.distance > 0 || hs.distance > 0)
-          std::printf(
-              "  vertex %u (source vertices %u) patch %u uv %.17g %.17g |uv| %.17g target distance %.3g "
-              "source distance %.3g\n",
-              v, meta.source_vertices, meta.vertex_patch[v], meta.vertex_uv[v].x(), meta.vertex_uv[v].y(),
-              meta.vertex_uv[v].norm(), hit.distance, hs.distance);
-      }
-    std::printf("mode %d worst locate distance %.3g\n", mode, worst);
   }
 }
 
