@@ -49,12 +49,19 @@ void run_entry(const BatchEntry& e, nlohmann::json& line) {
     return;
   }
   const nlohmann::json report = run_morph_job(e.job);
-  line["status"] = "ok";
   line["source_genus"] = report["source"]["genus"];
   line["target_genus"] = report["target"]["genus"];
   line["bytes"] = report["output"]["bytes"];
-  line["checks_ok"] = report["checks"]["start_ok"].get<bool>() && report["checks"]["end_ok"].get<bool>();
+  line["checks_ok"] = report["checks"]["failed"].empty();
+  line["quality"] = report["quality"];
   line["stage_seconds"] = report["seconds"];
+  if (const std::string failure = check_failure(report); !failure.empty()) {
+    // The output stays for inspection, but without a stamp: a rerun retries the job.
+    std::error_code ignored;
+    std::filesystem::remove(stamp, ignored);
+    throw CommandError{kExitFailed, failure};
+  }
+  line["status"] = "ok";
   const std::string temporary = stamp + ".partial";
   std::ofstream(temporary) << hash.hex() << '\n';
   std::filesystem::rename(temporary, stamp);
@@ -106,7 +113,11 @@ CLI::App* add_batch_command(CLI::App& app, BatchCommand& command) {
       "does\n"
       "not stop the others; the exit code is 1 when any failed. A job whose output exists from the same "
       "input bytes and options (hash in\n"
-      "OUT.genusmap-hash) is skipped.");
+      "OUT.genusmap-hash) is skipped. A job whose checks fail (as `morph` checks them) is `failed`, its "
+      "error the\n"
+      "failed check and its figure, its line still has the quality figures; its output is written for "
+      "inspection\n"
+      "without a hash, so a rerun retries it.");
   return batch;
 }
 

@@ -1,5 +1,7 @@
 #include "cli_common.h"
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -132,6 +134,101 @@ gm::SubdivisionScheme scheme_option(const std::string& name) {
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+nlohmann::json quality_json(const gm::EndQuality& start, const gm::EndQuality& end, double metamesh_ratio,
+                            const gm::CompositeDistortion& composite) {
+  // JSON has no infinity: an unbounded maximum is null, and degenerate_faces says why.
+  const nlohmann::json max = std::isfinite(composite.max) ? nlohmann::json(composite.max) : nlohmann::json();
+  return {{"start_folded_area", start.folded_area},
+          {"end_folded_area", end.folded_area},
+          {"start_sliver_faces", start.sliver_faces},
+          {"end_sliver_faces", end.sliver_faces},
+          {"metamesh_ratio", metamesh_ratio},
+          {"composite_dirichlet",
+           {{"mean", composite.mean},
+            {"p95", composite.p95},
+            {"max", max},
+            {"faces", composite.faces},
+            {"degenerate_faces", composite.degenerate}}},
+          {"start_coverage",
+           {{"source_to_start", start.input_to_frame}, {"start_to_source", start.frame_to_input}}},
+          {"end_coverage", {{"target_to_end", end.input_to_frame}, {"end_to_target", end.frame_to_input}}}};
+}
+
+nlohmann::json limits_json(const gm::QualityLimits& limits) {
+  return {{"start_distance", limits.start_distance},
+          {"start_folded_area", limits.start_folded_area},
+          {"end_folded_area", limits.end_folded_area},
+          {"end_sliver_faces", limits.end_sliver_faces},
+          {"end_coverage", limits.end_coverage}};
+}
+
+void add_check_verdict(const std::vector<std::string>& start_failed,
+                       const std::vector<std::string>& end_failed, const gm::QualityLimits& limits,
+                       nlohmann::json& checks) {
+  checks["start_ok"] = start_failed.empty();
+  checks["end_ok"] = end_failed.empty();
+  checks["failed"] = nlohmann::json::array();
+  for (const auto* list : {&start_failed, &end_failed})
+    for (const std::string& phrase : *list) checks["failed"].push_back(phrase);
+  checks["limits"] = limits_json(limits);
+}
+
+std::string checks_help(const std::string& written) {
+  const gm::QualityLimits limits;
+  char text[512];
+  std::snprintf(
+      text, sizeof text,
+      "Exit code 1 when a check fails: t = 0 must be SRC (its genus, within %g of its diagonal both "
+      "ways,\n"
+      "no folded area); t = 1 must be DST's genus with at most %g%% of its area folded, %g%% sliver "
+      "faces\n"
+      "(an angle under 1 degree) and coverage within %g%% of DST's diagonal both ways. One line on "
+      "standard\n"
+      "error names the failed check and its figure; the %s and the report are still written.",
+      limits.start_distance, 100 * limits.end_folded_area, 100 * limits.end_sliver_faces,
+      100 * limits.end_coverage, written.c_str());
+  return text;
+}
+
+void print_quality_text(const nlohmann::json& q) {
+  const auto& d = q["composite_dirichlet"];
+  const std::string max = d["max"].is_null() ? std::string("inf") : [&] {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", d["max"].get<double>());
+    return std::string(text);
+  }();
+  std::printf(
+      "quality   end folded %.3g%%, slivers %.3g%%, metamesh %.2fx, distortion mean %.3g p95 %.3g max %s, "
+      "coverage %.3g%% / %.3g%%\n",
+      100 * q["end_folded_area"].get<double>(), 100 * q["end_sliver_faces"].get<double>(),
+      q["metamesh_ratio"].get<double>(), d["mean"].get<double>(), d["p95"].get<double>(), max.c_str(),
+      100 * q["end_coverage"]["target_to_end"].get<double>(),
+      100 * q["end_coverage"]["end_to_target"].get<double>());
+  std::printf(
+      "          start folded %.3g%%, slivers %.3g%%; %zu of %zu faces degenerate; coverage is target->end / "
+      "end->target\n",
+      100 * q["start_folded_area"].get<double>(), 100 * q["start_sliver_faces"].get<double>(),
+      d["degenerate_faces"].get<std::size_t>(), d["faces"].get<std::size_t>());
+}
+
+std::string check_failure(const nlohmann::json& report) {
+  const auto& failed = report["checks"]["failed"];
+  if (failed.empty()) return "";
+  std::string line = "check failed: ";
+  for (std::size_t i = 0; i < failed.size(); ++i) {
+    if (i > 0) line += "; ";
+    line += failed[i].get<std::string>();
+  }
+  return line;
+}
+
+int check_exit_code(const char* command, const nlohmann::json& report) {
+  const std::string failure = check_failure(report);
+  if (failure.empty()) return kExitOk;
+  std::cerr << "genusmap " << command << ": " << failure << '\n';
+  return kExitFailed;
 }
 
 void emit_report(const nlohmann::json& report, const std::string& json, bool quiet,

@@ -1,7 +1,8 @@
 #pragma once
 /// What every genusmap subcommand shares: exit codes and the error that carries one, reading the
 /// input meshes, screen orientations and other options, and writing reports.
-/// Exit codes: 0 ok, 1 failed, 2 usage error, 3 invalid input.
+/// Exit codes: 0 ok, 1 failed (a stage failed, or `map` / `morph` wrote their file but its checks
+/// failed), 2 usage error, 3 invalid input.
 #include <chrono>
 #include <functional>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "cross_parameterization.h"
 #include "mesh_io.h"
+#include "metamesh_quality.h"
 #include "orientation.h"
 #include "subdivision.h"
 
@@ -75,6 +77,36 @@ void check_output_extension(const std::string& path);
 SubdivisionScheme scheme_option(const std::string& name);
 
 double seconds_since(std::chrono::steady_clock::time_point start);
+
+/// The quality figures of a map or morph, under the names every report uses (`map`, `morph`, the
+/// batch summary): start_/end_folded_area, start_/end_sliver_faces, metamesh_ratio,
+/// composite_dirichlet {mean, p95, max (null: infinite, a face is degenerate), faces,
+/// degenerate_faces}, start_coverage {source_to_start, start_to_source}, end_coverage
+/// {target_to_end, end_to_target} (of that input's diagonal).
+nlohmann::json quality_json(const EndQuality& start, const EndQuality& end, double metamesh_ratio,
+                            const CompositeDistortion& composite);
+
+/// The limits of QualityLimits as a report states them.
+nlohmann::json limits_json(const QualityLimits& limits);
+
+/// The report's "checks": start_ok, end_ok, failed (one phrase per failed check), limits.
+void add_check_verdict(const std::vector<std::string>& start_failed,
+                       const std::vector<std::string>& end_failed, const QualityLimits& limits,
+                       nlohmann::json& checks);
+
+/// The --help paragraph on the checks and exit code 1, with the limits of QualityLimits; `written`
+/// names what is still written when a check fails.
+std::string checks_help(const std::string& written);
+
+/// The text report's quality lines from quality_json().
+void print_quality_text(const nlohmann::json& quality);
+
+/// "check failed: A; B" from a report's checks.failed; "" when every check passed.
+std::string check_failure(const nlohmann::json& report);
+
+/// After the report of `map` or `morph` is out: when a check failed, one line on standard error
+/// ("genusmap morph: check failed: end folded area 10.1% (limit 0.1%)") and kExitFailed; else kExitOk.
+int check_exit_code(const char* command, const nlohmann::json& report);
 
 /// A command's report as --json asks: "-" prints the JSON alone; a path writes it there and the
 /// text report (`print_text`) still comes unless --quiet; "" prints the text report unless --quiet.

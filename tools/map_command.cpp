@@ -104,7 +104,8 @@ nlohmann::json map_seconds(const gm::CrossParameterization& map) {
 }
 
 nlohmann::json map_report(const std::string& source_path, const std::string& target_path,
-                          const gm::CrossParameterization& map, const gm::MetameshQuality& quality) {
+                          const gm::CrossParameterization& map, const gm::MetameshQuality& quality,
+                          double check_seconds) {
   nlohmann::json j;
   j["source"] = input_json(source_path, map.source, map.source_genus, map.source_loops.size());
   j["target"] = input_json(target_path, map.target, map.target_genus, map.target_loops.size());
@@ -121,7 +122,13 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
   for (const gm::TunnelPair& tunnel : map.tunnels)
     j["tunnels"].push_back({{"src", tunnel.source}, {"dst", tunnel.target}});
   add_quality(quality, j);
+  j["quality"] = quality_json(quality.start, quality.end, quality.metamesh_ratio, quality.composite);
+  j["checks"] = {{"start_genus", quality.start.genus}, {"end_genus", quality.end.genus}};
+  const gm::QualityLimits limits;
+  add_check_verdict(gm::start_failures(quality.start, map.source_genus, limits),
+                    gm::end_failures(quality.end, map.target_genus, limits), limits, j["checks"]);
   j["seconds"] = map_seconds(map);
+  j["seconds"]["checks"] = check_seconds;
   return j;
 }
 
@@ -151,11 +158,16 @@ void print_map_text(const nlohmann::json& j) {
       "%.4f%%)\n",
       100 * h["max"].get<double>(), 100 * h["target_to_metamesh"].get<double>(),
       100 * h["metamesh_to_target"].get<double>());
-  std::printf("at t=0: %.2e of the source's diagonal from the source\n", h["source_distance"].get<double>());
-  std::printf("seconds   %.3f total (prepare %.3f, embedding %.3f, metamesh %.3f, map %.3f)\n",
+  const auto& c = j["checks"];
+  std::printf("at t=0: %.2e of the source's diagonal from the source%s\n", h["source_distance"].get<double>(),
+              c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("at t=1: genus %d%s\n", c["end_genus"].get<int>(),
+              c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  print_quality_text(j["quality"]);
+  std::printf("seconds   %.3f total (prepare %.3f, embedding %.3f, metamesh %.3f, map %.3f); checks %.3f\n",
               j["seconds"]["total"].get<double>(), j["seconds"]["prepare"].get<double>(),
               j["seconds"]["embedding"].get<double>(), j["seconds"]["metamesh"].get<double>(),
-              j["seconds"]["map"].get<double>());
+              j["seconds"]["map"].get<double>(), j["seconds"]["checks"].get<double>());
 }
 
 }  // namespace
@@ -186,7 +198,10 @@ CLI::App* add_map_command(CLI::App& app, MapCommand& command) {
       "until\n"
       "DST is resolved. The report lists flipped triangles per embedding (always 0), distortion per patch "
       "and\n"
-      "the Hausdorff distance of the metamesh at t=1 to DST.");
+      "of the composite map, the Hausdorff distance of the metamesh at t=1 to DST both ways, its folded area "
+      "and\n"
+      "sliver faces at both ends (faces off that end's scaffold) and its size over the larger input's.\n" +
+      checks_help("metamesh file"));
   return map;
 }
 
@@ -205,15 +220,17 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
   load_landmarks(command.landmarks, source, target, options);
   const gm::CrossParameterization result =
       cross_parameterize_files(source, target, options, command.source, command.target, command.landmarks);
+  const auto check_start = std::chrono::steady_clock::now();
   const gm::MetameshQuality quality = gm::measure_metamesh(result.metamesh, result.source, result.target);
+  const double check_seconds = seconds_since(check_start);
   if (!command.out.empty())
     gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, command.out, "target");
-  const nlohmann::json report = map_report(command.source, command.target, result, quality);
+  const nlohmann::json report = map_report(command.source, command.target, result, quality, check_seconds);
   if (command.json)
     std::cout << report.dump(2) << '\n';
   else if (!global.quiet)
     print_map_text(report);
-  return kExitOk;
+  return check_exit_code("map", report);
 }
 
 }  // namespace genusmap::cli

@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <tbb/parallel_invoke.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -30,8 +31,9 @@ namespace {
 
 nlohmann::json morph_report(const std::string& source_path, const std::string& target_path,
                             const gm::CrossParameterization& map, const gm::Morph& morph,
-                            const gm::MorphChecks& checks, const std::string& out, std::uintmax_t bytes,
-                            double duration, double export_seconds, double check_seconds) {
+                            const gm::MorphChecks& checks, const gm::CompositeDistortion& composite,
+                            const std::string& out, std::uintmax_t bytes, double duration,
+                            double export_seconds, double check_seconds) {
   nlohmann::json j;
   auto input = [](const std::string& path, const gm::ParameterizedMesh& m, int genus, std::size_t loops) {
     return nlohmann::json{{"file", path}, {"genus", genus}, {"vertices", m.input_vertices}, {"loops", loops}};
@@ -59,13 +61,21 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
                     {"duration", duration},
                     {"fixed_faces", morph.fixed_faces.size()},
                     {"keyframe_triangles", part_triangles}};
+  // The quality of the keyframes the file shows at both ends, and of the map between them.
+  j["quality"] =
+      quality_json(checks.start, checks.end, gm::metamesh_ratio(meta, map.source, map.target), composite);
   j["checks"] = {{"start_genus", checks.start_genus},
                  {"end_genus", checks.end_genus},
                  {"start_hausdorff", checks.start_distance},
                  {"end_hausdorff", checks.end_distance},
-                 {"nonmanifold_edges", checks.nonmanifold_edges},
-                 {"start_ok", checks.start_genus == map.source_genus && checks.start_distance <= 1e-6},
-                 {"end_ok", checks.end_genus == map.target_genus && checks.end_distance <= 0.01}};
+                 {"nonmanifold_edges", checks.nonmanifold_edges}};
+  const gm::QualityLimits limits;
+  const std::vector<std::string> start_failed = gm::start_failures(checks.start, map.source_genus, limits);
+  const std::vector<std::string> end_failed = gm::end_failures(checks.end, map.target_genus, limits);
+  add_check_verdict(start_failed, end_failed, limits, j["checks"]);
+  if (checks.nonmanifold_edges > 0)
+    j["checks"]["failed"].push_back("non-manifold edges in the keyframes " +
+                                    std::to_string(checks.nonmanifold_edges) + " (limit 0)");
   j["output"] = {{"file", out}, {"bytes", bytes}};
   const auto& t = map.seconds;
   j["seconds"] = {{"prepare", t.prepare},
@@ -99,6 +109,7 @@ void print_morph_text(const nlohmann::json& j) {
               c["start_hausdorff"].get<double>(), c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
   std::printf("end       genus %d, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
               100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  print_quality_text(j["quality"]);
   std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
               j["output"]["bytes"].get<std::uintmax_t>());
   const auto& t = j["seconds"];
@@ -207,11 +218,14 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   }
   progress.stage(85, "checks");
   const auto check_start = std::chrono::steady_clock::now();
-  const gm::MorphChecks checks = gm::check_morph(result, map.metamesh, source, target);
+  gm::MorphChecks checks;
+  gm::CompositeDistortion composite;
+  tbb::parallel_invoke([&] { checks = gm::check_morph(result, map.metamesh, source, target); },
+                       [&] { composite = gm::composite_distortion(map.metamesh); });
   progress.done();
-  nlohmann::json report =
-      morph_report(job.source, job.target, map, result, checks, job.out, std::filesystem::file_size(job.out),
-                   job.duration, exported.export_seconds, seconds_since(check_start));
+  nlohmann::json report = morph_report(job.source, job.target, map, result, checks, composite, job.out,
+                                       std::filesystem::file_size(job.out), job.duration,
+                                       exported.export_seconds, seconds_since(check_start));
   report["animation"]["subdivision"] = {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}};
   report["animation"]["glb_faces"] = exported.animation_faces;
   report["seconds"]["subdivision"] = exported.subdivision_seconds;
@@ -259,7 +273,10 @@ CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
       "weights animation moves the surface; the parts that are clipped at some time (where tunnels close or\n"
       "open) are one node per keyframe, shown in turn by a STEP scale animation. The report holds the genus "
       "at\n"
-      "both ends of the animation and its distance to SRC and DST.");
+      "both ends of the animation, its distance to SRC and DST both ways, the end keyframes' folded area and "
+      "sliver\n"
+      "faces, the metamesh's size over the larger input's and the map's distortion.\n" +
+      checks_help("GLB"));
 
   morph
       ->add_option("--subdiv", command.job.subdiv,
@@ -279,7 +296,7 @@ int run_morph(const MorphCommand& command, const GlobalOptions& global) {
   const Progress progress{!global.quiet && ::isatty(STDERR_FILENO) != 0};
   const nlohmann::json report = run_morph_job(command.job, progress);
   emit_report(report, command.json, global.quiet, [&] { print_morph_text(report); });
-  return kExitOk;
+  return check_exit_code("morph", report);
 }
 
 }  // namespace genusmap::cli

@@ -573,36 +573,34 @@ MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh
   MorphChecks checks;
   const std::size_t n = morph.times.size();
   std::vector<TopologyReport> reports(n);
-  std::vector<FrameSurface> ends(2);
-  tbb::parallel_for(std::size_t(0), n, [&](std::size_t k) {
-    FrameSurface frame = frame_surface(morph, metamesh, k);
-    reports[k] = validate_mesh(Mesh(frame.positions, frame.triangles));
-    if (k == 0 && k + 1 == n) ends[1] = frame;  // a single keyframe is both ends
-    if (k == 0)
-      ends[0] = std::move(frame);
-    else if (k + 1 == n)
-      ends[1] = std::move(frame);
-  });
+  auto measure = [&](std::size_t k, const Mesh& input) {
+    const FrameSurface frame = frame_surface(morph, metamesh, k);
+    return measure_end(Mesh(frame.positions, frame.triangles), input);
+  };
+  detail::invoke_both(
+      [&] {
+        tbb::parallel_for(std::size_t(1), std::max<std::size_t>(n, 2) - 1, [&](std::size_t k) {
+          const FrameSurface frame = frame_surface(morph, metamesh, k);
+          reports[k] = validate_mesh(Mesh(frame.positions, frame.triangles));
+        });
+      },
+      [&] {
+        // A single keyframe is both ends.
+        detail::invoke_both([&] { checks.start = measure(0, source); },
+                            [&] { checks.end = measure(n - 1, target); });
+      });
+  reports.front() = checks.start.topology;
+  reports.back() = checks.end.topology;
   for (std::size_t k = 0; k < n; ++k) {
     checks.nonmanifold_edges += reports[k].nonmanifold_edges;
     if (k != 0 && k + 1 != n) checks.boundary_edges += reports[k].boundary_edges;
   }
-  auto genus_of = [](const TopologyReport& r) {
-    return r.closed() && r.manifold() && r.components == 1 && r.genus ? *r.genus : -1;
-  };
-  checks.start_genus = genus_of(reports.front());
-  checks.end_genus = genus_of(reports.back());
-  checks.start_closed = reports.front().closed();
-  checks.end_closed = reports.back().closed();
-  auto distance = [](const FrameSurface& frame, const Mesh& mesh) {
-    const Mesh surface(frame.positions, frame.triangles);
-    const TriangleTree3 to_mesh(mesh), to_frame(surface);
-    return std::max(max_distance(surface_samples(surface), to_mesh),
-                    max_distance(surface_samples(mesh), to_frame)) /
-           bounding_box_diagonal(mesh);
-  };
-  checks.start_distance = distance(ends[0], source);
-  checks.end_distance = distance(ends[1], target);
+  checks.start_genus = checks.start.genus;
+  checks.end_genus = checks.end.genus;
+  checks.start_closed = checks.start.topology.closed();
+  checks.end_closed = checks.end.topology.closed();
+  checks.start_distance = checks.start.distance();
+  checks.end_distance = checks.end.distance();
   return checks;
 }
 

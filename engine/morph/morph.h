@@ -16,6 +16,7 @@
 
 #include "cross_parameterization.h"
 #include "implicit_morph.h"
+#include "metamesh_quality.h"
 
 namespace genusmap {
 
@@ -75,15 +76,21 @@ struct FrameSurface {
 FrameSurface frame_surface(const Morph& morph, const Metamesh& metamesh, std::size_t keyframe);
 
 /// What a user checks about a morph: its first keyframe, welded, is the source; its last the
-/// target; every keyframe is a surface without non-manifold edges.
+/// target; every keyframe is a surface without non-manifold edges. Both ends are also measured as
+/// metamesh_quality.h measures a frame (folded area, sliver faces, coverage both ways), and
+/// start_failures() / end_failures() of `start` and `end` say which limits they miss.
 struct MorphChecks {
   int start_genus = -1, end_genus = -1;  ///< -1 when that keyframe is not a closed manifold surface
   bool start_closed = false, end_closed = false;
   double start_distance = 0;  ///< sampled Hausdorff distance to the source, both ways, of its diagonal
-  double end_distance = 0;    ///< to the target, likewise
+                              ///< (start.distance())
+  double end_distance = 0;    ///< to the target, likewise (end.distance())
   std::size_t nonmanifold_edges = 0;  ///< summed over all keyframes
   std::size_t boundary_edges = 0;     ///< summed over the keyframes in between
+  EndQuality start;                   ///< the first keyframe against the source
+  EndQuality end;                     ///< the last keyframe against the target
 };
+/// The keyframes in between are validated while both ends are measured, side by side.
 MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh& source, const Mesh& target);
 
 /// Unit vertex normals of the metamesh at s = 0 and s = 1 (3 per vertex each): area-weighted over
