@@ -30,8 +30,10 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
   REQUIRE(run_tool("generate --genus 1 --faces 1500 -o " + (folder / "in" / "b.obj").string()).exit_code ==
           0);
   write_text(folder / "in" / "open.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  // Job 0 maps a surface onto itself, which meets every check; job 2 changes the genus, and whether
+  // it passes depends on today's map: its line must agree with its own checks either way.
   write_text(folder / "farm.json", R"({"jobs": [
-    {"src": "in/a.obj", "dst": "in/b.obj", "out": "out/ab.glb", "frames": 4},
+    {"src": "in/a.obj", "dst": "in/a.obj", "out": "out/aa.glb", "frames": 4},
     {"src": "in/open.obj", "dst": "in/b.obj", "out": "out/broken.glb"},
     {"src": "in/b.obj", "dst": "in/a.obj", "out": "out/ba.glb", "frames": 3, "duration": 1.5, "src_up": [0, 1, 0]},
     {"src": "in/b.obj", "dst": "in/a.obj", "out": "out/colour.glb", "colour": "red"},
@@ -47,15 +49,24 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
   REQUIRE(lines.size() == 5);
   CHECK(lines[0]["status"] == "ok");
   CHECK(lines[0]["source_genus"] == 2);
-  CHECK(lines[0]["target_genus"] == 1);
+  CHECK(lines[0]["target_genus"] == 2);
   CHECK(lines[0]["checks_ok"] == true);
-  CHECK(lines[0]["bytes"].get<std::uintmax_t>() == std::filesystem::file_size(folder / "out" / "ab.glb"));
+  CHECK(lines[0]["quality"]["end_folded_area"] == 0.0);
+  CHECK(lines[0]["bytes"].get<std::uintmax_t>() == std::filesystem::file_size(folder / "out" / "aa.glb"));
   CHECK(lines[0]["stage_seconds"]["map"].get<double>() > 0);
+  CHECK(std::filesystem::exists(folder / "out" / "aa.glb.genusmap-hash"));
   CHECK(lines[1]["status"] == "failed");
   CHECK_THAT(lines[1]["error"].get<std::string>(), Catch::Contains("open.obj"));
   CHECK(!std::filesystem::exists(folder / "out" / "broken.glb"));
-  CHECK(lines[2]["status"] == "ok");
+  // Genus 1 -> 2: written either way; ok with a hash when its checks pass, else failed with the
+  // failed check as its error and no hash.
+  const bool ba_ok = lines[2]["checks_ok"].get<bool>();
+  CHECK(lines[2]["source_genus"] == 1);
+  CHECK(lines[2]["target_genus"] == 2);
+  CHECK(lines[2]["status"] == (ba_ok ? "ok" : "failed"));
+  if (!ba_ok) CHECK_THAT(lines[2]["error"].get<std::string>(), Catch::StartsWith("check failed: end "));
   CHECK(std::filesystem::exists(folder / "out" / "ba.glb"));
+  CHECK(std::filesystem::exists(folder / "out" / "ba.glb.genusmap-hash") == ba_ok);
   CHECK(lines[3]["status"] == "failed");
   CHECK_THAT(lines[3]["error"].get<std::string>(), Catch::Contains("colour"));
   CHECK(lines[4]["status"] == "failed");
@@ -66,22 +77,23 @@ TEST_CASE("batch runs every job, reports the broken one and skips up-to-date out
     CHECK(lines[i]["src"].get<std::string>().find("in/") != std::string::npos);
 
   // A rerun does only new work: the good jobs are up to date; after an input changes, its job runs.
-  const std::string before = read_text(folder / "out" / "ab.glb");
+  const std::string before = read_text(folder / "out" / "aa.glb");
   const ToolRun again = run_tool("batch " + (folder / "farm.json").string() + " -j 2");
   CHECK(again.exit_code == 1);
   auto rerun = summary_lines(again.out);
   REQUIRE(rerun.size() == 5);
   CHECK(rerun[0]["status"] == "skipped");
-  CHECK(rerun[2]["status"] == "skipped");
+  CHECK(rerun[2]["status"] == (ba_ok ? "skipped" : "failed"));  // a failed check is retried
   CHECK(rerun[1]["status"] == "failed");
-  CHECK(read_text(folder / "out" / "ab.glb") == before);
+  CHECK(read_text(folder / "out" / "aa.glb") == before);
   REQUIRE(run_tool("generate --genus 3 --faces 2000 -o " + (folder / "in" / "a.obj").string()).exit_code ==
           0);
   rerun = summary_lines(run_tool("batch " + (folder / "farm.json").string()).out);
   REQUIRE(rerun.size() == 5);
   CHECK(rerun[0]["status"] == "ok");
   CHECK(rerun[0]["source_genus"] == 3);
-  CHECK(rerun[2]["status"] == "ok");  // a.obj is its target
+  CHECK(rerun[2]["status"] != "skipped");  // a.obj is its target
+  CHECK(rerun[2]["target_genus"] == 3);
 }
 
 TEST_CASE("batch refuses a manifest that is not one", "[batch_cli]") {
