@@ -32,7 +32,7 @@ namespace genusmap {
 /// checks cost the same on any metamesh. An input's vertices come first (its tips are vertices), a
 /// frame's last (they lie on the input by construction; its centroids and midpoints are where it
 /// leaves the input).
-inline constexpr std::size_t kCoverageSamples = std::size_t{1} << 18;
+inline constexpr std::size_t kCoverageSamples = std::size_t{1} << 17;
 
 /// One end of the map against its input. Distances relative to the input's bounding-box diagonal.
 struct EndQuality {
