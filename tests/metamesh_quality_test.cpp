@@ -301,6 +301,25 @@ TEST_CASE(
   CHECK(one.composite.max == q.composite.max);
 }
 
+TEST_CASE("the metamesh ratio grows with a metamesh refined past what the inputs need", "[quality][map]") {
+  Mesh source = make_genus_surface(0, 1000), target = make_genus_surface(0, 800);
+  source.build_corner_table();
+  target.build_corner_table();
+  CrossParameterizationOptions options;
+  options.metamesh.max_passes = 0;  // the source's connectivity: at most a few vertices more
+  const CrossParameterization plain = cross_parameterize(source, target, options);
+  options.metamesh.max_passes = 48;
+  options.metamesh.tolerance = 2e-4;  // chases the target far below its own resolution
+  const CrossParameterization dense = cross_parameterize(source, target, options);
+  const double larger = std::max(plain.source.input_vertices, plain.target.input_vertices);
+  const double plain_ratio = measure_metamesh(plain.metamesh, plain.source, plain.target).metamesh_ratio;
+  const double dense_ratio = measure_metamesh(dense.metamesh, dense.source, dense.target).metamesh_ratio;
+  CHECK(plain_ratio == plain.metamesh.mesh.num_vertices() / larger);
+  CHECK(plain_ratio < 1.5);
+  CHECK(dense_ratio == dense.metamesh.mesh.num_vertices() / larger);
+  CHECK(dense_ratio > 2);  // over the map-quality issue's budget of 2
+}
+
 TEST_CASE("failed checks are named with their figure and limit", "[quality]") {
   EndQuality end;
   end.genus = 1;
