@@ -164,10 +164,13 @@ void print_map_text(const nlohmann::json& j) {
   std::printf("at t=1: genus %d%s\n", c["end_genus"].get<int>(),
               c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
   print_quality_text(j["quality"]);
-  std::printf("seconds   %.3f total (prepare %.3f, embedding %.3f, metamesh %.3f, map %.3f); checks %.3f\n",
-              j["seconds"]["total"].get<double>(), j["seconds"]["prepare"].get<double>(),
-              j["seconds"]["embedding"].get<double>(), j["seconds"]["metamesh"].get<double>(),
-              j["seconds"]["map"].get<double>(), j["seconds"]["checks"].get<double>());
+  const auto& t = j["seconds"];
+  std::printf(
+      "seconds   %.3f total (prepare %.3f, embedding %.3f, metamesh %.3f, map %.3f); checks %.3f; command "
+      "%.3f\n",
+      t["total"].get<double>(), t["prepare"].get<double>(), t["embedding"].get<double>(),
+      t["metamesh"].get<double>(), t["map"].get<double>(), t["checks"].get<double>(),
+      t["command"].get<double>());
 }
 
 }  // namespace
@@ -206,6 +209,7 @@ CLI::App* add_map_command(CLI::App& app, MapCommand& command) {
 }
 
 int run_map(const MapCommand& command, const GlobalOptions& global) {
+  const auto command_start = std::chrono::steady_clock::now();
   gm::CrossParameterizationOptions options =
       pair_options(command.src_up, command.src_view, command.dst_up, command.dst_view);
   options.metamesh.max_passes = command.refine_passes;
@@ -225,7 +229,8 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
   const double check_seconds = seconds_since(check_start);
   if (!command.out.empty())
     gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, command.out, "target");
-  const nlohmann::json report = map_report(command.source, command.target, result, quality, check_seconds);
+  nlohmann::json report = map_report(command.source, command.target, result, quality, check_seconds);
+  report["seconds"]["command"] = seconds_since(command_start);  // reading, the map, the file, the checks
   if (command.json)
     std::cout << report.dump(2) << '\n';
   else if (!global.quiet)

@@ -114,9 +114,11 @@ void print_morph_text(const nlohmann::json& j) {
               j["output"]["bytes"].get<std::uintmax_t>());
   const auto& t = j["seconds"];
   std::printf(
-      "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f\n",
+      "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f; command "
+      "%.3f\n",
       t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
-      t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>());
+      t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>(),
+      t["command"].get<double>());
 }
 
 /// The job's options that can be refused before anything is read. \throw CommandError (usage).
@@ -192,6 +194,7 @@ void write_preview(const MorphJob& job, const gm::Morph& result, const gm::Metam
 }  // namespace
 
 nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
+  const auto job_start = std::chrono::steady_clock::now();
   gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
   const gm::SubdivisionScheme scheme = check_job_options(job);
   progress.stage(0, "reading");
@@ -234,6 +237,8 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
     report["seconds"]["preview"] = preview_seconds;
   }
   report["seconds"]["total"] = report["seconds"]["total"].get<double>() + exported.subdivision_seconds;
+  // What the user waits for: reading, the pipeline, the extra outputs and the checks.
+  report["seconds"]["command"] = seconds_since(job_start);
   return report;
 }
 

@@ -35,6 +35,9 @@ struct Progress {
 
 /// Runs the morph and returns its report. \throw CommandError (bad input or options) or another
 /// exception (a stage failed); no output is left then (the GLB is written last but for its frames).
+/// A result that fails its checks is no exception: the GLB is written and the report's
+/// checks.failed names each failed check (check_failure()); `morph` then exits 1 and `batch` marks
+/// the job failed.
 nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress = {});
 
 }  // namespace genusmap::cli
