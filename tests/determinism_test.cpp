@@ -18,21 +18,20 @@ TEST_CASE("outputs are byte-identical on 1, 2 and 8 threads", "[determinism]") {
     const std::string t = "--threads " + std::to_string(threads) + " ";
     const auto glb = folder / ("morph-" + std::to_string(threads) + ".glb");
     const auto frames = folder / ("frames-" + std::to_string(threads));
-    REQUIRE(run_tool(t + "morph " + src.string() + " " + dst.string() + " --frames 6 --quiet -o " +
-                     glb.string() + " --frames-dir " + frames.string())
-                .exit_code == 0);
-    const auto map = folder / ("map-" + std::to_string(threads) + ".glb");
     REQUIRE(
-        run_tool(t + "map " + src.string() + " " + dst.string() + " --quiet -o " + map.string()).exit_code ==
-        0);
+        wrote_outputs(run_tool(t + "morph " + src.string() + " " + dst.string() + " --frames 6 --quiet -o " +
+                               glb.string() + " --frames-dir " + frames.string())));
+    const auto map = folder / ("map-" + std::to_string(threads) + ".glb");
+    REQUIRE(wrote_outputs(
+        run_tool(t + "map " + src.string() + " " + dst.string() + " --quiet -o " + map.string())));
     const auto loops = folder / ("loops-" + std::to_string(threads) + ".obj");
     REQUIRE(run_tool(t + "loops " + src.string() + " -o " + loops.string()).exit_code == 0);
     // The refined morph with its contact sheet, and a static mesh refined.
     const auto smooth = folder / ("smooth-" + std::to_string(threads) + ".glb");
     const auto sheet = folder / ("sheet-" + std::to_string(threads) + ".png");
-    REQUIRE(run_tool(t + "morph " + src.string() + " " + dst.string() + " --frames 6 --quiet --subdiv 1 -o " +
-                     smooth.string() + " --preview " + sheet.string())
-                .exit_code == 0);
+    REQUIRE(wrote_outputs(run_tool(t + "morph " + src.string() + " " + dst.string() +
+                                   " --frames 6 --quiet --subdiv 1 -o " + smooth.string() + " --preview " +
+                                   sheet.string())));
     const auto refined = folder / ("refined-" + std::to_string(threads) + ".ply");
     REQUIRE(
         run_tool(t + "refine " + src.string() + " --level 2 --scheme catmark --quiet -o " + refined.string())

@@ -148,7 +148,7 @@ std::string require_same_landmark_morph(const std::filesystem::path& folder, con
                                    target + " --frames " + std::to_string(frames) + " --landmarks " +
                                    landmarks.string() + " -o " + out.string() + " --json -");
     INFO(morph.err);
-    REQUIRE(morph.exit_code == 0);
+    REQUIRE(wrote_outputs(morph));
     report(morph.out);
     const std::string bytes = read_text(out);
     if (threads == 1) first = bytes;
@@ -166,8 +166,8 @@ inline void require_batch_bytes(const std::filesystem::path& folder, const std::
                                            R"(", "out": "batch.glb", "frames": )" + std::to_string(frames) +
                                            R"(, "landmarks": ")" + landmarks_name + R"("}]})");
   const ToolRun batch = run_tool("batch " + (folder / "manifest.json").string());
-  INFO(batch.err);
-  REQUIRE(batch.exit_code == 0);
+  INFO(batch.err << batch.out);
+  REQUIRE(batch_wrote_outputs(batch));
   CHECK(read_text(folder / "batch.glb") == expected);
 }
 

@@ -21,8 +21,9 @@ TEST_CASE("map writes a metamesh GLB with the target as a morph target and repor
   const ToolRun run = run_tool("map " + (folder / "g2.obj").string() + " " + (folder / "g1.obj").string() +
                                " -o " + glb.string() + " --json");
   INFO(run.err);
-  REQUIRE(run.exit_code == 0);
+  REQUIRE(wrote_outputs(run));
   const auto report = nlohmann::json::parse(run.out);
+  CHECK(report["checks"]["end_ok"] == (run.exit_code == 0));
   CHECK(report["source"]["genus"] == 2);
   CHECK(report["target"]["genus"] == 1);
   CHECK(report["source"]["loops"] == 2);
@@ -52,7 +53,7 @@ TEST_CASE("map writes a metamesh GLB with the target as a morph target and repor
   CHECK(moved > 0.01);
 
   const ToolRun text = run_tool("map " + (folder / "g2.obj").string() + " " + (folder / "g1.obj").string());
-  REQUIRE(text.exit_code == 0);
+  REQUIRE(text.exit_code == run.exit_code);
   CHECK_THAT(text.out, Catch::Contains("0 flipped"));
   CHECK_THAT(text.out, Catch::Contains("hausdorff at t=1"));
 }

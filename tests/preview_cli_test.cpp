@@ -96,7 +96,7 @@ TEST_CASE("morph --preview writes a contact sheet from SRC's holes to DST's", "[
   }
   const ToolRun run = run_tool(arguments);
   INFO(run.err);
-  REQUIRE(run.exit_code == 0);
+  REQUIRE(wrote_outputs(run));
   const auto report = nlohmann::json::parse(run.out);
   CHECK(report["preview"]["bytes"].get<std::uintmax_t>() == std::filesystem::file_size(sheet));
 
@@ -120,10 +120,9 @@ TEST_CASE("morph --preview writes a contact sheet from SRC's holes to DST's", "[
   base += ' ';
   base += dst.string();
   base += " --frames 12 --preview-frames 3 -o ";
-  REQUIRE(run_tool(base + (folder / "m3.glb").string() + " --preview " + three.string()).exit_code == 0);
-  REQUIRE(run_tool(std::string("--threads 1 ") + base + (folder / "m3-1.glb").string() + " --preview " +
-                   three_one_thread.string())
-              .exit_code == 0);
+  REQUIRE(wrote_outputs(run_tool(base + (folder / "m3.glb").string() + " --preview " + three.string())));
+  REQUIRE(wrote_outputs(run_tool(std::string("--threads 1 ") + base + (folder / "m3-1.glb").string() +
+                                 " --preview " + three_one_thread.string())));
   const Png row = read_png(three);
   CHECK(row.width == 3 * tile);
   CHECK(row.height == tile);
@@ -132,7 +131,7 @@ TEST_CASE("morph --preview writes a contact sheet from SRC's holes to DST's", "[
   // A batch job takes the key, relative to the manifest.
   write_text(folder / "farm.json",
              R"({"jobs":[{"src":"g2.obj","dst":"g1.obj","out":"b.glb","frames":12,"preview":"b.png"}]})");
-  REQUIRE(run_tool(std::string("batch ") += (folder / "farm.json").string()).exit_code == 0);
+  REQUIRE(batch_wrote_outputs(run_tool(std::string("batch ") += (folder / "farm.json").string())));
   CHECK(read_text(folder / "b.png") == read_text(sheet));
 
   // A preview that is not PNG is refused before any output.

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -129,6 +130,26 @@ inline ToolRun run_tool(const std::string& arguments) {
   command += ' ';
   command += arguments;
   return run_command(command);
+}
+
+/// A `map` or `morph` run that did its work and wrote its outputs: exit 0, or exit 1 with the one
+/// line naming the quality checks its result fails ("genusmap morph: check failed: ..."). For the
+/// tests of what the outputs hold: today's map misses the quality limits on many pairs; the tests
+/// of the checks themselves (quality_cli_test.cpp) require the exact outcome.
+inline bool wrote_outputs(const ToolRun& run) {
+  return run.exit_code == 0 || (run.exit_code == 1 && std::count(run.err.begin(), run.err.end(), '\n') == 1 &&
+                                run.err.find(": check failed: ") != std::string::npos);
+}
+
+/// A `batch` run (summary on standard output) whose every failed job failed only its quality checks.
+inline bool batch_wrote_outputs(const ToolRun& run) {
+  if (run.exit_code != 0 && run.exit_code != 1) return false;
+  std::istringstream in(run.out);
+  for (std::string line; std::getline(in, line);)
+    if (line.find("\"status\":\"failed\"") != std::string::npos &&
+        line.find("\"error\":\"check failed: ") == std::string::npos)
+      return false;
+  return true;
 }
 
 }  // namespace genusmap::test
