@@ -124,12 +124,24 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/refine_bench.cpp)
   target_link_libraries(refine_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
 endif()
 
+# The real pairs of the map-quality issue through the genusmap tool itself, one process per run
+# (wall time and peak memory from wait4), with the OpenVDB peer's process when built.
+add_executable(real_pairs_bench real_pairs_bench.cpp)
+target_link_libraries(real_pairs_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
+target_compile_definitions(real_pairs_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
+  GENUSMAP_TOOL="$<TARGET_FILE:genusmap>")
+add_dependencies(real_pairs_bench genusmap)
+if(TARGET openvdb_peer_bench)
+  target_compile_definitions(real_pairs_bench PRIVATE GENUSMAP_OPENVDB_PEER_BENCH="$<TARGET_FILE:openvdb_peer_bench>")
+  add_dependencies(real_pairs_bench openvdb_peer_bench)
+endif()
+
 # The suite driver, and one target that builds it with every benchmark: scripts/bench.sh.
 add_executable(bench_suite bench_suite.cpp)
 target_link_libraries(bench_suite PRIVATE nlohmann_json::nlohmann_json)
 add_custom_target(bench_all)
 foreach(bench bench_suite mesh_core_bench topology_bench genus_reduction_bench morse_function_bench map_bench
-        morph_bench openvdb_peer_bench refine_bench landmarks_bench)
+        morph_bench openvdb_peer_bench refine_bench landmarks_bench real_pairs_bench)
   if(TARGET ${bench})
     add_dependencies(bench_all ${bench})
   endif()
