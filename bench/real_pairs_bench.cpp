@@ -50,6 +50,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <tbb/parallel_for.h>
@@ -222,12 +223,14 @@ double sliver_share(const Mesh& frame) {
 }
 
 struct DirichletFigures {
-  double mean = 0, p95 = 0, max = 0;
+  double mean = 0, p95 = 0, max = 0;  ///< mean over the faces of finite energy; max infinite when any is not
   std::size_t faces = 0;
+  std::size_t degenerate = 0;  ///< faces of zero area at either end (in float, as stored): infinite energy
 };
 
 /// Symmetric Dirichlet energy of the map from each face at weight 0 to the same face at weight 1
 /// (each in its own plane), the weight-1 shape scaled by sqrt(scale_area); area-weighted at weight 0.
+/// A face of zero area at either end has infinite energy: counted apart, not in the mean.
 DirichletFigures composite_dirichlet(const io::MorphPart& part, double scale_area) {
   const std::size_t faces = part.triangles.size() / 3;
   std::vector<double> energy(faces, 0.0), weight(faces, 0.0);
@@ -269,9 +272,14 @@ DirichletFigures composite_dirichlet(const io::MorphPart& part, double scale_are
   for (std::size_t f = 0; f < faces; ++f) order[f] = f;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return energy[a] < energy[b]; });
   double total = 0, sum = 0;
-  for (std::size_t f = 0; f < faces; ++f) total += weight[f];
-  for (std::size_t f = 0; f < faces; ++f) sum += weight[f] * (std::isfinite(energy[f]) ? energy[f] : 0.0);
-  d.mean = total > 0 ? sum / total : 0;
+  double finite_total = 0;
+  for (std::size_t f = 0; f < faces; ++f) {
+    total += weight[f];
+    if (!std::isfinite(energy[f])) continue;
+    finite_total += weight[f];
+    sum += weight[f] * energy[f];
+  }
+  d.mean = finite_total > 0 ? sum / finite_total : 0;
   d.max = energy[order.back()];
   double running = 0;
   d.p95 = d.max;
@@ -282,11 +290,7 @@ DirichletFigures composite_dirichlet(const io::MorphPart& part, double scale_are
       break;
     }
   }
-  // A face degenerate at either end makes the mean infinite, as it makes the max.
-  if (!std::isfinite(d.max) && std::any_of(order.begin(), order.end(), [&](std::size_t f) {
-        return !std::isfinite(energy[f]) && weight[f] > 0;
-      }))
-    d.mean = std::numeric_limits<double>::infinity();
+  for (std::size_t f = 0; f < faces; ++f) d.degenerate += !std::isfinite(energy[f]);
   return d;
 }
 
@@ -539,7 +543,10 @@ void print_tables(const std::vector<PairResult>& results, const Options& o) {
                                  number(number_at(j, "checks.composite_dirichlet.max"));
     if (r.measured)
       dirichlet = number(r.measured->dirichlet.mean) + " / " + number(r.measured->dirichlet.p95) + " / " +
-                  number(r.measured->dirichlet.max);
+                  number(r.measured->dirichlet.max) +
+                  (r.measured->dirichlet.degenerate
+                       ? " (" + std::to_string(r.measured->dirichlet.degenerate) + " degenerate)"
+                       : std::string());
     const json* converged = at_path(j, "metamesh.converged");
     std::printf("| %s | %s | %s | %s | %s | %s | %s | %s |\n", r.spec.name.c_str(),
                 both(percent(opt(r.measured, &Measured::cover_end_to_target)),
@@ -556,7 +563,8 @@ void print_tables(const std::vector<PairResult>& results, const Options& o) {
   }
   std::printf(
       "\ntargets: start folded 0, Dirichlet mean <= 12 with a finite max; Dirichlet here: the faces whole "
-      "throughout (GLB fixed part), DST scaled to SRC's area\n");
+      "throughout (GLB fixed part), DST scaled to SRC's area; mean over the faces of finite energy, "
+      "degenerate: zero area at either end in float\n");
 
   std::printf(
       "\n## Speed and memory: `genusmap --threads %d morph SRC DST --frames %d -o OUT.glb --json R.json`, "
@@ -635,7 +643,8 @@ json result_json(const PairResult& r, const Options& o) {
                       {{"mean", finite(m.dirichlet.mean)},
                        {"p95", finite(m.dirichlet.p95)},
                        {"max", finite(m.dirichlet.max)},
-                       {"faces", m.dirichlet.faces}}},
+                       {"faces", m.dirichlet.faces},
+                       {"degenerate", m.dirichlet.degenerate}}},
                      {"end_faces", m.end_faces},
                      {"seconds", m.seconds}};
   } else {
@@ -652,14 +661,21 @@ json result_json(const PairResult& r, const Options& o) {
   return j;
 }
 
+/// The 1-minute load average: above the thread count, other work disturbed the timings.
+double load_average() {
+  std::ifstream in("/proc/loadavg");
+  double load = 0;
+  in >> load;
+  return load;
+}
+
 int usage(const std::string& error) {
-  std::fprintf(
-      stderr,
-      "real_pairs_bench: %s\nusage: real_pairs_bench [--tool PATH] [--peer PATH] [--meshes DIR] [--threads "
-      "N]\n"
-      "         [--frames N] [--peer-frames N] [--repeats R] [--only TEXT] [--no-peer] [--no-generated]\n"
-      "         [--no-refined] [--work DIR] [--json FILE]\n",
-      error.c_str());
+  std::fprintf(stderr,
+               "real_pairs_bench: %s\nusage: real_pairs_bench [--tool PATH] [--peer PATH] [--meshes DIR]\n"
+               "         [--threads N] [--frames N] [--peer-frames N] [--repeats R] [--only TEXT] "
+               "[--no-peer] [--no-generated]\n"
+               "         [--no-refined] [--work DIR] [--json FILE]\n",
+               error.c_str());
   return 2;
 }
 
@@ -722,8 +738,11 @@ int main(int argc, char** argv) {
     o.work = fs::temp_directory_path() / ("genusmap-real-pairs-" + std::to_string(::getpid()));
   fs::create_directories(o.work);
 
-  std::printf("real_pairs_bench: %s, %d threads, %d keyframes; inputs and outputs in %s\n", o.tool.c_str(),
-              o.threads, o.frames, o.work.c_str());
+  std::printf(
+      "real_pairs_bench: %s, %d threads, %d keyframes; inputs and outputs in %s; load average %.2f on %u "
+      "cores\n",
+      o.tool.c_str(), o.threads, o.frames, o.work.c_str(), load_average(),
+      std::thread::hardware_concurrency());
   if (!have_meshes)
     std::printf("skipped: the shared mesh pairs and the refined pair (%s is absent)\n",
                 o.meshes.empty() ? "../shared/meshes" : o.meshes.c_str());
@@ -734,9 +753,15 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   std::vector<PairResult> results;
-  json out = {{"bench", "real_pairs_bench"}, {"tool", o.tool.string()},      {"threads", o.threads},
-              {"frames", o.frames},          {"peer_frames", o.peer_frames}, {"repeats", o.repeats},
-              {"pairs", json::array()},      {"skipped", json::array()}};
+  json out = {{"bench", "real_pairs_bench"},
+              {"tool", o.tool.string()},
+              {"threads", o.threads},
+              {"frames", o.frames},
+              {"peer_frames", o.peer_frames},
+              {"repeats", o.repeats},
+              {"load_average_start", load_average()},
+              {"pairs", json::array()},
+              {"skipped", json::array()}};
   for (const PairSpec& spec : pair_specs(o)) {
     if (!o.only.empty() && spec.name.find(o.only) == std::string::npos) continue;
     if (spec.shared && !have_meshes) {
@@ -762,6 +787,9 @@ int main(int argc, char** argv) {
     out["pairs"].push_back(result_json(r, o));
   }
   print_tables(results, o);
+  std::printf("\nload average %.2f at the end (timings are wall times: a busy machine inflates them)\n",
+              load_average());
+  out["load_average_end"] = load_average();
 
   if (!o.json_path.empty()) {
     std::ofstream file(o.json_path);

@@ -11,12 +11,22 @@
 # logs of every benchmark in BUILD_DIR/bench/suite-logs/. GENUSMAP_BENCH_JOBS sets the build's
 # parallel jobs (default: all cores). Run it on a quiet machine: the suite prints the load average
 # at its start and end.
+#   bash scripts/bench.sh [BUILD_DIR] --real-pairs [real_pairs_bench options]
+# runs the real-pair benchmark instead (bench/real_pairs_bench.cpp: `genusmap morph` itself on the
+# shared mesh pairs, generated and refined pairs, quality figures from its report and its GLB, the
+# OpenVDB peer beside it); JSON default: BUILD_DIR/bench/real-pairs.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 build_dir=build
 if [ $# -gt 0 ] && [[ "$1" != --* ]]; then
   build_dir=$1
+  shift
+fi
+
+real_pairs=0
+if [ $# -gt 0 ] && [ "$1" = --real-pairs ]; then
+  real_pairs=1
   shift
 fi
 
@@ -37,5 +47,9 @@ fi
 
 # Configure again (keeping the cache) so that benchmarks added since are picked up, then build them.
 cmake -S . -B "$build_dir" > /dev/null
-cmake --build "$build_dir" --target bench_all -j "${GENUSMAP_BENCH_JOBS:-$(nproc)}" >&2
+cmake --build "$build_dir" --target "$([ "$real_pairs" = 1 ] && echo real_pairs_bench || echo bench_all)" \
+  -j "${GENUSMAP_BENCH_JOBS:-$(nproc)}" >&2
+if [ "$real_pairs" = 1 ]; then
+  exec "$build_dir/bench/real_pairs_bench" --json "$build_dir/bench/real-pairs.json" "$@"
+fi
 exec "$build_dir/bench/bench_suite" --bench-dir "$build_dir/bench" "$@"

@@ -4,22 +4,29 @@
 // their neighbours' where B is smooth. A shape that is merely a little off (the end frame a fraction
 // of a percent from B) moves silhouettes and shading edges by a pixel or two, which is no speckle.
 //
-// Usage: node shading_speckle.js [--threshold N] [--border N] A.png B.png
+// Usage: node shading_speckle.js [--threshold N] [--border N] [--radius N] A.png B.png
+//        node shading_speckle.js [--threshold N] [--border N] [--radius N] --probe A.png
 // Prints one JSON object:
 //   inside             pixels compared: B's shape (not background) shrunk by --border pixels (default
 //                      2, so silhouette shifts are not counted), where A is not background either
 //   uncovered          share of B's shrunk shape where A shows background
 //   meanAbsShadeDiff   mean |shade A - shade B| inside (shade: luma 0.299 R + 0.587 G + 0.114 B, 0-255)
 //   shadeDiffShare     share of inside pixels whose shade differs from B's by more than --threshold
-//   speckleShare       share of inside pixels where the shade difference D = A - B departs from the
-//                      median of D over the pixel's 3 x 3 neighbourhood (inside pixels only) by more
-//                      than --threshold: the high-frequency part of the difference. A median keeps
-//                      steps (a shading edge moved by a pixel) and removes isolated pixels and
-//                      one-pixel lines, which is what folded and sliver faces draw.
+//   speckleShare       share of inside pixels where the shade difference D departs from the median
+//                      of D over the pixel's 3 x 3 neighbourhood (inside pixels only) by more than
+//                      --threshold: the high-frequency part of the difference. D at a pixel is A's
+//                      shade minus the nearest shade of B within --radius pixels (default 1), so a
+//                      line or edge that B draws a pixel away is no difference (an end frame a
+//                      fraction of a percent off DST moves them so), and the median removes what
+//                      remains of smooth, wide changes of shade; what is left are isolated pixels
+//                      and thin lines of a shade B has nowhere near, which is what folded and
+//                      sliver faces draw.
 //   highFrequencyRms   root mean square of D minus that median, inside
-//   speckleShareA / speckleShareB: the same high-frequency share of A's and of B's own shade (how
-//                      noisy each picture is by itself)
+//   speckleShareA / speckleShareB: the median high-pass share of A's and of B's own shade (how
+//                      busy each picture is by itself)
 // --threshold: shade levels of 255 (default 24). Exit 2 on bad usage or an unreadable picture.
+// With --probe and one picture: the measure of that picture against itself, against itself moved by
+// one pixel, and with speckles painted in (see probe()), for the tests.
 'use strict';
 const fs = require('fs');
 const { decodePng } = require('./compare_png.js');
@@ -80,7 +87,33 @@ function highPass(value, mask, width, height) {
   return out;
 }
 
-function shadingSpeckle(a, b, threshold = 24, border = 2) {
+// For p in mask: A's shade at p minus the shade of B closest to it among B's shape pixels within
+// `radius` pixels (square neighbourhood; p itself when none), so that an edge B has a pixel away
+// leaves no difference while a shade B has nowhere near does.
+function nearestShadeDifference(la, lb, mask, width, height, radius) {
+  const out = new Float64Array(width * height);
+  for (let y = 0; y < height; y++) {
+    for (let x = 0; x < width; x++) {
+      const p = y * width + x;
+      if (!mask[p]) continue;
+      let best = la.shade[p] - lb.shade[p];
+      for (let dy = -radius; dy <= radius; dy++) {
+        for (let dx = -radius; dx <= radius; dx++) {
+          const xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
+          const q = yy * width + xx;
+          if (lb.background[q]) continue;
+          const d = la.shade[p] - lb.shade[q];
+          if (Math.abs(d) < Math.abs(best)) best = d;
+        }
+      }
+      out[p] = best;
+    }
+  }
+  return out;
+}
+
+function shadingSpeckle(a, b, threshold = 24, border = 2, radius = 1) {
   if (a.width !== b.width || a.height !== b.height)
     throw new Error(`sizes differ: ${a.width}x${a.height} vs ${b.width}x${b.height}`);
   const { width, height } = a;
@@ -99,7 +132,7 @@ function shadingSpeckle(a, b, threshold = 24, border = 2) {
   }
   const diff = new Float64Array(width * height);
   for (let p = 0; p < width * height; p++) if (inside[p]) diff[p] = la.shade[p] - lb.shade[p];
-  const hp = highPass(diff, inside, width, height);
+  const hp = highPass(nearestShadeDifference(la, lb, inside, width, height, radius), inside, width, height);
   const hpA = highPass(la.shade, inside, width, height), hpB = highPass(lb.shade, inside, width, height);
   let sumAbs = 0, over = 0, speckle = 0, speckleA = 0, speckleB = 0, sumSq = 0;
   for (let p = 0; p < width * height; p++) {
@@ -113,7 +146,7 @@ function shadingSpeckle(a, b, threshold = 24, border = 2) {
   }
   const share = (k) => (insideCount ? k / insideCount : 0);
   return {
-    width, height, threshold, border,
+    width, height, threshold, border, radius,
     inside: insideCount,
     uncovered: shapeCount ? uncovered / shapeCount : 0,
     meanAbsShadeDiff: share(sumAbs),
@@ -125,25 +158,65 @@ function shadingSpeckle(a, b, threshold = 24, border = 2) {
   };
 }
 
-module.exports = { shadingSpeckle };
+// The measure on pictures made from one render, for a test that it measures what it claims:
+// the render against itself; against itself moved right by one pixel (every silhouette and shading
+// edge moved, as an end a little off DST moves them); and with 2% of its shape's pixels, isolated
+// on a regular pattern, darkened by 120 levels (speckles).
+function probe(image, threshold, border, radius) {
+  const { width, height } = image;
+  const shifted = { width, height, rgb: Buffer.alloc(image.rgb.length, 255) };
+  for (let y = 0; y < height; y++)
+    for (let x = 1; x < width; x++)
+      for (let c = 0; c < 3; c++) shifted.rgb[3 * (y * width + x) + c] = image.rgb[3 * (y * width + x - 1) + c];
+  const speckled = { width, height, rgb: Buffer.from(image.rgb) };
+  let darkened = 0, shape = 0;
+  for (let y = 0; y < height; y++) {
+    for (let x = 0; x < width; x++) {
+      const p = y * width + x;
+      const white = image.rgb[3 * p] === 255 && image.rgb[3 * p + 1] === 255 && image.rgb[3 * p + 2] === 255;
+      if (white) continue;
+      shape++;
+      if ((7 * x + 13 * y) % 50 !== 0) continue;
+      darkened++;
+      for (let c = 0; c < 3; c++) speckled.rgb[3 * p + c] = Math.max(0, image.rgb[3 * p + c] - 120);
+    }
+  }
+  return {
+    identical: shadingSpeckle(image, image, threshold, border, radius),
+    shifted: shadingSpeckle(shifted, image, threshold, border, radius),
+    speckled: shadingSpeckle(speckled, image, threshold, border, radius),
+    darkenedShare: shape ? darkened / shape : 0,
+  };
+}
+
+module.exports = { shadingSpeckle, probe };
 
 if (require.main === module) {
   const args = process.argv.slice(2);
-  let threshold = 24, border = 2;
+  let threshold = 24, border = 2, radius = 1, probing = false;
   while (args.length && args[0].startsWith('--')) {
     const option = args.shift();
+    if (option === '--probe') {
+      probing = true;
+      continue;
+    }
     const value = Number(args.shift());
     if (option === '--threshold') threshold = value;
     else if (option === '--border') border = value;
+    else if (option === '--radius') radius = value;
     else threshold = NaN;
   }
-  if (args.length !== 2 || !(threshold >= 0 && threshold <= 255) || !(Number.isInteger(border) && border >= 0)) {
-    console.error('usage: node shading_speckle.js [--threshold N] [--border N] A.png B.png');
+  if (args.length !== (probing ? 1 : 2) || !(threshold >= 0 && threshold <= 255) ||
+      !(Number.isInteger(border) && border >= 0) || !(Number.isInteger(radius) && radius >= 0)) {
+    console.error('usage: node shading_speckle.js [--threshold N] [--border N] [--radius N] A.png B.png\n' +
+                  '       node shading_speckle.js [--threshold N] [--border N] [--radius N] --probe A.png');
     process.exit(2);
   }
   try {
-    const [a, b] = args.map((f) => decodePng(fs.readFileSync(f)));
-    console.log(JSON.stringify(shadingSpeckle(a, b, threshold, border)));
+    const images = args.map((f) => decodePng(fs.readFileSync(f)));
+    const result = probing ? probe(images[0], threshold, border, radius)
+                           : shadingSpeckle(images[0], images[1], threshold, border, radius);
+    console.log(JSON.stringify(result));
   } catch (e) {
     console.error(`shading_speckle: ${e && e.message ? e.message : e}`);
     process.exit(2);
