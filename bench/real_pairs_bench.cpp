@@ -97,6 +97,7 @@ struct ProcessRun {
 /// Runs argv[0] with the arguments, standard output and error to `log`, and waits for it.
 ProcessRun run_process(const std::vector<std::string>& argv, const fs::path& log) {
   std::vector<char*> args;
+  args.reserve(argv.size() + 1);
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   ProcessRun run;
@@ -345,12 +346,20 @@ std::vector<PairSpec> pair_specs(const Options& o) {
     for (const unsigned faces : {10000u, 100000u}) {
       const std::string k = std::to_string(faces / 1000) + "k";
       auto generate = [&](int genus) {
-        const std::string file = "generated-g" + std::to_string(genus) + "-" + k + ".obj";
+        std::string file = "generated-g";
+        file += std::to_string(genus);
+        file += '-';
+        file += k;
+        file += ".obj";
         return InputSpec{
             file,
             {"generate", "--genus", std::to_string(genus), "--faces", std::to_string(faces), "-o", file}};
       };
-      pairs.push_back({"generated g3 -> g1, " + k + " + " + k, generate(3), generate(1), false});
+      std::string name = "generated g3 -> g1, ";
+      name += k;
+      name += " + ";
+      name += k;
+      pairs.push_back({name, generate(3), generate(1), false});
     }
   if (o.refined) {
     // Loop refinement, one level: x4 faces; fertility -> armadillo as in the table, at 36k + 117k.
@@ -382,7 +391,7 @@ struct PairResult {
 /// The input file, made first when it is generated or refined; "" when it cannot be had.
 fs::path prepare_input(const InputSpec& input, const Options& o, std::string& error) {
   if (input.make.empty()) return o.meshes / input.file;
-  const fs::path file = o.work / input.file;
+  fs::path file = o.work / input.file;
   if (fs::exists(file)) return file;
   std::vector<std::string> argv{o.tool.string()};
   for (const std::string& a : input.make)
@@ -681,7 +690,7 @@ int usage(const std::string& error) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   Options o;
 #ifdef GENUSMAP_TOOL
   o.tool = GENUSMAP_TOOL;
@@ -806,4 +815,7 @@ int main(int argc, char** argv) {
   std::printf("peak memory of this bench process %.0f MiB (the figures above are the tool's processes)\n",
               bench::peak_rss_mib());
   return 0;
+} catch (const std::exception& e) {
+  std::printf("bench stopped: %s\n", e.what());
+  return 1;
 }
