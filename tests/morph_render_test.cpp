@@ -32,8 +32,8 @@ namespace {
 //   torus-2304v -> spot                                   0.17 %   (one small torn spot at the neck)
 //   fish-945v -> knight-502v                              1.2 %    (streaks over the legs and chest)
 //   spot -> cow                                           2.7 %    (speckles over the legs and belly)
-// From the back (the right flank, lit less): spot -> cow 0.52 %, cow -> cow 0.06 % (the morph's end
-// normals against write_mesh's, the same formula on other vertex orders), the generated end 0.04 %.
+// From the back (the right flank, lit less): spot -> cow 0.52 %, cow -> cow 0.06 % (the morph writes
+// its own end normals, DST's file those write_mesh computes), the generated end 0.04 %.
 // kMaxSpeckleShare sits between the ends that look clean (3x above the worst of them) and those
 // visibly speckled (2.5x below fish -> knight, 5x below spot -> cow). kShadeThreshold: 24 levels
 // is far below the jump of a fold's dark pixel on a lit flank (100-200 levels in the spot -> cow
