@@ -523,15 +523,16 @@ void print_tables(const std::vector<PairResult>& results, const Options& o) {
     const auto end_ok = at_path(j, "checks.end_ok");
     std::printf(
         "| %s | %.2f | %s | %s | %s | %s | %s |\n", r.spec.name.c_str(), r.run.wall_seconds,
-        both(number(metamesh_ratio(r), "%.1fx"), number(number_at(j, "checks.metamesh_ratio"), "%.1fx"))
+        both(number(metamesh_ratio(r), "%.1fx"), number(number_at(j, "quality.metamesh_ratio"), "%.1fx"))
             .c_str(),
-        both(percent(opt(r.measured, &Measured::end_folded)), percent(number_at(j, "checks.end_folded_area")))
+        both(percent(opt(r.measured, &Measured::end_folded)),
+             percent(number_at(j, "quality.end_folded_area")))
             .c_str(),
         both(percent(opt(r.measured, &Measured::end_slivers)),
-             percent(number_at(j, "checks.end_sliver_faces")))
+             percent(number_at(j, "quality.end_sliver_faces")))
             .c_str(),
         both(percent(opt(r.measured, &Measured::cover_target_to_end)),
-             percent(number_at(j, "checks.end_coverage.target_to_end")))
+             percent(number_at(j, "quality.end_coverage.target_to_end")))
             .c_str(),
         end_ok && end_ok->is_boolean() ? (end_ok->get<bool>() ? "true" : "false") : "-");
   }
@@ -547,9 +548,9 @@ void print_tables(const std::vector<PairResult>& results, const Options& o) {
     if (!r.measured && r.report.is_null()) continue;
     const json& j = r.report;
     std::string dirichlet = "-",
-                tool_dirichlet = number(number_at(j, "checks.composite_dirichlet.mean")) + " / " +
-                                 number(number_at(j, "checks.composite_dirichlet.p95")) + " / " +
-                                 number(number_at(j, "checks.composite_dirichlet.max"));
+                tool_dirichlet = number(number_at(j, "quality.composite_dirichlet.mean")) + " / " +
+                                 number(number_at(j, "quality.composite_dirichlet.p95")) + " / " +
+                                 number(number_at(j, "quality.composite_dirichlet.max"));
     if (r.measured)
       dirichlet = number(r.measured->dirichlet.mean) + " / " + number(r.measured->dirichlet.p95) + " / " +
                   number(r.measured->dirichlet.max) +
@@ -559,10 +560,10 @@ void print_tables(const std::vector<PairResult>& results, const Options& o) {
     const json* converged = at_path(j, "metamesh.converged");
     std::printf("| %s | %s | %s | %s | %s | %s | %s | %s |\n", r.spec.name.c_str(),
                 both(percent(opt(r.measured, &Measured::cover_end_to_target)),
-                     percent(number_at(j, "checks.end_coverage.end_to_target")))
+                     percent(number_at(j, "quality.end_coverage.end_to_target")))
                     .c_str(),
                 both(percent(opt(r.measured, &Measured::start_folded)),
-                     percent(number_at(j, "checks.start_folded_area")))
+                     percent(number_at(j, "quality.start_folded_area")))
                     .c_str(),
                 percent(opt(r.measured, &Measured::start_slivers)).c_str(),
                 number(opt(r.measured, &Measured::start_distance), "%.1e").c_str(),
@@ -627,10 +628,10 @@ json result_json(const PairResult& r, const Options& o) {
   }
   json tool = json::object();
   for (const char* key :
-       {"checks.end_folded_area", "checks.start_folded_area", "checks.end_sliver_faces",
-        "checks.metamesh_ratio", "checks.composite_dirichlet.mean", "checks.composite_dirichlet.p95",
-        "checks.composite_dirichlet.max", "checks.end_coverage.target_to_end",
-        "checks.end_coverage.end_to_target", "checks.end_ok", "checks.end_hausdorff", "checks.end_genus",
+       {"quality.end_folded_area", "quality.start_folded_area", "quality.end_sliver_faces",
+        "quality.metamesh_ratio", "quality.composite_dirichlet.mean", "quality.composite_dirichlet.p95",
+        "quality.composite_dirichlet.max", "quality.end_coverage.target_to_end",
+        "quality.end_coverage.end_to_target", "checks.end_ok", "checks.end_hausdorff", "checks.end_genus",
         "metamesh.vertices", "metamesh.converged"}) {
     const json* v = at_path(r.report, key);
     tool[key] = v ? *v : json(nullptr);
