@@ -23,7 +23,7 @@ took "optimised tests"
 scripts/setup.sh build-asan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON \
   -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_BENCH=OFF
 took "sanitizer build"
-(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$(nproc)")
+(cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j "$(nproc)" -LE shared)
 took "sanitizer tests"
 scripts/fuzz.sh build-asan
 took "fuzzing"

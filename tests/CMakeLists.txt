@@ -26,7 +26,11 @@ target_precompile_headers(genusmap_tests PRIVATE <catch2/catch.hpp> <nlohmann/js
 # precompiled header, which its CATCH_CONFIG_MAIN must precede).
 set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-fno-sanitize=all"
                                                      SKIP_PRECOMPILE_HEADERS ON)
-catch_discover_tests(genusmap_tests)
+# The tests on the shared meshes (tag [suite]) carry the label `shared`: the sanitizer pass of
+# scripts/test.sh leaves them to the optimised pass (under ASan at -O1 they are two thirds of its
+# time) and runs every other test, the fuzz targets and the malformed-input corpus.
+catch_discover_tests(genusmap_tests TEST_SPEC "[suite]" PROPERTIES LABELS shared)
+catch_discover_tests(genusmap_tests TEST_SPEC "~[suite]")
 
 # The installed package: a separate project finds genusmap and links genusmap::engine and ::io.
 # Under the sanitizers the consumer is instrumented too, as the installed libraries are.
