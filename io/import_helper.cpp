@@ -147,6 +147,28 @@ std::optional<std::filesystem::path> helper_program() {
   return found;
 }
 
+/// The helper's environment: this process's, with `glibc.malloc.hugetlb=1` added to GLIBC_TUNABLES
+/// (after whatever tunables the user set, unless the user chose that one). Assimp 5.2's OBJ importer
+/// fills a 16 MB stream buffer per file; backed by transparent huge pages that is a few page faults
+/// instead of 4096, which is most of a small file's import time. glibc ignores a tunable it does not
+/// know, so older glibc versions start the helper as before.
+std::vector<std::string> helper_environment() {
+  constexpr std::string_view kName = "GLIBC_TUNABLES=", kHugePages = "glibc.malloc.hugetlb=1";
+  std::vector<std::string> env;
+  bool tuned = false;
+  for (char** entry = environ; entry && *entry; ++entry) {
+    std::string variable(*entry);
+    if (variable.starts_with(kName)) {
+      tuned = true;
+      if (variable.find("glibc.malloc.hugetlb=") == std::string::npos)
+        variable += (variable.size() > kName.size() ? ":" : "") + std::string(kHugePages);
+    }
+    env.push_back(std::move(variable));
+  }
+  if (!tuned) env.push_back(std::string(kName) + std::string(kHugePages));
+  return env;
+}
+
 }  // namespace
 
 SceneArrays import_isolated(const std::filesystem::path& path) {
@@ -162,8 +184,13 @@ SceneArrays import_isolated(const std::filesystem::path& path) {
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   const std::string program = helper->string(), file = path.string();
   char* argv[] = {const_cast<char*>(program.c_str()), const_cast<char*>(file.c_str()), nullptr};
+  std::vector<std::string> env = helper_environment();
+  std::vector<char*> envp;
+  envp.reserve(env.size() + 1);
+  for (std::string& variable : env) envp.push_back(variable.data());
+  envp.push_back(nullptr);
   pid_t child = -1;
-  const int spawned = ::posix_spawn(&child, program.c_str(), &actions, nullptr, argv, environ);
+  const int spawned = ::posix_spawn(&child, program.c_str(), &actions, nullptr, argv, envp.data());
   posix_spawn_file_actions_destroy(&actions);
   ::close(fds[1]);
   if (spawned != 0) {
