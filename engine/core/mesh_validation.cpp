@@ -290,6 +290,24 @@ TopologyReport validate_mesh(const Mesh& mesh) {
   return r;
 }
 
+EdgeKinds count_edge_kinds(std::span<const Index> triangles, Index num_vertices) {
+  TopologyReport unused;
+  const std::vector<char> skip = skipped_faces(triangles, num_vertices, unused);
+  const auto buckets =
+      detail::bucket_half_edges(triangles, num_vertices, [&](Index f) { return skip[f] != 0; });
+  const auto uses = classify_edges(triangles, buckets, skip);
+  EdgeKinds k;
+  for (std::size_t c = 0; c < uses.size(); ++c) {
+    const EdgeUse& u = uses[c];
+    if (skip[c / 3] || !u.representative) continue;
+    const Index total = u.same + u.reverse;
+    ++k.edges;
+    k.boundary_edges += total == 1;
+    k.nonmanifold_edges += total > 2;
+  }
+  return k;
+}
+
 std::string closed_surface_defect(const TopologyReport& r) {
   auto n = [](Index v, const char* one, const char* many) {
     return std::to_string(v) + " " + (v == 1 ? one : many);

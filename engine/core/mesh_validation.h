@@ -4,6 +4,7 @@
 /// needs (and never builds) the corner table.
 #include <array>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "mesh.h"
@@ -38,6 +39,16 @@ struct TopologyReport {
 
 /// O(#F) report over the raw arrays; TBB-parallel where it pays.
 TopologyReport validate_mesh(const Mesh& mesh);
+
+/// The edge counts of validate_mesh() and nothing else of its report, with the same definitions
+/// (faces that repeat a vertex or index one out of range left out): what a check of many frames of
+/// one animated surface needs, at a fraction of the cost. triangles: 3 per face into num_vertices.
+struct EdgeKinds {
+  Index edges = 0;              ///< undirected edges (TopologyReport::edges)
+  Index boundary_edges = 0;     ///< edges with one face
+  Index nonmanifold_edges = 0;  ///< edges with more than two faces
+};
+EdgeKinds count_edge_kinds(std::span<const Index> triangles, Index num_vertices);
 
 /// What a closed-surface stage demands: finite coordinates, at least one face, closed, manifold,
 /// orientable, consistently oriented, one component. Returns an empty string when acceptable,

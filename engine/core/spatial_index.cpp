@@ -468,26 +468,39 @@ TriangleTree3::TriangleTree3(const Mesh& mesh, std::span<const Index> faces) {
 }
 
 TriangleTree3::Hit TriangleTree3::closest(const Eigen::Vector3d& p) const {
+  Index no_hint = kInvalid;
+  return closest(p, no_hint);
+}
+
+TriangleTree3::Hit TriangleTree3::closest(const Eigen::Vector3d& p, Index& hint) const {
   Hit hit;
   if (nodes_.empty()) {
     hit.distance = kInfinity;
     return hit;
   }
+  double start = kInfinity;
+  Index found = kInvalid;
+  const auto visit = [&](Index slot, double& best) {
+    const Vector3* t = &corners_[3 * std::size_t(slot)];
+    const Vector3 q = closest_on_triangle(p, t[0], t[1], t[2]);
+    const double d2 = (p - q).squaredNorm();
+    if (d2 < best || (d2 == best && face_[order_[slot]] < hit.face)) {
+      best = d2;
+      hit.face = face_[order_[slot]];
+      hit.point = q;
+      found = slot;
+    }
+  };
+  // The hint's triangle is a candidate like any other: it only lowers the bound the search starts
+  // from, and the faces at the final distance are still all visited (ties to the lowest index).
+  if (hint < order_.size()) visit(hint, start);
   // Depth-first, nearer child first, pruned by the best squared distance so far; equal distances
   // are still visited so that ties go to the lowest mesh face index whatever the tree's shape.
-  const double best = nearest_search<3>(nodes_, p, kInfinity, [&](const Node& node, double& best) {
-    for (Index slot = node.index; slot < node.index + node.count; ++slot) {
-      const Vector3* t = &corners_[3 * std::size_t(slot)];
-      const Vector3 q = closest_on_triangle(p, t[0], t[1], t[2]);
-      const double d2 = (p - q).squaredNorm();
-      if (d2 < best || (d2 == best && face_[order_[slot]] < hit.face)) {
-        best = d2;
-        hit.face = face_[order_[slot]];
-        hit.point = q;
-      }
-    }
+  const double best = nearest_search<3>(nodes_, p, start, [&](const Node& node, double& best) {
+    for (Index slot = node.index; slot < node.index + node.count; ++slot) visit(slot, best);
   });
   hit.distance = std::sqrt(best);
+  hint = found;
   return hit;
 }
 
@@ -500,9 +513,11 @@ double max_distance(std::span<const double> points, const TriangleTree3& tree) {
   return tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, n, 1024), 0.0,
       [&](const tbb::blocked_range<std::size_t>& r, double largest) {
+        // Sample lists run along the surface: each point's nearest triangle bounds the next search.
+        Index hint = kInvalid;
         for (std::size_t i = r.begin(); i != r.end(); ++i)
-          largest =
-              std::max(largest, tree.closest({points[3 * i], points[3 * i + 1], points[3 * i + 2]}).distance);
+          largest = std::max(
+              largest, tree.closest({points[3 * i], points[3 * i + 1], points[3 * i + 2]}, hint).distance);
         return largest;
       },
       [](double a, double b) { return std::max(a, b); });

@@ -89,6 +89,10 @@ public:
   /// Exact closest point on the included faces; equally close faces go to the lowest face index.
   /// An empty tree returns face kInvalid at infinite distance.
   Hit closest(const Eigen::Vector3d& p) const;
+  /// closest(p), the same hit, started from `hint` (kInvalid, or what the previous call left in
+  /// it): a query near the previous one prunes more of the tree from the start. Leaves the hit's
+  /// leaf slot in `hint`.
+  Hit closest(const Eigen::Vector3d& p, Index& hint) const;
 
 private:
   /// As TriangleLocator2::Node, in 3-D.

@@ -572,7 +572,9 @@ MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh
                         const Mesh& target) {
   MorphChecks checks;
   const std::size_t n = morph.times.size();
-  std::vector<TopologyReport> reports(n);
+  // The keyframes in between need only their edge counts (count_edge_kinds: validate_mesh's
+  // definitions); the ends get the whole report.
+  std::vector<EdgeKinds> edges(n);
   auto measure = [&](std::size_t k, const Mesh& input) {
     const FrameSurface frame = frame_surface(morph, metamesh, k);
     return measure_end(Mesh(frame.positions, frame.triangles), input);
@@ -581,7 +583,7 @@ MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh
       [&] {
         tbb::parallel_for(std::size_t(1), std::max<std::size_t>(n, 2) - 1, [&](std::size_t k) {
           const FrameSurface frame = frame_surface(morph, metamesh, k);
-          reports[k] = validate_mesh(Mesh(frame.positions, frame.triangles));
+          edges[k] = count_edge_kinds(frame.triangles, Index(frame.positions.size() / 3));
         });
       },
       [&] {
@@ -589,11 +591,11 @@ MorphChecks check_morph(const Morph& morph, const Metamesh& metamesh, const Mesh
         detail::invoke_both([&] { checks.start = measure(0, source); },
                             [&] { checks.end = measure(n - 1, target); });
       });
-  reports.front() = checks.start.topology;
-  reports.back() = checks.end.topology;
+  edges.front().nonmanifold_edges = checks.start.topology.nonmanifold_edges;
+  edges.back().nonmanifold_edges = checks.end.topology.nonmanifold_edges;
   for (std::size_t k = 0; k < n; ++k) {
-    checks.nonmanifold_edges += reports[k].nonmanifold_edges;
-    if (k != 0 && k + 1 != n) checks.boundary_edges += reports[k].boundary_edges;
+    checks.nonmanifold_edges += edges[k].nonmanifold_edges;
+    if (k != 0 && k + 1 != n) checks.boundary_edges += edges[k].boundary_edges;
   }
   checks.start_genus = checks.start.genus;
   checks.end_genus = checks.end.genus;

@@ -82,33 +82,46 @@ double min_angle(const std::array<Eigen::Vector3d, 3>& p) {
   return smallest;
 }
 
-/// The frame's folded area share and sliver share against the input's tree.
+/// The frame's folded area share and sliver share against the input's tree. Summed as
+/// numeric::deterministic_sums does (per fixed block, then in block order), with one search hint
+/// per block: a frame's faces run along its surface.
 void fold_and_slivers(const Mesh& frame, const TriangleTree3& input_tree, const Mesh& input,
                       double input_diagonal, EndQuality& q) {
   const Index nf = frame.num_faces();
   q.faces = nf;
   if (nf == 0) return;
   const double push = 1e-6 * input_diagonal;
-  double area = 0, folded = 0;
-  numeric::deterministic_sums(
-      nf,
-      [&](std::size_t f) {
-        const auto p = corners(frame, Index(f));
-        const Eigen::Vector3d n = (p[1] - p[0]).cross(p[2] - p[0]);
-        const double twice_area = n.norm();
-        if (!(twice_area > 0)) return std::pair{0.0, 0.0};
-        const Eigen::Vector3d query = (p[0] + p[1] + p[2]) / 3 + (push / twice_area) * n;
-        const TriangleTree3::Hit hit = input_tree.closest(query);
-        if (hit.face == kInvalid) return std::pair{twice_area, 0.0};
-        const auto q3 = corners(input, hit.face);
-        const Eigen::Vector3d m = (q3[1] - q3[0]).cross(q3[2] - q3[0]);
-        return std::pair{twice_area, n.dot(m) < 0 ? twice_area : 0.0};
-      },
-      area, folded);
-  q.folded_area = area > 0 ? folded / area : 0;
   const double limit = std::numbers::pi / 180;
-  const double slivers = numeric::deterministic_sum(
-      nf, [&](std::size_t f) { return min_angle(corners(frame, Index(f))) < limit ? 1.0 : 0.0; });
+  struct Partial {
+    double area = 0, folded = 0, slivers = 0;
+  };
+  std::vector<Partial> partial(numeric::num_blocks(nf));
+  numeric::for_blocks(nf, [&](std::size_t begin, std::size_t end) {
+    Partial sum;
+    Index hint = kInvalid;
+    for (std::size_t f = begin; f < end; ++f) {
+      const auto p = corners(frame, Index(f));
+      sum.slivers += min_angle(p) < limit ? 1.0 : 0.0;
+      const Eigen::Vector3d n = (p[1] - p[0]).cross(p[2] - p[0]);
+      const double twice_area = n.norm();
+      if (!(twice_area > 0)) continue;
+      sum.area += twice_area;
+      const Eigen::Vector3d query = (p[0] + p[1] + p[2]) / 3 + (push / twice_area) * n;
+      const TriangleTree3::Hit hit = input_tree.closest(query, hint);
+      if (hit.face == kInvalid) continue;
+      const auto q3 = corners(input, hit.face);
+      const Eigen::Vector3d m = (q3[1] - q3[0]).cross(q3[2] - q3[0]);
+      if (n.dot(m) < 0) sum.folded += twice_area;
+    }
+    partial[begin / numeric::kBlock] = sum;
+  });
+  double area = 0, folded = 0, slivers = 0;
+  for (const Partial& b : partial) {
+    area += b.area;
+    folded += b.folded;
+    slivers += b.slivers;
+  }
+  q.folded_area = area > 0 ? folded / area : 0;
   q.sliver_faces = slivers / nf;
 }
 
