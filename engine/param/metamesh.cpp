@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -1109,10 +1110,11 @@ private:
       m.target_scaffold_face.push_back(m.target_scaffold_face[f]);
       source_face_.push_back(source_face_[f]);
     }
-    const bool on_side = m.partition.vertex_side[v] != kInvalid;
-    m.vertex_patch.push_back(on_side ? std::min(pa, pb) : pa);
-    m.vertex_uv.push_back(uv);
-    if (on_side) m.vertex_uv.back() = metamesh_view().boundary_uv(v, m.vertex_patch.back());
+    const Index side = m.partition.vertex_side[v];
+    m.vertex_patch.push_back(side != kInvalid ? std::min(pa, pb) : pa);
+    m.vertex_uv.push_back(
+        side != kInvalid ? side_chord_uv(source_, side, m.partition.vertex_param[v], m.vertex_patch.back())
+                         : uv);
     m.source_twin.push_back(kInvalid);
     m.target_twin.push_back(kInvalid);
     return v;
@@ -1617,6 +1619,16 @@ private:
 };
 
 }  // namespace
+
+Eigen::Vector2d side_chord_uv(const ParameterizedMesh& source, Index side, double param, Index patch) {
+  const BaseSide& sd = source.partition.sides[side];
+  assert(sd.param.size() >= 2);
+  std::size_t i = std::size_t(std::upper_bound(sd.param.begin(), sd.param.end(), param) - sd.param.begin());
+  i = std::clamp<std::size_t>(i, 1, sd.param.size() - 1) - 1;
+  const double t = std::clamp((param - sd.param[i]) / (sd.param[i + 1] - sd.param[i]), 0.0, 1.0);
+  const DomainView src = view_of(source);
+  return (1 - t) * src.uv(sd.vertices[i], patch) + t * src.uv(sd.vertices[i + 1], patch);
+}
 
 Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch) {
   const DomainView view{metamesh.mesh, metamesh.partition, metamesh.vertex_patch, metamesh.vertex_uv, {}};

@@ -99,6 +99,14 @@ struct Metamesh {
 /// side or at a corner has a point in each).
 Eigen::Vector2d metamesh_uv(const Metamesh& metamesh, Index v, Index patch);
 
+/// The domain point, in `patch`, of the point at parameter `param` along side `side` of the
+/// source's layout: on the straight chord between the side's two vertices around it, where the
+/// source's domain triangulation has the edge holding that point (side parameters are linear along
+/// each side edge, as its 3-D points are), not on the boundary circle, which only the side's own
+/// vertices lie on. Where a metamesh vertex made by splitting a side edge is placed.
+/// \pre `side` bounds `patch`; 0 <= param <= 1.
+Eigen::Vector2d side_chord_uv(const ParameterizedMesh& source, Index side, double param, Index patch);
+
 /// \pre both inputs share one layout (layout_mismatch empty) and aligned sides.
 Metamesh build_metamesh(const ParameterizedMesh& source, const ParameterizedMesh& target,
                         const MetameshOptions& options);
