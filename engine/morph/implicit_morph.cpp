@@ -1,6 +1,7 @@
 #include "implicit_morph.h"
 
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include <tbb/blocked_range.h>
@@ -162,10 +163,62 @@ std::vector<PatchImplicit> seed_patch_implicits(const ParameterizedMesh& source,
   return out;
 }
 
-void solve_implicit(PatchImplicit& f) {
+/// The bordered form of the constraint system. With the constraints ordered as at the last full
+/// factorisation (the first m, then the affine part's 4 rows, then the k added since), the system
+/// is [[A, B], [B^T, C]] x = r: A (m + 4 square) the system of the first m, B's column j the added
+/// constraint j's distances to the first m and its affine row (1, u, v, t), C the added
+/// constraints' distances among themselves. With A = LU (kept), Y = A^-1 B and the Schur complement
+/// S = C - B^T Y, the added weights are S^-1 (r_k - B^T A^-1 r_m) and the rest A^-1 r_m - Y of them.
+/// Y and B^T Y grow by the new columns only, so a round that adds k' costs O(m^2 k' + m k k').
+struct ImplicitFactorCache::State {
+  std::vector<Eigen::Vector3d> points;  ///< the constraints absorbed: the first m, then the k added
+  Eigen::Index m = 0;
+  Eigen::PartialPivLU<Eigen::MatrixXd> lu;  ///< of A
+  Eigen::MatrixXd b, y, schur;              ///< B, Y = A^-1 B, S (C - B^T Y)
+};
+
+ImplicitFactorCache::ImplicitFactorCache() = default;
+ImplicitFactorCache::ImplicitFactorCache(const ImplicitFactorCache&) {}
+ImplicitFactorCache::ImplicitFactorCache(ImplicitFactorCache&&) noexcept = default;
+ImplicitFactorCache& ImplicitFactorCache::operator=(const ImplicitFactorCache& other) {
+  if (this != &other) state.reset();
+  return *this;
+}
+ImplicitFactorCache& ImplicitFactorCache::operator=(ImplicitFactorCache&&) noexcept = default;
+ImplicitFactorCache::~ImplicitFactorCache() = default;
+
+namespace {
+
+/// The added constraints pass a third of the system: factorise it whole again.
+constexpr double kRefactorShare = 1.0 / 3.0;
+
+/// |A x - r| of f's whole system (constraints in their own order, then the affine part), without
+/// forming it: O(n^2), rows in parallel, each row's sum in a fixed order.
+double residual_norm(const PatchImplicit& f, const Eigen::VectorXd& weights, const Eigen::Vector4d& affine) {
+  const std::size_t n = f.constraints.size();
+  Eigen::VectorXd rows(Eigen::Index(n) + 4);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const auto& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      const Eigen::Vector3d& ci = f.constraints[i].point;
+      double sum = affine[0] + affine[1] * ci.x() + affine[2] * ci.y() + affine[3] * ci.z();
+      for (std::size_t j = 0; j < n; ++j)
+        sum += weights[Eigen::Index(j)] * (ci - f.constraints[j].point).norm();
+      rows[Eigen::Index(i)] = sum - f.constraints[i].value;
+    }
+  });
+  Eigen::Vector4d side = Eigen::Vector4d::Zero();
+  for (std::size_t j = 0; j < n; ++j) {
+    const Eigen::Vector3d& c = f.constraints[j].point;
+    side += weights[Eigen::Index(j)] * Eigen::Vector4d(1, c.x(), c.y(), c.z());
+  }
+  rows.tail<4>() = side;
+  return rows.norm();
+}
+
+/// Factorises the system of f's constraints whole: the cache's A is all of them, nothing added.
+void factorise_whole(PatchImplicit& f, ImplicitFactorCache::State& state) {
   const Eigen::Index n = Eigen::Index(f.constraints.size());
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n + 4, n + 4);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + 4);
   tbb::parallel_for(Eigen::Index(0), n, [&](Eigen::Index i) {
     const Eigen::Vector3d& ci = f.constraints[std::size_t(i)].point;
     for (Eigen::Index j = 0; j < n; ++j) a(i, j) = (ci - f.constraints[std::size_t(j)].point).norm();
@@ -175,20 +228,109 @@ void solve_implicit(PatchImplicit& f) {
     const Eigen::Vector4d row(1, ci.x(), ci.y(), ci.z());
     a.block<1, 4>(i, n) = row.transpose();
     a.block<4, 1>(n, i) = row;
-    rhs[i] = f.constraints[std::size_t(i)].value;
   }
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(a);
-  const Eigen::VectorXd x = lu.solve(rhs);
-  if (!x.allFinite() || (a * x - rhs).norm() > 1e-8 * std::max(1.0, rhs.norm()))
-    throw TopologyError("the implicit function of patch " + std::to_string(f.patch) +
-                        " has a singular constraint system");
-  f.weights = x.head(n);
-  f.affine = x.tail<4>();
-  f.centre_u.resize(std::size_t(n));
-  f.centre_v.resize(std::size_t(n));
-  f.centre_t.resize(std::size_t(n));
-  f.weight.resize(std::size_t(n));
-  for (std::size_t j = 0; j < std::size_t(n); ++j) {
+  state.m = n;
+  state.lu.compute(a);
+  state.points.clear();
+  for (const ImplicitConstraint& c : f.constraints) state.points.push_back(c.point);
+  state.b.resize(n + 4, 0);
+  state.y.resize(n + 4, 0);
+  state.schur.resize(0, 0);
+}
+
+/// Absorbs the constraints f gained since the cache last saw it: B, Y and S grow by their columns.
+void absorb_added(const PatchImplicit& f, ImplicitFactorCache::State& state) {
+  const Eigen::Index m = state.m, old_k = Eigen::Index(state.points.size()) - m;
+  const Eigen::Index k = Eigen::Index(f.constraints.size()) - m, added = k - old_k;
+  if (added == 0) return;
+  Eigen::MatrixXd b_new(m + 4, added);
+  tbb::parallel_for(Eigen::Index(0), added, [&](Eigen::Index j) {
+    const Eigen::Vector3d& cj = f.constraints[std::size_t(m + old_k + j)].point;
+    for (Eigen::Index i = 0; i < m; ++i) b_new(i, j) = (state.points[std::size_t(i)] - cj).norm();
+    b_new.block<4, 1>(m, j) = Eigen::Vector4d(1, cj.x(), cj.y(), cj.z());
+  });
+  const Eigen::MatrixXd y_new = state.lu.solve(b_new);
+  // C among all k added, then S = C - B^T Y over the grown B and Y.
+  Eigen::MatrixXd b(m + 4, k), y(m + 4, k);
+  b << state.b, b_new;
+  y << state.y, y_new;
+  Eigen::MatrixXd schur(k, k);
+  schur.topLeftCorner(old_k, old_k) = state.schur;
+  for (Eigen::Index j = old_k; j < k; ++j) {
+    const Eigen::Vector3d& cj = f.constraints[std::size_t(m + j)].point;
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const double c = (f.constraints[std::size_t(m + i)].point - cj).norm();
+      schur(i, j) = c - b.col(i).dot(y.col(j));
+      if (i < old_k) schur(j, i) = c - b.col(j).dot(y.col(i));
+    }
+  }
+  state.b = std::move(b);
+  state.y = std::move(y);
+  state.schur = std::move(schur);
+  for (Eigen::Index j = old_k; j < k; ++j) state.points.push_back(f.constraints[std::size_t(m + j)].point);
+}
+
+/// Whether the cache holds a prefix of f's constraints (the same points, in order).
+bool cache_is_prefix(const PatchImplicit& f, const ImplicitFactorCache::State& state) {
+  if (state.points.size() > f.constraints.size()) return false;
+  for (std::size_t i = 0; i < state.points.size(); ++i)
+    if (state.points[i] != f.constraints[i].point) return false;
+  return true;
+}
+
+/// f's weights and affine part from the cache (which holds all of f's constraints).
+void solve_from_cache(const PatchImplicit& f, const ImplicitFactorCache::State& state,
+                      Eigen::VectorXd& weights, Eigen::Vector4d& affine) {
+  const Eigen::Index m = state.m, k = Eigen::Index(f.constraints.size()) - m;
+  Eigen::VectorXd r_m = Eigen::VectorXd::Zero(m + 4), r_k(k);
+  for (Eigen::Index i = 0; i < m; ++i) r_m[i] = f.constraints[std::size_t(i)].value;
+  for (Eigen::Index i = 0; i < k; ++i) r_k[i] = f.constraints[std::size_t(m + i)].value;
+  Eigen::VectorXd x_m = state.lu.solve(r_m);
+  Eigen::VectorXd x_k;
+  if (k > 0) {
+    x_k = Eigen::PartialPivLU<Eigen::MatrixXd>(state.schur).solve(r_k - state.b.transpose() * x_m);
+    x_m -= state.y * x_k;
+  }
+  weights.resize(m + k);
+  weights.head(m) = x_m.head(m);
+  if (k > 0) weights.tail(k) = x_k;
+  affine = x_m.tail<4>();
+}
+
+}  // namespace
+
+void solve_implicit(PatchImplicit& f) {
+  const std::size_t n = f.constraints.size();
+  double rhs_norm = 0;
+  for (const ImplicitConstraint& c : f.constraints) rhs_norm += c.value * c.value;
+  const double tolerance = 1e-8 * std::max(1.0, std::sqrt(rhs_norm));
+  auto& state = f.factor.state;
+  Eigen::VectorXd weights;
+  Eigen::Vector4d affine;
+  bool solved = false;
+  if (state && cache_is_prefix(f, *state) &&
+      double(n - std::size_t(state->m)) <= kRefactorShare * double(n)) {
+    absorb_added(f, *state);
+    solve_from_cache(f, *state, weights, affine);
+    solved = weights.allFinite() && affine.allFinite() && residual_norm(f, weights, affine) <= tolerance;
+  }
+  if (!solved) {
+    state = std::make_unique<ImplicitFactorCache::State>();
+    factorise_whole(f, *state);
+    solve_from_cache(f, *state, weights, affine);
+    if (!weights.allFinite() || !affine.allFinite() || residual_norm(f, weights, affine) > tolerance) {
+      state.reset();
+      throw TopologyError("the implicit function of patch " + std::to_string(f.patch) +
+                          " has a singular constraint system");
+    }
+  }
+  f.weights = std::move(weights);
+  f.affine = affine;
+  f.centre_u.resize(n);
+  f.centre_v.resize(n);
+  f.centre_t.resize(n);
+  f.weight.resize(n);
+  for (std::size_t j = 0; j < n; ++j) {
     f.centre_u[j] = f.constraints[j].point.x();
     f.centre_v[j] = f.constraints[j].point.y();
     f.centre_t[j] = f.constraints[j].point.z();

@@ -8,6 +8,7 @@
 ///
 /// The seed's constraints alone leave part of the surface near the loops negative at the end
 /// planes; morph.h adds constraints where the sign disagrees with the scaffolds until it agrees.
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -28,6 +29,21 @@ struct ImplicitOptions {
   std::size_t loop_samples = 32;  ///< zero constraints per loop at most (evenly along it)
 };
 
+/// What solve_implicit keeps between solves of one function whose constraints only grow: the LU
+/// of the system as it was at its last full factorisation and what the constraints added since
+/// contribute (see implicit_morph.cpp). A copy starts without it (its next solve factorises anew).
+class ImplicitFactorCache {
+public:
+  struct State;
+  ImplicitFactorCache();
+  ImplicitFactorCache(const ImplicitFactorCache&);
+  ImplicitFactorCache(ImplicitFactorCache&&) noexcept;
+  ImplicitFactorCache& operator=(const ImplicitFactorCache&);
+  ImplicitFactorCache& operator=(ImplicitFactorCache&&) noexcept;
+  ~ImplicitFactorCache();
+  std::unique_ptr<State> state;
+};
+
 struct PatchImplicit {
   Index patch = kInvalid;
   double time_scale = 0;  ///< T: the target's time plane
@@ -45,6 +61,7 @@ struct PatchImplicit {
   double drift_bound(const Eigen::Vector2d& uv) const;
   /// Adds psi(uv, t) = value (t in [0, T]) unless a constraint is already there; false then.
   bool add(const Eigen::Vector2d& uv, double t, double value);
+  ImplicitFactorCache factor;  ///< solve_implicit's, for the next solve after more add()s
 };
 
 /// The seed's constraints for every patch holding cut loops of either prepared mesh (one entry per
@@ -57,8 +74,13 @@ std::vector<PatchImplicit> seed_patch_implicits(const ParameterizedMesh& source,
                                                 const ParameterizedMesh& target,
                                                 const ImplicitOptions& options = {});
 
-/// Solves f's weights and affine part densely (Eigen LU) from its constraints.
-/// \throw TopologyError when the constraint system is singular (coincident constraints).
+/// Solves f's weights and affine part densely from its constraints. The first solve factorises the
+/// whole system (Eigen's partial-pivoting LU); a solve after constraints were added (add(), never
+/// removed) reuses that factorisation and solves only the added constraints' Schur complement, in
+/// O(n^2 k) for k added to n instead of O(n^3), until they are a third of the system; then, or when
+/// the residual check fails, it factorises anew. The same constraints added in the same order give
+/// the same bits. \throw TopologyError when the constraint system is singular (coincident
+/// constraints).
 void solve_implicit(PatchImplicit& f);
 
 /// seed_patch_implicits, each solved.
