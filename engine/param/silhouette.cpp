@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <numbers>
 #include <queue>
 #include <span>
 #include <string>
@@ -137,11 +138,75 @@ void require_sphere(const Mesh& mesh) {
   }
 }
 
+/// Cost factor of a silhouette path step far inside the outline (outline_face_path): a step
+/// through the centre of the view costs 1 + kInnerPenalty times one along the outline.
+constexpr double kInnerPenalty = 24;
+/// Cost factor added to a step outside its path's screen sector (outline_face_path).
+constexpr double kOffSectorPenalty = 48;
+/// Angular sectors of the outline estimate (ViewOutline).
+constexpr int kOutlineBins = 180;
+
+/// The outline of the view, estimated per direction about the centre of the screen bounding box:
+/// in each of kOutlineBins sectors of angle, the largest screen distance of a vertex from the
+/// centre (over the sector and its two neighbours, so that a sparse sector does not take its few
+/// vertices for the outline).
+class ViewOutline {
+public:
+  ViewOutline(std::span<const double> x, std::span<const double> y) : reach_(kOutlineBins, 0) {
+    double lo_x = std::numeric_limits<double>::infinity(), hi_x = -lo_x, lo_y = lo_x, hi_y = -lo_x;
+    for (std::size_t v = 0; v < x.size(); ++v) {
+      lo_x = std::min(lo_x, x[v]);
+      hi_x = std::max(hi_x, x[v]);
+      lo_y = std::min(lo_y, y[v]);
+      hi_y = std::max(hi_y, y[v]);
+    }
+    cx_ = 0.5 * (lo_x + hi_x);
+    cy_ = 0.5 * (lo_y + hi_y);
+    std::vector<double> largest(kOutlineBins, 0);
+    for (std::size_t v = 0; v < x.size(); ++v) {
+      double& l = largest[sector(x[v], y[v])];
+      l = std::max(l, std::hypot(x[v] - cx_, y[v] - cy_));
+    }
+    for (int b = 0; b < kOutlineBins; ++b)
+      reach_[b] = std::max(
+          {largest[(b + kOutlineBins - 1) % kOutlineBins], largest[b], largest[(b + 1) % kOutlineBins]});
+  }
+
+  /// 1 on the outline, 0 at the centre.
+  double outerness(double x, double y) const {
+    const double r = reach_[sector(x, y)];
+    return r > 0 ? std::min(1.0, std::hypot(x - cx_, y - cy_) / r) : 1.0;
+  }
+  /// Screen angle about the centre, counter-clockwise, in (-pi, pi].
+  double angle(double x, double y) const { return std::atan2(y - cy_, x - cx_); }
+
+private:
+  int sector(double x, double y) const {
+    const double turn = (angle(x, y) + std::numbers::pi) / (2 * std::numbers::pi);
+    return std::clamp(int(turn * kOutlineBins), 0, kOutlineBins - 1);
+  }
+  double cx_ = 0, cy_ = 0;
+  std::vector<double> reach_;
+};
+
+/// Clockwise angle from a to b, in [0, 2 pi).
+double clockwise_from(double a, double b) {
+  double d = a - b;
+  while (d < 0) d += 2 * std::numbers::pi;
+  while (d >= 2 * std::numbers::pi) d -= 2 * std::numbers::pi;
+  return d;
+}
+
 /// The four refined paths and the bookkeeping that tracing them keeps in sync.
 class SilhouetteTracer {
 public:
-  SilhouetteTracer(GenusReduction& reduction, std::vector<char> near_jacobi)
-      : r_(reduction), mesh_(reduction.mesh), near_jacobi_(std::move(near_jacobi)) {}
+  SilhouetteTracer(GenusReduction& reduction, std::vector<char> near_jacobi, const ScreenCoordinates& screen)
+      : r_(reduction),
+        mesh_(reduction.mesh),
+        near_jacobi_(std::move(near_jacobi)),
+        x_(screen.x),
+        y_(screen.y),
+        outline_(screen.x, screen.y) {}
 
   /// Path from -> to (vertex list), or empty when none crosses only admissible edges.
   std::vector<Index> trace(Index from, Index to, bool restricted) {
@@ -156,7 +221,7 @@ public:
       if (cut_loop_edge(c) || blocked_.count(edge_key(a, b)) != 0) return false;
       return !restricted || near_jacobi_[a] || near_jacobi_[b];
     };
-    const FacePath face_path = shortest_face_path(mesh_, starts, target, crossable);
+    const FacePath face_path = outline_face_path(from, to, starts, target, crossable);
     if (face_path.reached == kInvalid) return {};
     std::vector<Index> path = extract_edge_path(mesh_, from, to, face_path, [&](const Refinement& step) {
       r_.scaffold_vertex.push_back(0);
@@ -174,6 +239,28 @@ public:
               near = near || near_jacobi_[v];
       }
       near_jacobi_.push_back(near);
+      // Screen position of the new vertex: the split edge's midpoint, or the split face's centroid.
+      double sx = 0, sy = 0;
+      int count = 0;
+      const auto add = [&](Index v) {
+        sx += x_[v];
+        sy += y_[v];
+        ++count;
+      };
+      if (step.split[0] != kInvalid) {
+        add(step.split[0]);
+        add(step.split[1]);
+      } else {
+        std::vector<Index> corners;
+        for (const auto& piece : step.faces)
+          for (Index k = 0; k < 3; ++k)
+            if (const Index v = mesh_.vertex(3 * piece.first + k);
+                v != step.vertex && std::find(corners.begin(), corners.end(), v) == corners.end())
+              corners.push_back(v);
+        for (const Index v : corners) add(v);
+      }
+      x_.push_back(sx / std::max(count, 1));
+      y_.push_back(sy / std::max(count, 1));
       for (const auto& [face, parent] : step.faces) {
         assert(face == r_.scaffold_face.size());
         r_.scaffold_face.push_back(r_.scaffold_face[parent]);
@@ -189,6 +276,70 @@ public:
   }
 
 private:
+  /// Dijkstra on the dual graph (as detail::shortest_face_path), each step's centroid distance
+  /// times a cost factor at the crossed edge's screen midpoint m: 1 + kInnerPenalty (1 - o)^2, o
+  /// its outerness (ViewOutline), plus kOffSectorPenalty times min(1, e / (pi / 8)), e how far
+  /// (in angle about the screen centre) m lies outside the clockwise sector from `from` to `to`.
+  /// So among the admissible routes the path takes the one along the outline of the view, on its
+  /// own side of it. The Jacobi set of a real mesh also holds inner contours (around a face,
+  /// between legs, inside ears, along a back seen from the side), and the shortest route through
+  /// them cuts across the body or runs beside an earlier path: a cow seen from the side had its
+  /// nose -> hoof path run back along the spine next to the tail -> horn path, a cow seen from
+  /// the front had three corners on its head and its two long paths down its chest side by side,
+  /// each making a front patch a strip a few faces wide, which no embedding of the disk maps
+  /// without stretching it by its aspect ratio.
+  template <class Crossable>
+  FacePath outline_face_path(Index from, Index to, std::span<const Index> starts,
+                             const std::vector<char>& target, const Crossable& crossable) const {
+    const double start = outline_.angle(x_[from], y_[from]);
+    const double span = clockwise_from(start, outline_.angle(x_[to], y_[to]));
+    const auto factor = [&](Index a, Index b) {
+      const double mx = 0.5 * (x_[a] + x_[b]), my = 0.5 * (y_[a] + y_[b]);
+      const double inner = 1 - outline_.outerness(mx, my);
+      const double cw = clockwise_from(start, outline_.angle(mx, my));
+      const double outside = cw <= span ? 0.0 : std::min(cw - span, 2 * std::numbers::pi - cw);
+      return 1 + kInnerPenalty * inner * inner +
+             kOffSectorPenalty * std::min(1.0, outside / (std::numbers::pi / 8));
+    };
+    const Index nf = mesh_.num_faces();
+    std::vector<double> distance(nf, std::numeric_limits<double>::infinity());
+    std::vector<Index> entry(nf, kInvalid);
+    using Item = std::pair<double, Index>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+    for (Index f : starts) {
+      distance[f] = 0;
+      queue.emplace(0.0, f);
+    }
+    FacePath path;
+    while (!queue.empty()) {
+      const auto [d, f] = queue.top();
+      queue.pop();
+      if (d > distance[f]) continue;
+      if (target[f]) {
+        path.reached = f;
+        break;
+      }
+      const Eigen::Vector3d cf = detail::centroid(mesh_, f);
+      for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+        const Index o = mesh_.opposite(c);
+        if (o == kInvalid || !crossable(c)) continue;
+        const Index g = Mesh::face(o);
+        const double nd = d + (detail::centroid(mesh_, g) - cf).norm() *
+                                  factor(mesh_.vertex(Mesh::next(c)), mesh_.vertex(Mesh::prev(c)));
+        if (nd < distance[g]) {
+          distance[g] = nd;
+          entry[g] = c;
+          queue.emplace(nd, g);
+        }
+      }
+    }
+    if (path.reached == kInvalid) return path;
+    for (Index f = path.reached; entry[f] != kInvalid; f = Mesh::face(entry[f]))
+      path.crossed.emplace_back(mesh_.vertex(Mesh::next(entry[f])), mesh_.vertex(Mesh::prev(entry[f])));
+    std::reverse(path.crossed.begin(), path.crossed.end());
+    return path;
+  }
+
   /// E_T: the edges of cut loops, the only ones with a scaffold face on exactly one side.
   bool cut_loop_edge(Index c) const {
     return r_.scaffold_face[Mesh::face(c)] != r_.scaffold_face[Mesh::face(mesh_.opposite(c))];
@@ -198,6 +349,8 @@ private:
   Mesh& mesh_;
   std::vector<char> near_jacobi_;              // per vertex: touches a Jacobi edge; E_J = edges touching one
   std::unordered_set<std::uint64_t> blocked_;  // edges of the paths extracted so far
+  std::vector<double> x_, y_;                  // per vertex: screen position (new ones interpolated)
+  ViewOutline outline_;
 };
 
 std::string vertex_pair_text(const char* what, Index a, Index b) {
@@ -309,9 +462,9 @@ void assign_waypoints(const ScreenCoordinates& screen, std::span<const Index> wa
 
 /// The four paths corner -> waypoints -> next corner, each piece near the Jacobi set when it can
 /// be (out.restricted), refining the mesh as they go. \throw TopologyError when a piece has no path.
-void trace_paths(GenusReduction& reduction, std::vector<char> near_jacobi, std::span<const Index> waypoints,
-                 ConstrainedSilhouette& out) {
-  SilhouetteTracer tracer(reduction, std::move(near_jacobi));
+void trace_paths(GenusReduction& reduction, std::vector<char> near_jacobi, const ScreenCoordinates& screen,
+                 std::span<const Index> waypoints, ConstrainedSilhouette& out) {
+  SilhouetteTracer tracer(reduction, std::move(near_jacobi), screen);
   for (int k = 0; k < 4; ++k) {
     std::vector<Index> stops{out.corners[k]};
     for (std::size_t i : out.segment_waypoints[k]) stops.push_back(waypoints[i]);
@@ -418,7 +571,7 @@ ConstrainedSilhouette trace_constrained_silhouette(GenusReduction& reduction, co
   out.corners = choose_corners(screen, admissible);
   std::vector<char> near_jacobi = near_jacobi_vertices(mesh, screen, out.jacobi_edges);
   assign_waypoints(screen, waypoints, out);
-  trace_paths(reduction, std::move(near_jacobi), waypoints, out);
+  trace_paths(reduction, std::move(near_jacobi), screen, waypoints, out);
 
   const std::vector<Index> region = silhouette_regions(mesh, out.paths);
   const Index front = front_region(mesh, out.paths, region);

@@ -2,7 +2,10 @@
 /// Constrained silhouette (seed s.5, "Constrained Silhouette"): a simple closed edge path through
 /// the four screen-extremal original vertices x_min, y_max, x_max, y_min that follows the Jacobi set
 /// of the screen coordinates (the silhouette for the view) where it can and never crosses a Jacobi
-/// loop. On a genus-0 reduced mesh it cuts the surface into two disks, front and back.
+/// loop. On a genus-0 reduced mesh it cuts the surface into two disks, front and back. Among the
+/// paths near the Jacobi set it takes the one along the outline of the view, within its own screen
+/// sector between its two corners: the shortest one cuts across the body through inner contours
+/// and makes a front patch that is a strip a few faces wide (see trace_constrained_silhouette).
 #include <array>
 #include <cstdint>
 #include <span>
@@ -60,6 +63,14 @@ struct ConstrainedSilhouette {
 /// The front disk is the one on the right of the paths' direction: x_min -> y_max -> x_max -> y_min
 /// runs clockwise on screen around the faces that face the viewer, so on any ordinary mesh the
 /// front faces the viewer, and the layout is the same on every mesh by construction.
+///
+/// Path costs: each step of a path's dual Dijkstra costs its centroid distance times
+/// 1 + 24 (1 - o)^2 + 48 min(1, e / (pi / 8)), o the crossed edge's outerness (its screen distance
+/// from the centre of the screen bounding box over the outline's in that direction, 1 on the
+/// outline) and e how far outside the clockwise screen sector from the piece's start to its end
+/// (angles about that centre) the edge lies. Patches that are strips make the embedding stretch by
+/// their aspect ratio: spot seen from the front (its horns x_min and x_max, an ear y_max, a hoof
+/// y_min) had a front of 1138 of 6928 faces and a composite distortion of 8e3 against a torus.
 ///
 /// Waypoints (silhouette landmarks): vertices the silhouette must pass through. Each goes into the
 /// path between the corners around it on screen (clockwise angle about the corners' centroid,
