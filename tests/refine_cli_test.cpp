@@ -5,7 +5,9 @@
 // genus at both ends; the bytes do not depend on the thread count; bad input is refused.
 #include <catch2/catch.hpp>
 
+#include <map>
 #include <numeric>
+#include <set>
 
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -32,30 +34,55 @@ double distance(const Mesh& a, const Mesh& b) {
 }
 
 /// What the GLB shows at `time`, with coincident vertices merged: parts meet at bit-identical
-/// points. At the ends (`at_end`) the two rims of a cut tunnel meet too, but only up to float
-/// rounding (the file stores a rim's start and its morph delta, not its end): there vertices closer
-/// than 1e-6 of the diagonal are merged as well.
+/// points. At the last keyframe (`at_end`) the two rims of a cut tunnel of DST meet too, but only up
+/// to float rounding (the file stores a rim's start and its morph delta, not its end): there the
+/// vertices on the boundary of the surface (the rims) closer than 1e-6 of the diagonal are merged
+/// as well. Only rim vertices: a short edge inside the surface (refinement quarters the metamesh's
+/// shortest edges at every level) is not a rim to close.
 Mesh welded_surface(const std::filesystem::path& glb, double time, bool at_end) {
   io::PlayedSurface played = io::play_gltf_animation(glb, time);
+  weld_exact_duplicates(played.positions, played.triangles, /*keep_pinches=*/false);
+  if (!at_end) return Mesh(played.positions, played.triangles);
   std::vector<double>& p = played.positions;
   const std::size_t n = p.size() / 3;
-  const double eps = at_end ? 1e-6 * bounding_box_diagonal(Mesh(played.positions, played.triangles)) : 0.0;
-  std::vector<Index> order(n), parent(n);
-  std::iota(order.begin(), order.end(), Index(0));
-  std::iota(parent.begin(), parent.end(), Index(0));
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) { return p[3 * a] < p[3 * b]; });
-  auto root = [&](Index v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n && p[3 * order[j]] - p[3 * order[i]] <= eps; ++j) {
-      const Index a = order[i], b = order[j];
-      if (std::hypot(p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1], p[3 * a + 2] - p[3 * b + 2]) <= eps) {
-        const Index ra = root(a), rb = root(b);
-        parent[std::max(ra, rb)] = std::min(ra, rb);
-      }
+  const double eps = 1e-6 * bounding_box_diagonal(Mesh(played.positions, played.triangles));
+  std::map<std::pair<Index, Index>, int> edge_faces;
+  for (std::size_t f = 0; f + 2 < played.triangles.size(); f += 3)
+    for (int k = 0; k < 3; ++k) {
+      const Index a = played.triangles[f + k], b = played.triangles[f + (k + 1) % 3];
+      ++edge_faces[{std::min(a, b), std::max(a, b)}];
     }
+  std::vector<char> rim(n, 0);
+  for (const auto& [edge, faces] : edge_faces)
+    if (faces == 1) rim[edge.first] = rim[edge.second] = 1;
+  // Each rim vertex goes with its nearest rim vertex within eps that is not its neighbour on the
+  // rim, when that choice is mutual: a rim's own short edges (and the near vertices beside them)
+  // stay, its twin on the other rim (float rounding away) is found.
+  std::set<std::pair<Index, Index>> edges;
+  for (const auto& [edge, faces] : edge_faces) edges.insert(edge);
+  std::vector<Index> order;
+  for (Index v = 0; v < Index(n); ++v)
+    if (rim[v]) order.push_back(v);
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) { return p[3 * a] < p[3 * b]; });
+  auto gap = [&](Index a, Index b) {
+    return std::hypot(p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1], p[3 * a + 2] - p[3 * b + 2]);
+  };
+  std::vector<Index> nearest(n, kInvalid);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const Index a = order[i];
+    double best = eps;
+    for (std::size_t j = i; j-- > 0 && p[3 * a] - p[3 * order[j]] <= eps;)
+      if (const Index b = order[j]; !edges.count({std::min(a, b), std::max(a, b)}) && gap(a, b) <= best)
+        best = gap(a, b), nearest[a] = b;
+    for (std::size_t j = i + 1; j < order.size() && p[3 * order[j]] - p[3 * a] <= eps; ++j)
+      if (const Index b = order[j]; !edges.count({std::min(a, b), std::max(a, b)}) && gap(a, b) < best)
+        best = gap(a, b), nearest[a] = b;
+  }
+  std::vector<Index> parent(n);
+  std::iota(parent.begin(), parent.end(), Index(0));
+  for (const Index a : order)
+    if (const Index b = nearest[a]; b != kInvalid && nearest[b] == a) parent[std::max(a, b)] = std::min(a, b);
+  auto root = [&](Index v) { return parent[v]; };
   for (Index& v : played.triangles) {
     const Index r = root(v);
     for (int k = 0; k < 3; ++k) p[3 * v + k] = p[3 * r + k];
@@ -163,8 +190,9 @@ TEST_CASE("refine of a morph GLB plays the same morph with 4^N the triangles, wa
     for (int k = 0; k < MorphFixture::frames; ++k) {
       INFO("keyframe " << k);
       const bool end = k == 0 || k + 1 == MorphFixture::frames;
-      const Mesh before = welded_surface(m.glb, MorphFixture::time(k), end);
-      const Mesh after = welded_surface(refined, MorphFixture::time(k), end);
+      const bool last = k + 1 == MorphFixture::frames;
+      const Mesh before = welded_surface(m.glb, MorphFixture::time(k), last);
+      const Mesh after = welded_surface(refined, MorphFixture::time(k), last);
       CHECK(after.num_faces() == before.num_faces() * growth);
       const TopologyReport b = validate_mesh(before), a = validate_mesh(after);
       // Parts meet without cracks: every boundary edge of the refined surface lies on one of the
