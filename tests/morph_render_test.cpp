@@ -31,7 +31,9 @@ namespace {
 //                                                          smoother than DST: wide, soft changes)
 //   torus-2304v -> spot                                   0.17 %   (one small torn spot at the neck)
 //   fish-945v -> knight-502v                              1.2 %    (streaks over the legs and chest)
-//   spot -> cow                                           2.7 %    (speckles over the legs and belly)
+//   spot -> cow                                           2.7 %    (speckles over the legs and belly;
+//                                                          0.40 % after it: SLIM embeddings, the
+//                                                          outline silhouette, the metamesh by cells)
 // From the back (the right flank, lit less): spot -> cow 0.52 %, cow -> cow 0.06 % (the morph writes
 // its own end normals, DST's file those write_mesh computes), the generated end 0.04 %.
 // kMaxSpeckleShare sits between the ends that look clean (3x above the worst of them) and those
@@ -177,7 +179,7 @@ TEST_CASE("three.js render: a clean morph's last keyframe shades like DST alone"
   }
 }
 
-TEST_CASE("three.js render: spot -> cow's last keyframe is detected as speckled, cow -> cow's is clean",
+TEST_CASE("three.js render: spot -> cow's and cow -> cow's last keyframes shade like the cow alone",
           "[render][threejs][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
@@ -208,8 +210,8 @@ TEST_CASE("three.js render: spot -> cow's last keyframe is detected as speckled,
     CHECK(bad["inside"].get<int>() >= kMinInsidePixels);
     worst = std::max(worst, bad["speckleShare"].get<double>());
   }
-  // Today's map folds about 10% of spot -> cow's end frame and cuts 38% of it into slivers: the
-  // render must show it, or the measure is blind. Once the map meets its quality targets this
-  // becomes `worst <= kMaxSpeckleShare`.
-  CHECK(worst > kMaxSpeckleShare);
+  // Before the map-quality work (harmonic embeddings, the metamesh refined by edge bisection) this
+  // end was speckled: 2.7% from the front, 10% of its area folded, 38% slivers. The probe test above
+  // shows the measure sees such speckles; here the end must shade like DST alone.
+  CHECK(worst <= kMaxSpeckleShare);
 }
