@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <span>
 #include <utility>
@@ -245,11 +246,22 @@ private:
     prepare_target_tables();
     dirty_cell_.assign(source_.mesh().num_faces(), 1);
     cell_error_.assign(source_.mesh().num_faces(), 0.0);
-    const int passes = std::min(options_.max_passes, kMaxPasses);
-    for (int pass = 0; pass < passes; ++pass) {
+    // Past kMaxPasses, passes go on while they unfold faces (the folded faces' cells take their
+    // target vertices, then crossings), up to kMaxFoldPasses and while the metamesh stays well
+    // inside twice the larger input.
+    const double vertex_budget =
+        kFoldVertexShare * double(std::max(source_.mesh().num_vertices(), target_.mesh().num_vertices()));
+    std::size_t folded_before = std::numeric_limits<std::size_t>::max();
+    for (int pass = 0; pass < std::min(options_.max_passes, kMaxFoldPasses); ++pass) {
+      fold_pass_ = pass >= 1;
       const PassResult r = refine_pass();
       if (r.changed) ++m.refinement_passes;
       if (!r.changed || std::none_of(dirty_cell_.begin(), dirty_cell_.end(), [](char d) { return d; })) break;
+      const std::size_t folded_now = folded_faces();
+      if (pass + 1 >= kMaxPasses &&
+          (folded_now == 0 || folded_now >= folded_before || double(m.mesh.num_vertices()) > vertex_budget))
+        break;
+      folded_before = folded_now;
     }
     const double worst = *std::max_element(cell_error_.begin(), cell_error_.end());
     m.max_error = worst / bounding_box_diagonal(target_.mesh());
@@ -259,6 +271,12 @@ private:
   /// At most this many refinement passes, whatever the options say: the first does nearly all
   /// the work, the next ones only retry the cells it left beyond the tolerance or folded.
   static constexpr int kMaxPasses = 3;
+  /// Passes at most while the folded faces keep getting fewer (each pass touches only the cells
+  /// still folded or beyond the tolerance, so the later ones are cheap).
+  static constexpr int kMaxFoldPasses = 8;
+  /// No pass past kMaxPasses starts once the metamesh has this many times the larger input's
+  /// vertices (the budget is twice; a pass adds a few percent at most).
+  static constexpr double kFoldVertexShare = 1.6;
   /// A target vertex closer than this to a metamesh vertex or to an edge that stays, relative to
   /// its own shortest edge (in the domain or at t = 1), is not inserted: it would only make a
   /// sliver, and the metamesh is that close to it already.
@@ -268,6 +286,11 @@ private:
   /// edge's own), at t = 1 of that edge's length or of the span being split, the smaller (no
   /// needle along the edge).
   static constexpr double kMinSpacing = 0.05;
+  /// A point put on an edge of a folded face only to split it keeps this fraction of the edge
+  /// from its ends, at both ends of the morph (a needle would fold again).
+  static constexpr double kFoldSpacing = 0.2;
+  /// ... and makes no face with a smallest angle under this sine (2 degrees) at either end.
+  static constexpr double kFoldSine = 0.0349;
   /// A cell of several faces none of which is below this angle (radians) at either end, nor
   /// folded, is left as it is unless points go into it.
   static constexpr double kPoorAngle = 0.05;
@@ -486,13 +509,36 @@ private:
   /// point of the line lies within the tolerance of the chords between them (Douglas-Peucker),
   /// keeping chosen points kMinSpacing of the local size apart (at both ends); `residual` gets
   /// the largest distance left.
+  /// `unfolded` (set when the edge bounds a face folded at t = 1): when the tolerance needs no
+  /// point on it, it still gets the crossing that leaves the fewest of the faces it makes folded
+  /// at t = 1 (`unfolded` gives that count, or a negative one for a point that would make a
+  /// sliver), when that is fewer than the faces beside the edge now fold; the farther from the
+  /// chord on ties. The folded face is split along the target's own edge there.
   std::vector<EdgePoint> choose_edge_points(const std::vector<EdgePoint>& line, const Eigen::Vector3d& a1,
-                                            const Eigen::Vector3d& b1, double& residual) const {
+                                            const Eigen::Vector3d& b1, double& residual,
+                                            const std::function<int(const EdgePoint&)>& unfolded = {},
+                                            int folded_now = 0) const {
     // Most edges follow the target within the tolerance as they are.
     if (std::all_of(line.begin(), line.end(), [&](const EdgePoint& x) {
           return detail::point_segment_distance(x.p1, a1, b1) <= tolerance_;
-        }))
-      return {};
+        })) {
+      if (!unfolded) return {};
+      const EdgePoint* pick = nullptr;
+      int pick_folded = folded_now;
+      double pick_error = -1;
+      for (const EdgePoint& x : line) {
+        const bool spaced =
+            std::min(x.s, 1 - x.s) >= kFoldSpacing &&
+            std::min((x.p1 - a1).norm(), (x.p1 - b1).norm()) >= kFoldSpacing * (b1 - a1).norm();
+        if (!spaced) continue;
+        const int folded = unfolded(x);
+        const double e = detail::point_segment_distance(x.p1, a1, b1);
+        if (folded >= 0 && (folded < pick_folded || (folded == pick_folded && pick && e > pick_error)))
+          pick_folded = folded, pick_error = e, pick = &x;
+      }
+      if (!pick) return {};
+      return {*pick};
+    }
     const std::size_t n = line.size() + 2;
     auto at = [&](std::size_t i) -> const Eigen::Vector3d& {
       return i == 0 ? a1 : i + 1 == n ? b1 : line[i - 1].p1;
@@ -582,9 +628,33 @@ private:
         const Index p = m.partition.face_patch[Mesh::face(c)];
         line.clear();
         target_crossings(p, meta.uv(a, p), meta.uv(b, p), line, &m.on_target[a]);
+        const Index o = m.mesh.opposite(c);
+        // A folded face's edge is split where the four faces it makes are no slivers at either end
+        // and fewer of them fold.
+        const auto unfolded = [&](const EdgePoint& x) {
+          const Eigen::Vector3d p0 = (1 - x.s) * m.mesh.position(a) + x.s * m.mesh.position(b);
+          const Eigen::Vector3d n1 = target_normal(x.on_target);
+          int folded = 0;
+          for (const Index apex : {m.mesh.vertex(c), m.mesh.vertex(o)})
+            for (const Index end : {a, b}) {
+              const Eigen::Vector3d q1 = position_at_target(apex), e1 = position_at_target(end);
+              if (detail::sin_min_angle(m.mesh.position(apex), m.mesh.position(end), p0) < kFoldSine ||
+                  detail::sin_min_angle(q1, e1, x.p1) < kFoldSine)
+                return -1;
+              // Orientation as the face (apex, end, x) or (apex, x, end) has it in the metamesh:
+              // (end, x) runs along the edge as the apex's face has it.
+              const bool forward = (apex == m.mesh.vertex(c)) == (end == m.mesh.vertex(Mesh::next(c)));
+              const Eigen::Vector3d n = forward ? (e1 - q1).cross(x.p1 - q1) : (x.p1 - q1).cross(e1 - q1);
+              folded += !(n.dot(vertex_normal_[apex] + vertex_normal_[end] + n1) > 0);
+            }
+          return folded;
+        };
+        const int folded_now = face_folded_[Mesh::face(c)] + face_folded_[Mesh::face(o)];
         if (!line.empty())
-          plan.points[e] =
-              choose_edge_points(line, position_at_target(a), position_at_target(b), plan.residual[e]);
+          plan.points[e] = choose_edge_points(
+              line, position_at_target(a), position_at_target(b), plan.residual[e],
+              fold_pass_ && folded_now > 0 ? unfolded : std::function<int(const EdgePoint&)>{},
+              2 * folded_now);
       }
     });
     // A source seam's two copies get the same points (both chosen lists, merged by parameter).
@@ -658,6 +728,28 @@ private:
     detail::CellOutput out;
   };
 
+  /// Whether face f (off the target's scaffold) folds at t = 1 against the target's normals at
+  /// its corners (`normals`: per vertex).
+  bool folded_at_target(Index f, const std::vector<Eigen::Vector3d>& normals) const {
+    const Metamesh& m = result_;
+    if (m.target_scaffold_face[f]) return false;
+    const Index a = m.mesh.vertex(3 * f), b = m.mesh.vertex(3 * f + 1), c = m.mesh.vertex(3 * f + 2);
+    const Eigen::Vector3d a1 = position_at_target(a), b1 = position_at_target(b), c1 = position_at_target(c);
+    return !((b1 - a1).cross(c1 - a1).dot(normals[a] + normals[b] + normals[c]) > 0);
+  }
+
+  /// Faces of the metamesh folded at t = 1 (folded_at_target), after a pass.
+  std::size_t folded_faces() {
+    const Metamesh& m = result_;
+    vertex_normal_.resize(m.mesh.num_vertices());
+    tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
+      for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
+    });
+    std::size_t folded = 0;
+    for (Index f = 0; f < m.mesh.num_faces(); ++f) folded += folded_at_target(f, vertex_normal_);
+    return folded;
+  }
+
   PassResult refine_pass() {
     Metamesh& m = result_;
     PassResult result;
@@ -665,6 +757,15 @@ private:
     tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
       for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
     });
+    face_folded_.assign(m.mesh.num_faces(), 0);
+    tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_faces(), 1024), [&](const auto& r) {
+      for (Index f = r.begin(); f != r.end(); ++f) face_folded_[f] = folded_at_target(f, vertex_normal_);
+    });
+    // A cell with a folded face is reworked even when no pass has touched it (one face, no
+    // candidates beyond the tolerance): its edges get points to split it by.
+    if (fold_pass_)
+      for (Index f = 0; f < m.mesh.num_faces(); ++f)
+        if (face_folded_[f]) dirty_cell_[source_face_[f]] = 1;
     const std::vector<std::pair<Index, Index>> inside = locate_candidates();
     const EdgePlan plan = plan_edge_points();
     const Index first_new = m.mesh.num_vertices();
@@ -1613,6 +1714,8 @@ private:
   std::vector<double> target_spacing0_, target_spacing1_;  // per target vertex: shortest edge (domain, 3-D)
   std::vector<Eigen::Vector3d> vertex_normal_;  // per metamesh vertex: the target's normal at t = 1
   std::vector<char> dirty_cell_;                // per input face: refined by the next pass
+  std::vector<char> face_folded_;               // per metamesh face: folded at t = 1 (this pass)
+  bool fold_pass_ = false;                      // a pass after the first: folded faces get points
   std::vector<Index> candidate_cell_;           // per target vertex: the input face its domain point is in
   std::vector<double> cell_error_;              // per input face: largest distance left at its checks
   double tolerance_ = 0;
