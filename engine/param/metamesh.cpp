@@ -246,22 +246,16 @@ private:
     prepare_target_tables();
     dirty_cell_.assign(source_.mesh().num_faces(), 1);
     cell_error_.assign(source_.mesh().num_faces(), 0.0);
-    // Past kMaxPasses, passes go on while they unfold faces (the folded faces' cells take their
-    // target vertices, then crossings), up to kMaxFoldPasses and while the metamesh stays well
-    // inside twice the larger input.
-    const double vertex_budget =
-        kFoldVertexShare * double(std::max(source_.mesh().num_vertices(), target_.mesh().num_vertices()));
-    std::size_t folded_before = std::numeric_limits<std::size_t>::max();
-    for (int pass = 0; pass < std::min(options_.max_passes, kMaxFoldPasses); ++pass) {
+    // From the second pass on, the cells of faces folded at t = 1 are reworked and their edges
+    // split where that unfolds them (plan_edge_points). Passes past the third were measured to
+    // leave as many folds and more slivers (skull-5k -> elephant: 0.41% / 3.4% with three, 0.41% /
+    // 4.0% going on while the folded faces got fewer, six passes).
+    const int passes = std::min(options_.max_passes, kMaxPasses);
+    for (int pass = 0; pass < passes; ++pass) {
       fold_pass_ = pass >= 1;
       const PassResult r = refine_pass();
       if (r.changed) ++m.refinement_passes;
       if (!r.changed || std::none_of(dirty_cell_.begin(), dirty_cell_.end(), [](char d) { return d; })) break;
-      const std::size_t folded_now = folded_faces();
-      if (pass + 1 >= kMaxPasses &&
-          (folded_now == 0 || folded_now >= folded_before || double(m.mesh.num_vertices()) > vertex_budget))
-        break;
-      folded_before = folded_now;
     }
     const double worst = *std::max_element(cell_error_.begin(), cell_error_.end());
     m.max_error = worst / bounding_box_diagonal(target_.mesh());
@@ -271,12 +265,6 @@ private:
   /// At most this many refinement passes, whatever the options say: the first does nearly all
   /// the work, the next ones only retry the cells it left beyond the tolerance or folded.
   static constexpr int kMaxPasses = 3;
-  /// Passes at most while the folded faces keep getting fewer (each pass touches only the cells
-  /// still folded or beyond the tolerance, so the later ones are cheap).
-  static constexpr int kMaxFoldPasses = 8;
-  /// No pass past kMaxPasses starts once the metamesh has this many times the larger input's
-  /// vertices (the budget is twice; a pass adds a few percent at most).
-  static constexpr double kFoldVertexShare = 1.6;
   /// A target vertex closer than this to a metamesh vertex or to an edge that stays, relative to
   /// its own shortest edge (in the domain or at t = 1), is not inserted: it would only make a
   /// sliver, and the metamesh is that close to it already.
@@ -736,18 +724,6 @@ private:
     const Index a = m.mesh.vertex(3 * f), b = m.mesh.vertex(3 * f + 1), c = m.mesh.vertex(3 * f + 2);
     const Eigen::Vector3d a1 = position_at_target(a), b1 = position_at_target(b), c1 = position_at_target(c);
     return !((b1 - a1).cross(c1 - a1).dot(normals[a] + normals[b] + normals[c]) > 0);
-  }
-
-  /// Faces of the metamesh folded at t = 1 (folded_at_target), after a pass.
-  std::size_t folded_faces() {
-    const Metamesh& m = result_;
-    vertex_normal_.resize(m.mesh.num_vertices());
-    tbb::parallel_for(tbb::blocked_range<Index>(0, m.mesh.num_vertices(), 1024), [&](const auto& r) {
-      for (Index v = r.begin(); v != r.end(); ++v) vertex_normal_[v] = target_normal(m.on_target[v]);
-    });
-    std::size_t folded = 0;
-    for (Index f = 0; f < m.mesh.num_faces(); ++f) folded += folded_at_target(f, vertex_normal_);
-    return folded;
   }
 
   PassResult refine_pass() {

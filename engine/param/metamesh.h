@@ -29,9 +29,13 @@
 ///    sliver at t = 0 worse. A target vertex nearly on a vertex or on an edge that stays is left
 ///    out when the tolerance does not need it (it would only make a sliver).
 /// Cells are independent and run in parallel; the result does not depend on the thread count.
-/// A pass refines every cell; a later one (at most three) only the cells left beyond the
-/// tolerance or folded. The work is bounded: every inserted point is a target vertex, a crossing
-/// of a source edge with a target edge, or one crossing per target edge and cell.
+/// A pass refines every cell; a later one only the cells left beyond the tolerance or holding a
+/// face folded at t = 1 (a single face without candidates too). From the second pass on, a source
+/// edge beside a folded face that the tolerance leaves alone gets the one crossing with a target
+/// edge that leaves the fewest of the faces it makes folded (spaced from its ends, no face under
+/// 2 degrees at either end), when that is fewer. At most three passes. The work is bounded: every
+/// inserted point is a target vertex, a crossing of a source edge with a target edge, or one crossing per
+/// target edge and cell.
 ///
 /// Why not the seed's refinement (edge bisection where the error is large, up to 48 passes): on a
 /// distorted map it chases the stretch with slivers (spot -> cow: 10.7 x the vertices, 38% slivers
