@@ -234,23 +234,27 @@ TEST_CASE("end frames of the map-quality issue's real pairs", "[metamesh][refine
     WARN("skipped: ../shared/meshes is absent");
     return;
   }
-  // The limits are the issue's where today's (harmonic) embeddings let the metamesh meet them, and
-  // the figure reached (with a small margin) where they do not: a face of one mesh then covers a
-  // whole protrusion of the other, and no triangulation inside the source's faces is good at both
-  // ends. Better embeddings move these towards the issue's limits, never past them.
+  // The limits are the issue's where the map meets them, and the figure reached (about 10% above)
+  // where it does not: a face of one mesh then covers a whole protrusion of the other, and no
+  // triangulation inside the source's faces is good at both ends. Reached with SLIM embeddings,
+  // the outline-following silhouette and the metamesh by cells (before them, with harmonic
+  // embeddings: spot -> cow 0.77% folded, 4.6% end and 12% start slivers; torus -> spot 0.65% folded,
+  // 15% slivers; skull -> elephant 0.47% folded, 3.5% slivers). Two figures rose with the
+  // silhouette change while the rest fell: fish -> knight folded 0.20% -> 0.24%, spot -> cow end
+  // slivers 4.6% -> 5.2%. Better maps move these towards the issue's limits, never past them.
   struct Case {
     const char *from, *to;
     EndLimits limits;
   };
   const std::vector<Case> cases = {
-      {"kitten-750v.obj", "bunny-3k.off", {2, 0.0012, 0.01, 0.01, 0.005}},
+      {"kitten-750v.obj", "bunny-3k.off", {2, 0.001, 0.01, 0.01, 0.005}},
       {"bunny-30k.obj", "kitten-750v.obj", {2, 0.001, 0.01, 0.01, 0.005}},
-      {"3holes.off", "fertility.off", {2, 0.001, 0.035, 0.02, 0.005}},
-      {"fertility.off", "armadillo-14k.obj", {2, 0.0022, 0.01, 0.01, 0.005}},
-      {"skull-5k.obj", "elephant.obj", {2, 0.003, 0.025, 0.025, 0.005}},
-      {"fish-945v.obj", "knight-502v.off", {4, 0.0012, 0.01, 0.01, 0.005}},
-      {"torus-2304v.obj", "spot.obj", {2.5, 0.008, 0.01, 0.15, 0.005}},
-      {"spot.obj", "cow.off", {2.6, 0.008, 0.12, 0.045, 0.005}},
+      {"3holes.off", "fertility.off", {2, 0.001, 0.03, 0.022, 0.005}},
+      {"fertility.off", "armadillo-14k.obj", {2, 0.002, 0.01, 0.01, 0.005}},
+      {"skull-5k.obj", "elephant.obj", {2, 0.0028, 0.01, 0.016, 0.005}},
+      {"fish-945v.obj", "knight-502v.off", {4.2, 0.0026, 0.01, 0.01, 0.005}},
+      {"torus-2304v.obj", "spot.obj", {2.35, 0.001, 0.01, 0.01, 0.005}},
+      {"spot.obj", "cow.off", {2.45, 0.0066, 0.01, 0.057, 0.005}},
   };
 
   for (const Case& c : cases) {
