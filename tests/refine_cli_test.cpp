@@ -7,7 +7,6 @@
 
 #include <map>
 #include <numeric>
-#include <set>
 
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -58,8 +57,6 @@ Mesh welded_surface(const std::filesystem::path& glb, double time, bool at_end) 
   // Each rim vertex goes with its nearest rim vertex within eps that is not its neighbour on the
   // rim, when that choice is mutual: a rim's own short edges (and the near vertices beside them)
   // stay, its twin on the other rim (float rounding away) is found.
-  std::set<std::pair<Index, Index>> edges;
-  for (const auto& [edge, faces] : edge_faces) edges.insert(edge);
   std::vector<Index> order;
   for (Index v = 0; v < Index(n); ++v)
     if (rim[v]) order.push_back(v);
@@ -68,23 +65,22 @@ Mesh welded_surface(const std::filesystem::path& glb, double time, bool at_end) 
     return std::hypot(p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1], p[3 * a + 2] - p[3 * b + 2]);
   };
   std::vector<Index> nearest(n, kInvalid);
+  std::size_t first = 0;  // the first rim vertex within eps along x of order[i]
   for (std::size_t i = 0; i < order.size(); ++i) {
     const Index a = order[i];
+    while (p[3 * a] - p[3 * order[first]] > eps) ++first;
     double best = eps;
-    for (std::size_t j = i; j-- > 0 && p[3 * a] - p[3 * order[j]] <= eps;)
-      if (const Index b = order[j]; !edges.count({std::min(a, b), std::max(a, b)}) && gap(a, b) <= best)
-        best = gap(a, b), nearest[a] = b;
-    for (std::size_t j = i + 1; j < order.size() && p[3 * order[j]] - p[3 * a] <= eps; ++j)
-      if (const Index b = order[j]; !edges.count({std::min(a, b), std::max(a, b)}) && gap(a, b) < best)
+    for (std::size_t j = first; j < order.size() && p[3 * order[j]] - p[3 * a] <= eps; ++j)
+      if (const Index b = order[j];
+          j != i && !edge_faces.count({std::min(a, b), std::max(a, b)}) && gap(a, b) <= best)
         best = gap(a, b), nearest[a] = b;
   }
   std::vector<Index> parent(n);
   std::iota(parent.begin(), parent.end(), Index(0));
   for (const Index a : order)
     if (const Index b = nearest[a]; b != kInvalid && nearest[b] == a) parent[std::max(a, b)] = std::min(a, b);
-  auto root = [&](Index v) { return parent[v]; };
   for (Index& v : played.triangles) {
-    const Index r = root(v);
+    const Index r = parent[v];
     for (int k = 0; k < 3; ++k) p[3 * v + k] = p[3 * r + k];
   }
   weld_exact_duplicates(played.positions, played.triangles, /*keep_pinches=*/false);
