@@ -31,6 +31,8 @@ find_package(assimp REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# SHA-256 of the batch cache keys (libcrypto).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 
 add_subdirectory(engine)
 add_subdirectory(io)

@@ -10,17 +10,6 @@
 
 using namespace genusmap::test;
 
-namespace {
-
-std::vector<nlohmann::json> summary_lines(const std::string& text) {
-  std::vector<nlohmann::json> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
-  return lines;
-}
-
-}  // namespace
-
 TEST_CASE("batch runs every job, reports the broken one and skips up-to-date outputs on a rerun",
           "[batch_cli]") {
   const auto folder = scratch_folder("batch");

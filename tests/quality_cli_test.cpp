@@ -64,13 +64,6 @@ void require_quality_figures(const nlohmann::json& q) {
     CHECK(q["start_coverage"][key].get<double>() <= 1e-6);
 }
 
-std::vector<nlohmann::json> summary_lines(const std::string& text) {
-  std::vector<nlohmann::json> out;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
-  return out;
-}
-
 }  // namespace
 
 TEST_CASE("morph whose end check fails writes its file and report, exits 1 and names the check",

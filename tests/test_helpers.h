@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "fixtures.h"
 #include "mesh.h"
 
@@ -150,6 +152,14 @@ inline bool batch_wrote_outputs(const ToolRun& run) {
         line.find("\"error\":\"check failed: ") == std::string::npos)
       return false;
   return true;
+}
+
+/// The JSON lines of a `batch` summary.
+inline std::vector<nlohmann::json> summary_lines(const std::string& text) {
+  std::vector<nlohmann::json> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(nlohmann::json::parse(line));
+  return lines;
 }
 
 }  // namespace genusmap::test

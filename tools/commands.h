@@ -75,6 +75,16 @@ int run_refine(const RefineCommand& command, const GlobalOptions& global);
 struct BatchCommand {
   std::string manifest, summary;
   int parallel_jobs = 1;
+  std::string shard;  ///< "I/N": run shard I of N only
+  std::string cache;  ///< a cache folder shared by a farm
+  std::string merge;  ///< --merge-summaries OUT: join the summary parts given as PARTS
+  std::vector<std::string> parts;
+  std::string slurm;      ///< --slurm DIR: write (and with `submit`, submit) a Slurm job array
+  std::size_t tasks = 0;  ///< array tasks (0: one per job, at most 8)
+  int cpus_per_task = 2;
+  std::string partition, time;
+  std::vector<std::string> sbatch_args;
+  bool submit = false;
 };
 CLI::App* add_batch_command(CLI::App& app, BatchCommand& command);
 int run_batch(const BatchCommand& command);
