@@ -15,6 +15,10 @@
 # runs the real-pair benchmark instead (bench/real_pairs_bench.cpp: `genusmap morph` itself on the
 # shared mesh pairs, generated and refined pairs, quality figures from its report and its GLB, the
 # OpenVDB peer beside it); JSON default: BUILD_DIR/bench/real-pairs.json.
+#   bash scripts/bench.sh [BUILD_DIR] --slurm [slurm_batch_bench.sh options]
+# runs the Slurm batch benchmark instead (bench/slurm_batch_bench.sh with BUILD_DIR's genusmap: a
+# manifest of generated and shared pairs locally and as a Slurm job array on a one-node loopback
+# cluster it starts and stops, pairs per minute and the array's overhead beside the local run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -29,6 +33,11 @@ if [ $# -gt 0 ] && [ "$1" = --real-pairs ]; then
   real_pairs=1
   shift
 fi
+slurm=0
+if [ $# -gt 0 ] && [ "$1" = --slurm ]; then
+  slurm=1
+  shift
+fi
 
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
   scripts/setup.sh "$build_dir"
@@ -40,15 +49,24 @@ if [ "$(cache_value GENUSMAP_SANITIZE)" = ON ] || { [ "$build_type" != Release ]
        "its timings would mislead. Give an optimised build directory, e.g. scripts/bench.sh build" >&2
   exit 2
 fi
-if [ "$(cache_value GENUSMAP_BUILD_BENCH)" = OFF ]; then
+if [ "$slurm" = 0 ] && [ "$(cache_value GENUSMAP_BUILD_BENCH)" = OFF ]; then
   echo "genusmap bench: $build_dir was configured with GENUSMAP_BUILD_BENCH=OFF" >&2
   exit 2
 fi
 
 # Configure again (keeping the cache) so that benchmarks added since are picked up, then build them.
 cmake -S . -B "$build_dir" > /dev/null
-cmake --build "$build_dir" --target "$([ "$real_pairs" = 1 ] && echo real_pairs_bench || echo bench_all)" \
-  -j "${GENUSMAP_BENCH_JOBS:-$(nproc)}" >&2
+if [ "$slurm" = 1 ]; then
+  target=genusmap
+elif [ "$real_pairs" = 1 ]; then
+  target=real_pairs_bench
+else
+  target=bench_all
+fi
+cmake --build "$build_dir" --target "$target" -j "${GENUSMAP_BENCH_JOBS:-$(nproc)}" >&2
+if [ "$slurm" = 1 ]; then
+  exec bash bench/slurm_batch_bench.sh --tool "$build_dir/tools/genusmap" "$@"
+fi
 if [ "$real_pairs" = 1 ]; then
   exec "$build_dir/bench/real_pairs_bench" --json "$build_dir/bench/real-pairs.json" "$@"
 fi
