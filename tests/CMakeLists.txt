@@ -16,6 +16,7 @@ target_compile_definitions(genusmap_tests PRIVATE
   GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes"
   GENUSMAP_TOOL="$<TARGET_FILE:genusmap>"
   GENUSMAP_CLIENTS="${CMAKE_CURRENT_SOURCE_DIR}/clients"
+  GENUSMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GENUSMAP_FUZZ_REGRESSIONS="${PROJECT_SOURCE_DIR}/fuzz/regressions")
 add_dependencies(genusmap_tests genusmap)
 # The libraries' headers every test file includes are parsed once, into a precompiled header.
@@ -30,7 +31,10 @@ set_source_files_properties(test_main.cpp PROPERTIES COMPILE_OPTIONS "-O0;-g0;-f
 # scripts/test.sh leaves them to the optimised pass (under ASan at -O1 they are two thirds of its
 # time) and runs every other test, the fuzz targets and the malformed-input corpus.
 catch_discover_tests(genusmap_tests TEST_SPEC "[suite]" PROPERTIES LABELS shared)
-catch_discover_tests(genusmap_tests TEST_SPEC "~[suite]")
+# The Slurm tests (tag [slurm]) start a one-node cluster of their own (scripts/slurm_cluster.sh):
+# label `slurm`, also left to the optimised pass.
+catch_discover_tests(genusmap_tests TEST_SPEC "[slurm]" PROPERTIES LABELS slurm)
+catch_discover_tests(genusmap_tests TEST_SPEC "~[suite]~[slurm]")
 
 # The installed package: a separate project finds genusmap and links genusmap::engine and ::io.
 # Under the sanitizers the consumer is instrumented too, as the installed libraries are.
