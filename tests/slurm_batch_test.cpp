@@ -151,11 +151,23 @@ TEST_CASE("batch as a Slurm job array: merged summary, cancelled task resubmitte
     CHECK(entry.path().filename().string()[0] != '.');
   CHECK(std::filesystem::is_empty(folder / "cache" / "tmp"));
 
-  // The same manifest again: every good job a cache hit, nothing computed.
-  REQUIRE(run_tool(plan).exit_code == 0);
-  const ToolRun third = cluster.run("bash " + (dir / "submit.sh").string());
-  const auto [array3, merge3] = submitted(third);
+  // The same manifest again, submitted by genusmap itself: every good job a cache hit.
+  const ToolRun third = cluster.run(std::string(GENUSMAP_TOOL) + " " + plan + " --submit");
+  INFO(third.out << third.err);
+  REQUIRE(third.exit_code == 0);
+  std::istringstream said(
+      third.out);  // "genusmap batch: submitted array job A (3 tasks) and merge job M; ..."
+  std::string word, array3, merge3;
+  while (said >> word && word != "job") {
+  }
+  said >> array3;
+  while (said >> word && word != "job") {
+  }
+  said >> merge3;
+  if (!merge3.empty() && merge3.back() == ';') merge3.pop_back();
+  REQUIRE(!array3.empty());
   REQUIRE(cluster.wait(array3 + "," + merge3, 300));
+  CHECK(read_text(dir / "merge.exit") == "1\n");
   for (const auto& line : summary_lines(read_text(dir / "summary.jsonl")))
     if (line["job"] != 2) CHECK(line["status"] == "cached");
   for (const auto& name : outputs) CHECK(read_text(folder / "out" / name) == local[name]);
