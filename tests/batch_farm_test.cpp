@@ -191,7 +191,19 @@ TEST_CASE("batch killed mid-job leaves no partial output, and a rerun finishes w
   CHECK(!std::filesystem::exists(folder / "s.jsonl"));
   CHECK(!std::filesystem::exists(folder / "out" / "big.glb.genusmap-hash"));
 
+  // What a task killed outright (SIGKILL, a lost node) would leave: a write's temporary beside the
+  // output, and a cache entry in the making of a process that no longer runs. The rerun clears them.
+  std::filesystem::create_directories(folder / "out");
+  write_text(folder / "out" / ".big.glb.Ab12Cd", "half a file");
+  std::string dead_pid = run_command("sh -c 'echo $$'").out;  // a shell that has exited
+  dead_pid.pop_back();
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);
+  const auto stale_entry = folder / "cache" / "tmp" / ("0123." + std::string(host) + "." + dead_pid + ".0");
+  std::filesystem::create_directories(stale_entry);
+  write_text(stale_entry / "output", "half an entry");
   const ToolRun rerun = run_tool("batch " + manifest + " --cache " + cache);
+  CHECK(partial_files(folder).empty());
   CHECK(rerun.exit_code == 0);
   const std::string bytes = read_text(folder / "out" / "big.glb");
   std::filesystem::remove_all(folder / "out");

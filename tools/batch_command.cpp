@@ -32,6 +32,7 @@ void run_entry(const BatchEntry& e, const JobCache* cache, nlohmann::json& line)
   std::vector<std::filesystem::path> outputs = {e.job.out, stamp};
   if (!e.job.preview.empty()) outputs.emplace_back(e.job.preview);
   const OutputsInProgress writing(outputs);
+  remove_stale_temporaries(outputs);
   for (const auto& path : outputs)  // a farm's output tree need not exist beforehand
     if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
   auto write_stamp = [&] {

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include <openssl/evp.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include "cli_common.h"
@@ -132,27 +133,31 @@ extern "C" void forward_signal(int number) {
   (void)written;
 }
 
-/// Removes the temporaries of every registered job (".NAME.XXXXXX" and NAME.partial beside each
-/// target) and the registered folders. Runs outside the signal handler, on a thread of its own.
+/// Removes the temporaries of a write to `target`: ".NAME.XXXXXX" beside it (io::write_atomically)
+/// and NAME.partial.
+void remove_temporaries_of(const std::filesystem::path& target) {
+  std::error_code ignored;
+  std::filesystem::remove(target.string() + ".partial", ignored);
+  std::string prefix = ".";  // io::write_atomically's ".NAME.XXXXXX"
+  prefix += target.filename().string();
+  prefix += '.';
+  const auto folder = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+  for (std::filesystem::directory_iterator it(folder, ignored), end; !ignored && it != end;
+       it.increment(ignored)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() == prefix.size() + 6 && name.compare(0, prefix.size(), prefix) == 0)
+      std::filesystem::remove(it->path(), ignored);
+  }
+}
+
+/// Removes the temporaries of every registered job and the registered folders. Runs outside the
+/// signal handler, on a thread of its own.
 void remove_registered() {
   std::lock_guard lock(registry_mutex());
   std::error_code ignored;
   for (const auto& slot : registry()) {
     if (!slot) continue;
-    for (const auto& target : slot->targets) {
-      std::filesystem::remove(target.string() + ".partial", ignored);
-      std::string prefix = ".";  // io::write_atomically's ".NAME.XXXXXX"
-      prefix += target.filename().string();
-      prefix += '.';
-      const auto folder = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
-      for (std::filesystem::directory_iterator it(folder, ignored), end; !ignored && it != end;
-           it.increment(ignored)) {
-        const std::string name = it->path().filename().string();
-        if (name.size() == prefix.size() + 6 && name.compare(0, prefix.size(), prefix) == 0)
-          std::filesystem::remove(it->path(), ignored);
-      }
-      ignored.clear();
-    }
+    for (const auto& target : slot->targets) remove_temporaries_of(target);
     for (const auto& folder : slot->folders) std::filesystem::remove_all(folder, ignored);
   }
 }
@@ -223,6 +228,19 @@ JobCache::JobCache(std::filesystem::path folder) : folder_(std::move(folder)) {
   if (error)
     throw CommandError{kExitFailed,
                        "cannot use the cache folder " + folder_.string() + ": " + error.message()};
+  // What a process of this host killed outright (SIGKILL, a lost node that came back) left in
+  // tmp/: KEY.HOST.PID.N of a PID that no longer runs.
+  const std::string host = "." + host_name() + ".";
+  for (std::filesystem::directory_iterator it(folder_ / "tmp", error), end; !error && it != end;
+       it.increment(error)) {
+    const std::string name = it->path().filename().string();
+    const auto at = name.find(host);
+    if (at == std::string::npos) continue;
+    const long pid = std::strtol(name.c_str() + at + host.size(), nullptr, 10);
+    std::error_code ignored;
+    if (pid > 0 && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH)
+      std::filesystem::remove_all(it->path(), ignored);
+  }
 }
 
 std::filesystem::path JobCache::entry_folder(const std::string& key) const {
@@ -398,6 +416,10 @@ std::pair<std::string, std::string> submit_slurm_plan(const SlurmPlan& plan) {
     throw CommandError{kExitFailed, "sbatch failed: " + (output.empty() ? std::string("no output") : output)};
   }
   return {array_id, merge_id};
+}
+
+void remove_stale_temporaries(const std::vector<std::filesystem::path>& targets) {
+  for (const auto& target : targets) remove_temporaries_of(target);
 }
 
 void remove_partial_outputs_on_termination() {

@@ -87,6 +87,11 @@ void write_slurm_plan(const SlurmPlan& plan);
 /// two job ids. \throw CommandError (failed) when sbatch fails, with its message.
 std::pair<std::string, std::string> submit_slurm_plan(const SlurmPlan& plan);
 
+/// Removes what an earlier write to these targets left when its process was killed outright
+/// (SIGKILL, a lost node): ".NAME.XXXXXX" temporaries beside them and NAME.partial. Called before
+/// a job writes them again.
+void remove_stale_temporaries(const std::vector<std::filesystem::path>& targets);
+
 /// From now on, SIGTERM or SIGINT (a cancelled or timed-out Slurm task, a killed terminal) removes
 /// the temporary files of every job registered with OutputsInProgress, and the process exits with
 /// 128 + the signal's number: no partial output is left. Idempotent.
