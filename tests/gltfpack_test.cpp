@@ -285,7 +285,7 @@ void check_gltfpack(const std::filesystem::path& folder, const std::filesystem::
 
 }  // namespace
 
-TEST_CASE("gltfpack: a generated morph packs valid and plays with -kn -af 0; default flags break it",
+TEST_CASE("gltfpack: default flags break a generated morph, -kn -af 0 packs it valid and playing",
           "[gltfpack]") {
   if (const std::string missing = node_missing(); !missing.empty()) {
     WARN("skipped: " << missing);
@@ -301,7 +301,7 @@ TEST_CASE("gltfpack: a generated morph packs valid and plays with -kn -af 0; def
   check_gltfpack(folder, morph);
 }
 
-TEST_CASE("gltfpack: torus -> spot packs valid and plays with -kn -af 0; default flags break it",
+TEST_CASE("gltfpack: default flags break torus -> spot, -kn -af 0 packs it valid and playing",
           "[gltfpack][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
