@@ -231,6 +231,7 @@ void check_gltfpack(const std::filesystem::path& folder, const std::filesystem::
     const nlohmann::json packed = read_glb(merged).gltf;
     CHECK(packed["meshes"].size() + (unscaled - 1) == source["meshes"].size());
     CHECK(nodes_with_meshes(packed).size() + (unscaled - 1) == source_meshes.size());
+    CHECK(nodes_with_meshes(packed).count("fixed") == 1);
   }
 
   std::vector<std::filesystem::path> valid;
