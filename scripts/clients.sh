@@ -2,7 +2,7 @@
 # Installs the real clients the tests check exported files with: Node.js and npm from Debian when
 # missing, Debian's Chromium (headless WebGL through SwiftShader, for tests/clients/render_gltf.js)
 # when no chromium binary is present, then the npm packages pinned in
-# tests/clients/package-lock.json (the Khronos glTF-Validator, three.js) into
+# tests/clients/package-lock.json (the Khronos glTF-Validator, three.js, gltfpack) into
 # tests/clients/node_modules.
 set -euo pipefail
 cd "$(dirname "$0")/.."
