@@ -112,6 +112,13 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph/morph.cpp)
   endif()
 endif()
 
+# Compact morph files: plain, KHR_mesh_quantization and EXT_meshopt_compression GLBs of one morph.
+if(EXISTS ${PROJECT_SOURCE_DIR}/engine/morph/morph.cpp)
+  add_executable(compression_bench compression_bench.cpp)
+  target_link_libraries(compression_bench PRIVATE genusmap::io genusmap::engine TBB::tbb nlohmann_json::nlohmann_json)
+  target_compile_definitions(compression_bench PRIVATE GENUSMAP_SHARED_MESHES="${PROJECT_SOURCE_DIR}/../shared/meshes")
+endif()
+
 # Landmark vertices: map + morph with 10 landmark pairs against the same pair without.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/landmarks_bench.cpp)
   add_executable(landmarks_bench landmarks_bench.cpp)
@@ -141,7 +148,7 @@ add_executable(bench_suite bench_suite.cpp)
 target_link_libraries(bench_suite PRIVATE nlohmann_json::nlohmann_json)
 add_custom_target(bench_all)
 foreach(bench bench_suite mesh_core_bench topology_bench genus_reduction_bench morse_function_bench map_bench
-        morph_bench openvdb_peer_bench refine_bench landmarks_bench real_pairs_bench)
+        morph_bench compression_bench openvdb_peer_bench refine_bench landmarks_bench real_pairs_bench)
   if(TARGET ${bench})
     add_dependencies(bench_all ${bench})
   endif()

@@ -15,6 +15,7 @@ add_library(genusmap_io SHARED
   gltf_morph_target_writer.cpp
   morph_scene.cpp
   gltf_morph_animation_writer.cpp
+  gltf_compression.cpp
   gltf_loader.cpp
   gltf_morph_animation_reader.cpp
 )
@@ -25,12 +26,14 @@ foreach(plugin morph_refine preview landmark_file)
   endif()
 endforeach()
 add_library(genusmap::io ALIAS genusmap_io)
+# EXT_meshopt_compression's codecs (Debian's libmeshoptimizer-dev, 0.18).
+find_package(meshoptimizer REQUIRED)
 target_include_directories(genusmap_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:include/genusmap/io>)
 target_link_libraries(genusmap_io
   PUBLIC genusmap::engine
-  PRIVATE assimp::assimp TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  PRIVATE assimp::assimp TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json meshoptimizer::meshoptimizer)
 set_target_properties(genusmap_io PROPERTIES EXPORT_NAME io)
 install(TARGETS genusmap_io EXPORT genusmapTargets)
 

@@ -1,5 +1,6 @@
 #pragma once
 // Internal to the glTF plugins: packs typed arrays into the single buffer of a tinygltf model.
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -54,9 +55,28 @@ public:
                         TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size());
   }
 
+  /// Integer vertex attributes (KHR_mesh_quantization): `count` elements of `type` x `component`,
+  /// each padded to `stride` bytes (a multiple of 4, as the extension requires of every element).
+  /// \pre values.size() * sizeof(T) == count * stride.
+  template <typename T>
+  int add_strided(const std::vector<T>& values, int target, int component, int type, std::size_t count,
+                  int stride, bool normalized) {
+    const int accessor =
+        add_accessor(values.data(), values.size() * sizeof(T), target, component, type, count, stride);
+    model_.accessors[accessor].normalized = normalized;
+    return accessor;
+  }
+
+  /// 16-bit indices, for a part of fewer than 65535 vertices (65535 would be primitive restart).
+  int add_short_indices(std::span<const Index> indices) {
+    std::vector<std::uint16_t> shorts(indices.begin(), indices.end());
+    return add_accessor(shorts.data(), shorts.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER,
+                        TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, shorts.size());
+  }
+
 private:
   int add_accessor(const void* data, std::size_t bytes, int target, int component, int type,
-                   std::size_t count) {
+                   std::size_t count, int stride = 0) {
     auto& buffer = model_.buffers[0].data;
     while (buffer.size() % 4) buffer.push_back(0);
     tinygltf::BufferView view;
@@ -64,6 +84,7 @@ private:
     view.byteOffset = buffer.size();
     view.byteLength = bytes;
     view.target = target;
+    view.byteStride = std::size_t(stride);  // 0 (tightly packed) is not written
     buffer.resize(buffer.size() + bytes);
     std::memcpy(buffer.data() + view.byteOffset, data, bytes);
     model_.bufferViews.push_back(view);

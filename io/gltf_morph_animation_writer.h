@@ -10,17 +10,42 @@
 /// keyframe) by a STEP `scale` animation between (1,1,1) and (0,0,0); at rest the parts with
 /// first = 0 are shown and the others scaled to 0. `mesh.weights` = {weights[0]} too (for clients
 /// that ignore node weights).
+#include <cstdint>
 #include <filesystem>
 
 #include "morph_animation.h"
 
 namespace genusmap::io {
 
+/// The compact encodings `genusmap morph` offers; none by default (the plain float layout).
+struct GltfCompression {
+  /// KHR_mesh_quantization: positions and position deltas as 16-bit integers on one grid of the
+  /// whole animation's box, the dequantization (translation and uniform scale) in one parent node
+  /// "dequantization" of every part node (whose own scale stays the visibility); normals and
+  /// normal deltas as normalised 8-bit integers; 16-bit indices for parts under 65535 vertices.
+  bool quantize = false;
+  /// EXT_meshopt_compression over the quantized layout (implies `quantize`): vertex codec for the
+  /// attributes (octahedral filter on normals where it pays), index codec for the triangles, a
+  /// fallback buffer without data (so the extension is required).
+  bool meshopt = false;
+};
+
+/// What was written.
+struct GltfMorphFigures {
+  std::uintmax_t bytes = 0;               ///< the file's size
+  std::uintmax_t bytes_uncompressed = 0;  ///< the plain layout's size (= bytes without compression)
+  /// The largest distance between a vertex as the file shows it (dequantized, morphed) and the
+  /// exact morph, over every part's vertices and keyframes, over the animation box's diagonal.
+  double max_position_error = 0;
+};
+
 /// Writes GLB for .glb, embedded-buffer .gltf for .gltf, atomically (temporary file renamed); the
 /// same animation gives the same bytes. Parts without triangles get no node.
 /// \throw IoError on another extension, inconsistent sizes (times and weights differ in number or
 ///        are none, a part's keyframes out of order or range; a part's arrays disagree or index out of range;
 ///        no triangles at all), non-finite values, or a failed write. Nothing is written then.
-void write_morph_animation_gltf(const MorphAnimation& animation, const std::filesystem::path& path);
+GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
+                                            const std::filesystem::path& path,
+                                            const GltfCompression& compression = {});
 
 }  // namespace genusmap::io

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake ninja-build pkg-config
           libtbb-dev libeigen3-dev libtinygltf-dev libassimp-dev libosd-dev catch2
           nlohmann-json3-dev libcli11-dev libstb-dev libopenvdb-dev libboost-iostreams-dev zlib1g-dev
-          libsuitesparse-dev libssl-dev clang libclang-rt-14-dev clang-format clang-tidy)
+          libsuitesparse-dev libssl-dev libmeshoptimizer-dev clang libclang-rt-14-dev clang-format clang-tidy)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -110,8 +110,18 @@ void print_morph_text(const nlohmann::json& j) {
   std::printf("end       genus %d, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
               100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
   print_quality_text(j["quality"]);
-  std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
-              j["output"]["bytes"].get<std::uintmax_t>());
+  const auto& output = j["output"];
+  if (output.contains("bytes_uncompressed"))
+    std::printf(
+        "wrote     %s (%ju bytes, %ju plain: %.2fx smaller; largest position error %.2e of the diagonal)\n",
+        output["file"].get<std::string>().c_str(), output["bytes"].get<std::uintmax_t>(),
+        output["bytes_uncompressed"].get<std::uintmax_t>(),
+        double(output["bytes_uncompressed"].get<std::uintmax_t>()) /
+            double(std::max<std::uintmax_t>(1, output["bytes"].get<std::uintmax_t>())),
+        output["max_position_error"].get<double>());
+  else
+    std::printf("wrote     %s (%ju bytes)\n", output["file"].get<std::string>().c_str(),
+                output["bytes"].get<std::uintmax_t>());
   const auto& t = j["seconds"];
   std::printf(
       "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f; command "
@@ -134,12 +144,16 @@ gm::SubdivisionScheme check_job_options(const MorphJob& job) {
   if (!job.preview.empty() && gm::io::lower_extension(job.preview) != ".png")
     throw CommandError{kExitUsage, job.preview + ": the preview is written as PNG: use .png"};
   if (job.preview_frames < 1) throw CommandError{kExitUsage, "preview frames: at least 1"};
+  if (!job.compress.empty() && job.compress != "meshopt")
+    throw CommandError{kExitUsage,
+                       "compress: '" + job.compress + "' is not a codec genusmap writes (meshopt)"};
   return scheme;
 }
 
 struct ExportFigures {
   std::size_t animation_faces = 0;  ///< triangles in the written file
   double export_seconds = 0, subdivision_seconds = 0;
+  gm::io::GltfMorphFigures file;
 };
 
 /// The animated glTF of the morph (s.6), refined first when the job asks for it.
@@ -156,7 +170,10 @@ ExportFigures write_animation(const MorphJob& job, gm::SubdivisionScheme scheme,
   }
   figures.animation_faces = animation.fixed.triangles.size() / 3;
   for (const auto& part : animation.parts) figures.animation_faces += part.triangles.size() / 3;
-  gm::io::write_morph_animation_gltf(animation, job.out);
+  gm::io::GltfCompression compression;
+  compression.meshopt = job.compress == "meshopt";
+  compression.quantize = job.quantize || compression.meshopt;
+  figures.file = gm::io::write_morph_animation_gltf(animation, job.out, compression);
   animation = {};
   figures.export_seconds = seconds_since(export_start) - figures.subdivision_seconds;
   return figures;
@@ -232,6 +249,13 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   report["animation"]["subdivision"] = {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}};
   report["animation"]["glb_faces"] = exported.animation_faces;
   report["seconds"]["subdivision"] = exported.subdivision_seconds;
+  if (job.quantize || !job.compress.empty()) {
+    // Only with a compact encoding: without one the report stays as it was.
+    report["output"]["quantize"] = true;
+    report["output"]["compress"] = job.compress.empty() ? "none" : job.compress;
+    report["output"]["bytes_uncompressed"] = exported.file.bytes_uncompressed;
+    report["output"]["max_position_error"] = exported.file.max_position_error;
+  }
   if (!job.preview.empty()) {
     report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
     report["seconds"]["preview"] = preview_seconds;
@@ -288,6 +312,15 @@ CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
                    "Refine the animation with OpenSubdiv this many levels (default 0)")
       ->check(CLI::Range(0, gm::kMaxSubdivisionLevel));
   morph->add_option("--subdiv-scheme", command.job.subdiv_scheme, "loop (default), catmark or bilinear");
+  morph->add_flag("--quantize", command.job.quantize,
+                  "Write KHR_mesh_quantization: 16-bit positions and morph deltas on one grid of the whole "
+                  "animation (dequantized by a parent node), 8-bit normals; the report gives the largest "
+                  "position error");
+  morph
+      ->add_option("--compress", command.job.compress,
+                   "meshopt: EXT_meshopt_compression (a decoder is then required, e.g. three.js's "
+                   "MeshoptDecoder); implies --quantize")
+      ->check(CLI::IsMember({"meshopt"}));
   morph->add_option("--preview", command.job.preview,
                     "Also write a PNG contact sheet of a few keyframes (CPU-drawn)");
   morph

@@ -4,17 +4,21 @@
 // same code so the numbers Node reports and the pictures Chromium takes describe the same pose.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+// three.js's own decoder for EXT_meshopt_compression (`genusmap morph --compress meshopt`).
+import { MeshoptDecoder } from 'three/addons/libs/meshopt_decoder.module.js';
 
 export { THREE };
 
-// Parses GLB (or JSON glTF without external files) bytes. Resolves to
+// Parses GLB (or JSON glTF without external files) bytes; EXT_meshopt_compression is decoded by
+// three.js's MeshoptDecoder, KHR_mesh_quantization read by GLTFLoader itself. Resolves to
 // {gltf, scene, mixer, clip, action, duration}; mixer, clip and action are null when the file has
 // no animation.
 // Clip 0 plays once and holds its last pose (LoopOnce + clampWhenFinished): with the default
 // LoopRepeat, time = duration would wrap back to the first pose.
 export function loadGltf(arrayBuffer) {
   return new Promise((resolve, reject) => {
-    new GLTFLoader().parse(arrayBuffer, '', (gltf) => {
+    const loader = new GLTFLoader().setMeshoptDecoder(MeshoptDecoder);
+    loader.parse(arrayBuffer, '', (gltf) => {
       const scene = gltf.scene;
       let mixer = null;
       let clip = null;
@@ -82,6 +86,29 @@ export function frameStats(loaded) {
     visibleMeshes: meshes.filter(isShown).length,
     influences: meshes.map((m) => Array.from(m.morphTargetInfluences || [])),
   };
+}
+
+// The vertices of every visible mesh as three.js places them in the posed scene: morph targets
+// applied as the mixer set their influences (Mesh.getVertexPosition, the CPU twin of the shader),
+// normalised integers read as the accessor says, then the world matrix (dequantization and
+// visibility nodes included). One entry per visible mesh in traversal order: {name, positions:
+// [x, y, z, ...]}.
+export function worldPositions(loaded) {
+  const out = [];
+  const v = new THREE.Vector3();
+  loaded.scene.traverse((o) => {
+    if (!o.isMesh || !isShown(o)) return;
+    const count = o.geometry.attributes.position.count;
+    const positions = new Array(3 * count);
+    for (let i = 0; i < count; i++) {
+      o.getVertexPosition(i, v).applyMatrix4(o.matrixWorld);
+      positions[3 * i] = v.x;
+      positions[3 * i + 1] = v.y;
+      positions[3 * i + 2] = v.z;
+    }
+    out.push({ name: o.name, positions });
+  });
+  return out;
 }
 
 // Parses "x,y,z" (or a longer list) into numbers.

@@ -7,12 +7,15 @@
 //
 // Usage:
 //   node render_gltf.js --out DIR --box minx,miny,minz,maxx,maxy,maxz [--view x,y,z] [--up x,y,z]
-//        [--size N] [--per-frame] [--timeout S] [--verbose] FILE.glb[:t1,t2,...] [FILE2.glb...]
+//        [--size N] [--per-frame] [--positions] [--timeout S] [--verbose] FILE.glb[:t1,t2,...] [FILE2.glb...]
 // A time is seconds ("0.5"), a share of clip 0 ("50%") or "end", clamped to [0, duration]; it is
 // ignored (applied time null) for a file without animation. No times means "0".
 // --view: the direction the camera looks (default 0,0,-1: camera on +z looking to -z); --up:
 // default 0,1,0. The camera frames the bounding sphere of --box. --size: square picture side in
-// pixels (default 256).
+// pixels (default 256). --positions: each entry also holds the world positions three.js computes
+// for every visible mesh (Node side; gltf_frame.mjs worldPositions), for comparing files vertex by
+// vertex.
+// EXT_meshopt_compression files are decoded by three.js's MeshoptDecoder (gltf_frame.mjs).
 // By default one Chromium session renders every frame and the page posts each canvas back as a
 // PNG (toDataURL), which is several times faster than a browser per picture. --per-frame starts
 // one `chromium --screenshot` per frame instead (the window's pixels, for cross-checking).
@@ -43,14 +46,15 @@ function trace(message) {
 function usage(message) {
   if (message) console.error(`render_gltf: ${message}`);
   console.error('usage: node render_gltf.js --out DIR --box minx,miny,minz,maxx,maxy,maxz ' +
-                '[--view x,y,z] [--up x,y,z] [--size N] [--per-frame] [--timeout S] [--verbose] ' +
+                '[--view x,y,z] [--up x,y,z] [--size N] [--per-frame] [--positions] [--timeout S] ' +
+                '[--verbose] ' +
                 'FILE.glb[:t1,t2,...] ...');
   process.exit(2);
 }
 
 function parseArgs(argv) {
   const opts = { out: null, box: null, view: '0,0,-1', up: '0,1,0', size: 256, perFrame: false,
-                 timeout: null, inputs: [] };
+                 positions: false, timeout: null, inputs: [] };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const value = () => (i + 1 < argv.length ? argv[++i] : usage(`${a} needs a value`));
@@ -61,6 +65,7 @@ function parseArgs(argv) {
     else if (a === '--size') opts.size = parseInt(value(), 10);
     else if (a === '--timeout') opts.timeout = parseFloat(value());
     else if (a === '--per-frame') opts.perFrame = true;
+    else if (a === '--positions') opts.positions = true;
     else if (a === '--verbose') verbose = true;
     else if (a === '--help' || a === '-h') usage();
     else if (a.startsWith('--')) usage(`unknown option ${a}`);
@@ -232,6 +237,7 @@ async function main() {
         usage(`${input.file}: ${e.message}`);
       }
       const stats = frame.frameStats(loaded);
+      const positions = opts.positions ? frame.worldPositions(loaded) : undefined;
       // DIR/NAME_tTIME.png, made unique when a file and time are asked for twice.
       let name = `${path.basename(input.file).replace(/\.[^.]*$/, '')}_t${time}`
         .replace(/[^\w.%-]/g, '_');
@@ -239,7 +245,7 @@ async function main() {
       usedNames.add(name);
       frames.push({
         id: frames.length, url: `/glb/${index}/${encodeURIComponent(path.basename(input.file))}`,
-        time, file: input.file, appliedTime, stats, png: path.join(opts.out, `${name}.png`),
+        time, file: input.file, appliedTime, stats, positions, png: path.join(opts.out, `${name}.png`),
         report: null,
       });
     }
@@ -324,6 +330,7 @@ async function main() {
       nonWhitePixels: countNonWhite(image),
       clips: f.stats.clips, duration: f.stats.duration, meshes: f.stats.meshes,
       visibleMeshes: f.stats.visibleMeshes, influences: f.stats.influences,
+      ...(f.positions ? { positions: f.positions } : {}),
     };
   });
   console.log(JSON.stringify(results, null, 1));
