@@ -197,6 +197,34 @@ std::vector<std::int8_t> quantize_normal_deltas(std::span<const std::int8_t> bas
   return out;
 }
 
+MorphPart codec_ordered(const MorphPart& part) {
+  const std::size_t n = part.base.size() / 3;
+  MorphPart out;
+  out.first = part.first;
+  out.last = part.last;
+  std::vector<unsigned int> triangles(part.triangles.size());
+  meshopt_optimizeVertexCache(triangles.data(), part.triangles.data(), part.triangles.size(), n);
+  std::vector<unsigned int> remap(n);
+  const std::size_t used =
+      meshopt_optimizeVertexFetchRemap(remap.data(), triangles.data(), triangles.size(), n);
+  out.triangles.resize(triangles.size());
+  for (std::size_t i = 0; i < triangles.size(); ++i) out.triangles[i] = remap[triangles[i]];
+  // Vertices no triangle uses (remap ~0) are dropped: no client shows them.
+  auto moved = [&](const std::vector<double>& values) {
+    if (values.empty()) return values;
+    std::vector<double> result(3 * used);
+    for (std::size_t v = 0; v < n; ++v)
+      if (remap[v] != ~0u)
+        for (std::size_t k = 0; k < 3; ++k) result[3 * remap[v] + k] = values[3 * v + k];
+    return result;
+  };
+  out.base = moved(part.base);
+  out.target = moved(part.target);
+  out.base_normals = moved(part.base_normals);
+  out.target_normals = moved(part.target_normals);
+  return out;
+}
+
 std::string serialize_gltf(tinygltf::Model& model, bool binary) {
   std::ostringstream stream;
   tinygltf::TinyGLTF writer;

@@ -15,6 +15,8 @@
 
 #include <tiny_gltf.h>
 
+#include "morph_animation.h"
+
 namespace genusmap::io {
 
 /// The one dequantization grid of a whole morph: a stored position q (UNSIGNED_SHORT normalised,
@@ -57,6 +59,11 @@ std::vector<std::int8_t> quantize_normals(std::span<const float> unit_normals);
 /// component in range: the direction at weight 1 is the target's.
 std::vector<std::int8_t> quantize_normal_deltas(std::span<const std::int8_t> base,
                                                 std::span<const float> target_normals);
+
+/// The part with its triangles in vertex-cache order and its vertices in first-use order
+/// (meshoptimizer's optimizeVertexCache and optimizeVertexFetchRemap): the order the index and
+/// vertex codecs compress best. The same surface, the vertices renumbered.
+MorphPart codec_ordered(const MorphPart& part);
 
 /// The bufferViews of a model to encode with EXT_meshopt_compression.
 struct MeshoptViews {

@@ -156,6 +156,7 @@ void set_integer_bounds(tinygltf::Accessor& accessor, const std::vector<T>& valu
 }
 
 /// add_morph_mesh() in the KHR_mesh_quantization layout on `grid`; records the views for meshopt.
+/// Vertices no triangle uses are not written.
 int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const MorphPart& part,
                        const QuantizationGrid& grid, const std::string& name, const std::string& target_name,
                        double weight, WeightRange range, double& error, MeshoptViews& views) {
@@ -176,31 +177,65 @@ int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const Mor
   auto record = [&](int accessor, std::set<int>& set) {
     set.insert(model.accessors[std::size_t(accessor)].bufferView);
   };
-  tinygltf::Primitive primitive;
-  primitive.mode = TINYGLTF_MODE_TRIANGLES;
-  const int position =
-      builder.add_strided(positions, TINYGLTF_TARGET_ARRAY_BUFFER, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
-                          TINYGLTF_TYPE_VEC3, n, 8, true);
-  set_integer_bounds(model.accessors[std::size_t(position)], positions);
-  const int normal = builder.add_strided(normals, TINYGLTF_TARGET_ARRAY_BUFFER, TINYGLTF_COMPONENT_TYPE_BYTE,
-                                         TINYGLTF_TYPE_VEC3, n, 4, true);
-  const int position_delta = builder.add_strided(
-      delta, TINYGLTF_TARGET_ARRAY_BUFFER, TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_TYPE_VEC3, n, 8, true);
-  set_integer_bounds(model.accessors[std::size_t(position_delta)], delta);
-  const int normal_target = builder.add_strided(normal_delta, TINYGLTF_TARGET_ARRAY_BUFFER,
-                                                TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_TYPE_VEC3, n, 4, true);
-  for (int a : {position, normal, position_delta, normal_target}) record(a, views.attributes);
-  record(normal, views.normals);
-  primitive.attributes["POSITION"] = position;
-  primitive.attributes["NORMAL"] = normal;
-  primitive.indices =
-      n < 65535 ? builder.add_short_indices(part.triangles) : builder.add_indices(part.triangles);
-  record(primitive.indices, views.triangles);
-  primitive.targets.push_back({{"POSITION", position_delta}, {"NORMAL", normal_target}});
-
   tinygltf::Mesh mesh;
+  // One primitive per run of triangles using fewer than 65535 vertices, so that every index is
+  // 16-bit (half the bytes of 32-bit ones; 65535 is primitive restart). Vertices two runs share
+  // are written in both, with the same integers: the seams between primitives are watertight.
+  std::vector<Index> local(n, kInvalid);
+  std::vector<Index> globals, triangles;
+  auto flush = [&] {
+    if (triangles.empty()) return;
+    const std::size_t m = globals.size();
+    auto gather = [&]<typename T>(const std::vector<T>& values) {
+      std::vector<T> out(4 * m);
+      for (std::size_t i = 0; i < m; ++i)
+        std::copy_n(values.begin() + std::ptrdiff_t(4 * globals[i]), 4, out.begin() + std::ptrdiff_t(4 * i));
+      return out;
+    };
+    const std::vector<std::uint16_t> p = gather(positions);
+    const std::vector<std::int16_t> d = gather(delta);
+    tinygltf::Primitive primitive;
+    primitive.mode = TINYGLTF_MODE_TRIANGLES;
+    const int position =
+        builder.add_strided(p, TINYGLTF_TARGET_ARRAY_BUFFER, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                            TINYGLTF_TYPE_VEC3, m, 8, true);
+    set_integer_bounds(model.accessors[std::size_t(position)], p);
+    const int normal = builder.add_strided(gather(normals), TINYGLTF_TARGET_ARRAY_BUFFER,
+                                           TINYGLTF_COMPONENT_TYPE_BYTE, TINYGLTF_TYPE_VEC3, m, 4, true);
+    const int position_delta = builder.add_strided(
+        d, TINYGLTF_TARGET_ARRAY_BUFFER, TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_TYPE_VEC3, m, 8, true);
+    set_integer_bounds(model.accessors[std::size_t(position_delta)], d);
+    const int normal_target =
+        builder.add_strided(gather(normal_delta), TINYGLTF_TARGET_ARRAY_BUFFER, TINYGLTF_COMPONENT_TYPE_BYTE,
+                            TINYGLTF_TYPE_VEC3, m, 4, true);
+    for (int accessor : {position, normal, position_delta, normal_target}) record(accessor, views.attributes);
+    record(normal, views.normals);
+    primitive.attributes["POSITION"] = position;
+    primitive.attributes["NORMAL"] = normal;
+    primitive.indices = builder.add_short_indices(triangles);
+    record(primitive.indices, views.triangles);
+    primitive.targets.push_back({{"POSITION", position_delta}, {"NORMAL", normal_target}});
+    mesh.primitives.push_back(primitive);
+    for (Index g : globals) local[g] = kInvalid;
+    globals.clear();
+    triangles.clear();
+  };
+  for (std::size_t t = 0; t < part.triangles.size(); t += 3) {
+    std::size_t fresh = 0;
+    for (std::size_t c = 0; c < 3; ++c) fresh += local[part.triangles[t + c]] == kInvalid;
+    if (globals.size() + fresh >= 65535) flush();
+    for (std::size_t c = 0; c < 3; ++c) {
+      const Index g = part.triangles[t + c];
+      if (local[g] == kInvalid) {
+        local[g] = Index(globals.size());
+        globals.push_back(g);
+      }
+      triangles.push_back(local[g]);
+    }
+  }
+  flush();
+
   mesh.name = name;
-  mesh.primitives.push_back(primitive);
   mesh.weights = {weight};
   tinygltf::Value::Array names{tinygltf::Value(target_name)};
   tinygltf::Value::Object extras{{"targetNames", tinygltf::Value(names)}};
@@ -229,10 +264,11 @@ std::pair<std::array<double, 3>, std::array<double, 3>> animation_box(const Morp
 }
 
 /// The glTF model of a checked animation: the plain float layout, or the quantized one on `grid`.
-/// `error`: the largest position error (absolute); `views`: the quantized mesh views.
+/// `error`: the largest position error (absolute); `views`: the quantized mesh views; `codec_order`:
+/// every part in the order meshoptimizer's codecs compress best (codec_ordered()).
 tinygltf::Model morph_model(const MorphAnimation& animation, const std::vector<float>& times,
-                            const QuantizationGrid* grid, const std::filesystem::path& path, double& error,
-                            MeshoptViews& views) {
+                            const QuantizationGrid* grid, bool codec_order, const std::filesystem::path& path,
+                            double& error, MeshoptViews& views) {
   const std::size_t keys = times.size();
   tinygltf::Model model;
   model.asset.version = "2.0";
@@ -254,10 +290,11 @@ tinygltf::Model morph_model(const MorphAnimation& animation, const std::vector<f
       range = {*std::min_element(first, last), *std::max_element(first, last)};
     }
     double part_error = 0;
-    node.mesh = grid ? add_quantized_mesh(model, builder, part, *grid, name, animation.name,
-                                          animation.weights[0], range, part_error, views)
-                     : add_morph_mesh(model, builder, part, name, animation.name, animation.weights[0], range,
-                                      part_error);
+    node.mesh = grid
+                    ? add_quantized_mesh(model, builder, codec_order ? codec_ordered(part) : part, *grid,
+                                         name, animation.name, animation.weights[0], range, part_error, views)
+                    : add_morph_mesh(model, builder, part, name, animation.name, animation.weights[0], range,
+                                     part_error);
     error = std::max(error, part_error);
     model.nodes.push_back(node);
     scene.nodes.push_back(int(model.nodes.size()) - 1);
@@ -365,7 +402,7 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   GltfMorphFigures figures;
   MeshoptViews views;
   double error = 0;
-  tinygltf::Model model = morph_model(animation, times, nullptr, path, error, views);
+  tinygltf::Model model = morph_model(animation, times, nullptr, false, path, error, views);
   if (!compression.quantize && !compression.meshopt) {
     write_atomically(path, [&](const std::filesystem::path& temporary) {
       write_gltf_model(model, temporary, path, binary);
@@ -378,7 +415,7 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   model = {};
   const QuantizationGrid grid = quantization_grid(lo, hi);
   error = 0;
-  model = morph_model(animation, times, &grid, path, error, views);
+  model = morph_model(animation, times, &grid, compression.meshopt, path, error, views);
   figures.max_position_error = relative(error);
   if (!compression.meshopt) {
     write_atomically(path, [&](const std::filesystem::path& temporary) {

@@ -83,14 +83,6 @@ void check_reports(const Variants& v) {
   CHECK(std::filesystem::file_size(v.meshopt) < std::filesystem::file_size(v.quantized) / 2);
 }
 
-/// "minx,...,maxz" of the plain file's end keyframe's source mesh box, for the camera.
-std::string box_of(const std::filesystem::path& mesh_file) {
-  const TopologyReport r = validate_mesh(io::read_mesh(mesh_file).mesh);
-  std::string box;
-  for (int k = 0; k < 3; ++k) box += std::to_string(r.bbox_min[k] - 1) + ",";
-  for (int k = 0; k < 3; ++k) box += std::to_string(r.bbox_max[k] + 1) + (k < 2 ? "," : "");
-  return box;
-}
 
 /// three.js plays the compact files as the plain one: at t = 0, the middle and the end the same
 /// meshes are visible with the same influences, and every vertex three.js computes lies within the
@@ -203,8 +195,8 @@ TEST_CASE("compact morph files: validator, three.js, Assimp, refine, threads", "
                            (v.quantized_report["output"]["max_position_error"].get<double>() + 1e-6);
     double largest = 0;
     for (Index i = 0; i < std::min(plain.num_vertices(), quantized.num_vertices()); ++i) {
-      const double d =
-          std::hypot(plain.x[i] - quantized.x[i], plain.y[i] - quantized.y[i], plain.z[i] - quantized.z[i]);
+      const double d = std::hypot(plain.x()[i] - quantized.x()[i], plain.y()[i] - quantized.y()[i],
+                                  plain.z()[i] - quantized.z()[i]);
       largest = std::max(largest, d);
     }
     INFO("largest distance " << largest << ", allowed " << allowed);
