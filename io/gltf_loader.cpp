@@ -7,6 +7,8 @@
 #include <cstring>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "errors.h"
 #include "files.h"
 #include "mesh_io.h"
@@ -43,6 +45,23 @@ tinygltf::Model load_gltf_model(const std::filesystem::path& path) {
   }
   if (!loaded) invalid_gltf(path, err.empty() ? "cannot parse" : err);
   return model;
+}
+
+std::vector<std::string> gltf_extensions_used(const std::filesystem::path& path) {
+  const std::string bytes = file_bytes(path);
+  std::string_view json = bytes;
+  if (bytes.size() >= 20 && std::memcmp(bytes.data(), "glTF", 4) == 0) {
+    std::uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 12, 4);  // GLB is little-endian, as every supported host
+    if (length > bytes.size() - 20) return {};
+    json = std::string_view(bytes).substr(20, length);
+  }
+  std::vector<std::string> used;
+  const nlohmann::json j = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object() || !j.contains("extensionsUsed") || !j["extensionsUsed"].is_array()) return used;
+  for (const auto& e : j["extensionsUsed"])
+    if (e.is_string()) used.push_back(e.get<std::string>());
+  return used;
 }
 
 std::vector<double> read_gltf_accessor(const tinygltf::Model& model, int index,

@@ -17,6 +17,11 @@ namespace genusmap::io {
 /// buffers are looked up beside it. \throw IoError when it is missing, unreadable, empty or invalid.
 tinygltf::Model load_gltf_model(const std::filesystem::path& path);
 
+/// The file's extensionsUsed, read from its JSON alone (GLB chunk 0 or the text), before tinygltf
+/// parses buffers it may not understand (EXT_meshopt_compression's fallback buffer has no data).
+/// Empty when the JSON cannot be read: load_gltf_model() then reports the defect.
+std::vector<std::string> gltf_extensions_used(const std::filesystem::path& path);
+
 /// Reads an accessor as doubles, `count x components` of them; normalised integers are mapped to
 /// [0, 1] or [-1, 1] as the spec says. Every offset is checked: the bytes are untrusted.
 /// \throw IoError for an index out of range, a sparse accessor or one without bufferView, an unknown

@@ -16,14 +16,15 @@
 namespace genusmap::io {
 
 std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::path& path) {
-  const tinygltf::Model model = load_gltf_model(path);
   // `genusmap morph --quantize` / `--compress meshopt` files are for clients; refining one would
-  // refine integers already rounded, so the plain file is asked for.
-  for (const std::string& extension : model.extensionsUsed)
+  // refine integers already rounded, so the plain file is asked for. Read before tinygltf, which
+  // takes meshopt's fallback buffer for the GLB's binary chunk.
+  for (const std::string& extension : gltf_extensions_used(path))
     if (extension == "KHR_mesh_quantization" || extension == "EXT_meshopt_compression")
       throw IoError(file_message(path, "a compact morph GLB (" + extension +
                                            ") is not refined: refine the file genusmap morph writes without "
                                            "--quantize and --compress"));
+  const tinygltf::Model model = load_gltf_model(path);
   const bool morphs = std::any_of(model.meshes.begin(), model.meshes.end(), [](const tinygltf::Mesh& m) {
     return std::any_of(m.primitives.begin(), m.primitives.end(),
                        [](const tinygltf::Primitive& p) { return !p.targets.empty(); });
