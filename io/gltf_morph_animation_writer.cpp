@@ -189,7 +189,7 @@ int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const Mor
     auto gather = [&]<typename T>(const std::vector<T>& values) {
       std::vector<T> out(4 * m);
       for (std::size_t i = 0; i < m; ++i)
-        std::copy_n(values.begin() + std::ptrdiff_t(4 * globals[i]), 4, out.begin() + std::ptrdiff_t(4 * i));
+        std::copy_n(values.begin() + 4 * std::ptrdiff_t(globals[i]), 4, out.begin() + std::ptrdiff_t(4 * i));
       return out;
     };
     const std::vector<std::uint16_t> p = gather(positions);
