@@ -9,6 +9,7 @@
 #include "declared_sizes.h"
 #include "errors.h"
 #include "files.h"
+#include "gltf_loader.h"
 #include "import_helper.h"
 #include "mesh_io.h"
 #include "weld.h"
@@ -62,6 +63,14 @@ ImportedMesh read_with_assimp(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
   if (const std::string defect = declared_size_defect(path, ext); !defect.empty())
     throw IoError(file_message(path, defect));
+  if (ext == ".gltf" || ext == ".glb")
+    for (const std::string& extension : gltf_extensions_used(path))
+      // Assimp 5.2 reads neither: it would copy 16-bit integers as floats, or read the empty
+      // fallback buffer, and return a wrong mesh rather than fail.
+      if (extension == "KHR_mesh_quantization" || extension == "EXT_meshopt_compression")
+        throw IoError(file_message(path, "uses " + extension +
+                                             ", which the importer cannot read (write it without --quantize "
+                                             "and --compress to read it back)"));
   SceneArrays scene = import_isolated(path);
   std::vector<double>& positions = scene.positions;
   std::vector<Index>& triangles = scene.triangles;

@@ -92,7 +92,11 @@ void check_reports(const Variants& v) {
 void check_three_js(const std::filesystem::path& folder, const Variants& v, const std::string& box,
                     double diagonal) {
   std::string arguments = words({"--out", (folder / "shots").string(), "--size 128 --positions --box", box});
-  for (const auto* f : {&v.plain, &v.quantized, &v.meshopt}) arguments += " " + f->string() + ":0,50%,end";
+  for (const auto* f : {&v.plain, &v.quantized, &v.meshopt}) {
+    arguments += ' ';
+    arguments += f->string();
+    arguments += ":0,50%,end";
+  }
   const ToolRun run = run_client("render_gltf.js", arguments);
   INFO(run.err);
   REQUIRE(run.exit_code == 0);
@@ -186,11 +190,12 @@ TEST_CASE("compact morph files: validator, three.js, Assimp, refine, threads", "
     check_three_js(folder, v, box, 1.5 * std::sqrt(diagonal2));
   }
 
-  SECTION("Assimp re-imports the plain file; it cannot read the quantized one") {
+  SECTION("Assimp re-imports the plain file; the compact ones are refused with one line") {
     // genusmap's own import (Assimp 5.2.5 in its helper process) reads the scene at rest: the parts
     // shown at t = 0, node transforms applied, welded. Assimp 5.2.5 does not implement
-    // KHR_mesh_quantization: it copies the 16-bit integers into floats byte for byte, and genusmap's
-    // import refuses the NaN coordinates that gives rather than returning a wrong mesh.
+    // KHR_mesh_quantization (it copies the 16-bit integers into floats byte for byte) nor
+    // EXT_meshopt_compression: genusmap's import refuses such files by their extensionsUsed rather
+    // than return a wrong mesh.
     const Mesh plain = io::read_mesh(v.plain).mesh;
     const TopologyReport r = validate_mesh(plain);
     CHECK(plain.num_vertices() > 100);
@@ -200,7 +205,11 @@ TEST_CASE("compact morph files: validator, three.js, Assimp, refine, threads", "
       CHECK(std::abs(r.bbox_min[k] - source.bbox_min[k]) < 1e-4);
       CHECK(std::abs(r.bbox_max[k] - source.bbox_max[k]) < 1e-4);
     }
-    CHECK_THROWS(io::read_mesh(v.quantized));
+    CHECK_THROWS_WITH(io::read_mesh(v.quantized), Catch::Contains("uses KHR_mesh_quantization"));
+    CHECK_THROWS_WITH(io::read_mesh(v.meshopt), Catch::Contains("uses KHR_mesh_quantization"));
+    const ToolRun info = run_tool("info " + v.meshopt.string());
+    CHECK(info.exit_code == 3);
+    CHECK(std::count(info.err.begin(), info.err.end(), '\n') == 1);
   }
 
   SECTION("refine refuses a compact file with one line") {

@@ -55,6 +55,10 @@ void run_entry(const BatchEntry& e, const JobCache* cache, nlohmann::json& line)
                             {"bytes", report["output"]["bytes"]},
                             {"checks_ok", report["checks"]["failed"].empty()},
                             {"quality", report["quality"]}};
+  if (report["output"].contains("bytes_uncompressed")) {  // compact files only: plain summaries as before
+    figures["bytes_uncompressed"] = report["output"]["bytes_uncompressed"];
+    figures["max_position_error"] = report["output"]["max_position_error"];
+  }
   for (const auto& [name, value] : figures.items()) line[name] = value;
   line["stage_seconds"] = report["seconds"];
   if (const std::string failure = check_failure(report); !failure.empty()) {
