@@ -34,7 +34,9 @@ catch_discover_tests(genusmap_tests TEST_SPEC "[suite]" PROPERTIES LABELS shared
 # The Slurm tests (tag [slurm]) start a one-node cluster of their own (scripts/slurm_cluster.sh):
 # label `slurm`, also left to the optimised pass.
 catch_discover_tests(genusmap_tests TEST_SPEC "[slurm]" PROPERTIES LABELS slurm)
-catch_discover_tests(genusmap_tests TEST_SPEC "~[suite]~[slurm]")
+# Hidden tests (tag [.]) are measurements run by hand (e.g. `genusmap_tests "[large]"`), not part of
+# the suite: a TEST_SPEC would otherwise include them.
+catch_discover_tests(genusmap_tests TEST_SPEC "~[suite]~[slurm]~[.]")
 
 # The installed package: a separate project finds genusmap and links genusmap::engine and ::io.
 # Under the sanitizers the consumer is instrumented too, as the installed libraries are.
