@@ -35,11 +35,7 @@ void run_entry(const BatchEntry& e, const JobCache* cache, nlohmann::json& line)
   remove_stale_temporaries(outputs);
   for (const auto& path : outputs)  // a farm's output tree need not exist beforehand
     if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
-  auto write_stamp = [&] {
-    const std::string temporary = stamp + ".partial";
-    std::ofstream(temporary) << key << '\n';
-    std::filesystem::rename(temporary, stamp);
-  };
+  auto write_stamp = [&] { write_text_atomically(stamp, key + '\n'); };
   if (cache && cache->fetch(key, e, line)) {
     line["status"] = "cached";
     write_stamp();
@@ -229,9 +225,7 @@ int run_batch(const BatchCommand& command) {
     std::cout << summary;
   } else {
     const OutputsInProgress writing({command.summary});
-    const std::string temporary = command.summary + ".partial";
-    std::ofstream(temporary, std::ios::binary) << summary;
-    std::filesystem::rename(temporary, command.summary);
+    write_text_atomically(command.summary, summary);
   }
   return failed ? kExitFailed : kExitOk;
 }

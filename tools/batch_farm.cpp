@@ -85,17 +85,6 @@ void copy_into_place(const std::filesystem::path& source, const std::filesystem:
   });
 }
 
-/// `text` written to `path` through NAME.partial renamed onto it.
-void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
-  const std::filesystem::path temporary = path.string() + ".partial";
-  {
-    std::ofstream out(temporary, std::ios::binary);
-    out << text;
-    if (!out.flush()) throw CommandError{kExitFailed, "cannot write " + temporary.string()};
-  }
-  std::filesystem::rename(temporary, path);
-}
-
 /// `text` as one shell word.
 std::string shell_quote(const std::string& text) {
   std::string quoted = "'";
@@ -163,6 +152,14 @@ void remove_registered() {
 }
 
 }  // namespace
+
+void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
+  io::write_atomically(path, [&](const std::filesystem::path& temporary) {
+    std::ofstream out(temporary, std::ios::binary);
+    out << text;
+    if (!out.flush()) throw CommandError{kExitFailed, "cannot write " + path.string()};
+  });
+}
 
 std::string sha256_hex(std::string_view bytes) {
   Sha256 hash;

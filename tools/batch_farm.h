@@ -26,6 +26,9 @@
 
 namespace genusmap::cli {
 
+/// `text` written to `path` through io::write_atomically (a temporary beside it renamed onto it).
+void write_text_atomically(const std::filesystem::path& path, const std::string& text);
+
 /// Lower-case hex SHA-256 of `bytes` (OpenSSL's libcrypto).
 std::string sha256_hex(std::string_view bytes);
 
