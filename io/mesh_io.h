@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mesh.h"
+#include "surface_attributes.h"
 
 namespace genusmap::io {
 
@@ -15,6 +16,9 @@ struct ImportedMesh {
   Mesh mesh;
   Index welded_vertices = 0;  ///< vertices merged because they had exactly the same position
   std::string reader;         ///< the plugin that read it
+  /// UVs, colours and the material, per corner of the file's triangles (empty for a reader that
+  /// does not take them or a file without them).
+  SurfaceAttributes attributes;
 };
 
 struct MeshReader {

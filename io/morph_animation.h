@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mesh.h"
+#include "surface_attributes.h"
 
 namespace genusmap::io {
 
@@ -19,6 +20,23 @@ struct MorphPart {
   std::vector<double> target_normals;  ///< 3 per vertex, unit; empty: computed from `target`
   std::vector<Index> triangles;        ///< 3 per face, counter-clockwise seen from outside
   std::size_t first = 0, last = 0;     ///< keyframes it is shown at (not used for the fixed part)
+  /// Attributes of both inputs (empty when the inputs have none; then the part is written exactly
+  /// as without them). A vertex where either input has a seam is one vertex per side here, with
+  /// the same positions and normals, so the parts stay watertight.
+  std::vector<double> uv_source;     ///< 2 per vertex: the source's UV set 0 (TEXCOORD_0)
+  std::vector<double> uv_target;     ///< 2 per vertex: the target's UV set 0 at the mapped point (TEXCOORD_1)
+  std::vector<double> color_base;    ///< 4 per vertex: RGBA at weight 0 (COLOR_0)
+  std::vector<double> color_target;  ///< 4 per vertex: RGBA at weight 1 (empty: colours do not morph)
+};
+
+/// Materials of the two inputs. The mesh uses the source's; the target's is in the file as well
+/// (KHR_materials_variants: variant "source" and variant "target"), its texture reading TEXCOORD_1.
+struct MorphMaterials {
+  bool has_source = false, has_target = false;
+  SurfaceMaterial source, target;
+  /// Texture images in the file (GLB buffer or data URI); otherwise referenced by a URI relative
+  /// to the output's folder.
+  bool embed_textures = false;
 };
 
 struct MorphAnimation {
@@ -28,6 +46,7 @@ struct MorphAnimation {
   std::vector<double> times;     ///< seconds, one per keyframe, times[0] = 0 (any >= 0 is taken),
                                  ///< strictly increasing also once rounded to float
   std::vector<double> weights;   ///< morph weight at each time (LINEAR in between), in [0, 1]
+  MorphMaterials materials;      ///< none by default
 };
 
 }  // namespace genusmap::io

@@ -39,7 +39,7 @@ private:
 }  // namespace
 
 MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, double duration,
-                               const std::string& name) {
+                               const std::string& name, const MetameshAttributes* /*attributes*/) {
   MorphAnimation animation;
   animation.name = name;
   const auto normals = end_normals(metamesh);
