@@ -18,9 +18,10 @@ add_library(genusmap_io SHARED
   gltf_compression.cpp
   gltf_loader.cpp
   gltf_morph_animation_reader.cpp
+  textured_obj.cpp
 )
 # Added as each file lands: OpenSubdiv refinement of morph animations, PNG contact sheets.
-foreach(plugin morph_refine preview landmark_file)
+foreach(plugin morph_refine preview landmark_file keyframe_obj_writer)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${plugin}.cpp)
     target_sources(genusmap_io PRIVATE ${plugin}.cpp)
   endif()

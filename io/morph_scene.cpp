@@ -1,5 +1,12 @@
 #include "morph_scene.h"
 
+#include <algorithm>
+#include <functional>
+#include <iterator>
+#include <map>
+#include <optional>
+#include <span>
+
 #include <tbb/parallel_for.h>
 
 namespace genusmap::io {
@@ -36,14 +43,223 @@ private:
   const std::array<std::vector<double>, 2>& normals_;
 };
 
+/// A corner of a part's triangle with attributes: positions and normals at both ends (12 values),
+/// then the attribute values: the source's UV and colour, then the target's UV and colour, as the
+/// inputs have them (the target's last, `target_width` values, as SurfaceCharts gives them).
+using Corner = std::vector<double>;
+
+/// What a frame point of metamesh face f is: positions, normals, and the face's corner values
+/// interpolated (the point is a vertex of f or on one of its edges).
+class CornerMaker {
+public:
+  CornerMaker(const Metamesh& metamesh, const MetameshAttributes& attributes,
+              const std::array<std::vector<double>, 2>& normals)
+      : m_(metamesh), a_(attributes), normals_(normals) {}
+
+  Corner make(const FramePoint& p, Index f) const {
+    Corner out;
+    const Eigen::Vector3d base = point_at(m_, p, 0), target = point_at(m_, p, 1);
+    out.insert(out.end(), {base.x(), base.y(), base.z(), target.x(), target.y(), target.z()});
+    for (int end = 0; end < 2; ++end) {
+      const double* na = &normals_[end][3 * std::size_t(p.a)];
+      Eigen::Vector3d n(na[0], na[1], na[2]);
+      if (p.b != kInvalid) {
+        const double* nb = &normals_[end][3 * std::size_t(p.b)];
+        n = (1 - p.lambda) * n + p.lambda * Eigen::Vector3d(nb[0], nb[1], nb[2]);
+        n = n.squaredNorm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+      }
+      out.insert(out.end(), {n.x(), n.y(), n.z()});
+    }
+    auto corner_of = [&](Index v) {
+      for (int k = 0; k < 3; ++k)
+        if (m_.mesh.vertex(3 * f + k) == v) return 3 * f + k;
+      return 3 * f;  // not reached: a frame point of a face is on that face
+    };
+    const Index ca = corner_of(p.a), cb = p.b == kInvalid ? ca : corner_of(p.b);
+    const double t = p.b == kInvalid ? 0.0 : p.lambda;
+    for (const auto* array : {&a_.uv_source, &a_.color_source, &a_.uv_target, &a_.color_target}) {
+      if (array->empty()) continue;
+      const std::size_t width = array->size() / m_.mesh.num_corners();
+      for (std::size_t i = 0; i < width; ++i) {
+        const double x = (*array)[ca * width + i], y = (*array)[cb * width + i];
+        out.push_back(t == 0 ? x : (1 - t) * x + t * y);
+      }
+    }
+    return out;
+  }
+
+private:
+  const Metamesh& m_;
+  const MetameshAttributes& a_;
+  const std::array<std::vector<double>, 2>& normals_;
+};
+
+Eigen::Vector3d target_of(const Corner& c) { return {c[3], c[4], c[5]}; }
+
+/// Cuts triangles along the target's seams at t = 1. A metamesh face lies in one face of the
+/// source but may cross the target's seams: its corners then lie in different charts of the
+/// target. A triangle with corners in two charts is cut where its two edges from the lone corner
+/// cross into the other chart (found by bisection at t = 1, from the edge's lexicographically
+/// lower end, so the triangle across the edge finds the same point), into a triangle on one side
+/// and two on the other; each side's new corners read their own chart there, with the same
+/// positions and normals. Corners of a triangle in one chart read it again (they may have been
+/// given another chart's values extended). Triangles touching three charts keep their values.
+class SeamCutter {
+public:
+  explicit SeamCutter(const SurfaceCharts& charts) : charts_(charts) {}
+
+  void cut(std::array<Corner, 3> t, std::vector<Corner>& out) const {
+    std::array<std::vector<Index>, 3> sets;
+    for (int k = 0; k < 3; ++k) sets[k] = charts_.charts_at(target_of(t[k]));
+    const std::vector<Index> all = common(common(sets[0], sets[1]), sets[2]);
+    if (!all.empty()) {  // one chart holds the whole triangle: the centroid's, or the lowest
+      const Index centroid = charts_.chart_at((target_of(t[0]) + target_of(t[1]) + target_of(t[2])) / 3);
+      const Index chart = std::binary_search(all.begin(), all.end(), centroid) ? centroid : all.front();
+      for (Corner& c : t) out.push_back(reread(c, chart));
+      return;
+    }
+    int lone = -1;
+    for (int k = 0; k < 3 && lone < 0; ++k)
+      if (!common(sets[(k + 1) % 3], sets[(k + 2) % 3]).empty()) lone = k;
+    if (lone < 0) {  // three charts
+      for (Corner& c : t) out.push_back(std::move(c));
+      return;
+    }
+    const Corner& l = t[lone];
+    const Corner& m1 = t[(lone + 1) % 3];
+    const Corner& m2 = t[(lone + 2) % 3];
+    const Index x = sets[lone].front(), y = common(sets[(lone + 1) % 3], sets[(lone + 2) % 3]).front();
+    const Corner p = crossing(l, m1), q = crossing(l, m2);
+    const Eigen::Vector3d at_x = target_of(l), at_y = target_of(m1);
+    out.push_back(reread(l, x));
+    out.push_back(reread(p, x, &at_x));
+    out.push_back(reread(q, x, &at_x));
+    const Corner py = reread(p, y, &at_y), qy = reread(q, y, &at_y), m1y = reread(m1, y), m2y = reread(m2, y);
+    out.insert(out.end(), {py, m1y, m2y, py, m2y, qy});
+  }
+
+private:
+  static std::vector<Index> common(const std::vector<Index>& a, const std::vector<Index>& b) {
+    std::vector<Index> out;
+    std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+    return out;
+  }
+
+  /// Corner c with the target's values of chart `chart` at its point.
+  Corner reread(const Corner& c, Index chart, const Eigen::Vector3d* anchor = nullptr) const {
+    Corner out(c.begin(), c.end() - charts_.width());
+    charts_.values(chart, target_of(c), out, anchor);
+    return out;
+  }
+
+  /// The point on edge a-b where the target's chart changes at t = 1: from the edge's
+  /// lexicographically lower end u, where its chart (the lowest of u's charts that the other end
+  /// is not in) stops holding the point. A function of the edge alone, so the triangle across it
+  /// cuts it at the same point.
+  Corner crossing(const Corner& a, const Corner& b) const {
+    const bool swap = std::lexicographical_compare(b.begin(), b.begin() + 6, a.begin(), a.begin() + 6);
+    const Corner& u = swap ? b : a;
+    const Corner& v = swap ? a : b;
+    const Eigen::Vector3d tu = target_of(u), tv = target_of(v);
+    const std::vector<Index> su = charts_.charts_at(tu), sv = charts_.charts_at(tv);
+    std::vector<Index> only_u;
+    std::set_difference(su.begin(), su.end(), sv.begin(), sv.end(), std::back_inserter(only_u));
+    const Index from = only_u.empty() ? su.front() : only_u.front();
+    double lo = 0, hi = 1;
+    for (int i = 0; i < 40; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      const std::vector<Index> at = charts_.charts_at((1 - mid) * tu + mid * tv);
+      (std::binary_search(at.begin(), at.end(), from) ? lo : hi) = mid;
+    }
+    const double s = 0.5 * (lo + hi);
+    Corner out(u.size());
+    for (std::size_t i = 0; i < u.size(); ++i) out[i] = (1 - s) * u[i] + s * v[i];
+    for (int end = 0; end < 2; ++end) {
+      Eigen::Map<Eigen::Vector3d> n(&out[6 + 3 * end]);
+      n = n.squaredNorm() > 0 ? n.normalized().eval() : Eigen::Vector3d(0, 0, 1);
+    }
+    return out;
+  }
+
+  const SurfaceCharts& charts_;
+};
+
+/// A part with attributes from its triangles' corners: one vertex per distinct corner (positions,
+/// normals and values all equal), numbered in the order the triangles first use it.
+void build_with_attributes(MorphPart& out, const MetameshAttributes& attributes, const SurfaceCharts* charts,
+                           std::span<const Index> triangles, std::span<const Index> faces,
+                           const std::function<FramePoint(Index)>& point_of, const CornerMaker& maker) {
+  std::vector<Corner> corners;
+  corners.reserve(triangles.size());
+  std::optional<SeamCutter> cutter;
+  if (charts) cutter.emplace(*charts);
+  for (std::size_t t = 0; t < triangles.size() / 3; ++t) {
+    std::array<Corner, 3> c;
+    for (int k = 0; k < 3; ++k) c[k] = maker.make(point_of(triangles[3 * t + k]), faces[t]);
+    if (cutter)
+      cutter->cut(std::move(c), corners);
+    else
+      for (Corner& x : c) corners.push_back(std::move(x));
+  }
+  std::map<Corner, Index> index;
+  const std::size_t uv_s = attributes.uv_source.empty() ? 0 : 2,
+                    color_s = attributes.color_source.empty() ? 0 : 4,
+                    uv_t = attributes.uv_target.empty() ? 0 : 2,
+                    color_t = attributes.color_target.empty() ? 0 : 4;
+  for (const Corner& c : corners) {
+    const auto [at, added] = index.emplace(c, Index(out.base.size() / 3));
+    out.triangles.push_back(at->second);
+    if (!added) continue;
+    out.base.insert(out.base.end(), c.begin(), c.begin() + 3);
+    out.target.insert(out.target.end(), c.begin() + 3, c.begin() + 6);
+    out.base_normals.insert(out.base_normals.end(), c.begin() + 6, c.begin() + 9);
+    out.target_normals.insert(out.target_normals.end(), c.begin() + 9, c.begin() + 12);
+    auto from = c.begin() + 12;
+    out.uv_source.insert(out.uv_source.end(), from, from + uv_s);
+    from += uv_s;
+    out.color_base.insert(out.color_base.end(), from, from + color_s);
+    from += color_s;
+    out.uv_target.insert(out.uv_target.end(), from, from + uv_t);
+    from += uv_t;
+    out.color_target.insert(out.color_target.end(), from, from + color_t);
+  }
+  // Only the target has colours: from white (what COLOR_0 multiplies by when absent) to them.
+  if (!out.color_target.empty() && attributes.color_source.empty())
+    out.color_base.assign(out.color_target.size(), 1.0);
+}
+
 }  // namespace
 
 MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, double duration,
-                               const std::string& name, const MetameshAttributes* /*attributes*/) {
+                               const std::string& name, const MetameshAttributes* attributes,
+                               const SurfaceCharts* target_charts) {
   MorphAnimation animation;
   animation.name = name;
   const auto normals = end_normals(metamesh);
-  {
+  if (attributes && !attributes->empty()) {
+    std::vector<Index> fixed_corners, fixed_faces;
+    for (const Index f : morph.fixed_faces) {
+      for (int c = 0; c < 3; ++c) fixed_corners.push_back(metamesh.mesh.vertex(3 * f + c));
+      fixed_faces.push_back(f);
+    }
+    const CornerMaker maker(metamesh, *attributes, normals);
+    build_with_attributes(
+        animation.fixed, *attributes, target_charts, fixed_corners, fixed_faces,
+        [](Index v) {
+          return FramePoint{v, kInvalid, 0};
+        },
+        maker);
+    animation.parts.resize(morph.parts.size());
+    tbb::parallel_for(std::size_t(0), morph.parts.size(), [&](std::size_t i) {
+      const FramePart& part = morph.parts[i];
+      MorphPart& out = animation.parts[i];
+      build_with_attributes(
+          out, *attributes, target_charts, part.triangles, part.face, [&](Index p) { return part.points[p]; },
+          maker);
+      out.first = part.first;
+      out.last = part.last;
+    });
+  } else {
     PartBuilder builder(animation.fixed, metamesh, normals);
     std::vector<Index> index(metamesh.mesh.num_vertices(), kInvalid);
     for (const Index f : morph.fixed_faces)
@@ -52,17 +268,17 @@ MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, dou
         if (index[v] == kInvalid) index[v] = builder.add({v, kInvalid, 0});
         animation.fixed.triangles.push_back(index[v]);
       }
+    animation.parts.resize(morph.parts.size());
+    tbb::parallel_for(std::size_t(0), morph.parts.size(), [&](std::size_t i) {
+      const FramePart& part = morph.parts[i];
+      MorphPart& out = animation.parts[i];
+      PartBuilder builder(out, metamesh, normals);
+      for (const FramePoint& p : part.points) builder.add(p);
+      out.triangles = part.triangles;
+      out.first = part.first;
+      out.last = part.last;
+    });
   }
-  animation.parts.resize(morph.parts.size());
-  tbb::parallel_for(std::size_t(0), morph.parts.size(), [&](std::size_t i) {
-    const FramePart& part = morph.parts[i];
-    MorphPart& out = animation.parts[i];
-    PartBuilder builder(out, metamesh, normals);
-    for (const FramePoint& p : part.points) builder.add(p);
-    out.triangles = part.triangles;
-    out.first = part.first;
-    out.last = part.last;
-  });
   const std::size_t n = morph.times.size();
   for (std::size_t k = 0; k < n; ++k) {
     animation.times.push_back(morph.times[k] * duration);

@@ -10,9 +10,12 @@ namespace genusmap::io {
 
 /// duration: seconds from the first keyframe to the last (keyframe k at k / (N - 1) of it).
 /// attributes: both inputs' attributes on the metamesh (transfer_attributes); when present, a
-/// part's vertex where they differ between the faces around it is split per side.
+/// part's vertex where they differ between the faces around it is split per side. target_charts:
+/// the target's charts (when it has UVs or colours): triangles crossing the target's seams at t = 1
+/// are cut along them, so every corner reads the target's values on its own side.
 MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, double duration,
                                const std::string& name = "morph",
-                               const MetameshAttributes* attributes = nullptr);
+                               const MetameshAttributes* attributes = nullptr,
+                               const SurfaceCharts* target_charts = nullptr);
 
 }  // namespace genusmap::io

@@ -14,6 +14,7 @@
 #include "files.h"
 #include "mesh_io.h"
 #include "text_output.h"
+#include "textured_obj.h"
 
 #define STB_IMAGE_WRITE_STATIC
 #define STB_IMAGE_WRITE_IMPLEMENTATION
@@ -366,6 +367,16 @@ void write_preview_png(std::span<const PreviewFrame> frames, const PreviewOption
     throw IoError(file_message(path, "cannot encode the PNG (out of memory)"));
   write_atomically(
       path, [&](const std::filesystem::path& temporary) { detail::write_bytes(temporary, path, bytes); });
+}
+
+std::string encode_png(int width, int height, int channels, const std::uint8_t* pixels) {
+  std::string bytes;
+  const auto append = [](void* context, void* data, int size) {
+    static_cast<std::string*>(context)->append(static_cast<const char*>(data), std::size_t(size));
+  };
+  if (!stbi_write_png_to_func(append, &bytes, width, height, channels, pixels, channels * width))
+    throw IoError("cannot encode a PNG image (out of memory)");
+  return bytes;
 }
 
 }  // namespace genusmap::io

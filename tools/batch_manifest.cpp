@@ -57,6 +57,8 @@ void read_job(const nlohmann::json& j, const std::filesystem::path& folder, Batc
       e.job.subdiv_scheme = value.get<std::string>();
     } else if (key == "preview" && value.is_string()) {
       e.job.preview = resolve(value.get<std::string>());
+    } else if (key == "embed_textures" && value.is_boolean()) {
+      e.job.embed_textures = value.get<bool>();
     } else if (key == "quantize" && value.is_boolean()) {
       e.job.quantize = value.get<bool>();
     } else if (key == "compress" && value.is_string() && value.get<std::string>() == "meshopt") {

@@ -42,8 +42,10 @@ gm::io::ImportedMesh load_input(const std::string& path) {
   }
 }
 
-gm::Mesh load_closed_surface(const std::string& path) {
-  gm::Mesh mesh = load_input(path).mesh;
+gm::Mesh load_closed_surface(const std::string& path, gm::SurfaceAttributes* attributes) {
+  gm::io::ImportedMesh imported = load_input(path);
+  if (attributes) *attributes = std::move(imported.attributes);
+  gm::Mesh mesh = std::move(imported.mesh);
   try {
     return gm::prepare_closed_surface(std::move(mesh));
   } catch (const gm::SurfaceDefect& e) {

@@ -43,7 +43,8 @@ io::ImportedMesh load_input(const std::string& path);
 
 /// A closed, manifold, single-component surface ready for the pipeline (prepare_closed_surface()).
 /// \throw CommandError (invalid input): one line naming the file and the defect.
-Mesh load_closed_surface(const std::string& path);
+/// attributes: when given, the file's UVs, colours and material go there (empty when it has none).
+Mesh load_closed_surface(const std::string& path, SurfaceAttributes* attributes = nullptr);
 
 /// The cross-parameterization of two loaded inputs; an input too degenerate for the loop search is
 /// refused as invalid input, in one line naming its file, and landmarks that cannot be honoured in

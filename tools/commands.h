@@ -30,6 +30,8 @@ struct GenerateCommand {
   int genus = 3;
   std::optional<Index> faces;
   std::string out;
+  bool textured = false;  ///< OBJ with box-projected UVs, an MTL and a generated texture
+  bool colors = false;    ///< with vertex colours from the position
 };
 CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command);
 int run_generate(const GenerateCommand& command);

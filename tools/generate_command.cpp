@@ -1,10 +1,15 @@
 // `genusmap generate`: a procedural closed surface of a given genus, in any writable format.
+#include <filesystem>
+#include <fstream>
+
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
 #include "errors.h"
+#include "files.h"
 #include "mesh_io.h"
 #include "procedural.h"
+#include "textured_obj.h"
 
 namespace gm = genusmap;
 
@@ -16,7 +21,15 @@ CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command) {
   generate->add_option("--faces", command.faces, "Approximate face count (default 20000)")
       ->check(CLI::PositiveNumber);
   generate->add_option("-o,--output", command.out, "Output file (obj, ply, off, gltf, glb)")->required();
-  generate->footer("Example:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb");
+  generate->add_flag(
+      "--textured", command.textured,
+      "OBJ only: box-projected UVs (a 3 x 2 atlas, with seams), an MTL beside it and a generated "
+      "checker texture NAME.png, as a textured asset comes from a modelling tool");
+  generate->add_flag("--colors", command.colors,
+                     "OBJ only: vertex colours from the position (red, green, blue = x, y, z)");
+  generate->footer(
+      "Examples:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb\n"
+      "  genusmap generate --genus 1 --faces 5000 --textured -o plate1.obj   # plate1.obj, .mtl, .png");
   return generate;
 }
 
@@ -28,7 +41,27 @@ int run_generate(const GenerateCommand& command) {
   } catch (const gm::InvalidInput& e) {
     throw CommandError{kExitUsage, e.what()};
   }
-  gm::io::write_mesh(mesh, command.out);
+  if (!command.textured && !command.colors) {
+    gm::io::write_mesh(mesh, command.out);
+    return kExitOk;
+  }
+  if (gm::io::lower_extension(command.out) != ".obj")
+    throw CommandError{kExitUsage, command.out + ": --textured and --colors write OBJ: use .obj"};
+  gm::SurfaceAttributes attributes = gm::box_projected_attributes(mesh, command.colors);
+  attributes.has_material = true;
+  attributes.material.name = "genusmap_checker";
+  if (command.textured) {
+    std::filesystem::path texture = std::filesystem::absolute(command.out);
+    texture.replace_extension(".png");
+    const std::string png = gm::io::checker_texture_png();
+    gm::io::write_atomically(texture, [&](const std::filesystem::path& temporary) {
+      std::ofstream(temporary, std::ios::binary).write(png.data(), std::streamsize(png.size()));
+    });
+    attributes.material.texture_path = texture.string();
+  } else {
+    attributes.uv[0].clear();  // colours only
+  }
+  gm::io::write_textured_obj(mesh, attributes, command.out);
   return kExitOk;
 }
 

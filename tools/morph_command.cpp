@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include <unistd.h>
 
@@ -16,6 +17,7 @@
 #include "files.h"
 #include "gltf_morph_animation_writer.h"
 #include "mesh_io.h"
+#include "metamesh_attributes.h"
 #include "morph.h"
 #include "morph_job.h"
 #include "morph_refine.h"
@@ -150,6 +152,40 @@ gm::SubdivisionScheme check_job_options(const MorphJob& job) {
   return scheme;
 }
 
+/// Both inputs' UVs, colours and materials, and what the map made of them.
+struct InputAttributes {
+  gm::SurfaceAttributes source, target;
+  gm::MetameshAttributes on_metamesh;                ///< empty when neither input has UVs or colours
+  std::unique_ptr<gm::SurfaceCharts> target_charts;  ///< when the target has UVs or colours
+  double seconds = 0;
+
+  gm::io::MorphMaterials materials(bool embed) const {
+    gm::io::MorphMaterials m;
+    m.has_source = source.has_material;
+    m.has_target = target.has_material;
+    m.source = source.material;
+    m.target = target.material;
+    m.embed_textures = embed;
+    return m;
+  }
+
+  /// The report's `attributes`: per input what it has and what is carried.
+  nlohmann::json json() const {
+    auto input = [](const gm::SurfaceAttributes& a) {
+      nlohmann::json j{{"uv_sets", int(a.has_uv(0)) + int(a.has_uv(1))}, {"vertex_colors", a.has_color()}};
+      if (a.has_material) {
+        j["material"] = {
+            {"name", a.material.name},
+            {"texture", a.material.texture_path.empty() ? (a.material.texture_bytes.empty() ? "" : "embedded")
+                                                        : a.material.texture_path}};
+      }
+      return j;
+    };
+    return {{"source", input(source)}, {"target", input(target)}, {"seconds", seconds}};
+  }
+  bool any() const { return !source.empty() || !target.empty(); }
+};
+
 struct ExportFigures {
   std::size_t animation_faces = 0;  ///< triangles in the written file
   double export_seconds = 0, subdivision_seconds = 0;
@@ -158,10 +194,13 @@ struct ExportFigures {
 
 /// The animated glTF of the morph (s.6), refined first when the job asks for it.
 ExportFigures write_animation(const MorphJob& job, gm::SubdivisionScheme scheme, const gm::Morph& result,
-                              const gm::Metamesh& metamesh, const Progress& progress) {
+                              const gm::Metamesh& metamesh, const InputAttributes& inputs,
+                              const Progress& progress) {
   ExportFigures figures;
   const auto export_start = std::chrono::steady_clock::now();
-  gm::io::MorphAnimation animation = gm::io::morph_animation(result, metamesh, job.duration);
+  gm::io::MorphAnimation animation = gm::io::morph_animation(result, metamesh, job.duration, "morph",
+                                                             &inputs.on_metamesh, inputs.target_charts.get());
+  animation.materials = inputs.materials(job.embed_textures);
   if (job.subdiv > 0) {
     progress.stage(78, "subdivision");
     const auto start = std::chrono::steady_clock::now();
@@ -215,8 +254,9 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
   const gm::SubdivisionScheme scheme = check_job_options(job);
   progress.stage(0, "reading");
-  const gm::Mesh source = load_closed_surface(job.source);
-  const gm::Mesh target = load_closed_surface(job.target);
+  InputAttributes inputs;
+  const gm::Mesh source = load_closed_surface(job.source, &inputs.source);
+  const gm::Mesh target = load_closed_surface(job.target, &inputs.target);
   load_landmarks(job.landmarks, source, target, options);
   progress.stage(10, "map");
   const gm::CrossParameterization map =
@@ -226,8 +266,16 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   morph_options.implicit.time_scale = job.time_scale;
   progress.stage(50, "implicit functions");
   const gm::Morph result = gm::build_morph(map, morph_options);
+  if (inputs.any()) {
+    progress.stage(72, "attributes");
+    const auto start = std::chrono::steady_clock::now();
+    inputs.on_metamesh = gm::transfer_attributes(map.metamesh, inputs.source, inputs.target);
+    if (!inputs.on_metamesh.uv_target.empty() || !inputs.on_metamesh.color_target.empty())
+      inputs.target_charts = std::make_unique<gm::SurfaceCharts>(inputs.target);
+    inputs.seconds = seconds_since(start);
+  }
   progress.stage(75, "animated glTF");
-  const ExportFigures exported = write_animation(job, scheme, result, map.metamesh, progress);
+  const ExportFigures exported = write_animation(job, scheme, result, map.metamesh, inputs, progress);
   if (!job.frames_dir.empty()) write_keyframes(job.frames_dir, result, map.metamesh);
   double preview_seconds = 0;
   if (!job.preview.empty()) {
@@ -256,6 +304,7 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
     report["output"]["bytes_uncompressed"] = exported.file.bytes_uncompressed;
     report["output"]["max_position_error"] = exported.file.max_position_error;
   }
+  if (inputs.any()) report["attributes"] = inputs.json();  // inputs without any: the report as before
   if (!job.preview.empty()) {
     report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
     report["seconds"]["preview"] = preview_seconds;
@@ -321,6 +370,9 @@ CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
                    "meshopt: EXT_meshopt_compression (a decoder is then required, e.g. three.js's "
                    "MeshoptDecoder); implies --quantize")
       ->check(CLI::IsMember({"meshopt"}));
+  morph->add_flag("--embed-textures", command.job.embed_textures,
+                  "Put the inputs' texture images inside the glTF; without it they are referenced by a URI "
+                  "relative to the output's folder");
   morph->add_option("--preview", command.job.preview,
                     "Also write a PNG contact sheet of a few keyframes (CPU-drawn)");
   morph

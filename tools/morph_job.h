@@ -18,9 +18,10 @@ struct MorphJob {
   std::string subdiv_scheme = "loop";
   std::string preview;  ///< contact sheet PNG of a few keyframes ("" for none)
   int preview_frames = 6;
-  std::string landmarks;  ///< landmark file ("" for none)
-  bool quantize = false;  ///< KHR_mesh_quantization
-  std::string compress;   ///< "meshopt" (EXT_meshopt_compression, implies quantize) or "" for none
+  std::string landmarks;        ///< landmark file ("" for none)
+  bool quantize = false;        ///< KHR_mesh_quantization
+  std::string compress;         ///< "meshopt" (EXT_meshopt_compression, implies quantize) or "" for none
+  bool embed_textures = false;  ///< texture images inside the glTF (else referenced by relative URI)
 };
 
 /// Stage progress on standard error, only when it is a terminal (a build farm's logs stay clean)

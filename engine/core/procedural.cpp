@@ -738,4 +738,42 @@ Mesh make_genus_surface(int genus, Index faces) {
   return builder.build();
 }
 
+SurfaceAttributes box_projected_attributes(const Mesh& mesh, bool colors) {
+  Eigen::Vector3d lo = mesh.position(0), hi = lo;
+  for (Index v = 1; v < mesh.num_vertices(); ++v) {
+    lo = lo.cwiseMin(mesh.position(v));
+    hi = hi.cwiseMax(mesh.position(v));
+  }
+  const Eigen::Vector3d extent = (hi - lo).cwiseMax(Eigen::Vector3d::Constant(1e-300));
+  SurfaceAttributes out;
+  const Index nf = mesh.num_faces();
+  out.corner_positions.resize(9 * std::size_t(nf));
+  out.uv[0].resize(6 * std::size_t(nf));
+  if (colors) out.color.resize(12 * std::size_t(nf));
+  for (Index f = 0; f < nf; ++f) {
+    const Eigen::Vector3d a = mesh.position(mesh.vertex(3 * f)), b = mesh.position(mesh.vertex(3 * f + 1)),
+                          c = mesh.position(mesh.vertex(3 * f + 2));
+    const Eigen::Vector3d n = (b - a).cross(c - a);
+    int axis = 0;
+    for (int k = 1; k < 3; ++k)
+      if (std::abs(n[k]) > std::abs(n[axis])) axis = k;
+    const int slot = 2 * axis + (n[axis] < 0 ? 1 : 0);
+    const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+    for (int k = 0; k < 3; ++k) {
+      const Index v = mesh.vertex(3 * f + k);
+      const Eigen::Vector3d p = mesh.position(v);
+      const std::size_t corner = 3 * std::size_t(f) + k;
+      for (int d = 0; d < 3; ++d) out.corner_positions[3 * corner + d] = p[d];
+      const Eigen::Vector3d s = (p - lo).cwiseQuotient(extent);
+      out.uv[0][2 * corner] = (slot % 3 + 0.02 + 0.96 * s[i]) / 3;
+      out.uv[0][2 * corner + 1] = (slot / 3 + 0.02 + 0.96 * s[j]) / 2;
+      if (colors) {
+        for (int d = 0; d < 3; ++d) out.color[4 * corner + d] = std::clamp(s[d], 0.0, 1.0);
+        out.color[4 * corner + 3] = 1;
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace genusmap

@@ -3,6 +3,7 @@
 /// All three are deterministic: the same arguments give byte-identical arrays whatever the
 /// number of TBB threads.
 #include "mesh.h"
+#include "surface_attributes.h"
 
 namespace genusmap {
 
@@ -28,5 +29,13 @@ Mesh make_torus(double R, double r, Index nu, Index nv);
 /// moved slightly off the grid so that no two holes of a row (column) share a height along y (x).
 /// \throw InvalidInput unless 0 <= genus <= 32 and 250 * (genus + 1) <= faces <= 100'000'000.
 Mesh make_genus_surface(int genus, Index faces);
+
+/// Generated attributes for any mesh, as a textured asset has them: UV set 0 by box projection
+/// into a 3 x 2 atlas (each face goes to the slot of its normal's dominant axis and sign, and is
+/// projected onto that axis' plane, scaled by the bounding box into the slot with a 2% margin), so
+/// there are real UV seams where neighbouring faces take different slots; with `colors`, RGBA per
+/// corner from the position (red, green, blue = x, y, z scaled to [0, 1] over the bounding box,
+/// alpha 1). No material. \pre mesh non-empty.
+SurfaceAttributes box_projected_attributes(const Mesh& mesh, bool colors = false);
 
 }  // namespace genusmap

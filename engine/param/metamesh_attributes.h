@@ -12,7 +12,10 @@
 /// centroid's UV chart, else a face of that chart touching the point, else the centroid face's
 /// affine map extended to the point). Scaffold faces (not on their input) read the input's nearest
 /// point the same way.
+#include <memory>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "metamesh.h"
 #include "surface_attributes.h"
@@ -35,5 +38,35 @@ struct MetameshAttributes {
 /// be empty. Deterministic: the same result on any number of threads.
 MetameshAttributes transfer_attributes(const Metamesh& metamesh, const SurfaceAttributes& source,
                                        const SurfaceAttributes& target);
+
+class AttributeSurface;
+
+/// An input's UV charts (its faces joined across every edge whose two ends carry the same values
+/// on both sides), for cutting the morph's triangles along the target's seams at t = 1: a metamesh
+/// face lies in one source face, but may cross the target's seams.
+class SurfaceCharts {
+public:
+  /// \pre attributes has UV set 0 or colours.
+  explicit SurfaceCharts(const SurfaceAttributes& attributes);
+  ~SurfaceCharts();
+  SurfaceCharts(const SurfaceCharts&) = delete;
+  SurfaceCharts& operator=(const SurfaceCharts&) = delete;
+  /// Values per point: 2 (UV set 0) + 4 (RGBA) as the input has them.
+  int width() const;
+  /// The chart of the input's face nearest p (equally near faces: the lowest index).
+  Index chart_at(const Eigen::Vector3d& p) const;
+  /// Every chart with a face through p (within 1e-9 of the input's diagonal: a point on a seam is
+  /// in the charts of both sides), ascending.
+  std::vector<Index> charts_at(const Eigen::Vector3d& p) const;
+  /// The values chart `chart` has at p (its face nearest p among those at the input's face nearest
+  /// p and their corners' faces), appended to `out`. When none is of the chart: the affine map,
+  /// extended to p, of the chart's face at `anchor` (a point of the chart: a corner of the triangle
+  /// being cut), else of the face nearest p.
+  void values(Index chart, const Eigen::Vector3d& p, std::vector<double>& out,
+              const Eigen::Vector3d* anchor = nullptr) const;
+
+private:
+  std::unique_ptr<AttributeSurface> surface_;
+};
 
 }  // namespace genusmap
