@@ -2,6 +2,7 @@
 // checked first (declared_sizes.h), the import run in the helper process (import_helper.h), then an
 // OBJ's vertices put back in file order and the vertices welded by exact position.
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <tuple>
 
@@ -59,6 +60,49 @@ Index restore_obj_vertex_order(const std::filesystem::path& path, std::vector<do
   return repeated;
 }
 
+bool all_finite(const std::vector<float>& values) {
+  return std::all_of(values.begin(), values.end(), [](float x) { return std::isfinite(x); });
+}
+
+/// The scene's attributes per corner of its triangles, in their order (which the weld and the OBJ
+/// vertex order keep). A UV or colour set with a NaN or infinite value is left out: the mesh reads
+/// as it would without it. Empty when the file has no attributes.
+SurfaceAttributes corner_attributes(const SceneArrays& scene) {
+  SurfaceAttributes out;
+  const bool uv[2] = {!scene.uv[0].empty() && all_finite(scene.uv[0]),
+                      !scene.uv[1].empty() && all_finite(scene.uv[1])};
+  const bool color = !scene.color.empty() && all_finite(scene.color);
+  out.has_material = scene.has_material;
+  out.material = scene.material;
+  out.materials_dropped = scene.materials_dropped;
+  if (!uv[0] && !uv[1] && !color && !scene.has_material) return SurfaceAttributes{};
+  const std::size_t corners = scene.triangles.size();
+  out.corner_positions.resize(3 * corners);
+  for (std::size_t c = 0; c < corners; ++c)
+    for (int k = 0; k < 3; ++k)
+      out.corner_positions[3 * c + k] = scene.positions[3 * std::size_t(scene.triangles[c]) + k];
+  for (int set = 0; set < 2; ++set) {
+    if (!uv[set]) continue;
+    std::vector<double>& to = out.uv[set];
+    to.resize(2 * corners);
+    for (std::size_t c = 0; c < corners; ++c) {
+      const std::size_t v = scene.triangles[c];
+      to[2 * c] = double(scene.uv[set][2 * v]);
+      // Assimp gives OpenGL's v (0 at the bottom of the image, its glTF loader flips to it);
+      // glTF's v is 0 at the top.
+      to[2 * c + 1] = 1.0 - double(scene.uv[set][2 * v + 1]);
+    }
+  }
+  if (color) {
+    out.color.resize(4 * corners);
+    for (std::size_t c = 0; c < corners; ++c)
+      for (int k = 0; k < 4; ++k)
+        out.color[4 * c + k] =
+            std::clamp(double(scene.color[4 * std::size_t(scene.triangles[c]) + k]), 0.0, 1.0);
+  }
+  return out;
+}
+
 ImportedMesh read_with_assimp(const std::filesystem::path& path) {
   const std::string ext = lower_extension(path);
   if (const std::string defect = declared_size_defect(path, ext); !defect.empty())
@@ -78,10 +122,11 @@ ImportedMesh read_with_assimp(const std::filesystem::path& path) {
     throw IoError(file_message(
         path, scene.skipped_primitives ? "has only points or lines, no triangles" : "has no faces"));
 
+  ImportedMesh out;
+  out.attributes = corner_attributes(scene);
   const Index repeated_obj_positions =
       ext == ".obj" && scene.per_corner ? restore_obj_vertex_order(path, positions, triangles) : kInvalid;
 
-  ImportedMesh out;
   // A file with its own vertex list may keep coincident vertices apart on purpose (a pinch); one
   // that came per corner cannot say so, and every coincident vertex is one.
   const Index merged = weld_exact_duplicates(positions, triangles, /*keep_pinches=*/!scene.per_corner);

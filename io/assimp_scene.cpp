@@ -1,8 +1,10 @@
 // Assimp's import of a mesh file (see assimp_scene.h).
 #include "assimp_scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -10,6 +12,7 @@
 #include <assimp/BaseImporter.h>
 #include <assimp/fast_atof.h>
 #include <assimp/importerdesc.h>
+#include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/DefaultLogger.hpp>
@@ -158,6 +161,125 @@ std::string assimp_error(const std::filesystem::path& path, std::string error) {
   return "cannot read: " + error;
 }
 
+/// The texture of `type` at slot 0 into `out` (path resolved against the mesh file's folder, or the
+/// embedded image's bytes). False when the material has none of that type or Assimp's copy of it
+/// cannot be carried (raw texels, an image neither PNG nor JPEG, a UV set beyond the second).
+bool read_texture(const std::filesystem::path& path, const aiScene& scene, const aiMaterial& material,
+                  aiTextureType type, SurfaceMaterial& out) {
+  aiString file;
+  if (material.GetTexture(type, 0, &file) != aiReturn_SUCCESS || file.length == 0) return false;
+  int uv_set = 0;
+  if (material.Get(AI_MATKEY_UVWSRC(type, 0), uv_set) != aiReturn_SUCCESS) uv_set = 0;
+  if (uv_set < 0 || uv_set > 1) return false;
+  const std::string name(file.data, file.length);
+  // "*N" names scene.mTextures[N]; FBX matches embedded images by file name.
+  if (const aiTexture* embedded = scene.GetEmbeddedTexture(name.c_str())) {
+    if (embedded->mHeight != 0 || !embedded->pcData || embedded->mWidth < 4) return false;
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(embedded->pcData);
+    // By the image's signature: the format hint is only a guess from a file name or MIME type.
+    const bool png = bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' && bytes[3] == 'G';
+    const bool jpeg = bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+    if (!png && !jpeg) return false;
+    out.texture_bytes.assign(bytes, bytes + embedded->mWidth);
+    out.texture_mime = png ? "image/png" : "image/jpeg";
+  } else if (name[0] == '*') {
+    return false;  // refers to an embedded texture the file does not have
+  } else {
+    std::string relative = name;
+    std::replace(relative.begin(), relative.end(), '\\', '/');  // paths written on Windows
+    std::error_code ignored;
+    const std::filesystem::path folder = std::filesystem::absolute(path, ignored).parent_path();
+    out.texture_path = (folder / std::filesystem::path(relative)).lexically_normal().string();
+  }
+  out.texture_uv_set = uv_set;
+  return true;
+}
+
+bool has_faces(const aiMesh& mesh) {
+  for (unsigned f = 0; f < mesh.mNumFaces; ++f)
+    if (mesh.mFaces[f].mNumIndices >= 3) return true;
+  return false;
+}
+
+/// The material as genusmap carries it, or nothing for one of Assimp's stand-ins for a file
+/// without materials: the one named AI_DEFAULT_MATERIAL_NAME (the OBJ, STL, FBX loaders, and Assimp
+/// for a scene without materials), or an unnamed one without a texture (the OFF loader's grey, the
+/// PLY loader's white). In glTF, where materials need no name, only the loader's default counts:
+/// unnamed, white and untextured, it draws as no material at all.
+std::optional<SurfaceMaterial> file_material(const std::filesystem::path& path, const aiScene& scene,
+                                             const aiMaterial& material) {
+  SurfaceMaterial to;
+  aiString name;
+  if (material.Get(AI_MATKEY_NAME, name) == aiReturn_SUCCESS) to.name.assign(name.data, name.length);
+  if (to.name == AI_DEFAULT_MATERIAL_NAME) return std::nullopt;
+  aiColor4D color(1, 1, 1, 1);
+  if (material.Get(AI_MATKEY_BASE_COLOR, color) != aiReturn_SUCCESS &&
+      material.Get(AI_MATKEY_COLOR_DIFFUSE, color) == aiReturn_SUCCESS) {
+    // A diffuse colour is RGB (OBJ's Kd): its alpha is the material's opacity (OBJ's d).
+    float opacity = 1;
+    color.a = material.Get(AI_MATKEY_OPACITY, opacity) == aiReturn_SUCCESS ? opacity : 1.0f;
+  }
+  to.base_color = {double(color.r), double(color.g), double(color.b), double(color.a)};
+  for (double& channel : to.base_color)
+    channel = std::isfinite(channel) ? std::clamp(channel, 0.0, 1.0) : 1.0;
+  if (!read_texture(path, scene, material, aiTextureType_BASE_COLOR, to))
+    read_texture(path, scene, material, aiTextureType_DIFFUSE, to);
+  const std::string ext = lower_extension(path);
+  const bool gltf = ext == ".gltf" || ext == ".glb";
+  if (to.name.empty() && !to.has_texture() && (!gltf || to.base_color == std::array<double, 4>{1, 1, 1, 1}))
+    return std::nullopt;
+  return to;
+}
+
+/// The material of the scene's first face-bearing mesh, and how many other materials faces use,
+/// read before the post-processing steps remove materials and merge meshes.
+void read_material(const std::filesystem::path& path, const aiScene& scene, SceneArrays& out) {
+  std::vector<unsigned> used;
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[m];
+    if (!has_faces(mesh) || mesh.mMaterialIndex >= scene.mNumMaterials) continue;
+    if (std::find(used.begin(), used.end(), mesh.mMaterialIndex) == used.end())
+      used.push_back(mesh.mMaterialIndex);
+  }
+  if (used.empty()) return;
+  for (std::size_t k = 1; k < used.size(); ++k)
+    out.materials_dropped += file_material(path, scene, *scene.mMaterials[used[k]]).has_value();
+  if (auto material = file_material(path, scene, *scene.mMaterials[used[0]])) {
+    out.has_material = true;
+    out.material = std::move(*material);
+  }
+}
+
+/// UV sets 0 and 1 and colour set 0 of every mesh, per vertex, in the order of `out.positions`.
+void read_vertex_attributes(const aiScene& scene, SceneArrays& out) {
+  const std::size_t n = out.positions.size() / 3;
+  for (unsigned set = 0; set < 2; ++set) {
+    bool any = false;
+    for (unsigned m = 0; m < scene.mNumMeshes; ++m) any = any || scene.mMeshes[m]->HasTextureCoords(set);
+    if (!any) continue;
+    std::vector<float>& uv = out.uv[set];
+    uv.reserve(2 * n);
+    for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+      const aiMesh& mesh = *scene.mMeshes[m];
+      for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+        const aiVector3D t = mesh.HasTextureCoords(set) ? mesh.mTextureCoords[set][v] : aiVector3D(0, 0, 0);
+        uv.insert(uv.end(), {t.x, t.y});
+      }
+    }
+  }
+  bool any = false;
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) any = any || scene.mMeshes[m]->HasVertexColors(0);
+  if (!any) return;
+  out.color.reserve(4 * n);
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[m];
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiColor4D c = mesh.HasVertexColors(0) ? mesh.mColors[0][v] : aiColor4D(1, 1, 1, 1);
+      out.color.insert(out.color.end(), {c.r, c.g, c.b, c.a});
+    }
+  }
+}
+
 }  // namespace
 
 SceneArrays import_scene(const std::filesystem::path& path) {
@@ -175,7 +297,16 @@ SceneArrays import_scene(const std::filesystem::path& path) {
                                                           aiComponent_CAMERAS | aiComponent_MATERIALS);
   const unsigned flags = aiProcess_Triangulate | aiProcess_RemoveComponent | aiProcess_PreTransformVertices |
                          aiProcess_ValidateDataStructure;
-  const aiScene* scene = importer.ReadFile(path.string(), flags);
+  // The file is loaded and validated first, its material read, and then the steps run exactly as
+  // ReadFile(path, flags) would run them (Assimp's ReadFile validates, preprocesses and applies the
+  // other steps in this order). They remove the materials, so that meshes merge as they always
+  // have: keeping them would regroup a multi-material file's faces by material.
+  SceneArrays out;
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_ValidateDataStructure);
+  if (scene && !(scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
+    read_material(path, *scene, out);
+    scene = importer.ApplyPostProcessing(flags & ~unsigned(aiProcess_ValidateDataStructure));
+  }
   if (!scene) throw IoError(file_message(path, assimp_error(path, importer.GetErrorString())));
   if (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)
     throw IoError(file_message(path, "cannot read: the file is incomplete"));
@@ -186,7 +317,6 @@ SceneArrays import_scene(const std::filesystem::path& path) {
                                              : "corrupt: " + strip_log_prefix(logged_error)));
   }
 
-  SceneArrays out;
   // Formats without a shared vertex list come with one vertex per corner; the exact-position weld
   // rebuilds the shared vertices.
   out.per_corner = scene->mNumMeshes > 0;
@@ -226,6 +356,7 @@ SceneArrays import_scene(const std::filesystem::path& path) {
       }
     }
   }
+  read_vertex_attributes(*scene, out);
   return out;
 }
 

@@ -3,10 +3,12 @@
 // installed.
 #pragma once
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <vector>
 
 #include "mesh.h"
+#include "surface_attributes.h"
 
 namespace genusmap::io {
 
@@ -17,9 +19,19 @@ struct SceneArrays {
   std::vector<Index> triangles;
   Index skipped_primitives = 0;  ///< points, lines and polygons Assimp did not triangulate
   bool per_corner = false;       ///< one vertex per face corner (OBJ as Assimp loads it, STL)
+  /// UV sets 0 and 1 per vertex of `positions` (2 each, v as Assimp gives it: 0 at the bottom of
+  /// the image), and RGBA colour set 0 (4 each); empty when no mesh of the file has them. A mesh
+  /// without a set the others have gets (0, 0) and opaque white.
+  std::array<std::vector<float>, 2> uv;
+  std::vector<float> color;
+  bool has_material = false;            ///< the first face-bearing mesh has a material of the file's own
+  SurfaceMaterial material;             ///< that material (texture path absolute, embedded bytes copied)
+  std::uint64_t materials_dropped = 0;  ///< further distinct materials of face-bearing meshes
 };
 
-/// Assimp's import of the file: all meshes, node transforms applied, polygons triangulated.
+/// Assimp's import of the file: all meshes, node transforms applied, polygons triangulated, with
+/// their UVs, colours and material. The geometry is the same as without them: materials are read
+/// before the post-processing steps, which then run on a scene without materials as before.
 /// \throw IoError naming the file and the defect.
 SceneArrays import_scene(const std::filesystem::path& path);
 

@@ -90,8 +90,56 @@ private:
   std::size_t at_ = 0;
 };
 
+/// The attributes after the geometry: one byte saying whether any follow, so a file without them
+/// costs one byte.
+void put_attributes(Packet& packet, const SceneArrays& scene) {
+  const bool any = !scene.uv[0].empty() || !scene.uv[1].empty() || !scene.color.empty() ||
+                   scene.has_material || scene.materials_dropped;
+  packet.put(std::uint8_t{any});
+  if (!any) return;
+  packet.put_array(scene.uv[0]);
+  packet.put_array(scene.uv[1]);
+  packet.put_array(scene.color);
+  packet.put(std::uint8_t{scene.has_material});
+  packet.put(scene.materials_dropped);
+  if (!scene.has_material) return;
+  const SurfaceMaterial& m = scene.material;
+  packet.put_text(m.name);
+  for (const double channel : m.base_color) packet.put(channel);
+  packet.put_text(m.texture_path);
+  packet.put_array(m.texture_bytes);
+  packet.put_text(m.texture_mime);
+  packet.put(std::int32_t(m.texture_uv_set));
+}
+
+/// The reading side of put_attributes(): false on any size or value the sender could not have
+/// written for the scene's vertex count.
+bool get_attributes(PacketReader& in, SceneArrays& scene) {
+  std::uint8_t any = 0;
+  if (!in.get(any) || any > 1) return false;
+  if (!any) return true;
+  const std::size_t n = scene.positions.size() / 3;
+  std::uint8_t has_material = 0;
+  if (!in.get_array(scene.uv[0]) || !in.get_array(scene.uv[1]) || !in.get_array(scene.color) ||
+      !in.get(has_material) || has_material > 1 || !in.get(scene.materials_dropped))
+    return false;
+  for (const auto& uv : scene.uv)
+    if (!uv.empty() && uv.size() != 2 * n) return false;
+  if (!scene.color.empty() && scene.color.size() != 4 * n) return false;
+  scene.has_material = has_material != 0;
+  if (!scene.has_material) return true;
+  SurfaceMaterial& m = scene.material;
+  std::int32_t uv_set = 0;
+  bool ok = in.get_text(m.name);
+  for (double& channel : m.base_color) ok = ok && in.get(channel);
+  ok = ok && in.get_text(m.texture_path) && in.get_array(m.texture_bytes) && in.get_text(m.texture_mime) &&
+       in.get(uv_set) && (uv_set == 0 || uv_set == 1);
+  m.texture_uv_set = uv_set;
+  return ok;
+}
+
 // The start word carries the protocol version, so a helper from another build is noticed.
-constexpr std::uint32_t kPacketStart = 0x50414D01, kPacketEnd = 0x454E4F44;
+constexpr std::uint32_t kPacketStart = 0x50414D02, kPacketEnd = 0x454E4F44;
 /// The exit status of a program the loader could not start (a missing shared library, say).
 constexpr int kHelperCannotStart = 127;
 
@@ -105,6 +153,7 @@ std::string packet_of(const std::filesystem::path& path) {
     packet.put(scene.skipped_primitives);
     packet.put_array(scene.positions);
     packet.put_array(scene.triangles);
+    put_attributes(packet, scene);
   } catch (const std::exception& e) {
     packet.put(std::uint8_t{0});
     packet.put_text(dynamic_cast<const IoError*>(&e)
@@ -237,7 +286,7 @@ SceneArrays import_isolated(const std::filesystem::path& path) {
   if (whole && ok) {
     std::uint8_t per_corner = 0;
     whole = in.get(per_corner) && in.get(scene.skipped_primitives) && in.get_array(scene.positions) &&
-            in.get_array(scene.triangles);
+            in.get_array(scene.triangles) && get_attributes(in, scene);
     scene.per_corner = per_corner != 0;
   } else if (whole) {
     whole = in.get_text(error);

@@ -1,5 +1,6 @@
 // `genusmap info`: what validate_mesh() finds in any readable mesh, as text or JSON.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -13,6 +14,67 @@ namespace gm = genusmap;
 namespace genusmap::cli {
 
 namespace {
+
+/// The texture a material names, as a user reads it: the path, or "embedded"; empty without one.
+std::string texture_of(const gm::SurfaceMaterial& m) {
+  if (!m.texture_bytes.empty()) return "embedded";
+  return m.texture_path;
+}
+
+bool texture_exists(const gm::SurfaceMaterial& m) {
+  if (!m.texture_bytes.empty()) return true;
+  std::error_code ignored;
+  return !m.texture_path.empty() && std::filesystem::is_regular_file(m.texture_path, ignored);
+}
+
+int uv_sets(const gm::SurfaceAttributes& a) { return int(a.has_uv(0)) + int(a.has_uv(1)); }
+
+/// A string from the file on one line of text output (names and paths are the file's bytes).
+std::string printable(std::string text) {
+  for (char& c : text)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) c = '?';
+  return text;
+}
+
+/// Only for files with attributes, so that the report of every other file reads as it always has.
+void add_attributes(nlohmann::json& j, const gm::SurfaceAttributes& a) {
+  if (a.empty()) return;
+  j["uv_sets"] = uv_sets(a);
+  j["vertex_colors"] = a.has_color();
+  if (!a.has_material) return;
+  nlohmann::json m;
+  m["name"] = a.material.name;
+  m["base_color"] = a.material.base_color;
+  if (a.material.has_texture()) {
+    m["texture"] = texture_of(a.material);
+    m["texture_exists"] = texture_exists(a.material);
+    m["texture_uv_set"] = a.material.texture_uv_set;
+    if (!a.material.texture_mime.empty()) m["texture_mime"] = a.material.texture_mime;
+  } else {
+    m["texture"] = nullptr;
+  }
+  m["materials_dropped"] = a.materials_dropped;
+  j["material"] = m;
+}
+
+void print_attributes(const gm::SurfaceAttributes& a) {
+  if (a.empty()) return;
+  std::printf("uv sets            %d\n", uv_sets(a));
+  std::printf("vertex colours     %s\n", a.has_color() ? "yes" : "no");
+  if (!a.has_material) return;
+  const gm::SurfaceMaterial& m = a.material;
+  std::printf("material           '%s', base colour [%g, %g, %g, %g]\n", printable(m.name).c_str(),
+              m.base_color[0], m.base_color[1], m.base_color[2], m.base_color[3]);
+  if (!m.texture_bytes.empty())
+    std::printf("texture            embedded (%s, %zu bytes), UV set %d\n", m.texture_mime.c_str(),
+                m.texture_bytes.size(), m.texture_uv_set);
+  else if (!m.texture_path.empty())
+    std::printf("texture            %s%s, UV set %d\n", printable(m.texture_path).c_str(),
+                texture_exists(m) ? "" : " (missing)", m.texture_uv_set);
+  else
+    std::printf("texture            none\n");
+  if (a.materials_dropped) std::printf("other materials    %zu (not carried)\n", a.materials_dropped);
+}
 
 nlohmann::json info_json(const gm::TopologyReport& r) {
   nlohmann::json j;
@@ -51,6 +113,7 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
               r.zero_area_faces);
   std::printf("unreferenced       %u vertices\n", r.unreferenced_vertices);
   std::printf("welded on import   %u vertices at exactly the same position\n", in.welded_vertices);
+  print_attributes(in.attributes);
   std::printf("euler              %lld\n", r.euler_characteristic);
   if (r.genus)
     std::printf("genus              %d\n", *r.genus);
@@ -77,10 +140,14 @@ CLI::App* add_info_command(CLI::App& app, InfoCommand& command) {
 int run_info(const InfoCommand& command) {
   const gm::io::ImportedMesh in = load_input(command.path);
   const gm::TopologyReport report = gm::validate_mesh(in.mesh);
-  if (command.json)
-    std::cout << info_json(report).dump(2) << '\n';
-  else
+  if (command.json) {
+    nlohmann::json j = info_json(report);
+    add_attributes(j, in.attributes);
+    // A name or path from the file need not be UTF-8.
+    std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+  } else {
     print_info_text(command.path, in, report);
+  }
   return kExitOk;
 }
 
