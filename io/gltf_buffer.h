@@ -50,6 +50,19 @@ public:
     return accessor;
   }
 
+  /// Float vertex attributes of `type` (TINYGLTF_TYPE_VEC2, VEC4...), tightly packed.
+  int add_floats(const std::vector<float>& values, int type, int target) {
+    const std::size_t components = std::size_t(tinygltf::GetNumComponentsInType(std::uint32_t(type)));
+    return add_accessor(values.data(), values.size() * sizeof(float), target, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                        type, values.size() / components);
+  }
+
+  /// A bufferView of raw bytes without accessor and target (an image's), 4-byte aligned.
+  int add_view(std::span<const std::uint8_t> bytes) {
+    add_bytes(bytes.data(), bytes.size(), 0, 0);
+    return int(model_.bufferViews.size()) - 1;
+  }
+
   int add_indices(std::span<const Index> indices) {
     return add_accessor(indices.data(), indices.size() * sizeof(Index), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER,
                         TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size());
@@ -75,8 +88,7 @@ public:
   }
 
 private:
-  int add_accessor(const void* data, std::size_t bytes, int target, int component, int type,
-                   std::size_t count, int stride = 0) {
+  void add_bytes(const void* data, std::size_t bytes, int target, int stride) {
     auto& buffer = model_.buffers[0].data;
     while (buffer.size() % 4) buffer.push_back(0);
     tinygltf::BufferView view;
@@ -88,7 +100,11 @@ private:
     buffer.resize(buffer.size() + bytes);
     std::memcpy(buffer.data() + view.byteOffset, data, bytes);
     model_.bufferViews.push_back(view);
+  }
 
+  int add_accessor(const void* data, std::size_t bytes, int target, int component, int type,
+                   std::size_t count, int stride = 0) {
+    add_bytes(data, bytes, target, stride);
     tinygltf::Accessor accessor;
     accessor.bufferView = int(model_.bufferViews.size()) - 1;
     accessor.componentType = component;
@@ -118,6 +134,9 @@ inline void add_mesh_scene(tinygltf::Model& model, tinygltf::Mesh mesh) {
 inline void write_gltf_model(tinygltf::Model& model, const std::filesystem::path& temporary,
                              const std::filesystem::path& target, bool binary) {
   tinygltf::TinyGLTF writer;
+  // Images are written as the model has them (a bufferView or a URI): tinygltf's own image writer
+  // would re-encode pixel data the model does not hold.
+  writer.SetImageWriter(nullptr, nullptr);
   if (!writer.WriteGltfSceneToFile(&model, temporary.string(), /*embedImages=*/true, /*embedBuffers=*/true,
                                    /*prettyPrint=*/!binary, /*writeBinary=*/binary))
     throw IoError(file_message(target, "cannot write glTF"));

@@ -197,6 +197,33 @@ std::vector<std::int8_t> quantize_normal_deltas(std::span<const std::int8_t> bas
   return out;
 }
 
+bool within_unit_range(std::span<const double> values) {
+  return std::all_of(values.begin(), values.end(), [](double x) { return x >= 0 && x <= 1; });
+}
+
+std::vector<std::uint16_t> quantize_uvs(std::span<const double> uvs) {
+  std::vector<std::uint16_t> out(uvs.size());
+  for (std::size_t i = 0; i < uvs.size(); ++i)
+    out[i] = clamp_round<std::uint16_t>(uvs[i] * kUnsignedShort, 0, kUnsignedShort);
+  return out;
+}
+
+std::vector<std::uint8_t> quantize_colors(std::span<const double> rgba) {
+  std::vector<std::uint8_t> out(rgba.size());
+  for (std::size_t i = 0; i < rgba.size(); ++i)
+    out[i] = clamp_round<std::uint8_t>(std::clamp(rgba[i], 0.0, 1.0) * 255.0, 0, 255);
+  return out;
+}
+
+std::vector<std::int16_t> quantize_color_deltas(std::span<const std::uint8_t> base,
+                                                std::span<const double> target) {
+  std::vector<std::int16_t> out(target.size());
+  for (std::size_t i = 0; i < target.size(); ++i)
+    out[i] = clamp_round<std::int16_t>((std::clamp(target[i], 0.0, 1.0) - double(base[i]) / 255.0) * kShort,
+                                       -kShort, kShort);
+  return out;
+}
+
 MorphPart codec_ordered(const MorphPart& part) {
   const std::size_t n = part.base.size() / 3;
   MorphPart out;
@@ -210,24 +237,29 @@ MorphPart codec_ordered(const MorphPart& part) {
   out.triangles.resize(triangles.size());
   for (std::size_t i = 0; i < triangles.size(); ++i) out.triangles[i] = remap[triangles[i]];
   // Vertices no triangle uses (remap ~0) are dropped: no client shows them.
-  auto moved = [&](const std::vector<double>& values) {
+  auto moved = [&](const std::vector<double>& values, std::size_t width = 3) {
     if (values.empty()) return values;
-    std::vector<double> result(3 * used);
+    std::vector<double> result(width * used);
     for (std::size_t v = 0; v < n; ++v)
       if (remap[v] != ~0u)
-        for (std::size_t k = 0; k < 3; ++k) result[3 * remap[v] + k] = values[3 * v + k];
+        for (std::size_t k = 0; k < width; ++k) result[width * remap[v] + k] = values[width * v + k];
     return result;
   };
   out.base = moved(part.base);
   out.target = moved(part.target);
   out.base_normals = moved(part.base_normals);
   out.target_normals = moved(part.target_normals);
+  out.uv_source = moved(part.uv_source, 2);
+  out.uv_target = moved(part.uv_target, 2);
+  out.color_base = moved(part.color_base, 4);
+  out.color_target = moved(part.color_target, 4);
   return out;
 }
 
 std::string serialize_gltf(tinygltf::Model& model, bool binary) {
   std::ostringstream stream;
   tinygltf::TinyGLTF writer;
+  writer.SetImageWriter(nullptr, nullptr);  // images as the model has them (write_gltf_model())
   writer.WriteGltfSceneToStream(&model, stream, /*prettyPrint=*/!binary, /*writeBinary=*/binary);
   return stream.str();
 }

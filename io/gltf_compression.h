@@ -60,9 +60,27 @@ std::vector<std::int8_t> quantize_normals(std::span<const float> unit_normals);
 std::vector<std::int8_t> quantize_normal_deltas(std::span<const std::int8_t> base,
                                                 std::span<const float> target_normals);
 
+/// Whether every value lies in [0, 1]: then a UV set is stored as normalised UNSIGNED_SHORT (core
+/// glTF), otherwise as float (a normalised integer cannot reach past its range).
+bool within_unit_range(std::span<const double> values);
+
+/// UVs (2 per vertex) as normalised UNSIGNED_SHORT (u / 65535), clamped to [0, 1]: 4-byte elements.
+std::vector<std::uint16_t> quantize_uvs(std::span<const double> uvs);
+
+/// RGBA colours (4 per vertex), clamped to [0, 1], as normalised UNSIGNED_BYTE.
+std::vector<std::uint8_t> quantize_colors(std::span<const double> rgba);
+
+/// The colour morph target: target RGBA (clamped to [0, 1]) minus the stored 8-bit base, as
+/// normalised SHORT (d / 32767). A delta needs a sign, and 16 bits keep base + delta within
+/// 1/65534 of the target, well under the base's own 1/510: the colour at weight 1 is the
+/// target's to 8 bits. (A signed byte would step by 1/127, twice as coarse as the base.)
+std::vector<std::int16_t> quantize_color_deltas(std::span<const std::uint8_t> base,
+                                                std::span<const double> target);
+
 /// The part with its triangles in vertex-cache order and its vertices in first-use order
 /// (meshoptimizer's optimizeVertexCache and optimizeVertexFetchRemap): the order the index and
-/// vertex codecs compress best. The same surface, the vertices renumbered.
+/// vertex codecs compress best. The same surface, the vertices renumbered, their UVs and colours
+/// with them.
 MorphPart codec_ordered(const MorphPart& part);
 
 /// The bufferViews of a model to encode with EXT_meshopt_compression.

@@ -28,6 +28,11 @@ tinygltf::Model load_gltf_model(const std::filesystem::path& path) {
   if (bytes.empty()) throw IoError(file_message(path, "the file is empty"));
 
   tinygltf::TinyGLTF loader;
+  // Images are kept as the file has them (bufferView or URI), not decoded: no reader of genusmap
+  // needs pixels, and an undecodable image must not make the mesh unreadable.
+  loader.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                           const unsigned char*, int, void*) { return true; },
+                        nullptr);
   tinygltf::Model model;
   std::string err, warn;
   const std::string base_dir = path.has_parent_path() ? path.parent_path().string() : std::string(".");

@@ -11,7 +11,11 @@ namespace genusmap::io {
 
 /// Reads back a morph animation written by write_morph_animation_gltf() (nodes "fixed",
 /// "keyframe_K", "keyframes_A_B"; one LINEAR weights curve), in float precision: base positions,
-/// target = base + delta, triangles, keyframes, times and weights. Normals are not read (empty).
+/// target = base + delta, triangles, keyframes, times and weights; TEXCOORD_0 and TEXCOORD_1 (the
+/// source's and the target's UVs), COLOR_0 and its morph target (color_target = base + delta), and
+/// the materials (the KHR_materials_variants "source" and "target", textures as bytes when in the
+/// file, else as paths resolved against its folder; embed_textures tells which). Normals are not
+/// read (empty).
 /// Returns nothing for a static glTF (no animation, no morph target).
 /// \throw IoError when the file cannot be read or parsed, or is animated in another layout.
 std::optional<MorphAnimation> read_morph_animation_gltf(const std::filesystem::path& path);

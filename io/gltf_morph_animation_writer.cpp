@@ -8,9 +8,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 
 #include <tiny_gltf.h>
 #include <Eigen/Core>
@@ -58,6 +61,201 @@ void check_part(const MorphPart& part, const std::string& name, const std::files
   if (!all_finite(part.base) || !all_finite(part.target) || !all_finite(part.base_normals) ||
       !all_finite(part.target_normals))
     fail("NaN or infinite coordinates");
+  if (!part.uv_source.empty() && part.uv_source.size() != 2 * n) fail("source UVs are not 2 per vertex");
+  if (!part.uv_target.empty() && part.uv_target.size() != 2 * n) fail("target UVs are not 2 per vertex");
+  if (!part.color_base.empty() && part.color_base.size() != 4 * n) fail("colours are not 4 per vertex");
+  if (!part.color_target.empty() && part.color_target.size() != part.color_base.size())
+    fail("target colours do not match the base colours in number");
+  if (!all_finite(part.uv_source) || !all_finite(part.uv_target) || !all_finite(part.color_base) ||
+      !all_finite(part.color_target))
+    fail("NaN or infinite UVs or colours");
+}
+
+/// What the parts carry besides positions and normals (every part alike), and the material every
+/// primitive uses.
+struct SurfaceLayout {
+  std::array<bool, 2> uv{false, false};        ///< TEXCOORD_0 (source), TEXCOORD_1 (target)
+  std::array<bool, 2> uv_short{false, false};  ///< quantized layout: the set fits normalised 16-bit
+  bool color = false, color_morph = false;     ///< COLOR_0, and its morph target
+  int material = -1;                           ///< every primitive's (-1: none)
+  bool variants = false;  ///< KHR_materials_variants: "source" -> material 0, "target" -> material 1
+};
+
+/// A texture image as the file holds it: bytes in the buffer (embedded) or a URI.
+struct TextureImage {
+  std::vector<std::uint8_t> bytes;
+  std::string mime, uri;
+};
+
+/// The parts that have vertices: the attribute arrays of every one are present or absent alike.
+/// \throw IoError naming the file when they differ.
+SurfaceLayout surface_layout(const MorphAnimation& animation, const std::filesystem::path& path) {
+  SurfaceLayout layout;
+  bool seen = false;
+  auto visit = [&](const MorphPart& part, const std::string& name) {
+    if (part.base.empty()) return;
+    const SurfaceLayout mine{{!part.uv_source.empty(), !part.uv_target.empty()},
+                             {false, false},
+                             !part.color_base.empty(),
+                             !part.color_target.empty()};
+    if (seen &&
+        (mine.uv != layout.uv || mine.color != layout.color || mine.color_morph != layout.color_morph))
+      throw IoError(file_message(
+          path,
+          "morph part " + name + ": UVs or colours present where other parts have none, or the reverse"));
+    if (!seen) layout = mine;
+    seen = true;
+  };
+  visit(animation.fixed, "fixed");
+  for (const MorphPart& part : animation.parts) visit(part, part_name(part));
+  for (std::size_t set = 0; set < 2; ++set) {
+    bool unit = layout.uv[set];
+    auto check = [&](const MorphPart& part) {
+      unit = unit && within_unit_range(set == 0 ? part.uv_source : part.uv_target);
+    };
+    check(animation.fixed);
+    for (const MorphPart& part : animation.parts) check(part);
+    layout.uv_short[set] = unit;
+  }
+  const MorphMaterials& m = animation.materials;
+  if (m.has_source || m.has_target) layout.material = 0;
+  layout.variants = m.has_source && m.has_target;
+  return layout;
+}
+
+/// "image/png" or "image/jpeg" by the bytes' signature; "" for anything else (glTF 2.0's base
+/// colour textures are PNG or JPEG).
+std::string image_mime(const std::vector<std::uint8_t>& bytes) {
+  if (bytes.size() >= 8 && std::memcmp(bytes.data(), "\x89PNG\r\n\x1a\n", 8) == 0) return "image/png";
+  if (bytes.size() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF) return "image/jpeg";
+  return "";
+}
+
+/// RFC 3986 percent-encoding of a relative path: unreserved characters and '/' as they are.
+std::string uri_path(const std::string& path) {
+  static const char* const hex = "0123456789ABCDEF";
+  std::string out;
+  for (const char c : path) {
+    const auto u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) || c == '-' || c == '.' || c == '_' || c == '~' || c == '/') {
+      out += c;
+    } else {
+      out += '%';
+      out += hex[u >> 4];
+      out += hex[u & 15];
+    }
+  }
+  return out;
+}
+
+/// The image of a material's texture: its bytes when embedded (always for a texture inside the
+/// input file), else the URI of texture_path relative to the output's folder. The file is read
+/// either way, so that no reference to a missing or unusable image is ever written.
+/// \throw IoError naming the texture when it is missing, unreadable, or neither PNG nor JPEG.
+TextureImage texture_image(const SurfaceMaterial& material, bool embed, const std::filesystem::path& path) {
+  TextureImage image;
+  if (material.texture_path.empty()) {
+    image.bytes = material.texture_bytes;
+    image.mime = material.texture_mime.empty() ? image_mime(image.bytes) : material.texture_mime;
+    if (image.mime != "image/png" && image.mime != "image/jpeg")
+      throw IoError(file_message(
+          path, "the texture of material '" + material.name + "' is neither PNG nor JPEG, which glTF needs"));
+    return image;
+  }
+  const std::filesystem::path texture = material.texture_path;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(texture, ec))
+    throw IoError(file_message(path, "texture " + texture.string() + " not found"));
+  const std::string bytes = file_bytes(texture);
+  image.bytes.assign(bytes.begin(), bytes.end());
+  image.mime = image_mime(image.bytes);
+  if (image.mime.empty())
+    throw IoError(
+        file_message(path, "texture " + texture.string() + " is neither PNG nor JPEG, which glTF needs"));
+  if (!embed) {
+    const std::filesystem::path folder = std::filesystem::absolute(path).parent_path();
+    std::filesystem::path relative =
+        std::filesystem::relative(std::filesystem::absolute(texture), folder, ec);
+    if (ec || relative.empty()) relative = std::filesystem::absolute(texture);
+    image.uri = uri_path(relative.generic_string());
+    image.bytes.clear();
+  }
+  return image;
+}
+
+/// Float copies of `values`, clamped to [0, 1] when `unit` (colours).
+std::vector<float> floats(const std::vector<double>& values, bool unit = false) {
+  std::vector<float> out(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i)
+    out[i] = float(unit ? std::clamp(values[i], 0.0, 1.0) : values[i]);
+  return out;
+}
+
+/// The primitive's material and, with both inputs' materials, its KHR_materials_variants mappings.
+void set_material(tinygltf::Primitive& primitive, const SurfaceLayout& layout) {
+  if (layout.material < 0) return;
+  primitive.material = layout.material;
+  if (!layout.variants) return;
+  using tinygltf::Value;
+  auto mapping = [](int material) {
+    return Value(
+        Value::Object{{"material", Value(material)}, {"variants", Value(Value::Array{Value(material)})}});
+  };
+  primitive.extensions["KHR_materials_variants"] =
+      Value(Value::Object{{"mappings", Value(Value::Array{mapping(0), mapping(1)})}});
+}
+
+/// Materials 0 and 1 (the source's and the target's, or the one there is), their textures, images
+/// and the one sampler; the variants at the root. The source's texture reads TEXCOORD_0, the
+/// target's TEXCOORD_1; a texture whose UV set the parts lack is left out (its factor stays).
+void add_materials(tinygltf::Model& model, BufferBuilder& builder, const MorphMaterials& materials,
+                   const SurfaceLayout& layout, const std::array<std::optional<TextureImage>, 2>& images) {
+  if (layout.material < 0) return;
+  for (int which = 0; which < 2; ++which) {
+    if (!(which == 0 ? materials.has_source : materials.has_target)) continue;
+    const SurfaceMaterial& m = which == 0 ? materials.source : materials.target;
+    tinygltf::Material material;
+    material.name = m.name;
+    material.pbrMetallicRoughness.baseColorFactor.clear();
+    for (double c : m.base_color)
+      material.pbrMetallicRoughness.baseColorFactor.push_back(std::isfinite(c) ? std::clamp(c, 0.0, 1.0)
+                                                                               : 1.0);
+    material.pbrMetallicRoughness.metallicFactor = 0;  // a mesh file's diffuse colour is a dielectric's
+    material.pbrMetallicRoughness.roughnessFactor = 1;
+    if (images[std::size_t(which)] && layout.uv[std::size_t(which)]) {
+      const TextureImage& t = *images[std::size_t(which)];
+      if (model.samplers.empty()) {
+        tinygltf::Sampler sampler;
+        sampler.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+        sampler.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+        sampler.wrapS = sampler.wrapT = TINYGLTF_TEXTURE_WRAP_REPEAT;
+        model.samplers.push_back(sampler);
+      }
+      tinygltf::Image image;
+      if (t.uri.empty()) {
+        image.bufferView = builder.add_view(t.bytes);
+        image.mimeType = t.mime;
+      } else {
+        image.uri = t.uri;
+      }
+      model.images.push_back(image);
+      tinygltf::Texture texture;
+      texture.sampler = 0;
+      texture.source = int(model.images.size()) - 1;
+      model.textures.push_back(texture);
+      material.pbrMetallicRoughness.baseColorTexture.index = int(model.textures.size()) - 1;
+      material.pbrMetallicRoughness.baseColorTexture.texCoord = which;
+    }
+    model.materials.push_back(material);
+  }
+  if (layout.variants) {
+    using tinygltf::Value;
+    const std::string name = "KHR_materials_variants";
+    model.extensions[name] = Value(Value::Object{
+        {"variants", Value(Value::Array{Value(Value::Object{{"name", Value(std::string("source"))}}),
+                                        Value(Value::Object{{"name", Value(std::string("target"))}})})}});
+    model.extensionsUsed.push_back(name);
+  }
 }
 
 /// Unit normals as stored: `given` normalised, or area-weighted ones of `positions` when `given` is
@@ -106,7 +304,7 @@ double largest_error(const MorphPart& part, WeightRange range, Stored stored) {
 /// `error`: the largest position error of the stored floats over `range`.
 int add_morph_mesh(tinygltf::Model& model, BufferBuilder& builder, const MorphPart& part,
                    const std::string& name, const std::string& target_name, double weight, WeightRange range,
-                   double& error) {
+                   double& error, const SurfaceLayout& layout) {
   const std::size_t n = part.base.size() / 3;
   const std::vector<float> normals = unit_normals(part.base_normals, part.base, part.triangles);
   const std::vector<float> target_normals = unit_normals(part.target_normals, part.target, part.triangles);
@@ -130,6 +328,24 @@ int add_morph_mesh(tinygltf::Model& model, BufferBuilder& builder, const MorphPa
   primitive.targets.push_back(
       {{"POSITION", builder.add_vec3(delta, TINYGLTF_TARGET_ARRAY_BUFFER, true)},
        {"NORMAL", builder.add_vec3(normal_delta, TINYGLTF_TARGET_ARRAY_BUFFER, false)}});
+  if (layout.uv[0])
+    primitive.attributes["TEXCOORD_0"] =
+        builder.add_floats(floats(part.uv_source), TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER);
+  if (layout.uv[1])
+    primitive.attributes["TEXCOORD_1"] =
+        builder.add_floats(floats(part.uv_target), TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER);
+  if (layout.color) {
+    const std::vector<float> colors = floats(part.color_base, true);
+    primitive.attributes["COLOR_0"] =
+        builder.add_floats(colors, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+    if (layout.color_morph) {
+      std::vector<float> color_delta = floats(part.color_target, true);
+      for (std::size_t i = 0; i < colors.size(); ++i) color_delta[i] -= colors[i];
+      primitive.targets[0]["COLOR_0"] =
+          builder.add_floats(color_delta, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+    }
+  }
+  set_material(primitive, layout);
 
   tinygltf::Mesh mesh;
   mesh.name = name;
@@ -159,7 +375,8 @@ void set_integer_bounds(tinygltf::Accessor& accessor, const std::vector<T>& valu
 /// Vertices no triangle uses are not written.
 int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const MorphPart& part,
                        const QuantizationGrid& grid, const std::string& name, const std::string& target_name,
-                       double weight, WeightRange range, double& error, MeshoptViews& views) {
+                       double weight, WeightRange range, double& error, MeshoptViews& views,
+                       const SurfaceLayout& layout) {
   const std::size_t n = part.base.size() / 3;
   const std::vector<std::uint16_t> positions = quantize_positions(part.base, grid);
   const std::vector<std::int16_t> delta = quantize_position_deltas(part.target, positions, grid);
@@ -167,6 +384,9 @@ int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const Mor
       quantize_normals(unit_normals(part.base_normals, part.base, part.triangles));
   const std::vector<std::int8_t> normal_delta =
       quantize_normal_deltas(normals, unit_normals(part.target_normals, part.target, part.triangles));
+  const std::vector<std::uint8_t> colors = quantize_colors(part.color_base);
+  const std::vector<std::int16_t> color_delta =
+      layout.color_morph ? quantize_color_deltas(colors, part.color_target) : std::vector<std::int16_t>{};
   // As a client computes it: the integers normalised, morphed, then the node transform.
   error = largest_error(part, range, [&](std::size_t i, double w) {
     const std::size_t v = i / 3, k = i % 3;
@@ -186,10 +406,11 @@ int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const Mor
   auto flush = [&] {
     if (triangles.empty()) return;
     const std::size_t m = globals.size();
-    auto gather = [&]<typename T>(const std::vector<T>& values) {
-      std::vector<T> out(4 * m);
+    auto gather = [&]<typename T>(const std::vector<T>& values, std::ptrdiff_t width = 4) {
+      std::vector<T> out(std::size_t(width) * m);
       for (std::size_t i = 0; i < m; ++i)
-        std::copy_n(values.begin() + 4 * std::ptrdiff_t(globals[i]), 4, out.begin() + std::ptrdiff_t(4 * i));
+        std::copy_n(values.begin() + width * std::ptrdiff_t(globals[i]), width,
+                    out.begin() + width * std::ptrdiff_t(i));
       return out;
     };
     const std::vector<std::uint16_t> p = gather(positions);
@@ -215,6 +436,33 @@ int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const Mor
     primitive.indices = builder.add_short_indices(triangles);
     record(primitive.indices, views.triangles);
     primitive.targets.push_back({{"POSITION", position_delta}, {"NORMAL", normal_target}});
+    for (std::size_t set = 0; set < 2; ++set) {
+      if (!layout.uv[set]) continue;
+      const std::vector<double>& uv = set == 0 ? part.uv_source : part.uv_target;
+      const int accessor =
+          layout.uv_short[set]
+              ? builder.add_strided(gather(quantize_uvs(uv), 2), TINYGLTF_TARGET_ARRAY_BUFFER,
+                                    TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC2, m, 4, true)
+              : builder.add_strided(gather(floats(uv), 2), TINYGLTF_TARGET_ARRAY_BUFFER,
+                                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, m, 8, false);
+      record(accessor, views.attributes);
+      primitive.attributes[set == 0 ? "TEXCOORD_0" : "TEXCOORD_1"] = accessor;
+    }
+    if (layout.color) {
+      const int color =
+          builder.add_strided(gather(colors), TINYGLTF_TARGET_ARRAY_BUFFER,
+                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, m, 4, true);
+      record(color, views.attributes);
+      primitive.attributes["COLOR_0"] = color;
+      if (layout.color_morph) {
+        const int color_target =
+            builder.add_strided(gather(color_delta), TINYGLTF_TARGET_ARRAY_BUFFER,
+                                TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_TYPE_VEC4, m, 8, true);
+        record(color_target, views.attributes);
+        primitive.targets[0]["COLOR_0"] = color_target;
+      }
+    }
+    set_material(primitive, layout);
     mesh.primitives.push_back(primitive);
     for (Index g : globals) local[g] = kInvalid;
     globals.clear();
@@ -268,7 +516,8 @@ std::pair<std::array<double, 3>, std::array<double, 3>> animation_box(const Morp
 /// every part in the order meshoptimizer's codecs compress best (codec_ordered()).
 tinygltf::Model morph_model(const MorphAnimation& animation, const std::vector<float>& times,
                             const QuantizationGrid* grid, bool codec_order, const std::filesystem::path& path,
-                            double& error, MeshoptViews& views) {
+                            double& error, MeshoptViews& views, const SurfaceLayout& layout,
+                            const std::array<std::optional<TextureImage>, 2>& images) {
   const std::size_t keys = times.size();
   tinygltf::Model model;
   model.asset.version = "2.0";
@@ -290,11 +539,11 @@ tinygltf::Model morph_model(const MorphAnimation& animation, const std::vector<f
       range = {*std::min_element(first, last), *std::max_element(first, last)};
     }
     double part_error = 0;
-    node.mesh = grid
-                    ? add_quantized_mesh(model, builder, codec_order ? codec_ordered(part) : part, *grid,
-                                         name, animation.name, animation.weights[0], range, part_error, views)
-                    : add_morph_mesh(model, builder, part, name, animation.name, animation.weights[0], range,
-                                     part_error);
+    node.mesh =
+        grid ? add_quantized_mesh(model, builder, codec_order ? codec_ordered(part) : part, *grid, name,
+                                  animation.name, animation.weights[0], range, part_error, views, layout)
+             : add_morph_mesh(model, builder, part, name, animation.name, animation.weights[0], range,
+                              part_error, layout);
     error = std::max(error, part_error);
     model.nodes.push_back(node);
     scene.nodes.push_back(int(model.nodes.size()) - 1);
@@ -361,7 +610,7 @@ tinygltf::Model morph_model(const MorphAnimation& animation, const std::vector<f
     gltf_animation.channels.push_back(channel);
   }
   model.animations.push_back(gltf_animation);
-
+  add_materials(model, builder, animation.materials, layout, images);
   return model;
 }
 
@@ -393,6 +642,14 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   }
   check_part(animation.fixed, "fixed", path);
   for (const MorphPart& part : animation.parts) check_part(part, part_name(part), path);
+  const SurfaceLayout layout = surface_layout(animation, path);
+  // Texture files are read once, before anything is written.
+  std::array<std::optional<TextureImage>, 2> images;
+  const MorphMaterials& materials = animation.materials;
+  if (materials.has_source && materials.source.has_texture())
+    images[0] = texture_image(materials.source, materials.embed_textures, path);
+  if (materials.has_target && materials.target.has_texture())
+    images[1] = texture_image(materials.target, materials.embed_textures, path);
 
   const auto [lo, hi] = animation_box(animation);
   const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
@@ -402,7 +659,7 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   GltfMorphFigures figures;
   MeshoptViews views;
   double error = 0;
-  tinygltf::Model model = morph_model(animation, times, nullptr, false, path, error, views);
+  tinygltf::Model model = morph_model(animation, times, nullptr, false, path, error, views, layout, images);
   if (!compression.quantize && !compression.meshopt) {
     write_atomically(path, [&](const std::filesystem::path& temporary) {
       write_gltf_model(model, temporary, path, binary);
@@ -415,7 +672,7 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   model = {};
   const QuantizationGrid grid = quantization_grid(lo, hi);
   error = 0;
-  model = morph_model(animation, times, &grid, compression.meshopt, path, error, views);
+  model = morph_model(animation, times, &grid, compression.meshopt, path, error, views, layout, images);
   figures.max_position_error = relative(error);
   if (!compression.meshopt) {
     write_atomically(path, [&](const std::filesystem::path& temporary) {

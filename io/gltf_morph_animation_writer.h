@@ -10,6 +10,18 @@
 /// keyframe) by a STEP `scale` animation between (1,1,1) and (0,0,0); at rest the parts with
 /// first = 0 are shown and the others scaled to 0. `mesh.weights` = {weights[0]} too (for clients
 /// that ignore node weights).
+///
+/// Attributes of both inputs, when the parts have them (every part alike): TEXCOORD_0 = uv_source,
+/// TEXCOORD_1 = uv_target, COLOR_0 = color_base and, with color_target, a COLOR_0 morph target
+/// (color_target - color_base; glTF 2.0 lets clients morph COLOR_n). Materials: materials[0] is the
+/// source's (pbrMetallicRoughness: base colour factor and texture on TEXCOORD_0, metallic 0,
+/// roughness 1), materials[1] the target's (its texture on TEXCOORD_1); every primitive uses 0 and
+/// maps the KHR_materials_variants "source" to 0 and "target" to 1 (in extensionsUsed only: a client
+/// without the extension shows the source's). With one of the two only that one (a target-only
+/// material still reads TEXCOORD_1). Textures: with embed_textures (and always for texture_bytes)
+/// the image's bytes go into the buffer (bufferView + mimeType); otherwise the image's `uri` is the
+/// texture file's path relative to the output's folder, percent-encoded. One sampler: LINEAR /
+/// LINEAR_MIPMAP_LINEAR, REPEAT. Without attributes and materials the file is as before.
 #include <cstdint>
 #include <filesystem>
 
@@ -23,6 +35,8 @@ struct GltfCompression {
   /// whole animation's box, the dequantization (translation and uniform scale) in one parent node
   /// "dequantization" of every part node (whose own scale stays the visibility); normals and
   /// normal deltas as normalised 8-bit integers; 16-bit indices for parts under 65535 vertices.
+  /// UVs as normalised 16-bit integers when every value of the set lies in [0, 1] (else float),
+  /// colours as normalised unsigned 8-bit, colour deltas as normalised signed 16-bit.
   bool quantize = false;
   /// EXT_meshopt_compression over the quantized layout (implies `quantize`): vertex codec for the
   /// attributes (octahedral filter on normals where it pays), index codec for the triangles, a
@@ -43,7 +57,9 @@ struct GltfMorphFigures {
 /// same animation gives the same bytes. Parts without triangles get no node.
 /// \throw IoError on another extension, inconsistent sizes (times and weights differ in number or
 ///        are none, a part's keyframes out of order or range; a part's arrays disagree or index out of range;
-///        no triangles at all), non-finite values, or a failed write. Nothing is written then.
+///        no triangles at all), non-finite values, UVs or colours on some parts and not on others, a
+///        texture file that is missing or neither PNG nor JPEG (named; embedded or referenced), or a
+///        failed write. Nothing is written then.
 GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
                                             const std::filesystem::path& path,
                                             const GltfCompression& compression = {});
