@@ -540,3 +540,75 @@ TEST_CASE("three.js renders the morph's texture and plays its COLOR_0 morph targ
   CHECK(start.mean[0] > 1.5 * start.mean[2]);
   CHECK(end.mean[2] > 1.5 * end.mean[0]);
 }
+
+TEST_CASE("spot's UVs and a generated texture through every variant, the keyframe OBJ closed",
+          "[gltf_attributes][suite]") {
+  if (shared_meshes().empty()) {
+    WARN("skipped: ../shared/meshes is absent");
+    return;
+  }
+  const std::filesystem::path clients = GENUSMAP_CLIENTS;
+  if (!std::filesystem::exists(clients / "node_modules" / "gltf-validator"))
+    FAIL("the glTF-Validator is not installed: run scripts/clients.sh (scripts/test.sh does)");
+  // spot.obj read as a client reads it: one vertex per (position, UV) pair, its UV seams split.
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile((shared_meshes() / "spot.obj").string(),
+                                           aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  REQUIRE(scene != nullptr);
+  REQUIRE(scene->mNumMeshes == 1);
+  const aiMesh* mesh = scene->mMeshes[0];
+  REQUIRE(mesh->HasTextureCoords(0));
+  io::MorphAnimation a;
+  io::MorphPart& part = a.fixed;
+  for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+    const aiVector3D p = mesh->mVertices[v], t = mesh->mTextureCoords[0][v];
+    part.base.insert(part.base.end(), {p.x, p.y, p.z});
+    // A stretched, lifted spot at weight 1.
+    part.target.insert(part.target.end(), {1.3 * p.x, p.y + 0.2 * p.x * p.x, 0.8 * p.z});
+    part.uv_source.insert(part.uv_source.end(), {t.x, 1.0 - t.y});  // glTF's v runs downwards
+    part.uv_target.insert(part.uv_target.end(), {0.5 * t.x + 0.25, 0.75 - 0.5 * t.y});
+    part.color_base.insert(part.color_base.end(),
+                           {0.5 + 0.5 * std::clamp(double(p.x), -1.0, 1.0), 0.6, 0.4, 1.0});
+    part.color_target.insert(part.color_target.end(),
+                             {0.3, 0.5, 0.5 + 0.5 * std::clamp(double(p.y), -1.0, 1.0), 1.0});
+  }
+  for (unsigned f = 0; f < mesh->mNumFaces; ++f)
+    for (unsigned c = 0; c < 3; ++c) part.triangles.push_back(Index(mesh->mFaces[f].mIndices[c]));
+  a.times = {0, 1, 2};
+  a.weights = {0, 0.5, 1};
+  const auto folder = scratch_folder("gltf-attributes-spot");
+  const std::vector<std::uint8_t> texture = checker_png();
+  a.materials.has_source = a.materials.has_target = true;
+  a.materials.source.texture_bytes = a.materials.target.texture_bytes = texture;
+  a.materials.embed_textures = true;
+
+  std::vector<std::filesystem::path> files;
+  std::vector<io::GltfMorphFigures> figures;
+  for (const Variant& v : variants()) {
+    files.push_back(folder / (v.name + ".glb"));
+    figures.push_back(io::write_morph_animation_gltf(a, files.back(), v.compression));
+  }
+  const ToolRun run = validate_gltf(files);
+  INFO(run.out);
+  CHECK(run.exit_code == 0);
+  for (const auto& file : files)
+    CHECK_THAT(run.out, Catch::Contains(file.string() + ": 0 errors, 0 warnings"));
+  INFO("spot, " << mesh->mNumVertices << " vertices with UV seams split: plain " << figures[0].bytes
+                << " bytes, quantized " << figures[1].bytes << " (error " << figures[1].max_position_error
+                << "), meshopt " << figures[2].bytes << " (error " << figures[2].max_position_error << ")");
+  CHECK(mesh->mNumVertices > 2930);  // more than spot's positions: the seams are split
+  CHECK(figures[1].max_position_error <= 1e-4);
+  CHECK(figures[2].max_position_error <= 1e-4);
+  CHECK(figures[1].bytes < figures[0].bytes);
+  CHECK(figures[2].bytes < figures[1].bytes);
+
+  // The keyframes welded by position: spot's closed genus-0 surface again, at either end.
+  for (const std::size_t k : {std::size_t(0), std::size_t(2)}) {
+    const auto obj = folder / ("spot_" + std::to_string(k) + ".obj");
+    io::write_keyframe_obj(a, k, obj);
+    const TopologyReport report = validate_mesh(io::read_mesh(obj).mesh);
+    CHECK(report.closed());
+    CHECK(report.genus == std::optional<int>(0));
+    CHECK(report.vertices == 2930);
+  }
+}
