@@ -513,32 +513,41 @@ TEST_CASE("three.js renders the morph's texture and plays its COLOR_0 morph targ
   f.animation.materials.embed_textures = true;
   io::MorphAnimation untextured = f.animation;
   untextured.materials = {};
-  const auto textured_file = f.folder / "textured.glb", untextured_file = f.folder / "untextured.glb";
-  io::write_morph_animation_gltf(f.animation, textured_file);
+  std::string arguments =
+      "--out " + (f.folder / "shots").string() + " --size 128 --view -1,-0.8,-1.2 --box 0,0,0,1.5,1,1.5";
+  for (const Variant& v : variants()) {
+    const auto file = f.folder / (v.name + ".glb");
+    io::write_morph_animation_gltf(f.animation, file, v.compression);
+    arguments += " " + file.string() + ":0,end";
+  }
+  const auto untextured_file = f.folder / "untextured.glb";
   io::write_morph_animation_gltf(untextured, untextured_file);
-  const ToolRun run = run_client(
-      "render_gltf.js", "--out " + (f.folder / "shots").string() +
-                            " --size 128 --view -1,-0.8,-1.2 --box 0,0,0,1.5,1,1.5 " +
-                            textured_file.string() + ":0,end " + untextured_file.string() + ":0,end");
+  arguments += " " + untextured_file.string() + ":0";
+  const ToolRun run = run_client("render_gltf.js", arguments);
   INFO(run.out << run.err);
   REQUIRE(run.exit_code == 0);
   const nlohmann::json frames = nlohmann::json::parse(run.out);
-  REQUIRE(frames.size() == 4);
-  const PictureStats start = picture_stats(frames[0]["png"].get<std::string>()),
-                     end = picture_stats(frames[1]["png"].get<std::string>()),
-                     plain_start = picture_stats(frames[2]["png"].get<std::string>());
-  INFO("textured at 0: " << start.pixels << " pixels, " << start.dark << " dark, mean " << start.mean[0]
-                         << " " << start.mean[1] << " " << start.mean[2]);
-  INFO("textured at end: " << end.pixels << " pixels, " << end.dark << " dark, mean " << end.mean[0] << " "
-                           << end.mean[1] << " " << end.mean[2]);
+  REQUIRE(frames.size() == 7);
+  const PictureStats plain_start = picture_stats(frames[6]["png"].get<std::string>());
   INFO("untextured at 0: " << plain_start.pixels << " pixels, " << plain_start.dark << " dark");
-  CHECK(start.pixels > 1000);
-  // The checker's black squares show on the textured cube only.
-  CHECK(start.dark > start.pixels / 10);
   CHECK(plain_start.dark < plain_start.pixels / 100);
-  // COLOR_0 is red-ish at weight 0, blue-ish at weight 1 (the morph target): three.js plays it.
-  CHECK(start.mean[0] > 1.5 * start.mean[2]);
-  CHECK(end.mean[2] > 1.5 * end.mean[0]);
+  for (std::size_t v = 0; v < 3; ++v) {
+    const PictureStats start = picture_stats(frames[2 * v]["png"].get<std::string>()),
+                       end = picture_stats(frames[2 * v + 1]["png"].get<std::string>());
+    INFO(variants()[v].name);
+    INFO("textured at 0: " << start.pixels << " pixels, " << start.dark << " dark, mean " << start.mean[0]
+                           << " " << start.mean[1] << " " << start.mean[2]);
+    INFO("textured at end: " << end.pixels << " pixels, " << end.dark << " dark, mean " << end.mean[0] << " "
+                             << end.mean[1] << " " << end.mean[2]);
+    CHECK(start.pixels > 1000);
+    // The checker's black squares show on the textured cube only (three.js draws material 0, the
+    // source's, throughout: it does not read KHR_materials_variants).
+    CHECK(start.dark > start.pixels / 10);
+    CHECK(end.dark > end.pixels / 10);
+    // COLOR_0 is red-ish at weight 0, blue-ish at weight 1 (the morph target): three.js plays it.
+    CHECK(start.mean[0] > 1.5 * start.mean[2]);
+    CHECK(end.mean[2] > 1.5 * end.mean[0]);
+  }
 }
 
 TEST_CASE("spot's UVs and a generated texture through every variant, the keyframe OBJ closed",
