@@ -104,12 +104,39 @@ void check_subdivision_input(std::span<const Index> triangles, Index vertex_coun
                        std::to_string(triangles.size() / 3) + " triangles would not fit 32-bit indices");
 }
 
+/// The refused face-varying channels of build_subdivision, each with its InvalidInput.
+void check_channels(std::span<const Index> triangles, std::span<const FaceVaryingChannel> channels) {
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    const FaceVaryingChannel& channel = channels[c];
+    const std::string name = "subdivision: face-varying channel " + std::to_string(c);
+    if (channel.corner_values.size() != triangles.size())
+      throw InvalidInput(name + " has " + std::to_string(channel.corner_values.size()) + " corners for " +
+                         std::to_string(triangles.size()));
+    if (channel.values > Index(std::numeric_limits<int>::max()))
+      throw InvalidInput(name + " has too many values for OpenSubdiv");
+    // Each value's vertex: OpenSubdiv takes a value shared by two vertices as broken topology.
+    std::vector<Index> vertex_of(channel.values, kInvalid);
+    for (std::size_t k = 0; k < triangles.size(); ++k) {
+      const Index value = channel.corner_values[k];
+      if (value >= channel.values)
+        throw InvalidInput(name + ": value " + std::to_string(value) + " is out of range (" +
+                           std::to_string(channel.values) + " values)");
+      if (vertex_of[value] == kInvalid) vertex_of[value] = triangles[k];
+      if (vertex_of[value] != triangles[k])
+        throw InvalidInput(name + ": value " + std::to_string(value) + " is used by two vertices");
+    }
+    if (std::find(vertex_of.begin(), vertex_of.end(), kInvalid) != vertex_of.end())
+      throw InvalidInput(name + ": a value is used by no corner");
+  }
+}
+
 /// OpenSubdiv's topology of the triangles, refined uniformly to options.level; the open boundary's
 /// vertices are infinitely sharp corners when options.pin_boundary.
 /// \throw InvalidInput with OpenSubdiv's message when it rejects the topology.
 std::unique_ptr<osd::Far::TopologyRefiner> refine_topology(std::span<const Index> triangles,
                                                            Index vertex_count,
-                                                           const SubdivisionOptions& options) {
+                                                           const SubdivisionOptions& options,
+                                                           std::span<const FaceVaryingChannel> channels) {
   using Descriptor = osd::Far::TopologyDescriptor;
   using Factory = osd::Far::TopologyRefinerFactory<Descriptor>;
   install_osd_callbacks();
@@ -137,6 +164,21 @@ std::unique_ptr<osd::Far::TopologyRefiner> refine_topology(std::span<const Index
   descriptor.numCorners = int(corners.size());
   descriptor.cornerVertexIndices = corners.data();
   descriptor.cornerWeights = sharpness.data();
+  std::vector<std::vector<int>> fvar_indices;
+  fvar_indices.reserve(channels.size());
+  std::vector<Descriptor::FVarChannel> fvar(channels.size());
+  if (!channels.empty()) {
+    sdc.SetFVarLinearInterpolation(options.face_varying == SubdivisionOptions::FaceVarying::linear_all
+                                       ? osd::Sdc::Options::FVAR_LINEAR_ALL
+                                       : osd::Sdc::Options::FVAR_LINEAR_BOUNDARIES);
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      fvar_indices.emplace_back(channels[c].corner_values.begin(), channels[c].corner_values.end());
+      fvar[c].numValues = int(channels[c].values);
+      fvar[c].valueIndices = fvar_indices.back().data();
+    }
+    descriptor.numFVarChannels = int(fvar.size());
+    descriptor.fvarChannels = fvar.data();
+  }
 
   std::unique_ptr<osd::Far::TopologyRefiner> refiner(
       Factory::Create(descriptor, Factory::Options(type, sdc)));
@@ -146,13 +188,15 @@ std::unique_ptr<osd::Far::TopologyRefiner> refine_topology(std::span<const Index
   return refiner;
 }
 
-/// The refined level's faces as triangles: triangles as they are, quads split along 0-2.
-std::vector<Index> refined_triangles(const osd::Far::TopologyLevel& last, bool quads) {
+/// The refined level's faces as triangles: triangles as they are, quads split along 0-2. With a
+/// channel >= 0, the corners' values in that face-varying channel instead of their vertices.
+std::vector<Index> refined_triangles(const osd::Far::TopologyLevel& last, bool quads, int channel = -1) {
   std::vector<Index> triangles;
   const int refined_faces = last.GetNumFaces();
   triangles.reserve(std::size_t(refined_faces) * (quads ? 6 : 3));
   for (int f = 0; f < refined_faces; ++f) {
-    const osd::Far::ConstIndexArray v = last.GetFaceVertices(f);
+    const osd::Far::ConstIndexArray v =
+        channel < 0 ? last.GetFaceVertices(f) : last.GetFaceFVarValues(f, channel);
     if (v.size() == 3) {
       triangles.insert(triangles.end(), {Index(v[0]), Index(v[1]), Index(v[2])});
     } else if (v.size() == 4) {
@@ -209,15 +253,49 @@ std::vector<double> Subdivision::apply(std::span<const double> values, int width
   return std::vector<double>(levels.begin() + std::ptrdiff_t(offset), levels.end());
 }
 
+std::vector<double> Subdivision::apply_face_varying(int channel, std::span<const double> values,
+                                                    int width) const {
+  if (channel < 0 || channel >= face_varying_channels())
+    throw InvalidInput("subdivision: no face-varying channel " + std::to_string(channel));
+  const Index input = input_values_[std::size_t(channel)];
+  if (width <= 0 || values.size() != std::size_t(input) * std::size_t(width))
+    throw InvalidInput("subdivision: " + std::to_string(values.size()) + " values for " +
+                       std::to_string(input) + " face-varying values of width " + std::to_string(width));
+  const osd::Far::TopologyRefiner& refiner = *refiner_->refiner;
+  const std::size_t w = std::size_t(width);
+  // Level by level in one buffer, as apply().
+  std::vector<double> levels(std::size_t(refiner.GetNumFVarValuesTotal(channel)) * w);
+  std::copy(values.begin(), values.end(), levels.begin());
+  const osd::Far::PrimvarRefinerReal<double> primvars(refiner);
+  std::size_t offset = 0;
+  for (int level = 1; level <= refiner.GetMaxLevel(); ++level) {
+    const std::size_t next = offset + std::size_t(refiner.GetLevel(level - 1).GetNumFVarValues(channel)) * w;
+    const Rows source{levels.data() + offset, width};
+    Rows target{levels.data() + next, width};
+    primvars.InterpolateFaceVarying(level, source, target, channel);
+    offset = next;
+  }
+  return std::vector<double>(levels.begin() + std::ptrdiff_t(offset), levels.end());
+}
+
 Subdivision build_subdivision(std::span<const Index> triangles, Index vertex_count,
-                              const SubdivisionOptions& options) {
+                              const SubdivisionOptions& options,
+                              std::span<const FaceVaryingChannel> channels) {
   check_subdivision_input(triangles, vertex_count, options);
-  std::unique_ptr<osd::Far::TopologyRefiner> refiner = refine_topology(triangles, vertex_count, options);
+  check_channels(triangles, channels);
+  std::unique_ptr<osd::Far::TopologyRefiner> refiner =
+      refine_topology(triangles, vertex_count, options, channels);
   Subdivision out;
   out.input_vertices_ = vertex_count;
   const osd::Far::TopologyLevel& last = refiner->GetLevel(options.level);
   out.output_vertices_ = Index(last.GetNumVertices());
-  out.triangles_ = refined_triangles(last, options.scheme != SubdivisionScheme::loop);
+  const bool quads = options.scheme != SubdivisionScheme::loop;
+  out.triangles_ = refined_triangles(last, quads);
+  for (int c = 0; c < int(channels.size()); ++c) {
+    out.input_values_.push_back(channels[std::size_t(c)].values);
+    out.channel_values_.push_back(Index(last.GetNumFVarValues(c)));
+    out.channel_corners_.push_back(refined_triangles(last, quads, c));
+  }
   out.refiner_ = std::make_shared<const Subdivision::Refiner>(Subdivision::Refiner{std::move(refiner)});
   return out;
 }
