@@ -424,3 +424,97 @@ TEST_CASE("refine refuses attribute arrays of the wrong size", "[refine][attribu
   animation.fixed.color_base.clear();
   CHECK_THROWS_AS(io::refine_morph_animation(animation, SubdivisionOptions{}), InvalidInput);
 }
+
+TEST_CASE("two open parts with attributes refine their shared boundary to the same UVs and colours",
+          "[refine][attributes]") {
+  // The sphere cut into a northern and a southern part, as a morph's keyframe parts meet.
+  const MorphPart whole = lat_long_sphere(12, 7).split;
+  auto half = [&](bool north) {
+    MorphPart part;
+    std::vector<Index> renumber(whole.base.size() / 3, kInvalid);
+    for (std::size_t f = 0; f < whole.triangles.size(); f += 3) {
+      double z = 0;
+      for (int k = 0; k < 3; ++k) z += whole.base[3 * std::size_t(whole.triangles[f + k]) + 2];
+      if ((z > 0) != north) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::size_t v = whole.triangles[f + k];
+        if (renumber[v] == kInvalid) {
+          renumber[v] = Index(part.base.size() / 3);
+          part.base.insert(part.base.end(), &whole.base[3 * v], &whole.base[3 * v + 3]);
+          part.target.insert(part.target.end(), &whole.target[3 * v], &whole.target[3 * v + 3]);
+          part.uv_source.insert(part.uv_source.end(), &whole.uv_source[2 * v], &whole.uv_source[2 * v + 2]);
+          part.uv_target.insert(part.uv_target.end(), &whole.uv_target[2 * v], &whole.uv_target[2 * v + 2]);
+          part.color_base.insert(part.color_base.end(), &whole.color_base[4 * v],
+                                 &whole.color_base[4 * v + 4]);
+          part.color_target.insert(part.color_target.end(), &whole.color_target[4 * v],
+                                   &whole.color_target[4 * v + 4]);
+        }
+        part.triangles.push_back(renumber[v]);
+      }
+    }
+    return part;
+  };
+  io::MorphAnimation animation;
+  animation.fixed = half(true);
+  animation.parts = {half(false)};
+  animation.parts[0].first = 0;
+  animation.parts[0].last = 1;
+  animation.times = {0, 1};
+  animation.weights = {0, 1};
+  for (int level = 1; level <= 2; ++level) {
+    INFO("level " << level);
+    SubdivisionOptions options;
+    options.level = level;
+    const io::MorphAnimation out = io::refine_morph_animation(animation, options);
+    // Every attribute value at each place of the northern part.
+    std::map<Key, std::set<std::vector<double>>> north;
+    auto value = [](const MorphPart& p, std::size_t v) {
+      std::vector<double> x(&p.uv_source[2 * v], &p.uv_source[2 * v + 2]);
+      x.insert(x.end(), &p.uv_target[2 * v], &p.uv_target[2 * v + 2]);
+      x.insert(x.end(), &p.color_base[4 * v], &p.color_base[4 * v + 4]);
+      x.insert(x.end(), &p.color_target[4 * v], &p.color_target[4 * v + 4]);
+      return x;
+    };
+    for (std::size_t v = 0; v < out.fixed.base.size() / 3; ++v)
+      north[key_of(out.fixed, v)].insert(value(out.fixed, v));
+    std::size_t shared = 0, unmatched = 0;
+    const MorphPart& south = out.parts[0];
+    for (std::size_t v = 0; v < south.base.size() / 3; ++v) {
+      const auto it = north.find(key_of(south, v));
+      if (it == north.end()) continue;
+      ++shared;
+      // Where the seam meridian meets the boundary, each part may hold the other side of it: u = 0
+      // in one and u = 1 in the other, all else the same.
+      const std::vector<double> x = value(south, v);
+      unmatched += std::none_of(it->second.begin(), it->second.end(), [&](const std::vector<double>& y) {
+        const bool other_side = (x[0] == 0 && y[0] == 1) || (x[0] == 1 && y[0] == 0);
+        return (x[0] == y[0] || other_side) && std::equal(x.begin() + 1, x.end(), y.begin() + 1);
+      });
+    }
+    INFO(shared << " southern vertices on the shared boundary");
+    CHECK(shared >= std::size_t(12) << level);  // the boundary ring, split in 2^N per coarse edge
+    CHECK(unmatched == 0);
+  }
+}
+
+TEST_CASE("build_subdivision refuses broken face-varying channels", "[refine][attributes][subdivision]") {
+  const std::vector<Index> triangles{0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2};  // a tetrahedron
+  const std::vector<Index> good{0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2};
+  const std::vector<Index> shared_by_two{0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 0};  // value 0 at vertices 0 and 2
+  const std::vector<Index> short_channel{0, 1, 2};
+  const SubdivisionOptions options;
+  const FaceVaryingChannel ok{4, good};
+  const Subdivision s = build_subdivision(triangles, 4, options, std::span(&ok, 1));
+  CHECK(s.face_varying_channels() == 1);
+  CHECK(s.corner_values(0).size() == s.triangles().size());
+  // A channel without seams refines like the vertices.
+  const std::vector<double> values{0, 1, 2, 3};
+  CHECK(s.apply_face_varying(0, values, 1).size() == s.output_values(0));
+  for (const FaceVaryingChannel& bad :
+       {FaceVaryingChannel{4, shared_by_two}, FaceVaryingChannel{4, short_channel},
+        FaceVaryingChannel{3, good}, FaceVaryingChannel{5, good}}) {
+    CHECK_THROWS_AS(build_subdivision(triangles, 4, options, std::span(&bad, 1)), InvalidInput);
+  }
+  CHECK_THROWS_AS(s.apply_face_varying(1, values, 1), InvalidInput);
+  CHECK_THROWS_AS(s.apply_face_varying(0, std::vector<double>(3), 1), InvalidInput);
+}
