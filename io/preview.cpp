@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
+#include <tuple>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -22,6 +25,9 @@
 #pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 #include <stb/stb_image_write.h>
+#define STB_IMAGE_STATIC
+#define STB_IMAGE_IMPLEMENTATION
+#include <stb/stb_image.h>
 #pragma GCC diagnostic pop
 
 namespace genusmap::io {
@@ -65,6 +71,17 @@ void check_input(std::span<const PreviewFrame> frames, const PreviewOptions& opt
         throw InvalidInput(frame_name(k) + ": vertex " + std::to_string(i / 3) +
                            " has a non-finite coordinate");
     const std::size_t vertices = frame.positions.size() / 3;
+    for (const auto& [values, width, what] :
+         {std::tuple{&frame.uv_source, 2, "source UV"}, std::tuple{&frame.uv_target, 2, "target UV"},
+          std::tuple{&frame.colors, 4, "colour"}}) {
+      if (!values->empty() && values->size() != std::size_t(width) * vertices)
+        throw InvalidInput(frame_name(k) + ": " + std::to_string(values->size()) + " " + what +
+                           " values for " + std::to_string(vertices) + " vertices");
+      for (const double x : *values)
+        if (!std::isfinite(x))
+          throw InvalidInput(frame_name(k) + ": a " + std::string(what) + " value is not finite");
+    }
+    if (!std::isfinite(frame.blend)) throw InvalidInput(frame_name(k) + ": the texture blend is not finite");
     for (std::size_t c = 0; c < frame.triangles.size(); ++c)
       if (frame.triangles[c] >= vertices)
         throw InvalidInput(frame_name(k) + ": face " + std::to_string(c / 3) + " refers to vertex " +
@@ -231,6 +248,23 @@ void prepare_vertices(const PreviewFrame& frame, const PreviewCamera& camera, co
     for (Index v : {a, b, c})
       for (int k = 0; k < 3; ++k) s.normal[3 * v + k] += n_f[k];
   }
+  // A textured frame's vertices are split at its UV seams: vertices at one position share a normal.
+  if (!frame.uv_source.empty() || !frame.uv_target.empty()) {
+    std::vector<Index> order;
+    for (Index v = 0; v < n; ++v)
+      if (s.used[v]) order.push_back(v);
+    auto key = [&](Index v) { return std::tuple(s.screen[3 * v], s.screen[3 * v + 1], s.screen[3 * v + 2]); };
+    std::stable_sort(order.begin(), order.end(), [&](Index a, Index b) { return key(a) < key(b); });
+    for (std::size_t i = 0; i < order.size();) {
+      std::size_t j = i;
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (; j < order.size() && key(order[j]) == key(order[i]); ++j)
+        sum += Eigen::Vector3d(&s.normal[3 * order[j]]);
+      for (std::size_t k = i; k < j; ++k)
+        for (int d = 0; d < 3; ++d) s.normal[3 * order[k] + d] = sum[d];
+      i = j;
+    }
+  }
   // The light sits at the viewer: a face's brightness is its normal's depth component, of the
   // outward normal seen from outside and of the inward one seen from inside.
   for (Index v = 0; v < n; ++v) {
@@ -240,6 +274,44 @@ void prepare_vertices(const PreviewFrame& frame, const PreviewCamera& camera, co
     s.front_light[v] = std::max(0.0, n_v.z() / length);
     s.back_light[v] = std::max(0.0, -n_v.z() / length);
   }
+}
+
+/// Whether front faces of the frame are drawn from textures.
+bool texture_frame(const PreviewFrame& frame, const PreviewOptions& options) {
+  return (options.source_texture && !frame.uv_source.empty()) ||
+         (options.target_texture && !frame.uv_target.empty());
+}
+
+/// The texel at uv (wrapping, as glTF's default REPEAT sampler), nearest, as doubles.
+Eigen::Vector3d texel(const PreviewTexture& t, double u, double v) {
+  const double x = (u - std::floor(u)) * t.width, y = (v - std::floor(v)) * t.height;
+  const int i = std::clamp(int(x), 0, t.width - 1), j = std::clamp(int(y), 0, t.height - 1);
+  const std::uint8_t* p = &t.rgb[3 * (std::size_t(j) * t.width + i)];
+  return {double(p[0]), double(p[1]), double(p[2])};
+}
+
+/// A textured front pixel: the two textures blended by the frame's weight, times the vertex
+/// colours; w: the barycentric weights of the triangle's vertices abc.
+Rgb textured_colour(const PreviewFrame& frame, const PreviewOptions& options, std::array<Index, 3> abc,
+                    const std::array<double, 3>& w) {
+  auto at = [&](const std::vector<double>& values, int width, int i) {
+    double sum = 0;
+    for (int k = 0; k < 3; ++k) sum += w[k] * values[std::size_t(width) * abc[k] + i];
+    return sum;
+  };
+  const Eigen::Vector3d plain(options.front[0], options.front[1], options.front[2]);
+  auto layer = [&](const PreviewTexture* texture, const std::vector<double>& uv) {
+    return texture && !uv.empty() ? texel(*texture, at(uv, 2, 0), at(uv, 2, 1)) : plain;
+  };
+  Eigen::Vector3d colour = frame.blend <= 0 ? layer(options.source_texture, frame.uv_source)
+                           : frame.blend >= 1
+                               ? layer(options.target_texture, frame.uv_target)
+                               : (1 - frame.blend) * layer(options.source_texture, frame.uv_source) +
+                                     frame.blend * layer(options.target_texture, frame.uv_target);
+  if (!frame.colors.empty())
+    for (int d = 0; d < 3; ++d) colour[d] *= std::clamp(at(frame.colors, 4, d), 0.0, 1.0);
+  return {std::uint8_t(std::clamp(colour[0], 0.0, 255.0)), std::uint8_t(std::clamp(colour[1], 0.0, 255.0)),
+          std::uint8_t(std::clamp(colour[2], 0.0, 255.0))};
 }
 
 void draw_triangles(const PreviewFrame& frame, const PreviewOptions& options, TileScratch& s,
@@ -281,6 +353,7 @@ void draw_triangles(const PreviewFrame& frame, const PreviewOptions& options, Ti
     const std::vector<double>& light = front ? s.front_light : s.back_light;
     const double la = light[a] * inverse_area, lb = light[b] * inverse_area, lc = light[c] * inverse_area;
     const Rgb& base = front ? options.front : options.back;
+    const bool textured = front && texture_frame(frame, options);
     for (std::int64_t j = j0; j <= j1; ++j) {
       std::int64_t ea = wa.value, eb = wb.value, ec = wc.value;
       float* depth_row = &s.depth_buffer[std::size_t(j) * std::size_t(tile)];
@@ -292,6 +365,13 @@ void draw_triangles(const PreviewFrame& frame, const PreviewOptions& options, Ti
         depth_row[i] = depth;
         const double lit = std::clamp(fa * la + fb * lb + fc * lc, 0.0, 1.0);
         const double shade = kAmbient + (1 - kAmbient) * lit;
+        if (textured) {
+          const std::array<double, 3> w{fa * inverse_area, fb * inverse_area, fc * inverse_area};
+          const Rgb texel = textured_colour(frame, options, {a, b, c}, w);
+          canvas.set(int(i), int(j),
+                     {shaded(texel[0], shade), shaded(texel[1], shade), shaded(texel[2], shade)});
+          continue;
+        }
         canvas.set(int(i), int(j), {shaded(base[0], shade), shaded(base[1], shade), shaded(base[2], shade)});
       }
       wa.value += wa.step_y, wb.value += wb.step_y, wc.value += wc.step_y;
@@ -377,6 +457,34 @@ std::string encode_png(int width, int height, int channels, const std::uint8_t* 
   if (!stbi_write_png_to_func(append, &bytes, width, height, channels, pixels, channels * width))
     throw IoError("cannot encode a PNG image (out of memory)");
   return bytes;
+}
+
+PreviewTexture load_preview_texture(const SurfaceMaterial& material) {
+  const std::string name = material.texture_path.empty() ? "the embedded texture" : material.texture_path;
+  std::string bytes;
+  if (!material.texture_path.empty()) {
+    std::ifstream in(material.texture_path, std::ios::binary);
+    if (!in) throw IoError(file_message(name, "cannot read the texture"));
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  } else {
+    bytes.assign(material.texture_bytes.begin(), material.texture_bytes.end());
+  }
+  int width = 0, height = 0, channels = 0;
+  if (bytes.size() > std::size_t(std::numeric_limits<int>::max()) ||
+      !stbi_info_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), int(bytes.size()), &width,
+                             &height, &channels))
+    throw IoError(file_message(name, "is not an image genusmap can decode"));
+  if (width > 16384 || height > 16384)
+    throw IoError(file_message(name, "is larger than 16384 pixels a side"));
+  stbi_uc* pixels = stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), int(bytes.size()),
+                                          &width, &height, &channels, 3);
+  if (!pixels) throw IoError(file_message(name, std::string("cannot be decoded: ") + stbi_failure_reason()));
+  PreviewTexture out;
+  out.width = width;
+  out.height = height;
+  out.rgb.assign(pixels, pixels + 3 * std::size_t(width) * std::size_t(height));
+  stbi_image_free(pixels);
+  return out;
 }
 
 }  // namespace genusmap::io

@@ -19,8 +19,20 @@
 
 #include "mesh.h"
 #include "orientation.h"
+#include "surface_attributes.h"
 
 namespace genusmap::io {
+
+/// An image a frame is textured with: 8-bit RGB, rows top to bottom (glTF's v = 0 at the top).
+struct PreviewTexture {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+};
+
+/// The texture of a material (its file, or its bytes inside the mesh file), decoded (PNG, JPEG,
+/// and the other formats stb_image reads). \throw IoError naming the file when it cannot be read
+/// or decoded, or is larger than 16384 pixels a side.
+PreviewTexture load_preview_texture(const SurfaceMaterial& material);
 
 /// One tile of the sheet: a triangle surface, closed or open.
 struct PreviewFrame {
@@ -29,6 +41,12 @@ struct PreviewFrame {
   std::vector<Index> triangles;   ///< 3 per face, counter-clockwise seen from outside
   double time = 0;                ///< seconds, >= 0: the progress bar at the tile's bottom shows
                                   ///< time / (largest time of the sheet)
+  /// Textures, when the options have them: faces seen from outside take (1 - blend) x the source
+  /// texture at uv_source + blend x the target texture at uv_target (2 per vertex each; one of
+  /// the two may be empty, its texture then counts as the plain front colour), times `colors`
+  /// (4 per vertex, RGBA in [0, 1]) when given. Vertices at the same position share one normal.
+  std::vector<double> uv_source, uv_target, colors;
+  double blend = 0;
 };
 
 using Rgb = std::array<std::uint8_t, 3>;
@@ -44,6 +62,9 @@ struct PreviewOptions {
   Rgb background = {36, 40, 48};
   Rgb front = {222, 196, 160};  ///< faces seen from outside, at full light
   Rgb back = {118, 92, 170};    ///< faces seen from inside, at full light
+  /// The two inputs' textures for frames with UVs (null: none); not owned.
+  const PreviewTexture* source_texture = nullptr;
+  const PreviewTexture* target_texture = nullptr;
 };
 
 /// The camera all tiles of a sheet share. Screen point (x, y) (the view's rows 0 and 1 applied to

@@ -72,14 +72,14 @@ void write_textured_obj(const Mesh& mesh, const SurfaceAttributes& attributes,
                    [&](const std::filesystem::path& temporary) { detail::write_bytes(temporary, obj, out); });
 }
 
-std::string checker_texture_png(int size, int cells) {
+std::string checker_texture_png(int size, int cells, int palette) {
   // One hue per atlas slot (3 across, 2 down), the checker's dark squares at 55% of it.
   static constexpr std::array<std::array<int, 3>, 6> kSlot{
       {{230, 60, 50}, {60, 170, 70}, {50, 90, 220}, {235, 190, 40}, {170, 70, 200}, {40, 190, 200}}};
   std::vector<std::uint8_t> rgb(3 * std::size_t(size) * size);
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
-      const int slot = std::min(2, 3 * x / size) + 3 * std::min(1, 2 * y / size);
+      const int slot = (std::min(2, 3 * x / size) + 3 * std::min(1, 2 * y / size) + palette) % 6;
       const int cx = (3 * cells * x / size) % cells, cy = (2 * cells * y / size) % cells;
       const bool dark = (cx + cy) % 2 == 1;
       for (int k = 0; k < 3; ++k)

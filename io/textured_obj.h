@@ -23,8 +23,9 @@ void write_textured_obj(const Mesh& mesh, const SurfaceAttributes& attributes,
 
 /// A generated texture for a 3 x 2 atlas (box_projected_attributes): each slot its own hue with a
 /// checkerboard of `cells` x `cells` squares, so a render shows which slot and where in it a
-/// pixel samples. RGB, 8 bits, `size` x `size` pixels, as PNG bytes.
-std::string checker_texture_png(int size = 256, int cells = 8);
+/// pixel samples; `palette` (0..5) turns the hues round the slots, so two generated assets
+/// differ. RGB, 8 bits, `size` x `size` pixels, as PNG bytes.
+std::string checker_texture_png(int size = 256, int cells = 8, int palette = 0);
 
 /// PNG bytes of an RGB (channels 3) or RGBA (4) image, rows top to bottom.
 /// \throw IoError when encoding fails.

@@ -167,6 +167,53 @@ std::string sha256_hex(std::string_view bytes) {
   return hash.hex();
 }
 
+namespace {
+
+/// The files a mesh file reads besides itself: an OBJ's material libraries (`mtllib`) and the
+/// texture maps they name, a .gltf's external buffers and images. Paths as the file resolves them.
+std::vector<std::filesystem::path> referenced_files(const std::filesystem::path& mesh) {
+  std::vector<std::filesystem::path> out;
+  const std::string ext = io::lower_extension(mesh);
+  const std::filesystem::path folder = mesh.parent_path();
+  auto lines_of = [](const std::filesystem::path& path, auto&& each) {
+    std::ifstream in(path);
+    for (std::string line; std::getline(in, line);) {
+      while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+      each(line);
+    }
+  };
+  if (ext == ".obj") {
+    std::vector<std::filesystem::path> libraries;
+    lines_of(mesh, [&](const std::string& line) {
+      if (line.rfind("mtllib ", 0) == 0) libraries.push_back(folder / line.substr(7));
+    });
+    for (const auto& library : libraries) {
+      out.push_back(library);
+      lines_of(library, [&](const std::string& line) {
+        std::istringstream words(line);
+        std::string key, last;
+        words >> key;
+        if (key.rfind("map_", 0) != 0 && key != "bump" && key != "disp" && key != "decal") return;
+        for (std::string word; words >> word;) last = word;  // options first, the file name last
+        if (!last.empty()) out.push_back(library.parent_path() / last);
+      });
+    }
+  } else if (ext == ".gltf") {
+    std::ifstream in(mesh);
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_object())
+      for (const char* array : {"buffers", "images"})
+        if (j.contains(array) && j[array].is_array())
+          for (const auto& item : j[array])
+            if (item.is_object() && item.contains("uri") && item["uri"].is_string() &&
+                item["uri"].get<std::string>().rfind("data:", 0) != 0)
+              out.push_back(folder / item["uri"].get<std::string>());
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string job_key(const BatchEntry& entry) {
   Sha256 hash;
   hash.field("genusmap batch job");
@@ -175,6 +222,15 @@ std::string job_key(const BatchEntry& entry) {
   hash.field(io::file_bytes(entry.job.target));
   hash.field(entry.job.landmarks.empty() ? std::string() : io::file_bytes(entry.job.landmarks));
   hash.field(entry.options.dump());
+  // What the inputs read besides themselves (materials, textures, external buffers), when they read
+  // anything: a changed texture is a changed job. Inputs that read nothing keep their keys.
+  for (const std::string* input : {&entry.job.source, &entry.job.target})
+    for (const auto& file : referenced_files(*input)) {
+      hash.field(file.filename().string());
+      std::error_code error;
+      hash.field(std::filesystem::is_regular_file(file, error) ? io::file_bytes(file)
+                                                               : std::string("missing"));
+    }
   return hash.hex();
 }
 

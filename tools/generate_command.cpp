@@ -53,7 +53,7 @@ int run_generate(const GenerateCommand& command) {
   if (command.textured) {
     std::filesystem::path texture = std::filesystem::absolute(command.out);
     texture.replace_extension(".png");
-    const std::string png = gm::io::checker_texture_png();
+    const std::string png = gm::io::checker_texture_png(256, 8, command.genus % 6);
     gm::io::write_atomically(texture, [&](const std::filesystem::path& temporary) {
       std::ofstream(temporary, std::ios::binary).write(png.data(), std::streamsize(png.size()));
     });

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include <unistd.h>
 
@@ -16,6 +17,7 @@
 #include "cross_parameterization.h"
 #include "files.h"
 #include "gltf_morph_animation_writer.h"
+#include "keyframe_obj_writer.h"
 #include "mesh_io.h"
 #include "metamesh_attributes.h"
 #include "morph.h"
@@ -192,15 +194,17 @@ struct ExportFigures {
   gm::io::GltfMorphFigures file;
 };
 
-/// The animated glTF of the morph (s.6), refined first when the job asks for it.
+/// The animated glTF of the morph (s.6), refined first when the job asks for it. `kept` receives
+/// the unrefined animation when given (the preview and keyframe files of attributed inputs use it).
 ExportFigures write_animation(const MorphJob& job, gm::SubdivisionScheme scheme, const gm::Morph& result,
                               const gm::Metamesh& metamesh, const InputAttributes& inputs,
-                              const Progress& progress) {
+                              const Progress& progress, gm::io::MorphAnimation* kept) {
   ExportFigures figures;
   const auto export_start = std::chrono::steady_clock::now();
   gm::io::MorphAnimation animation = gm::io::morph_animation(result, metamesh, job.duration, "morph",
                                                              &inputs.on_metamesh, inputs.target_charts.get());
   animation.materials = inputs.materials(job.embed_textures);
+  if (kept) *kept = animation;
   if (job.subdiv > 0) {
     progress.stage(78, "subdivision");
     const auto start = std::chrono::steady_clock::now();
@@ -218,6 +222,31 @@ ExportFigures write_animation(const MorphJob& job, gm::SubdivisionScheme scheme,
   return figures;
 }
 
+/// Keyframe k of an animation as the preview draws it: the parts shown at k, at k's weight, with
+/// both inputs' UVs and the colours at that weight.
+gm::io::PreviewFrame preview_frame(const gm::io::MorphAnimation& animation, std::size_t k) {
+  gm::io::PreviewFrame frame;
+  const double w = animation.weights[k];
+  frame.blend = w;
+  frame.time = animation.times[k];
+  auto add = [&](const gm::io::MorphPart& part) {
+    const Index offset = Index(frame.positions.size() / 3);
+    for (std::size_t i = 0; i < part.base.size(); ++i)
+      frame.positions.push_back(part.base[i] + w * (part.target[i] - part.base[i]));
+    frame.uv_source.insert(frame.uv_source.end(), part.uv_source.begin(), part.uv_source.end());
+    frame.uv_target.insert(frame.uv_target.end(), part.uv_target.begin(), part.uv_target.end());
+    for (std::size_t i = 0; i < part.color_base.size(); ++i)
+      frame.colors.push_back(part.color_target.empty()
+                                 ? part.color_base[i]
+                                 : part.color_base[i] + w * (part.color_target[i] - part.color_base[i]));
+    for (const Index v : part.triangles) frame.triangles.push_back(offset + v);
+  };
+  add(animation.fixed);
+  for (const auto& part : animation.parts)
+    if (part.first <= k && k <= part.last) add(part);
+  return frame;
+}
+
 /// Every keyframe as FOLDER/frame_0000.obj ...
 void write_keyframes(const std::string& folder, const gm::Morph& result, const gm::Metamesh& metamesh) {
   std::filesystem::create_directories(folder);
@@ -230,20 +259,39 @@ void write_keyframes(const std::string& folder, const gm::Morph& result, const g
 }
 
 /// The contact sheet: keyframes evenly spread from SRC to DST (both ends included), seen as SRC is
-/// oriented.
+/// oriented. With a textured input (`animation` given), SRC's texture at t = 0, DST's at the end,
+/// blended between by the morph weight.
 void write_preview(const MorphJob& job, const gm::Morph& result, const gm::Metamesh& metamesh,
-                   const gm::Orientation& view) {
+                   const gm::Orientation& view, const InputAttributes& inputs,
+                   const gm::io::MorphAnimation* animation) {
   const std::size_t keys = result.times.size();
   const std::size_t shown = std::min<std::size_t>(std::size_t(job.preview_frames), keys);
   std::vector<gm::io::PreviewFrame> frames;
   for (std::size_t i = 0; i < shown; ++i) {
     const std::size_t k = shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1);
+    if (animation) {
+      frames.push_back(preview_frame(*animation, k));
+      continue;
+    }
     gm::FrameSurface surface = gm::frame_surface(result, metamesh, k);
-    frames.push_back({std::move(surface.positions), std::move(surface.triangles),
-                      job.duration * double(k) / double(keys - 1)});
+    gm::io::PreviewFrame& frame = frames.emplace_back();
+    frame.positions = std::move(surface.positions);
+    frame.triangles = std::move(surface.triangles);
+    frame.time = job.duration * double(k) / double(keys - 1);
   }
   gm::io::PreviewOptions preview_options;
   preview_options.view = view;
+  std::optional<gm::io::PreviewTexture> source_texture, target_texture;
+  try {
+    if (inputs.source.has_material && inputs.source.material.has_texture())
+      source_texture = gm::io::load_preview_texture(inputs.source.material);
+    if (inputs.target.has_material && inputs.target.material.has_texture())
+      target_texture = gm::io::load_preview_texture(inputs.target.material);
+  } catch (const gm::IoError& e) {
+    throw CommandError{kExitInvalidInput, e.what()};
+  }
+  if (source_texture) preview_options.source_texture = &*source_texture;
+  if (target_texture) preview_options.target_texture = &*target_texture;
   gm::io::write_preview_png(frames, preview_options, job.preview);
 }
 
@@ -275,13 +323,31 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
     inputs.seconds = seconds_since(start);
   }
   progress.stage(75, "animated glTF");
-  const ExportFigures exported = write_animation(job, scheme, result, map.metamesh, inputs, progress);
-  if (!job.frames_dir.empty()) write_keyframes(job.frames_dir, result, map.metamesh);
+  // The unrefined animation is kept for the preview and keyframe files of attributed inputs.
+  const bool keep = inputs.any() && (!job.preview.empty() || !job.frames_dir.empty());
+  gm::io::MorphAnimation kept;
+  const ExportFigures exported =
+      write_animation(job, scheme, result, map.metamesh, inputs, progress, keep ? &kept : nullptr);
+  if (!job.frames_dir.empty() && keep) {
+    // With attributes: each keyframe with the UVs, colours and material of the input it is nearer.
+    std::filesystem::create_directories(job.frames_dir);
+    const std::filesystem::path folder = job.frames_dir;
+    const bool materials = kept.materials.has_source || kept.materials.has_target;
+    if (materials) gm::io::write_keyframe_mtl(kept.materials, folder / "frames.mtl");
+    for (std::size_t k = 0; k < kept.times.size(); ++k) {
+      char name[32];
+      std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
+      gm::io::write_keyframe_obj(kept, k, folder / name,
+                                 materials ? folder / "frames.mtl" : std::filesystem::path());
+    }
+  } else if (!job.frames_dir.empty()) {
+    write_keyframes(job.frames_dir, result, map.metamesh);
+  }
   double preview_seconds = 0;
   if (!job.preview.empty()) {
     progress.stage(82, "preview");
     const auto start = std::chrono::steady_clock::now();
-    write_preview(job, result, map.metamesh, options.source_orientation);
+    write_preview(job, result, map.metamesh, options.source_orientation, inputs, keep ? &kept : nullptr);
     preview_seconds = seconds_since(start);
   }
   progress.stage(85, "checks");

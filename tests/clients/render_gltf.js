@@ -202,6 +202,10 @@ function sameStats(a, b) {
 
 async function main() {
   const opts = parseArgs(process.argv.slice(2));
+  // GLTFLoader's texture path reads the browser global `self`: Node has no DOM to decode images
+  // in, so the Node side loads a textured file without its textures (three.js logs that on
+  // stderr); Chromium draws them.
+  if (typeof globalThis.self === 'undefined') globalThis.self = globalThis;
   const frame = await import('./gltf_frame.mjs');
   let box, view, up;
   try {

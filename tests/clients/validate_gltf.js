@@ -12,6 +12,10 @@ async function main(files) {
     const report = await validator.validateBytes(new Uint8Array(fs.readFileSync(file)), {
       uri: path.basename(file),
       maxIssues: 100,
+      // Images and buffers the file refers to by a relative URI, read beside it, so that a
+      // reference to a missing file is an error.
+      externalResourceFunction: (uri) => fs.promises.readFile(
+          path.resolve(path.dirname(file), decodeURIComponent(uri))).then((b) => new Uint8Array(b)),
     });
     const { numErrors, numWarnings, numInfos, messages } = report.issues;
     console.log(`${file}: ${numErrors} errors, ${numWarnings} warnings, ${numInfos} infos` +
