@@ -208,6 +208,12 @@ std::vector<std::uint16_t> quantize_uvs(std::span<const double> uvs) {
   return out;
 }
 
+std::vector<std::int16_t> quantize_signed_uvs(std::span<const double> uvs) {
+  std::vector<std::int16_t> out(uvs.size());
+  for (std::size_t i = 0; i < uvs.size(); ++i) out[i] = clamp_round<std::int16_t>(uvs[i] * kShort, -32767, 32767);
+  return out;
+}
+
 std::vector<std::uint8_t> quantize_colors(std::span<const double> rgba) {
   std::vector<std::uint8_t> out(rgba.size());
   for (std::size_t i = 0; i < rgba.size(); ++i)

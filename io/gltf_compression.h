@@ -66,6 +66,8 @@ bool within_unit_range(std::span<const double> values);
 
 /// UVs (2 per vertex) as normalised UNSIGNED_SHORT (u / 65535), clamped to [0, 1]: 4-byte elements.
 std::vector<std::uint16_t> quantize_uvs(std::span<const double> uvs);
+/// UVs within [-1, 1] as normalised signed 16-bit (x 32767, rounded; KHR_mesh_quantization).
+std::vector<std::int16_t> quantize_signed_uvs(std::span<const double> uvs);
 
 /// RGBA colours (4 per vertex), clamped to [0, 1], as normalised UNSIGNED_BYTE.
 std::vector<std::uint8_t> quantize_colors(std::span<const double> rgba);

@@ -79,6 +79,12 @@ struct SurfaceLayout {
   bool color = false, color_morph = false;     ///< COLOR_0, and its morph target
   int material = -1;                           ///< every primitive's (-1: none)
   bool variants = false;  ///< KHR_materials_variants: "source" -> material 0, "target" -> material 1
+  /// quantized layout: the set is not within [0, 1] but within [-1, 1] (UVs a little past the
+  /// image, as modelled assets have): normalised signed 16-bit
+  std::array<bool, 2> uv_signed_short{false, false};
+  /// The TEXCOORD_n of UV set `set`: glTF numbers the sets from 0 without a gap, so the target's
+  /// set is TEXCOORD_0 when the source has none.
+  int texcoord(int set) const { return set == 1 && !uv[0] ? 0 : set; }
 };
 
 /// A texture image as the file holds it: bytes in the buffer (embedded) or a URI.
@@ -116,6 +122,14 @@ SurfaceLayout surface_layout(const MorphAnimation& animation, const std::filesys
     check(animation.fixed);
     for (const MorphPart& part : animation.parts) check(part);
     layout.uv_short[set] = unit;
+    bool signed_unit = layout.uv[set] && !unit;
+    auto check_signed = [&](const MorphPart& part) {
+      for (const double x : set == 0 ? part.uv_source : part.uv_target)
+        signed_unit = signed_unit && x >= -1 && x <= 1;
+    };
+    check_signed(animation.fixed);
+    for (const MorphPart& part : animation.parts) check_signed(part);
+    layout.uv_signed_short[set] = signed_unit;
   }
   const MorphMaterials& m = animation.materials;
   if (m.has_source || m.has_target) layout.material = 0;
@@ -244,7 +258,7 @@ void add_materials(tinygltf::Model& model, BufferBuilder& builder, const MorphMa
       texture.source = int(model.images.size()) - 1;
       model.textures.push_back(texture);
       material.pbrMetallicRoughness.baseColorTexture.index = int(model.textures.size()) - 1;
-      material.pbrMetallicRoughness.baseColorTexture.texCoord = which;
+      material.pbrMetallicRoughness.baseColorTexture.texCoord = layout.texcoord(which);
     }
     model.materials.push_back(material);
   }
@@ -332,7 +346,7 @@ int add_morph_mesh(tinygltf::Model& model, BufferBuilder& builder, const MorphPa
     primitive.attributes["TEXCOORD_0"] =
         builder.add_floats(floats(part.uv_source), TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER);
   if (layout.uv[1])
-    primitive.attributes["TEXCOORD_1"] =
+    primitive.attributes["TEXCOORD_" + std::to_string(layout.texcoord(1))] =
         builder.add_floats(floats(part.uv_target), TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER);
   if (layout.color) {
     const std::vector<float> colors = floats(part.color_base, true);
@@ -440,13 +454,16 @@ int add_quantized_mesh(tinygltf::Model& model, BufferBuilder& builder, const Mor
       if (!layout.uv[set]) continue;
       const std::vector<double>& uv = set == 0 ? part.uv_source : part.uv_target;
       const int accessor =
-          layout.uv_short[set]
+          layout.uv_signed_short[set]
+              ? builder.add_strided(gather(quantize_signed_uvs(uv), 2), TINYGLTF_TARGET_ARRAY_BUFFER,
+                                    TINYGLTF_COMPONENT_TYPE_SHORT, TINYGLTF_TYPE_VEC2, m, 4, true)
+          : layout.uv_short[set]
               ? builder.add_strided(gather(quantize_uvs(uv), 2), TINYGLTF_TARGET_ARRAY_BUFFER,
                                     TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC2, m, 4, true)
               : builder.add_strided(gather(floats(uv), 2), TINYGLTF_TARGET_ARRAY_BUFFER,
                                     TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, m, 8, false);
       record(accessor, views.attributes);
-      primitive.attributes[set == 0 ? "TEXCOORD_0" : "TEXCOORD_1"] = accessor;
+      primitive.attributes["TEXCOORD_" + std::to_string(layout.texcoord(set))] = accessor;
     }
     if (layout.color) {
       const int color =

@@ -142,8 +142,12 @@ void write_keyframe_obj(const MorphAnimation& animation, std::size_t keyframe,
     std::vector<Index> index(n, kInvalid);
     for (std::size_t v = 0; v < n; ++v) {
       std::array<double, 3> p;
+      // The ends exactly: at weight 1 base + (target - base) can miss target by a rounding, and
+      // the two copies of a target seam (one target position, two base positions) must weld.
       for (std::size_t k = 0; k < 3; ++k)
-        p[k] = part->base[3 * v + k] + w * (part->target[3 * v + k] - part->base[3 * v + k]);
+        p[k] = w == 0   ? part->base[3 * v + k]
+               : w == 1 ? part->target[3 * v + k]
+                        : part->base[3 * v + k] + w * (part->target[3 * v + k] - part->base[3 * v + k]);
       const auto [it, fresh] = welded.emplace(p, Index(welded.size()));
       index[v] = it->second;
       if (!fresh) continue;

@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 #include <span>
+#include <tuple>
 
 #include <tbb/parallel_for.h>
 
@@ -44,9 +45,11 @@ private:
 };
 
 /// A corner of a part's triangle with attributes: positions and normals at both ends (12 values),
-/// then the attribute values: the source's UV and colour, then the target's UV and colour, as the
-/// inputs have them (the target's last, `target_width` values, as SurfaceCharts gives them).
+/// 1 when it lies on one of the source's cut loops (else 0), then the attribute values: the
+/// source's UV and colour, then the target's UV and colour, as the inputs have them (the target's
+/// last, as SurfaceCharts gives them).
 using Corner = std::vector<double>;
+constexpr std::size_t kSeamFlag = 12, kValues = 13;
 
 /// What a frame point of metamesh face f is: positions, normals, and the face's corner values
 /// interpolated (the point is a vertex of f or on one of its edges).
@@ -70,6 +73,10 @@ public:
       }
       out.insert(out.end(), {n.x(), n.y(), n.z()});
     }
+    // On one of the source's cut loops: the point has a twin, one position with it at t = 0.
+    const bool on_source_seam =
+        m_.source_twin[p.a] != kInvalid && (p.b == kInvalid || m_.source_twin[p.b] != kInvalid);
+    out.push_back(on_source_seam ? 1.0 : 0.0);
     auto corner_of = [&](Index v) {
       for (int k = 0; k < 3; ++k)
         if (m_.mesh.vertex(3 * f + k) == v) return 3 * f + k;
@@ -118,27 +125,66 @@ public:
       for (Corner& c : t) out.push_back(reread(c, chart));
       return;
     }
-    int lone = -1;
-    for (int k = 0; k < 3 && lone < 0; ++k)
-      if (!common(sets[(k + 1) % 3], sets[(k + 2) % 3]).empty()) lone = k;
-    if (lone < 0) {  // three charts
+    // An edge is cut when its ends share no chart: a property of the edge alone, so the triangle
+    // across it cuts it too, at the same point (no T-junction).
+    std::array<std::optional<Corner>, 3> cut;  // on edge k -> k + 1
+    int cuts = 0;
+    // Never an edge of the source's cut loops: its twin, at the same place at t = 0 but elsewhere
+    // at t = 1, would not be cut alike, and the start frame would crack where it welds.
+    for (int k = 0; k < 3; ++k)
+      if (common(sets[k], sets[(k + 1) % 3]).empty() &&
+          !(t[k][kSeamFlag] == 1 && t[(k + 1) % 3][kSeamFlag] == 1))
+        cut[k] = crossing(t[k], t[(k + 1) % 3]), ++cuts;
+    auto emit = [&](const Corner& a, const Corner& b, const Corner& c, Index chart, const Corner& anchor) {
+      // A cut at a corner (snapped there) leaves a piece with two equal corners: nothing to draw.
+      auto same = [](const Corner& x, const Corner& y) {
+        return std::equal(x.begin(), x.begin() + 6, y.begin());
+      };
+      if (same(a, b) || same(b, c) || same(c, a)) return;
+      const Eigen::Vector3d at = target_of(anchor);
+      for (const Corner* x : {&a, &b, &c}) out.push_back(reread(*x, chart, &at));
+    };
+    if (cuts == 0) {  // every two corners share a chart, no chart all three: left as carried
       for (Corner& c : t) out.push_back(std::move(c));
-      return;
+    } else if (cuts == 1) {
+      int k = 0;
+      while (!cut[k]) ++k;
+      const Corner &a = t[k], &b = t[(k + 1) % 3], &c = t[(k + 2) % 3];
+      emit(a, *cut[k], c, shared(sets[k], sets[(k + 2) % 3]), a);
+      emit(*cut[k], b, c, shared(sets[(k + 1) % 3], sets[(k + 2) % 3]), b);
+    } else if (cuts == 2) {
+      int lone = 0;  // the corner both cut edges meet at
+      while (!(cut[lone] && cut[(lone + 2) % 3])) ++lone;
+      const Corner &l = t[lone], &m1 = t[(lone + 1) % 3], &m2 = t[(lone + 2) % 3];
+      const Corner &p = *cut[lone], &q = *cut[(lone + 2) % 3];
+      emit(l, p, q, sets[lone].front(), l);
+      const Index y = shared(sets[(lone + 1) % 3], sets[(lone + 2) % 3]);
+      emit(p, m1, m2, y, m1);
+      emit(p, m2, q, y, m1);
+    } else {  // three charts: a fan from the centroid, each corner's pieces in its own chart
+      Corner g(t[0].size());
+      for (std::size_t i = 0; i < g.size(); ++i) g[i] = (t[0][i] + t[1][i] + t[2][i]) / 3;
+      g[kSeamFlag] = 0;
+      for (int end = 0; end < 2; ++end) {
+        Eigen::Map<Eigen::Vector3d> n(&g[6 + 3 * end]);
+        n = n.squaredNorm() > 0 ? n.normalized().eval() : Eigen::Vector3d(0, 0, 1);
+      }
+      for (int k = 0; k < 3; ++k) {
+        const Corner& a = t[k];
+        const Index chart = sets[k].front();
+        emit(a, *cut[k], g, chart, a);
+        emit(*cut[(k + 2) % 3], a, g, chart, a);
+      }
     }
-    const Corner& l = t[lone];
-    const Corner& m1 = t[(lone + 1) % 3];
-    const Corner& m2 = t[(lone + 2) % 3];
-    const Index x = sets[lone].front(), y = common(sets[(lone + 1) % 3], sets[(lone + 2) % 3]).front();
-    const Corner p = crossing(l, m1), q = crossing(l, m2);
-    const Eigen::Vector3d at_x = target_of(l), at_y = target_of(m1);
-    out.push_back(reread(l, x));
-    out.push_back(reread(p, x, &at_x));
-    out.push_back(reread(q, x, &at_x));
-    const Corner py = reread(p, y, &at_y), qy = reread(q, y, &at_y), m1y = reread(m1, y), m2y = reread(m2, y);
-    out.insert(out.end(), {py, m1y, m2y, py, m2y, qy});
   }
 
 private:
+  /// The lowest chart of both, else (an edge left uncut on a source seam) the lowest of the first.
+  static Index shared(const std::vector<Index>& a, const std::vector<Index>& b) {
+    const std::vector<Index> both = common(a, b);
+    return both.empty() ? a.front() : both.front();
+  }
+
   static std::vector<Index> common(const std::vector<Index>& a, const std::vector<Index>& b) {
     std::vector<Index> out;
     std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
@@ -152,12 +198,15 @@ private:
     return out;
   }
 
-  /// The point on edge a-b where the target's chart changes at t = 1: from the edge's
-  /// lexicographically lower end u, where its chart (the lowest of u's charts that the other end
+  /// The point on edge a-b where the target's chart changes at t = 1: from the edge's lower end u
+  /// (by position at t = 1, then at t = 0), where its chart (the lowest of u's charts that the other end
   /// is not in) stops holding the point. A function of the edge alone, so the triangle across it
   /// cuts it at the same point.
   Corner crossing(const Corner& a, const Corner& b) const {
-    const bool swap = std::lexicographical_compare(b.begin(), b.begin() + 6, a.begin(), a.begin() + 6);
+    // Ordered by the position at t = 1 first: the two copies of an edge on one of the target's
+    // cut loops meet at t = 1 (and weld there), and must be cut at the same point.
+    const auto key = [](const Corner& c) { return std::tuple(c[3], c[4], c[5], c[0], c[1], c[2]); };
+    const bool swap = key(b) < key(a);
     const Corner& u = swap ? b : a;
     const Corner& v = swap ? a : b;
     const Eigen::Vector3d tu = target_of(u), tv = target_of(v);
@@ -171,9 +220,14 @@ private:
       const std::vector<Index> at = charts_.charts_at((1 - mid) * tu + mid * tv);
       (std::binary_search(at.begin(), at.end(), from) ? lo : hi) = mid;
     }
-    const double s = 0.5 * (lo + hi);
+    // A crossing within 1e-6 of an end is that end (a corner on the seam, its charts named by
+    // rounding): the pieces beside it vanish instead of becoming slivers that merge on welding.
+    double s = 0.5 * (lo + hi);
+    if (s < 1e-6) return u;
+    if (s > 1 - 1e-6) return v;
     Corner out(u.size());
     for (std::size_t i = 0; i < u.size(); ++i) out[i] = (1 - s) * u[i] + s * v[i];
+    out[kSeamFlag] = 0;
     for (int end = 0; end < 2; ++end) {
       Eigen::Map<Eigen::Vector3d> n(&out[6 + 3 * end]);
       n = n.squaredNorm() > 0 ? n.normalized().eval() : Eigen::Vector3d(0, 0, 1);
@@ -214,7 +268,7 @@ void build_with_attributes(MorphPart& out, const MetameshAttributes& attributes,
     out.target.insert(out.target.end(), c.begin() + 3, c.begin() + 6);
     out.base_normals.insert(out.base_normals.end(), c.begin() + 6, c.begin() + 9);
     out.target_normals.insert(out.target_normals.end(), c.begin() + 9, c.begin() + 12);
-    auto from = c.begin() + 12;
+    auto from = c.begin() + kValues;
     out.uv_source.insert(out.uv_source.end(), from, from + uv_s);
     from += uv_s;
     out.color_base.insert(out.color_base.end(), from, from + color_s);

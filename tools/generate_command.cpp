@@ -28,7 +28,7 @@ CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command) {
   generate->add_flag("--colors", command.colors,
                      "OBJ only: vertex colours from the position (red, green, blue = x, y, z)");
   generate->footer(
-      "Examples:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb\n"
+      "Example:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb\n"
       "  genusmap generate --genus 1 --faces 5000 --textured -o plate1.obj   # plate1.obj, .mtl, .png");
   return generate;
 }

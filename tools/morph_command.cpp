@@ -232,7 +232,9 @@ gm::io::PreviewFrame preview_frame(const gm::io::MorphAnimation& animation, std:
   auto add = [&](const gm::io::MorphPart& part) {
     const Index offset = Index(frame.positions.size() / 3);
     for (std::size_t i = 0; i < part.base.size(); ++i)
-      frame.positions.push_back(part.base[i] + w * (part.target[i] - part.base[i]));
+      frame.positions.push_back(w == 0   ? part.base[i]
+                                : w == 1 ? part.target[i]
+                                         : part.base[i] + w * (part.target[i] - part.base[i]));
     frame.uv_source.insert(frame.uv_source.end(), part.uv_source.begin(), part.uv_source.end());
     frame.uv_target.insert(frame.uv_target.end(), part.uv_target.begin(), part.uv_target.end());
     for (std::size_t i = 0; i < part.color_base.size(); ++i)

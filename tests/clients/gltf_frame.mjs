@@ -40,13 +40,51 @@ export function loadGltf(arrayBuffer) {
 // time applied, clamped to [0, duration], or null when the file has no animation (time ignored).
 export function resolveTime(spec, duration, hasClip) {
   if (!hasClip) return null;
-  const s = String(spec).trim();
+  const s = String(spec).split('@')[0].trim();
   let t;
   if (s === 'end') t = duration;
   else if (s.endsWith('%')) t = (parseFloat(s) / 100) * duration;
   else t = parseFloat(s);
   if (!Number.isFinite(t)) throw new Error(`bad time '${spec}'`);
   return Math.min(Math.max(t, 0), duration);
+}
+
+// A time may name a KHR_materials_variants variant after '@' ("end@target"): the frame is drawn with
+// that variant's materials, as an application that offers the file's variants (model-viewer, a
+// material switcher) shows them; without one, every mesh's default material. three.js's GLTFLoader
+// keeps the extension's data but applies no variant itself: this does, through the loader's own
+// material cache (parser.getDependency) and its node-to-primitive associations.
+export async function applyVariant(loaded, timeSpec) {
+  const parts = String(timeSpec).split('@');
+  const name = parts.length > 1 ? parts[1].trim() : null;
+  const parser = loaded.gltf.parser;
+  const variants = parser.json.extensions?.KHR_materials_variants?.variants ?? [];
+  const wanted = name === null ? -1 : variants.findIndex((v) => v.name === name);
+  if (name !== null && wanted < 0) throw new Error(`no material variant '${name}'`);
+  const meshes = [];
+  loaded.scene.traverse((o) => { if (o.isMesh) meshes.push(o); });
+  for (const mesh of meshes) {
+    if (mesh.userData.defaultMaterial === undefined) mesh.userData.defaultMaterial = mesh.material;
+    let material = mesh.userData.defaultMaterial;
+    const association = parser.associations.get(mesh);
+    if (wanted >= 0 && association && association.meshes !== undefined) {
+      const primitive = parser.json.meshes[association.meshes].primitives[association.primitives ?? 0];
+      const mappings = primitive.extensions?.KHR_materials_variants?.mappings ?? [];
+      const mapping = mappings.find((m) => m.variants.includes(wanted));
+      if (mapping) {
+        // As GLTFLoader finishes a primitive's own material: vertex colours on when it has COLOR_0.
+        const base = await parser.getDependency('material', mapping.material);
+        const key = `variant:${mapping.material}:${mesh.userData.defaultMaterial.vertexColors}`;
+        if (!parser.cache.get(key)) {
+          const finished = base.clone();
+          finished.vertexColors = mesh.userData.defaultMaterial.vertexColors;
+          parser.cache.add(key, finished);
+        }
+        material = parser.cache.get(key);
+      }
+    }
+    mesh.material = material;
+  }
 }
 
 // Poses the loaded file at a time (see resolveTime) and updates world matrices. The action is
