@@ -1,12 +1,13 @@
 #include "morph_scene.h"
 
 #include <algorithm>
+#include <cstring>
 #include <functional>
 #include <iterator>
-#include <map>
 #include <optional>
 #include <span>
 #include <tuple>
+#include <unordered_map>
 
 #include <tbb/parallel_for.h>
 
@@ -103,6 +104,19 @@ private:
 
 Eigen::Vector3d target_of(const Corner& c) { return {c[3], c[4], c[5]}; }
 
+/// Hash of doubles by their bits (keys compare exactly).
+struct BitsHash {
+  std::size_t operator()(const std::vector<double>& values) const {
+    std::size_t h = values.size();
+    for (const double x : values) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &x, sizeof bits);
+      h ^= std::hash<std::uint64_t>{}(bits) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+    }
+    return h;
+  }
+};
+
 /// Cuts triangles along the target's seams at t = 1. A metamesh face lies in one face of the
 /// source but may cross the target's seams: its corners then lie in different charts of the
 /// target. A triangle with corners in two charts is cut where its two edges from the lone corner
@@ -117,10 +131,13 @@ public:
 
   void cut(std::array<Corner, 3> t, std::vector<Corner>& out) const {
     std::array<std::vector<Index>, 3> sets;
-    for (int k = 0; k < 3; ++k) sets[k] = charts_.charts_at(target_of(t[k]));
+    for (int k = 0; k < 3; ++k) sets[k] = charts_at(target_of(t[k]));
     const std::vector<Index> all = common(common(sets[0], sets[1]), sets[2]);
     if (!all.empty()) {  // one chart holds the whole triangle: the centroid's, or the lowest
-      const Index centroid = charts_.chart_at((target_of(t[0]) + target_of(t[1]) + target_of(t[2])) / 3);
+      const Index centroid =
+          all.size() == 1
+              ? all[0]
+              : charts_.chart_at((target_of(t[0]) + target_of(t[1]) + target_of(t[2])) / 3, &hint_);
       const Index chart = std::binary_search(all.begin(), all.end(), centroid) ? centroid : all.front();
       for (Corner& c : t) out.push_back(reread(c, chart));
       return;
@@ -191,10 +208,30 @@ private:
     return out;
   }
 
-  /// Corner c with the target's values of chart `chart` at its point.
+  /// The charts at a point, remembered: a part's points are corners of several triangles.
+  const std::vector<Index>& charts_at(const Eigen::Vector3d& p) const {
+    const std::vector<double> key{p.x(), p.y(), p.z()};
+    auto it = sets_.find(key);
+    if (it == sets_.end()) it = sets_.emplace(key, charts_.charts_at(p, &hint_)).first;
+    return it->second;
+  }
+
+  /// Corner c with the target's values of chart `chart` at its point (remembered per point and
+  /// chart when no anchor is involved).
   Corner reread(const Corner& c, Index chart, const Eigen::Vector3d* anchor = nullptr) const {
     Corner out(c.begin(), c.end() - charts_.width());
-    charts_.values(chart, target_of(c), out, anchor);
+    if (anchor) {
+      charts_.values(chart, target_of(c), out, anchor, &hint_);
+      return out;
+    }
+    const std::vector<double> key{c[3], c[4], c[5], double(chart)};
+    auto it = values_.find(key);
+    if (it == values_.end()) {
+      std::vector<double> v;
+      charts_.values(chart, target_of(c), v, nullptr, &hint_);
+      it = values_.emplace(key, std::move(v)).first;
+    }
+    out.insert(out.end(), it->second.begin(), it->second.end());
     return out;
   }
 
@@ -210,14 +247,14 @@ private:
     const Corner& u = swap ? b : a;
     const Corner& v = swap ? a : b;
     const Eigen::Vector3d tu = target_of(u), tv = target_of(v);
-    const std::vector<Index> su = charts_.charts_at(tu), sv = charts_.charts_at(tv);
+    const std::vector<Index> su = charts_at(tu), sv = charts_at(tv);
     std::vector<Index> only_u;
     std::set_difference(su.begin(), su.end(), sv.begin(), sv.end(), std::back_inserter(only_u));
     const Index from = only_u.empty() ? su.front() : only_u.front();
     double lo = 0, hi = 1;
     for (int i = 0; i < 40; ++i) {
       const double mid = 0.5 * (lo + hi);
-      const std::vector<Index> at = charts_.charts_at((1 - mid) * tu + mid * tv);
+      const std::vector<Index> at = charts_.charts_at((1 - mid) * tu + mid * tv, &hint_);
       (std::binary_search(at.begin(), at.end(), from) ? lo : hi) = mid;
     }
     // A crossing within 1e-6 of an end is that end (a corner on the seam, its charts named by
@@ -236,6 +273,9 @@ private:
   }
 
   const SurfaceCharts& charts_;
+  mutable Index hint_ = kInvalid;  // where the last search ended: the next point is near
+  mutable std::unordered_map<std::vector<double>, std::vector<Index>, BitsHash> sets_;
+  mutable std::unordered_map<std::vector<double>, std::vector<double>, BitsHash> values_;
 };
 
 /// A part with attributes from its triangles' corners: one vertex per distinct corner (positions,
@@ -255,7 +295,7 @@ void build_with_attributes(MorphPart& out, const MetameshAttributes& attributes,
     else
       for (Corner& x : c) corners.push_back(std::move(x));
   }
-  std::map<Corner, Index> index;
+  std::unordered_map<Corner, Index, BitsHash> index;
   const std::size_t uv_s = attributes.uv_source.empty() ? 0 : 2,
                     color_s = attributes.color_source.empty() ? 0 : 4,
                     uv_t = attributes.uv_target.empty() ? 0 : 2,

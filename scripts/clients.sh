@@ -25,4 +25,9 @@ fi
 if ! command -v chromium > /dev/null; then  # the binary render_gltf.js runs (or $CHROMIUM)
   apt_install chromium
 fi
+# Blender (Debian's 3.4, whose glTF add-on needs numpy) for tests/blender_import_test.cpp: about
+# 170 packages, so only on request.
+if [ "${GENUSMAP_BLENDER:-0}" = 1 ] && ! command -v blender > /dev/null; then
+  apt_install blender python3-numpy
+fi
 npm ci --prefix tests/clients --no-audit --no-fund --loglevel=error >&2

@@ -144,3 +144,20 @@ TEST_CASE("three.js draws SRC's texture at the start and DST's (its variant) at 
   CHECK(c[1] > 1.5 * c[0]);
   CHECK(c[2] > 1.5 * c[0]);
 }
+
+TEST_CASE("a textured morph has the same bytes on 1 and 2 threads, plain and compressed",
+          "[textured_morph]") {
+  const TexturedPair p = textured_pair("textured-morph-threads");
+  for (const char* options : {"", "--compress meshopt --embed-textures"}) {
+    std::string bytes[2];
+    for (int threads = 1; threads <= 2; ++threads) {
+      const auto out = p.folder / ("t" + std::to_string(threads) + ".glb");
+      REQUIRE(
+          wrote_outputs(run_tool("morph " + p.src.string() + " " + p.dst.string() + " --frames 5 --threads " +
+                                 std::to_string(threads) + " -o " + out.string() + " " + options)));
+      bytes[threads - 1] = read_text(out);
+    }
+    INFO(options);
+    CHECK(bytes[0] == bytes[1]);
+  }
+}

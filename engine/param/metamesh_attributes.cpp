@@ -276,15 +276,15 @@ SurfaceCharts::~SurfaceCharts() = default;
 
 int SurfaceCharts::width() const { return surface_->width(); }
 
-Index SurfaceCharts::chart_at(const Eigen::Vector3d& p) const {
-  Index hint = kInvalid;
-  return surface_->chart(surface_->closest(p, hint).face);
+Index SurfaceCharts::chart_at(const Eigen::Vector3d& p, Index* hint) const {
+  Index own = kInvalid;
+  return surface_->chart(surface_->closest(p, hint ? *hint : own).face);
 }
 
-std::vector<Index> SurfaceCharts::charts_at(const Eigen::Vector3d& p) const {
+std::vector<Index> SurfaceCharts::charts_at(const Eigen::Vector3d& p, Index* hint) const {
   const AttributeSurface& s = *surface_;
-  Index hint = kInvalid;
-  const TriangleTree3::Hit hit = s.closest(p, hint);
+  Index own = kInvalid;
+  const TriangleTree3::Hit hit = s.closest(p, hint ? *hint : own);
   std::vector<Index> out{s.chart(hit.face)};
   const double on_face = std::max(hit.distance, 1e-9 * s.diagonal());
   for (int j = 0; j < 3; ++j)
@@ -300,12 +300,13 @@ std::vector<Index> SurfaceCharts::charts_at(const Eigen::Vector3d& p) const {
 }
 
 void SurfaceCharts::values(Index chart, const Eigen::Vector3d& p, std::vector<double>& out,
-                           const Eigen::Vector3d* anchor) const {
+                           const Eigen::Vector3d* anchor, Index* hint) const {
   const AttributeSurface& s = *surface_;
+  Index own = kInvalid;
+  Index& start = hint ? *hint : own;
   // The face of `chart` nearest x among the face nearest x and the faces at its corners.
   auto face_of_chart = [&](const Eigen::Vector3d& x, Index& face, Eigen::Vector3d& foot) {
-    Index hint = kInvalid;
-    const TriangleTree3::Hit hit = s.closest(x, hint);
+    const TriangleTree3::Hit hit = s.closest(x, start);
     face = kInvalid;
     if (s.chart(hit.face) == chart) {
       face = hit.face;

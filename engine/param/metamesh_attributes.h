@@ -54,16 +54,17 @@ public:
   /// Values per point: 2 (UV set 0) + 4 (RGBA) as the input has them.
   int width() const;
   /// The chart of the input's face nearest p (equally near faces: the lowest index).
-  Index chart_at(const Eigen::Vector3d& p) const;
+  /// `hint`: as TriangleTree3::closest's (a search near the last one starts there); may be null.
+  Index chart_at(const Eigen::Vector3d& p, Index* hint = nullptr) const;
   /// Every chart with a face through p (within 1e-9 of the input's diagonal: a point on a seam is
   /// in the charts of both sides), ascending.
-  std::vector<Index> charts_at(const Eigen::Vector3d& p) const;
+  std::vector<Index> charts_at(const Eigen::Vector3d& p, Index* hint = nullptr) const;
   /// The values chart `chart` has at p (its face nearest p among those at the input's face nearest
   /// p and their corners' faces), appended to `out`. When none is of the chart: the affine map,
   /// extended to p, of the chart's face at `anchor` (a point of the chart: a corner of the triangle
   /// being cut), else of the face nearest p.
   void values(Index chart, const Eigen::Vector3d& p, std::vector<double>& out,
-              const Eigen::Vector3d* anchor = nullptr) const;
+              const Eigen::Vector3d* anchor = nullptr, Index* hint = nullptr) const;
 
 private:
   std::unique_ptr<AttributeSurface> surface_;
