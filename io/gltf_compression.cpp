@@ -210,7 +210,8 @@ std::vector<std::uint16_t> quantize_uvs(std::span<const double> uvs) {
 
 std::vector<std::int16_t> quantize_signed_uvs(std::span<const double> uvs) {
   std::vector<std::int16_t> out(uvs.size());
-  for (std::size_t i = 0; i < uvs.size(); ++i) out[i] = clamp_round<std::int16_t>(uvs[i] * kShort, -32767, 32767);
+  for (std::size_t i = 0; i < uvs.size(); ++i)
+    out[i] = clamp_round<std::int16_t>(uvs[i] * kShort, -32767, 32767);
   return out;
 }
 

@@ -758,6 +758,7 @@ SurfaceAttributes box_projected_attributes(const Mesh& mesh, bool colors) {
     for (int k = 1; k < 3; ++k)
       if (std::abs(n[k]) > std::abs(n[axis])) axis = k;
     const int slot = 2 * axis + (n[axis] < 0 ? 1 : 0);
+    const int column = slot % 3, row = slot / 3;  // the slot's place in the 3 x 2 atlas
     const int i = (axis + 1) % 3, j = (axis + 2) % 3;
     for (int k = 0; k < 3; ++k) {
       const Index v = mesh.vertex(3 * f + k);
@@ -765,8 +766,8 @@ SurfaceAttributes box_projected_attributes(const Mesh& mesh, bool colors) {
       const std::size_t corner = 3 * std::size_t(f) + k;
       for (int d = 0; d < 3; ++d) out.corner_positions[3 * corner + d] = p[d];
       const Eigen::Vector3d s = (p - lo).cwiseQuotient(extent);
-      out.uv[0][2 * corner] = (slot % 3 + 0.02 + 0.96 * s[i]) / 3;
-      out.uv[0][2 * corner + 1] = (slot / 3 + 0.02 + 0.96 * s[j]) / 2;
+      out.uv[0][2 * corner] = (column + 0.02 + 0.96 * s[i]) / 3;
+      out.uv[0][2 * corner + 1] = (row + 0.02 + 0.96 * s[j]) / 2;
       if (colors) {
         for (int d = 0; d < 3; ++d) out.color[4 * corner + d] = std::clamp(s[d], 0.0, 1.0);
         out.color[4 * corner + 3] = 1;

@@ -303,10 +303,10 @@ void SurfaceCharts::values(Index chart, const Eigen::Vector3d& p, std::vector<do
                            const Eigen::Vector3d* anchor, Index* hint) const {
   const AttributeSurface& s = *surface_;
   Index own = kInvalid;
-  Index& start = hint ? *hint : own;
+  Index* start = hint ? hint : &own;
   // The face of `chart` nearest x among the face nearest x and the faces at its corners.
   auto face_of_chart = [&](const Eigen::Vector3d& x, Index& face, Eigen::Vector3d& foot) {
-    const TriangleTree3::Hit hit = s.closest(x, start);
+    const TriangleTree3::Hit hit = s.closest(x, *start);
     face = kInvalid;
     if (s.chart(hit.face) == chart) {
       face = hit.face;
