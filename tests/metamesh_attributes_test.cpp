@@ -187,7 +187,10 @@ TEST_CASE("a morph's parts carry the attributes with vertices split only where t
   std::size_t split = 0, cut = 0, source_off = 0, target_off = 0, triangles = 0;
   double worst_target = 0;
   std::size_t fixed_source_off = 0, fixed_target_off = 0, fixed_triangles = 0;
-  for (const auto& [p, w] : pairs) {
+  for (const auto& pair : pairs) {
+    // Named pointers, not a structured binding: the lambdas below capture them.
+    const io::MorphPart* p = pair.first;
+    const io::MorphPart* w = pair.second;
     const std::size_t nv = w->base.size() / 3;
     REQUIRE(w->uv_source.size() == 2 * nv);
     REQUIRE(w->uv_target.size() == 2 * nv);
