@@ -15,6 +15,19 @@ namespace genusmap::io {
 
 namespace {
 
+/// The unit normal at frame point p at one end: the vertex normal, or on an edge the
+/// interpolation of its ends' normals.
+Eigen::Vector3d frame_point_normal(const std::vector<double>& normals, const FramePoint& p) {
+  const double* na = &normals[3 * std::size_t(p.a)];
+  Eigen::Vector3d n(na[0], na[1], na[2]);
+  if (p.b != kInvalid) {
+    const double* nb = &normals[3 * std::size_t(p.b)];
+    n = (1 - p.lambda) * n + p.lambda * Eigen::Vector3d(nb[0], nb[1], nb[2]);
+    n = n.squaredNorm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+  }
+  return n;
+}
+
 /// Appends a frame point's positions and normals at both ends to a part; returns its index.
 class PartBuilder {
 public:
@@ -26,13 +39,7 @@ public:
     part_.base.insert(part_.base.end(), {base.x(), base.y(), base.z()});
     part_.target.insert(part_.target.end(), {target.x(), target.y(), target.z()});
     for (int end = 0; end < 2; ++end) {
-      const double* na = &normals_[end][3 * std::size_t(p.a)];
-      Eigen::Vector3d n(na[0], na[1], na[2]);
-      if (p.b != kInvalid) {
-        const double* nb = &normals_[end][3 * std::size_t(p.b)];
-        n = (1 - p.lambda) * n + p.lambda * Eigen::Vector3d(nb[0], nb[1], nb[2]);
-        n = n.squaredNorm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
-      }
+      const Eigen::Vector3d n = frame_point_normal(normals_[end], p);
       auto& out = end ? part_.target_normals : part_.base_normals;
       out.insert(out.end(), {n.x(), n.y(), n.z()});
     }
@@ -65,13 +72,7 @@ public:
     const Eigen::Vector3d base = point_at(m_, p, 0), target = point_at(m_, p, 1);
     out.insert(out.end(), {base.x(), base.y(), base.z(), target.x(), target.y(), target.z()});
     for (int end = 0; end < 2; ++end) {
-      const double* na = &normals_[end][3 * std::size_t(p.a)];
-      Eigen::Vector3d n(na[0], na[1], na[2]);
-      if (p.b != kInvalid) {
-        const double* nb = &normals_[end][3 * std::size_t(p.b)];
-        n = (1 - p.lambda) * n + p.lambda * Eigen::Vector3d(nb[0], nb[1], nb[2]);
-        n = n.squaredNorm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
-      }
+      const Eigen::Vector3d n = frame_point_normal(normals_[end], p);
       out.insert(out.end(), {n.x(), n.y(), n.z()});
     }
     // On one of the source's cut loops: the point has a twin, one position with it at t = 0.
@@ -103,6 +104,14 @@ private:
 };
 
 Eigen::Vector3d target_of(const Corner& c) { return {c[3], c[4], c[5]}; }
+
+/// A mixed corner's normals made unit again.
+void renormalize(Corner& c) {
+  for (int end = 0; end < 2; ++end) {
+    Eigen::Map<Eigen::Vector3d> n(&c[6 + 3 * end]);
+    n = n.squaredNorm() > 0 ? n.normalized().eval() : Eigen::Vector3d(0, 0, 1);
+  }
+}
 
 /// Hash of doubles by their bits (keys compare exactly).
 struct BitsHash {
@@ -182,10 +191,7 @@ public:
       Corner g(t[0].size());
       for (std::size_t i = 0; i < g.size(); ++i) g[i] = (t[0][i] + t[1][i] + t[2][i]) / 3;
       g[kSeamFlag] = 0;
-      for (int end = 0; end < 2; ++end) {
-        Eigen::Map<Eigen::Vector3d> n(&g[6 + 3 * end]);
-        n = n.squaredNorm() > 0 ? n.normalized().eval() : Eigen::Vector3d(0, 0, 1);
-      }
+      renormalize(g);
       for (int k = 0; k < 3; ++k) {
         const Corner& a = t[k];
         const Index chart = sets[k].front();
@@ -265,10 +271,7 @@ private:
     Corner out(u.size());
     for (std::size_t i = 0; i < u.size(); ++i) out[i] = (1 - s) * u[i] + s * v[i];
     out[kSeamFlag] = 0;
-    for (int end = 0; end < 2; ++end) {
-      Eigen::Map<Eigen::Vector3d> n(&out[6 + 3 * end]);
-      n = n.squaredNorm() > 0 ? n.normalized().eval() : Eigen::Vector3d(0, 0, 1);
-    }
+    renormalize(out);
     return out;
   }
 

@@ -439,12 +439,11 @@ void write_preview_png(std::span<const PreviewFrame> frames, const PreviewOption
     throw IoError(file_message(path, "a preview sheet is written as PNG: use .png"));
   const PreviewImage image = render_preview_sheet(frames, options);
   std::string bytes;
-  const auto append = [](void* context, void* data, int size) {
-    static_cast<std::string*>(context)->append(static_cast<const char*>(data), std::size_t(size));
-  };
-  if (!stbi_write_png_to_func(append, &bytes, image.width, image.height, 3, image.rgb.data(),
-                              3 * image.width))
+  try {
+    bytes = encode_png(image.width, image.height, 3, image.rgb.data());
+  } catch (const IoError&) {
     throw IoError(file_message(path, "cannot encode the PNG (out of memory)"));
+  }
   write_atomically(
       path, [&](const std::filesystem::path& temporary) { detail::write_bytes(temporary, path, bytes); });
 }

@@ -147,16 +147,11 @@ public:
 
   /// The values of face f at barycentric coordinates b, as those of metamesh corner c.
   void write(Index f, const std::array<double, 3>& b, Index c, Carried& out) const {
-    auto mix = [&](const std::vector<double>& in, int width, std::vector<double>& to) {
-      if (in.empty()) return;
-      for (int i = 0; i < width; ++i) {
-        double s = 0;
-        for (int k = 0; k < 3; ++k) s += b[k] * in[(3 * std::size_t(f) + k) * width + i];
-        to[std::size_t(c) * width + i] = s;
-      }
-    };
-    mix(a_.uv[0], 2, out.uv);
-    mix(a_.color, 4, out.color);
+    std::vector<double> values;
+    append(f, b, values);
+    auto at = values.begin();
+    if (!a_.uv[0].empty()) std::copy(at, at + 2, out.uv.begin() + 2 * std::size_t(c)), at += 2;
+    if (!a_.color.empty()) std::copy(at, at + 4, out.color.begin() + 4 * std::size_t(c));
   }
 
 private:
