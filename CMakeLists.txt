@@ -28,6 +28,7 @@ endif()
 find_package(TBB REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(assimp REQUIRED)
+# Debian's libtinygltf-dev: its header only; io/ compiles the parser itself (io/tinygltf.h says why).
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

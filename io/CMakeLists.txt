@@ -16,6 +16,8 @@ add_library(genusmap_io SHARED
   morph_scene.cpp
   gltf_morph_animation_writer.cpp
   gltf_compression.cpp
+  # tinygltf's parser and writer with hidden symbols (see tinygltf.h).
+  tinygltf_implementation.cpp
   gltf_loader.cpp
   gltf_morph_animation_reader.cpp
   textured_obj.cpp
@@ -34,7 +36,7 @@ target_include_directories(genusmap_io PUBLIC
   $<INSTALL_INTERFACE:include/genusmap/io>)
 target_link_libraries(genusmap_io
   PUBLIC genusmap::engine
-  PRIVATE assimp::assimp TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json meshoptimizer::meshoptimizer)
+  PRIVATE assimp::assimp nlohmann_json::nlohmann_json meshoptimizer::meshoptimizer)
 set_target_properties(genusmap_io PROPERTIES EXPORT_NAME io)
 install(TARGETS genusmap_io EXPORT genusmapTargets)
 

@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include <tiny_gltf.h>
+#include "tinygltf.h"
 
 #include "errors.h"
 #include "mesh.h"
@@ -17,7 +17,7 @@ namespace genusmap::io {
 
 /// Appends typed arrays to the model's single buffer (only buffers[0] goes into a GLB's BIN chunk)
 /// and returns accessor indices.
-class BufferBuilder {
+class GENUSMAP_GLTF_INTERNAL BufferBuilder {
 public:
   explicit BufferBuilder(tinygltf::Model& model) : model_(model) {
     if (model_.buffers.empty()) model_.buffers.emplace_back();

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include <tiny_gltf.h>
+#include "tinygltf.h"
 
 #include "morph_animation.h"
 

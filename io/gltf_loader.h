@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include <tiny_gltf.h>
+#include "tinygltf.h"
 
 namespace genusmap::io {
 
@@ -15,7 +15,7 @@ namespace genusmap::io {
 
 /// The file parsed as GLB (told by its magic, whatever the extension says) or as glTF JSON; external
 /// buffers are looked up beside it. \throw IoError when it is missing, unreadable, empty or invalid.
-tinygltf::Model load_gltf_model(const std::filesystem::path& path);
+GENUSMAP_GLTF_API tinygltf::Model load_gltf_model(const std::filesystem::path& path);
 
 /// The file's extensionsUsed, read from its JSON alone (GLB chunk 0 or the text), before tinygltf
 /// parses buffers it may not understand (EXT_meshopt_compression's fallback buffer has no data).
@@ -26,7 +26,7 @@ std::vector<std::string> gltf_extensions_used(const std::filesystem::path& path)
 /// [0, 1] or [-1, 1] as the spec says. Every offset is checked: the bytes are untrusted.
 /// \throw IoError for an index out of range, a sparse accessor or one without bufferView, an unknown
 ///        type, or an accessor reaching outside its bufferView or buffer.
-std::vector<double> read_gltf_accessor(const tinygltf::Model& model, int index,
-                                       const std::filesystem::path& path);
+GENUSMAP_GLTF_API std::vector<double> read_gltf_accessor(const tinygltf::Model& model, int index,
+                                                         const std::filesystem::path& path);
 
 }  // namespace genusmap::io

@@ -9,7 +9,7 @@
 #include <string>
 #include <utility>
 
-#include <tiny_gltf.h>
+#include "tinygltf.h"
 
 #include "errors.h"
 #include "gltf_loader.h"

@@ -15,7 +15,6 @@
 #include <limits>
 #include <optional>
 
-#include <tiny_gltf.h>
 #include <Eigen/Core>
 
 #include "errors.h"
@@ -24,6 +23,7 @@
 #include "gltf_buffer.h"
 #include "gltf_compression.h"
 #include "mesh_io.h"
+#include "tinygltf.h"
 
 namespace genusmap::io {
 
@@ -95,7 +95,11 @@ struct TextureImage {
 
 /// The parts that have vertices: the attribute arrays of every one are present or absent alike.
 /// \throw IoError naming the file when they differ.
-SurfaceLayout surface_layout(const MorphAnimation& animation, const std::filesystem::path& path) {
+/// parts: each with its name for the message.
+SurfaceLayout surface_layout(const std::vector<std::pair<const MorphPart*, std::string>>& named,
+                             const MorphMaterials& m, const std::filesystem::path& path) {
+  std::vector<const MorphPart*> parts;
+  for (const auto& [part, name] : named) parts.push_back(part);
   SurfaceLayout layout;
   bool seen = false;
   auto visit = [&](const MorphPart& part, const std::string& name) {
@@ -112,26 +116,18 @@ SurfaceLayout surface_layout(const MorphAnimation& animation, const std::filesys
     if (!seen) layout = mine;
     seen = true;
   };
-  visit(animation.fixed, "fixed");
-  for (const MorphPart& part : animation.parts) visit(part, part_name(part));
+  for (const auto& [part, name] : named) visit(*part, name);
   for (std::size_t set = 0; set < 2; ++set) {
     bool unit = layout.uv[set];
-    auto check = [&](const MorphPart& part) {
-      unit = unit && within_unit_range(set == 0 ? part.uv_source : part.uv_target);
-    };
-    check(animation.fixed);
-    for (const MorphPart& part : animation.parts) check(part);
+    for (const MorphPart* part : parts)
+      unit = unit && within_unit_range(set == 0 ? part->uv_source : part->uv_target);
     layout.uv_short[set] = unit;
     bool signed_unit = layout.uv[set] && !unit;
-    auto check_signed = [&](const MorphPart& part) {
-      for (const double x : set == 0 ? part.uv_source : part.uv_target)
+    for (const MorphPart* part : parts)
+      for (const double x : set == 0 ? part->uv_source : part->uv_target)
         signed_unit = signed_unit && x >= -1 && x <= 1;
-    };
-    check_signed(animation.fixed);
-    for (const MorphPart& part : animation.parts) check_signed(part);
     layout.uv_signed_short[set] = signed_unit;
   }
-  const MorphMaterials& m = animation.materials;
   if (m.has_source || m.has_target) layout.material = 0;
   layout.variants = m.has_source && m.has_target;
   return layout;
@@ -195,6 +191,17 @@ TextureImage texture_image(const SurfaceMaterial& material, bool embed, const st
     image.bytes.clear();
   }
   return image;
+}
+
+/// Both inputs' texture images, read once before anything is written.
+std::array<std::optional<TextureImage>, 2> texture_images(const MorphMaterials& materials,
+                                                          const std::filesystem::path& path) {
+  std::array<std::optional<TextureImage>, 2> images;
+  if (materials.has_source && materials.source.has_texture())
+    images[0] = texture_image(materials.source, materials.embed_textures, path);
+  if (materials.has_target && materials.target.has_texture())
+    images[1] = texture_image(materials.target, materials.embed_textures, path);
+  return images;
 }
 
 /// Float copies of `values`, clamped to [0, 1] when `unit` (colours).
@@ -659,14 +666,10 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   }
   check_part(animation.fixed, "fixed", path);
   for (const MorphPart& part : animation.parts) check_part(part, part_name(part), path);
-  const SurfaceLayout layout = surface_layout(animation, path);
-  // Texture files are read once, before anything is written.
-  std::array<std::optional<TextureImage>, 2> images;
-  const MorphMaterials& materials = animation.materials;
-  if (materials.has_source && materials.source.has_texture())
-    images[0] = texture_image(materials.source, materials.embed_textures, path);
-  if (materials.has_target && materials.target.has_texture())
-    images[1] = texture_image(materials.target, materials.embed_textures, path);
+  std::vector<std::pair<const MorphPart*, std::string>> named{{&animation.fixed, "fixed"}};
+  for (const MorphPart& part : animation.parts) named.emplace_back(&part, part_name(part));
+  const SurfaceLayout layout = surface_layout(named, animation.materials, path);
+  const std::array<std::optional<TextureImage>, 2> images = texture_images(animation.materials, path);
 
   const auto [lo, hi] = animation_box(animation);
   const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
@@ -705,6 +708,37 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
   }
   figures.bytes = std::filesystem::file_size(path);
   return figures;
+}
+
+void write_metamesh_gltf(const MorphPart& part, const MorphMaterials& materials,
+                         const std::filesystem::path& path, const std::string& target_name, double weight) {
+  const std::string ext = lower_extension(path);
+  if (ext != ".glb" && ext != ".gltf")
+    throw IoError(file_message(path, "a mesh with a morph target is written as glTF: use .glb or .gltf"));
+  check_part(part, "metamesh", path);
+  if (part.triangles.empty())
+    throw IoError(file_message(path, "internal error: the metamesh has no triangles"));
+  const SurfaceLayout layout = surface_layout({{&part, "metamesh"}}, materials, path);
+  const std::array<std::optional<TextureImage>, 2> images = texture_images(materials, path);
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = "genusmap";
+  BufferBuilder builder(model);
+  double error = 0;
+  const int mesh = add_morph_mesh(model, builder, part, "genusmap metamesh", target_name, weight,
+                                  {weight, weight}, error, layout);
+  tinygltf::Node node;
+  node.name = model.meshes[std::size_t(mesh)].name;
+  node.mesh = mesh;
+  model.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes.push_back(0);
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+  add_materials(model, builder, materials, layout, images);
+  write_atomically(path, [&](const std::filesystem::path& temporary) {
+    write_gltf_model(model, temporary, path, ext == ".glb");
+  });
 }
 
 }  // namespace genusmap::io

@@ -64,4 +64,14 @@ GltfMorphFigures write_morph_animation_gltf(const MorphAnimation& animation,
                                             const std::filesystem::path& path,
                                             const GltfCompression& compression = {});
 
+/// `map`'s metamesh with both inputs' attributes (metamesh_part()): one mesh with one morph target,
+/// laid out as write_morph_target_gltf() lays it out, with TEXCOORD_0/1, COLOR_0 (and its change in
+/// the morph target) and the materials (KHR_materials_variants with both) as the animated export has
+/// them; `mesh.weights` = {weight}. Written atomically.
+/// \throw IoError on another extension, inconsistent arrays, a texture missing or neither PNG nor
+///        JPEG, or a failed write. Nothing is written then.
+void write_metamesh_gltf(const MorphPart& part, const MorphMaterials& materials,
+                         const std::filesystem::path& path, const std::string& target_name,
+                         double weight = 0);
+
 }  // namespace genusmap::io

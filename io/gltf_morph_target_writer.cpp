@@ -3,7 +3,7 @@
 
 #include <vector>
 
-#include <tiny_gltf.h>
+#include "tinygltf.h"
 
 #include "errors.h"
 #include "files.h"

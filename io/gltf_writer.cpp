@@ -4,7 +4,7 @@
 #include <cstring>
 #include <limits>
 
-#include <tiny_gltf.h>
+#include "tinygltf.h"
 
 #include "geometry.h"
 #include "gltf_buffer.h"

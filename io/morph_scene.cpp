@@ -4,6 +4,7 @@
 #include <cstring>
 #include <functional>
 #include <iterator>
+#include <numeric>
 #include <optional>
 #include <span>
 #include <tuple>
@@ -325,7 +326,33 @@ void build_with_attributes(MorphPart& out, const MetameshAttributes& attributes,
     out.color_base.assign(out.color_target.size(), 1.0);
 }
 
+/// A part of whole metamesh faces with attributes.
+void build_whole_faces(MorphPart& out, const Metamesh& metamesh, const MetameshAttributes& attributes,
+                       const SurfaceCharts* charts, std::span<const Index> faces, const CornerMaker& maker) {
+  std::vector<Index> corners;
+  corners.reserve(3 * faces.size());
+  for (const Index f : faces)
+    for (int c = 0; c < 3; ++c) corners.push_back(metamesh.mesh.vertex(3 * f + c));
+  build_with_attributes(
+      out, attributes, charts, corners, faces,
+      [](Index v) {
+        return FramePoint{v, kInvalid, 0};
+      },
+      maker);
+}
+
 }  // namespace
+
+MorphPart metamesh_part(const Metamesh& metamesh, const MetameshAttributes& attributes,
+                        const SurfaceCharts* target_charts) {
+  const auto normals = end_normals(metamesh);
+  const CornerMaker maker(metamesh, attributes, normals);
+  std::vector<Index> faces(metamesh.mesh.num_faces());
+  std::iota(faces.begin(), faces.end(), Index(0));
+  MorphPart part;
+  build_whole_faces(part, metamesh, attributes, target_charts, faces, maker);
+  return part;
+}
 
 MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, double duration,
                                const std::string& name, const MetameshAttributes* attributes,
@@ -334,18 +361,8 @@ MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, dou
   animation.name = name;
   const auto normals = end_normals(metamesh);
   if (attributes && !attributes->empty()) {
-    std::vector<Index> fixed_corners, fixed_faces;
-    for (const Index f : morph.fixed_faces) {
-      for (int c = 0; c < 3; ++c) fixed_corners.push_back(metamesh.mesh.vertex(3 * f + c));
-      fixed_faces.push_back(f);
-    }
     const CornerMaker maker(metamesh, *attributes, normals);
-    build_with_attributes(
-        animation.fixed, *attributes, target_charts, fixed_corners, fixed_faces,
-        [](Index v) {
-          return FramePoint{v, kInvalid, 0};
-        },
-        maker);
+    build_whole_faces(animation.fixed, metamesh, *attributes, target_charts, morph.fixed_faces, maker);
     animation.parts.resize(morph.parts.size());
     tbb::parallel_for(std::size_t(0), morph.parts.size(), [&](std::size_t i) {
       const FramePart& part = morph.parts[i];

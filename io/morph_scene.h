@@ -18,4 +18,10 @@ MorphAnimation morph_animation(const Morph& morph, const Metamesh& metamesh, dou
                                const MetameshAttributes* attributes = nullptr,
                                const SurfaceCharts* target_charts = nullptr);
 
+/// The whole metamesh as one part with both inputs' attributes, for `map`'s file: every face, a
+/// vertex split per side where the attributes differ around it, and with target_charts the faces
+/// crossing the target's seams at t = 1 cut along them (as morph_animation() does for its parts).
+MorphPart metamesh_part(const Metamesh& metamesh, const MetameshAttributes& attributes,
+                        const SurfaceCharts* target_charts = nullptr);
+
 }  // namespace genusmap::io

@@ -5,7 +5,7 @@ include(Catch)
 # player (support/gltf_player.h). A test-only library, never installed.
 add_library(genusmap_test_support STATIC support/gltf_player.cpp)
 target_include_directories(genusmap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(genusmap_test_support PUBLIC genusmap::io PRIVATE TinyGLTF::TinyGLTF)
+target_link_libraries(genusmap_test_support PUBLIC genusmap::io)
 
 # Every *_test.cpp here is part of the suite: adding a test file is adding it.
 file(GLOB genusmap_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
@@ -50,3 +50,10 @@ add_test(NAME "package: a consumer project builds against the installed genusmap
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${CMAKE_BINARY_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/package "${CMAKE_CXX_COMPILER}" "${CMAKE_BUILD_TYPE}"
           "${genusmap_package_cxx_flags}" "${genusmap_package_link_flags}")
+
+# libgenusmap_io carries its own tinygltf with hidden symbols (io/tinygltf.h): it must neither take a
+# tinygltf symbol from another library of the process (Assimp's libdraco has a different tinygltf
+# under the same names) nor offer its own to them.
+add_test(NAME "package: libgenusmap_io neither imports nor exports tinygltf symbols"
+  COMMAND sh -c "nm -DC \"$1\" | grep -E ' [A-Za-z] tinygltf::' && exit 1; nm -DC \"$1\" | grep -q ' genusmap::io::load_gltf_model' || exit 1"
+          sh $<TARGET_FILE:genusmap_io>)

@@ -50,6 +50,7 @@ int run_loops(const LoopsCommand& command);
 struct MapCommand {
   std::string source, target, out, landmarks;
   bool json = false;
+  bool embed_textures = false;  ///< texture images inside the glTF (else referenced by relative URI)
   std::string src_up, src_view, dst_up, dst_view;
   int refine_passes = MetameshOptions{}.max_passes;
   double tolerance = MetameshOptions{}.tolerance;

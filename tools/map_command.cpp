@@ -10,8 +10,11 @@
 
 #include "commands.h"
 #include "cross_parameterization.h"
+#include "gltf_morph_animation_writer.h"
 #include "gltf_morph_target_writer.h"
+#include "input_attributes.h"
 #include "metamesh_quality.h"
+#include "morph_scene.h"
 
 namespace gm = genusmap;
 
@@ -182,6 +185,9 @@ CLI::App* add_map_command(CLI::App& app, MapCommand& command) {
   map->add_option("-o,--output", command.out,
                   "Write the metamesh: glb or gltf, positions on SRC, one morph target onto DST");
   map->add_flag("--json", command.json, "Print the report as one JSON object");
+  map->add_flag(
+      "--embed-textures", command.embed_textures,
+      "Put the inputs' texture images into the file (default: referenced by a path relative to it)");
   map->add_option("--landmarks", command.landmarks,
                   "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark "
                   "tunnels it maps loop to loop and keeps open");
@@ -219,17 +225,26 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
     if (ext != ".glb" && ext != ".gltf")
       throw CommandError{kExitUsage, command.out + ": the metamesh is written as glTF: use .glb or .gltf"};
   }
-  const gm::Mesh source = load_closed_surface(command.source);
-  const gm::Mesh target = load_closed_surface(command.target);
+  InputAttributes inputs;
+  const gm::Mesh source = load_closed_surface(command.source, &inputs.source);
+  const gm::Mesh target = load_closed_surface(command.target, &inputs.target);
   load_landmarks(command.landmarks, source, target, options);
   const gm::CrossParameterization result =
       cross_parameterize_files(source, target, options, command.source, command.target, command.landmarks);
   const auto check_start = std::chrono::steady_clock::now();
   const gm::MetameshQuality quality = gm::measure_metamesh(result.metamesh, result.source, result.target);
   const double check_seconds = seconds_since(check_start);
-  if (!command.out.empty())
+  if (!command.out.empty() && inputs.any()) {
+    // Both inputs' UVs, colours and materials on the metamesh, a vertex split per side of a seam.
+    inputs.carry(result.metamesh);
+    const gm::io::MorphPart part =
+        gm::io::metamesh_part(result.metamesh, inputs.on_metamesh, inputs.target_charts.get());
+    gm::io::write_metamesh_gltf(part, inputs.materials(command.embed_textures), command.out, "target");
+  } else if (!command.out.empty()) {
     gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, command.out, "target");
+  }
   nlohmann::json report = map_report(command.source, command.target, result, quality, check_seconds);
+  if (inputs.any()) report["attributes"] = inputs.json();       // inputs without any: the report as before
   report["seconds"]["command"] = seconds_since(command_start);  // reading, the map, the file, the checks
   if (command.json)
     std::cout << report.dump(2) << '\n';

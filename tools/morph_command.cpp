@@ -17,6 +17,7 @@
 #include "cross_parameterization.h"
 #include "files.h"
 #include "gltf_morph_animation_writer.h"
+#include "input_attributes.h"
 #include "keyframe_obj_writer.h"
 #include "mesh_io.h"
 #include "metamesh_attributes.h"
@@ -154,40 +155,6 @@ gm::SubdivisionScheme check_job_options(const MorphJob& job) {
   return scheme;
 }
 
-/// Both inputs' UVs, colours and materials, and what the map made of them.
-struct InputAttributes {
-  gm::SurfaceAttributes source, target;
-  gm::MetameshAttributes on_metamesh;                ///< empty when neither input has UVs or colours
-  std::unique_ptr<gm::SurfaceCharts> target_charts;  ///< when the target has UVs or colours
-  double seconds = 0;
-
-  gm::io::MorphMaterials materials(bool embed) const {
-    gm::io::MorphMaterials m;
-    m.has_source = source.has_material;
-    m.has_target = target.has_material;
-    m.source = source.material;
-    m.target = target.material;
-    m.embed_textures = embed;
-    return m;
-  }
-
-  /// The report's `attributes`: per input what it has and what is carried.
-  nlohmann::json json() const {
-    auto input = [](const gm::SurfaceAttributes& a) {
-      nlohmann::json j{{"uv_sets", int(a.has_uv(0)) + int(a.has_uv(1))}, {"vertex_colors", a.has_color()}};
-      if (a.has_material) {
-        j["material"] = {
-            {"name", a.material.name},
-            {"texture", a.material.texture_path.empty() ? (a.material.texture_bytes.empty() ? "" : "embedded")
-                                                        : a.material.texture_path}};
-      }
-      return j;
-    };
-    return {{"source", input(source)}, {"target", input(target)}, {"seconds", seconds}};
-  }
-  bool any() const { return !source.empty() || !target.empty(); }
-};
-
 struct ExportFigures {
   std::size_t animation_faces = 0;  ///< triangles in the written file
   double export_seconds = 0, subdivision_seconds = 0;
@@ -318,11 +285,7 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   const gm::Morph result = gm::build_morph(map, morph_options);
   if (inputs.any()) {
     progress.stage(72, "attributes");
-    const auto start = std::chrono::steady_clock::now();
-    inputs.on_metamesh = gm::transfer_attributes(map.metamesh, inputs.source, inputs.target);
-    if (!inputs.on_metamesh.uv_target.empty() || !inputs.on_metamesh.color_target.empty())
-      inputs.target_charts = std::make_unique<gm::SurfaceCharts>(inputs.target);
-    inputs.seconds = seconds_since(start);
+    inputs.carry(map.metamesh);
   }
   progress.stage(75, "animated glTF");
   // The unrefined animation is kept for the preview and keyframe files of attributed inputs.

@@ -90,7 +90,20 @@ export async function applyVariant(loaded, timeSpec) {
 // Poses the loaded file at a time (see resolveTime) and updates world matrices. The action is
 // reset first: once a LoopOnce action has reached its end, clampWhenFinished pauses it, and a later
 // mixer.setTime would then leave it at time 0 (poses must not depend on the previous request).
+//
+// "weight=W" instead of a time sets every mesh's morph target influences to W, as an application
+// drives a file without animation (the metamesh `genusmap map` writes: weight 1 shows DST's shape);
+// the applied time is then null.
 export function pose(loaded, timeSpec) {
+  const weight = /^weight=([0-9]*\.?[0-9]+)$/.exec(String(timeSpec).split('@')[0].trim());
+  if (weight) {
+    const w = parseFloat(weight[1]);
+    loaded.scene.traverse((o) => {
+      if (o.isMesh && o.morphTargetInfluences) o.morphTargetInfluences.fill(w);
+    });
+    loaded.scene.updateMatrixWorld(true);
+    return null;
+  }
   const applied = resolveTime(timeSpec, loaded.duration, loaded.mixer !== null);
   if (applied !== null) {
     loaded.action.reset().play();

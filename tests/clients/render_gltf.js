@@ -10,7 +10,8 @@
 //        [--size N] [--per-frame] [--positions] [--timeout S] [--verbose] FILE.glb[:t1,t2,...] [FILE2.glb...]
 // A time is seconds ("0.5"), a share of clip 0 ("50%") or "end", clamped to [0, duration]; it is
 // ignored (applied time null) for a file without animation. No times means "0". "TIME@NAME" draws
-// that frame with the file's KHR_materials_variants variant NAME ("end@target").
+// that frame with the file's KHR_materials_variants variant NAME ("end@target"). "weight=W" sets
+// every mesh's morph target influences to W instead (a file without animation).
 // --view: the direction the camera looks (default 0,0,-1: camera on +z looking to -z); --up:
 // default 0,1,0. The camera frames the bounding sphere of --box. --size: square picture side in
 // pixels (default 256). --positions: each entry also holds the world positions three.js computes

@@ -5,13 +5,13 @@
 #include <optional>
 #include <string>
 
-#include <tiny_gltf.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "errors.h"
 #include "gltf_loader.h"
 #include "mesh_io.h"
+#include "tinygltf.h"
 
 namespace genusmap::io {
 
