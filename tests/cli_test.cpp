@@ -2,6 +2,8 @@
 // output file on failure.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "test_helpers.h"
@@ -50,8 +52,12 @@ TEST_CASE("generate then info --json reports the genus", "[cli]") {
     for (const auto& item : report.items()) keys.push_back(item.key());
     std::sort(keys.begin(), keys.end());
     REQUIRE(keys == std::vector<std::string>{"bbox_max", "bbox_min", "boundary_loops", "closed", "components",
-                                             "duplicate_faces", "faces", "genus", "manifold",
-                                             "nonmanifold_edges", "nonmanifold_vertices", "vertices"});
+                                             "duplicate_faces", "faces", "genus", "holes",
+                                             "inconsistent_edges", "manifold", "nonmanifold_edges",
+                                             "nonmanifold_vertices", "orientable", "parts", "vertices"});
+    REQUIRE(report["holes"].empty());
+    REQUIRE(report["parts"].size() == 1);
+    REQUIRE(report["parts"][0]["genus"] == genus);
     REQUIRE(report["genus"] == genus);
     REQUIRE(report["closed"] == true);
     REQUIRE(report["manifold"] == true);
@@ -73,6 +79,11 @@ TEST_CASE("info reports open meshes and refuses unreadable ones", "[cli]") {
   REQUIRE(report["closed"] == false);
   REQUIRE(report["boundary_loops"] == 1);
   REQUIRE(report["genus"] == 0);
+  REQUIRE(report["holes"].size() == 1);
+  REQUIRE(report["holes"][0]["edges"] == 3);
+  REQUIRE(report["holes"][0]["vertices"] == 3);
+  REQUIRE(report["holes"][0]["length"].get<double>() == Approx(2 + std::sqrt(2.0)));
+  REQUIRE(report["holes"][0]["part"] == 0);
 
   write_text(folder / "nonmanifold.obj",
              "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n");

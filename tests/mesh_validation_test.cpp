@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <limits>
+#include <map>
 
 #include "mesh_io.h"
 #include "mesh_validation.h"
@@ -9,6 +10,39 @@
 
 using namespace genusmap;
 using namespace genusmap::test;
+
+namespace {
+
+/// The mesh with the faces `flip` wound the other way round.
+Mesh with_flipped_faces(const Mesh& mesh, const std::vector<Index>& flip) {
+  std::vector<Index> t(mesh.triangles().begin(), mesh.triangles().end());
+  for (const Index f : flip) std::swap(t[3 * f + 1], t[3 * f + 2]);
+  std::vector<double> p;
+  for (Index v = 0; v < mesh.num_vertices(); ++v) p.insert(p.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+  return Mesh(p, t);
+}
+
+/// The faces with an edge on the boundary.
+std::vector<Index> boundary_faces(const Mesh& mesh) {
+  std::map<std::pair<Index, Index>, int> uses;
+  const auto t = mesh.triangles();
+  for (Index c = 0; c < mesh.num_corners(); ++c) {
+    const Index a = t[c], b = t[Mesh::next(c)];
+    ++uses[{std::min(a, b), std::max(a, b)}];
+  }
+  std::vector<Index> faces;
+  for (Index f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Index a = t[3 * f + k], b = t[3 * f + (k + 1) % 3];
+      if (uses[{std::min(a, b), std::max(a, b)}] == 1) {
+        faces.push_back(f);
+        break;
+      }
+    }
+  return faces;
+}
+
+}  // namespace
 
 TEST_CASE("closed surfaces report their genus", "[validation]") {
   TopologyReport r = validate_mesh(tetrahedron());
@@ -191,6 +225,14 @@ TEST_CASE("the shared bad meshes report their defects", "[validation][suite]") {
   CHECK(hand.components == 1);
   CHECK(!hand.closed());
   CHECK_THAT(closed_surface_defect(hand), Catch::Contains("not closed"));
+  // Faces along its rim wound the wrong way: the same one hole and the same genus.
+  const Mesh hand_mesh = io::read_mesh(folder / "bad/hand-open-boundary.obj").mesh;
+  std::vector<Index> rim = boundary_faces(hand_mesh);
+  rim.resize(std::min<std::size_t>(rim.size(), 2));
+  const TopologyReport hand_wound = validate_mesh(with_flipped_faces(hand_mesh, rim));
+  CHECK(hand_wound.inconsistent_edges > 0);
+  CHECK(hand_wound.boundary_loops == 1);
+  CHECK(hand_wound.genus == hand.genus);
 
   TopologyReport beetle = validate_mesh(io::read_mesh(folder / "bad/beetle-nonmanifold.obj").mesh);
   CHECK(beetle.nonmanifold_edges == 47);
@@ -203,7 +245,90 @@ TEST_CASE("the shared bad meshes report their defects", "[validation][suite]") {
   // The README counts the file's own vertex indices (4 parts). Two parts share 42 rim positions,
   // and OBJ, as Assimp reads it, keeps no vertex identity apart from position, so the weld joins them.
   CHECK(teapot.components == 3);
-  CHECK(teapot.boundary_loops >= 4);
+  CHECK(teapot.boundary_loops == 6);
+  Index rim_edges = 0;
+  for (const BoundaryLoop& loop : teapot.loops) rim_edges += loop.edges;
+  CHECK(rim_edges == teapot.boundary_edges);
+  // The weld leaves one pinched vertex on the body: that part has no genus, the other two do.
+  REQUIRE(teapot.component_reports.size() == 3);
+  CHECK(!teapot.component_reports[0].genus);
+  CHECK(teapot.component_reports[1].genus == 0);
+  CHECK(teapot.component_reports[2].genus == 0);
   CHECK(!teapot.closed());
   CHECK(!closed_surface_defect(teapot).empty());
+}
+
+TEST_CASE("boundary loops and genus do not depend on how the faces are wound", "[validation]") {
+  // A disk: one rim, every other face on it flipped (each flip reverses that face's rim edge).
+  const Mesh disk = grid_disk(6);
+  const TopologyReport straight = validate_mesh(disk);
+  std::vector<Index> flip;
+  const std::vector<Index> rim = boundary_faces(disk);
+  for (std::size_t i = 0; i < rim.size(); i += 2) flip.push_back(rim[i]);
+  const TopologyReport wound = validate_mesh(with_flipped_faces(disk, flip));
+  CHECK(wound.inconsistent_edges > 0);
+  CHECK(wound.orientable);
+  CHECK(wound.boundary_edges == straight.boundary_edges);
+  CHECK(wound.boundary_loops == 1);
+  REQUIRE(wound.loops.size() == 1);
+  CHECK(wound.loops[0].edges == wound.boundary_edges);
+  CHECK(wound.loops[0].vertices == wound.boundary_edges);  // a simple cycle
+  CHECK(wound.loops[0].length == Approx(straight.loops.at(0).length));
+  CHECK(wound.genus == 0);
+
+  // A torus with one face cut out: genus 1 and one hole, flipped or not.
+  const Mesh torus = grid_torus(12, 8);
+  std::vector<double> p;
+  for (Index v = 0; v < torus.num_vertices(); ++v)
+    p.insert(p.end(), {torus.x()[v], torus.y()[v], torus.z()[v]});
+  const std::vector<Index> t(torus.triangles().begin() + 3, torus.triangles().end());
+  const Mesh holed(p, t);
+  const TopologyReport h = validate_mesh(holed);
+  CHECK(h.boundary_loops == 1);
+  CHECK(h.genus == 1);
+  const TopologyReport hw = validate_mesh(with_flipped_faces(holed, boundary_faces(holed)));
+  CHECK(hw.inconsistent_edges > 0);
+  CHECK(hw.boundary_loops == 1);
+  CHECK(hw.genus == 1);
+  REQUIRE(hw.component_reports.size() == 1);
+  CHECK(hw.component_reports[0].genus == 1);
+  CHECK(hw.component_reports[0].boundary_loops == 1);
+}
+
+TEST_CASE("each part and each hole is listed with its own figures", "[validation]") {
+  // A disk beside a torus with two faces cut apart (two holes).
+  const Mesh disk = grid_disk(3), torus = grid_torus(12, 8);
+  std::vector<double> p;
+  std::vector<Index> t;
+  for (Index v = 0; v < disk.num_vertices(); ++v) p.insert(p.end(), {disk.x()[v], disk.y()[v], disk.z()[v]});
+  t.assign(disk.triangles().begin(), disk.triangles().end());
+  const Index offset = disk.num_vertices();
+  for (Index v = 0; v < torus.num_vertices(); ++v)
+    p.insert(p.end(), {torus.x()[v] + 10, torus.y()[v], torus.z()[v]});
+  const auto tt = torus.triangles();
+  for (std::size_t c = 0; c < tt.size(); ++c) {
+    const std::size_t f = c / 3;
+    if (f == 0 || f == 40) continue;  // two faces far apart: two holes
+    t.push_back(tt[c] + offset);
+  }
+  const TopologyReport r = validate_mesh(Mesh(p, t));
+  REQUIRE(r.component_reports.size() == 2);
+  CHECK(r.component_reports[0].vertices == disk.num_vertices());
+  CHECK(r.component_reports[0].faces == disk.num_faces());
+  CHECK(r.component_reports[0].boundary_loops == 1);
+  CHECK(r.component_reports[0].genus == 0);
+  CHECK(r.component_reports[1].vertices == torus.num_vertices());
+  CHECK(r.component_reports[1].faces == torus.num_faces() - 2);
+  CHECK(r.component_reports[1].boundary_loops == 2);
+  CHECK(r.component_reports[1].genus == 1);
+  CHECK(r.genus == 1);
+  REQUIRE(r.loops.size() == 3);
+  CHECK(r.loops[0].component == 0);
+  CHECK(r.loops[1].component == 1);
+  CHECK(r.loops[2].component == 1);
+  for (std::size_t i = 1; i < 3; ++i) {
+    CHECK(r.loops[i].edges == 3);
+    CHECK(r.loops[i].vertices == 3);
+    CHECK(r.loops[i].point[0] > 5);  // on the torus
+  }
 }

@@ -88,6 +88,23 @@ nlohmann::json info_json(const gm::TopologyReport& r) {
   j["closed"] = r.closed();
   j["manifold"] = r.manifold();
   j["genus"] = r.genus ? nlohmann::json(*r.genus) : nlohmann::json(nullptr);
+  j["orientable"] = r.orientable;
+  j["inconsistent_edges"] = r.inconsistent_edges;
+  // Each boundary loop (a hole's rim), numbered as a landmark file's "holes" name them.
+  j["holes"] = nlohmann::json::array();
+  for (const gm::BoundaryLoop& loop : r.loops)
+    j["holes"].push_back({{"edges", loop.edges},
+                          {"vertices", loop.vertices},
+                          {"length", loop.length},
+                          {"point", loop.point},
+                          {"part", loop.component}});
+  // Each connected component, numbered as a landmark file's "parts" name them.
+  j["parts"] = nlohmann::json::array();
+  for (const gm::ComponentReport& c : r.component_reports)
+    j["parts"].push_back({{"vertices", c.vertices},
+                          {"faces", c.faces},
+                          {"boundary_loops", c.boundary_loops},
+                          {"genus", c.genus ? nlohmann::json(*c.genus) : nlohmann::json(nullptr)}});
   j["bbox_min"] = r.bbox_min;
   j["bbox_max"] = r.bbox_max;
   return j;
@@ -119,6 +136,23 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
     std::printf("genus              %d\n", *r.genus);
   else
     std::printf("genus              undefined (non-manifold or non-orientable)\n");
+  // Holes and parts one line each, the first ten (the JSON has them all).
+  constexpr std::size_t kListed = 10;
+  for (std::size_t i = 0; i < r.loops.size() && i < kListed; ++i) {
+    const gm::BoundaryLoop& h = r.loops[i];
+    std::printf("hole %-13zu %u edges, %u vertices, length %g, at [%g, %g, %g], part %u\n", i, h.edges,
+                h.vertices, h.length, h.point[0], h.point[1], h.point[2], h.component);
+  }
+  if (r.loops.size() > kListed)
+    std::printf("                   ... %zu holes more\n", r.loops.size() - kListed);
+  for (std::size_t i = 0; r.component_reports.size() > 1 && i < r.component_reports.size() && i < kListed;
+       ++i) {
+    const gm::ComponentReport& c = r.component_reports[i];
+    std::printf("part %-13zu %u vertices, %u faces, %u boundary loops, genus %s\n", i, c.vertices, c.faces,
+                c.boundary_loops, c.genus ? std::to_string(*c.genus).c_str() : "undefined");
+  }
+  if (r.component_reports.size() > kListed)
+    std::printf("                   ... %zu parts more\n", r.component_reports.size() - kListed);
   std::printf("closed             %s\n", yes(r.closed()));
   std::printf("manifold           %s\n", yes(r.manifold()));
   std::printf("bbox               [%g, %g, %g] .. [%g, %g, %g]\n", r.bbox_min[0], r.bbox_min[1],

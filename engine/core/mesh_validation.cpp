@@ -118,11 +118,13 @@ Index count_zero_area_faces(const Mesh& mesh, std::span<const char> skip) {
 }
 
 /// Counts the edges by kind and joins corners into fans (corner_sets: corners at one vertex are
-/// joined across each two-face edge at that vertex) and boundary half-edges into loops
-/// (boundary_sets: each boundary half-edge a -> b to the boundary half-edges leaving b).
-void count_edges_and_join(std::span<const Index> tri, const detail::HalfEdgeBuckets& buckets,
-                          std::span<const EdgeUse> uses, std::span<const char> skip,
-                          DisjointSets& corner_sets, DisjointSets& boundary_sets, TopologyReport& r) {
+/// joined across each two-face edge at that vertex) and the vertices of boundary edges into loops
+/// (boundary_sets, over vertices: the two ends of every boundary edge). The loops are cycles of
+/// boundary edges whatever the faces' winding: a face wound the wrong way reverses its boundary
+/// half-edge, not the cycle it lies on.
+void count_edges_and_join(std::span<const Index> tri, std::span<const EdgeUse> uses,
+                          std::span<const char> skip, DisjointSets& corner_sets, DisjointSets& boundary_sets,
+                          TopologyReport& r) {
   const Index nc = static_cast<Index>(tri.size());
   for (Index c = 0; c < nc; ++c) {
     if (skip[c / 3]) continue;
@@ -144,18 +146,17 @@ void count_edges_and_join(std::span<const Index> tri, const detail::HalfEdgeBuck
       corner_sets.unite(Mesh::next(c), o_at_a);
       corner_sets.unite(Mesh::prev(c), o_at_b);
     } else if (total == 1) {
-      // Chain each boundary half-edge a -> b to the boundary half-edges leaving b.
-      for (Index o : buckets.leaving(tri[Mesh::prev(c)]))
-        if (uses[o].same + uses[o].reverse == 1) boundary_sets.unite(c, o);
+      boundary_sets.unite(tri[Mesh::next(c)], tri[Mesh::prev(c)]);
     }
   }
 }
 
 /// Orientability: breadth-first two-colouring of faces; a face reached with both colours means
-/// a Moebius-like band.
-bool two_colourable(std::span<const EdgeUse> uses, std::span<const char> skip) {
+/// a Moebius-like band (marked in `conflict`, one per face).
+bool two_colourable(std::span<const EdgeUse> uses, std::span<const char> skip, std::vector<char>& conflict) {
   const Index nf = static_cast<Index>(skip.size());
   std::vector<char> parity(nf, 0), parity_known(nf, 0);
+  conflict.assign(nf, 0);
   bool orientable = true;
   std::vector<Index> queue;
   for (Index seed = 0; seed < nf; ++seed) {
@@ -175,6 +176,7 @@ bool two_colourable(std::span<const EdgeUse> uses, std::span<const char> skip) {
           queue.push_back(g);
         } else if (parity[g] != want) {
           orientable = false;
+          conflict[g] = 1;
         }
       }
     }
@@ -182,12 +184,12 @@ bool two_colourable(std::span<const EdgeUse> uses, std::span<const char> skip) {
   return orientable;
 }
 
-/// Non-manifold vertices: more than one fan among a vertex's corners.
+/// Non-manifold vertices: more than one fan among a vertex's corners (marked in `multiple_fans`).
 Index count_nonmanifold_vertices(std::span<const Index> tri, Index nv, std::span<const char> skip,
-                                 DisjointSets& corner_sets) {
+                                 DisjointSets& corner_sets, std::vector<char>& multiple_fans) {
   const Index nc = static_cast<Index>(tri.size());
   std::vector<Index> fan_root(nv, kInvalid);
-  std::vector<char> multiple_fans(nv, 0);
+  multiple_fans.assign(nv, 0);
   for (Index c = 0; c < nc; ++c) {
     if (skip[c / 3]) continue;
     const Index v = tri[c], root = corner_sets.find(c);
@@ -200,11 +202,17 @@ Index count_nonmanifold_vertices(std::span<const Index> tri, Index nv, std::span
 }
 
 /// Components (vertex-connected) with their Euler characteristics and boundary loops; sets
-/// r.components and r.boundary_loops and, for a manifold orientable mesh with finite coordinates,
+/// r.components, r.component_reports, r.boundary_loops and r.loops (numbered in the order of their
+/// first boundary edge in face order) and, for a manifold orientable mesh with finite coordinates,
 /// r.genus as the sum over components of (2 - chi - b) / 2.
-void count_components(std::span<const Index> tri, std::span<const char> referenced,
-                      std::span<const char> skip, std::span<const EdgeUse> uses, DisjointSets& boundary_sets,
+/// A component's genus is set when it is manifold, orientable and finite; the mesh's when every
+/// component's is and no face is degenerate. conflict: per face (two_colourable()); multiple_fans:
+/// per vertex (count_nonmanifold_vertices()).
+void count_components(const Mesh& mesh, std::span<const char> referenced, std::span<const char> skip,
+                      std::span<const EdgeUse> uses, DisjointSets& boundary_sets,
+                      std::span<const char> conflict, std::span<const char> multiple_fans,
                       TopologyReport& r) {
+  const auto tri = mesh.triangles();
   const Index nv = static_cast<Index>(referenced.size()), nc = static_cast<Index>(tri.size());
   DisjointSets vertex_sets(nv);
   for (Index c = 0; c < nc; ++c)
@@ -225,19 +233,53 @@ void count_components(std::span<const Index> tri, std::span<const char> referenc
     ++chi[component_of[v]];
   }
   r.components = static_cast<Index>(chi.size());
+  r.component_reports.assign(chi.size(), {});
+  for (Index v = 0; v < nv; ++v)
+    if (referenced[v]) ++r.component_reports[component_of[v]].vertices;
+  // Components whose genus is not defined: a non-manifold edge or vertex, a Moebius-like band, a
+  // coordinate that is not finite.
+  std::vector<char> defective(chi.size(), 0);
+  for (Index v = 0; v < nv; ++v)
+    if (referenced[v] && (multiple_fans[v] || !std::isfinite(mesh.x()[v]) || !std::isfinite(mesh.y()[v]) ||
+                          !std::isfinite(mesh.z()[v])))
+      defective[component_of[v]] = 1;
+  std::vector<Index> loop_of(nv, kInvalid);  // by the loop's root vertex
+  std::vector<char> loop_vertex_seen(nv, 0);
   for (Index c = 0; c < nc; ++c) {
     if (skip[c / 3]) continue;
     const Index comp = component_of[tri[c]];
-    if (c % 3 == 0) ++chi[comp];
+    if (uses[c].same + uses[c].reverse > 2 || conflict[c / 3]) defective[comp] = 1;
+    if (c % 3 == 0) {
+      ++chi[comp];
+      ++r.component_reports[comp].faces;
+    }
     if (uses[c].representative) --chi[comp];
-    if (uses[c].same + uses[c].reverse == 1 && boundary_sets.find(c) == c) {
-      ++r.boundary_loops;
+    if (uses[c].same + uses[c].reverse != 1) continue;
+    const Index a = tri[Mesh::next(c)], b = tri[Mesh::prev(c)], root = boundary_sets.find(a);
+    if (loop_of[root] == kInvalid) {
+      loop_of[root] = static_cast<Index>(r.loops.size());
+      BoundaryLoop loop;
+      loop.component = comp;
+      loop.point = {mesh.x()[a], mesh.y()[a], mesh.z()[a]};
+      r.loops.push_back(loop);
       ++loops_in[comp];
     }
+    BoundaryLoop& loop = r.loops[loop_of[root]];
+    ++loop.edges;
+    loop.length += (mesh.position(b) - mesh.position(a)).norm();
+    for (const Index v : {a, b})
+      if (!loop_vertex_seen[v]) {
+        loop_vertex_seen[v] = 1;
+        ++loop.vertices;
+      }
   }
+  r.boundary_loops = static_cast<Index>(r.loops.size());
+  for (std::size_t i = 0; i < chi.size(); ++i) r.component_reports[i].boundary_loops = Index(loops_in[i]);
+  for (std::size_t i = 0; i < chi.size(); ++i)
+    if (!defective[i]) r.component_reports[i].genus = static_cast<int>((2 - chi[i] - loops_in[i]) / 2);
   if (r.manifold() && r.orientable && r.nonfinite_vertices == 0 && r.degenerate_faces == 0) {
     long long genus = 0;
-    for (std::size_t i = 0; i < chi.size(); ++i) genus += (2 - chi[i] - loops_in[i]) / 2;
+    for (const ComponentReport& c : r.component_reports) genus += *c.genus;
     r.genus = static_cast<int>(genus);
   }
 }
@@ -278,11 +320,12 @@ TopologyReport validate_mesh(const Mesh& mesh) {
   const auto buckets = detail::bucket_half_edges(tri, nv, [&](Index f) { return skip[f] != 0; });
   const auto uses = classify_edges(tri, buckets, skip);
   DisjointSets corner_sets(nc);
-  DisjointSets boundary_sets(nc);
-  count_edges_and_join(tri, buckets, uses, skip, corner_sets, boundary_sets, r);
-  r.orientable = two_colourable(uses, skip);
-  r.nonmanifold_vertices = count_nonmanifold_vertices(tri, nv, skip, corner_sets);
-  count_components(tri, referenced, skip, uses, boundary_sets, r);
+  DisjointSets boundary_sets(nv);
+  count_edges_and_join(tri, uses, skip, corner_sets, boundary_sets, r);
+  std::vector<char> conflict, multiple_fans;
+  r.orientable = two_colourable(uses, skip, conflict);
+  r.nonmanifold_vertices = count_nonmanifold_vertices(tri, nv, skip, corner_sets, multiple_fans);
+  count_components(mesh, referenced, skip, uses, boundary_sets, conflict, multiple_fans, r);
   r.euler_characteristic = static_cast<long long>(referenced_count) - r.edges + (nf - r.degenerate_faces);
   // A repeated face is the usual cause of an edge with more than two faces; it gets its own name.
   // Only looked for then: every repeated face on a surface makes such edges.

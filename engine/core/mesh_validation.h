@@ -6,10 +6,28 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "mesh.h"
 
 namespace genusmap {
+
+/// A cycle of boundary edges (an open hole's rim), as validate_mesh() finds it.
+struct BoundaryLoop {
+  Index edges = 0;                       ///< boundary edges on it
+  Index vertices = 0;                    ///< distinct vertices on it
+  double length = 0;                     ///< sum of its edges' lengths
+  std::array<double, 3> point{0, 0, 0};  ///< a vertex on it
+  Index component = 0;                   ///< the component it bounds (TopologyReport::component_reports)
+};
+
+/// One edge-connected component of faces.
+struct ComponentReport {
+  Index vertices = 0, faces = 0;
+  Index boundary_loops = 0;
+  /// (2 - chi - b) / 2; set when the component is manifold, orientable and has finite coordinates
+  std::optional<int> genus;
+};
 
 struct TopologyReport {
   Index vertices = 0;  ///< all vertices, referenced or not
@@ -18,8 +36,10 @@ struct TopologyReport {
   Index unreferenced_vertices = 0;  ///< vertices no face uses
   Index components = 0;             ///< edge-connected components of faces
   Index boundary_edges = 0;
-  Index boundary_loops = 0;
-  Index nonmanifold_edges = 0;     ///< edges with more than two faces
+  Index boundary_loops = 0;  ///< cycles of boundary edges, however the faces are wound (= loops.size())
+  std::vector<BoundaryLoop> loops;  ///< numbered in the order of their first boundary edge in face order
+  std::vector<ComponentReport> component_reports;  ///< in the order of their lowest vertex
+  Index nonmanifold_edges = 0;                     ///< edges with more than two faces
   Index duplicate_faces = 0;       ///< faces on the same three vertices as an earlier face (either way round)
   Index nonmanifold_vertices = 0;  ///< vertices whose faces form more than one fan
   Index inconsistent_edges = 0;    ///< two-face edges whose faces disagree on orientation
