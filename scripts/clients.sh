@@ -3,7 +3,7 @@
 # missing, Debian's Chromium (headless WebGL through SwiftShader, for tests/clients/render_gltf.js)
 # when no chromium binary is present, then the npm packages pinned in
 # tests/clients/package-lock.json (the Khronos glTF-Validator, three.js, gltfpack) into
-# tests/clients/node_modules.
+# tests/clients/node_modules, and Debian's Blender.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sudo_cmd=()
@@ -26,8 +26,8 @@ if ! command -v chromium > /dev/null; then  # the binary render_gltf.js runs (or
   apt_install chromium
 fi
 # Blender (Debian's 3.4, whose glTF add-on needs numpy) for tests/blender_import_test.cpp: about
-# 170 packages, so only on request.
-if [ "${GENUSMAP_BLENDER:-0}" = 1 ] && ! command -v blender > /dev/null; then
+# 170 packages; GENUSMAP_BLENDER=0 leaves it out (the test then skips with a message).
+if [ "${GENUSMAP_BLENDER:-1}" = 1 ] && ! command -v blender > /dev/null; then
   apt_install blender python3-numpy
 fi
 npm ci --prefix tests/clients --no-audit --no-fund --loglevel=error >&2

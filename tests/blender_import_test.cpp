@@ -2,7 +2,7 @@
 // its own glTF add-on: the plain and the quantized file come in whole (every part a mesh with its
 // shape key, both UV sets, the colours, the materials and textures, the animation, both variants);
 // EXT_meshopt_compression it refuses by name. Runs when `blender` is on the PATH
-// (scripts/clients.sh installs it with GENUSMAP_BLENDER=1); skipped with a message otherwise.
+// (scripts/clients.sh installs it unless GENUSMAP_BLENDER=0); skipped with a message otherwise.
 #include <catch2/catch.hpp>
 
 #include <nlohmann/json.hpp>
