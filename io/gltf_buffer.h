@@ -117,17 +117,22 @@ private:
   tinygltf::Model& model_;
 };
 
-/// Adds `mesh` to the model with one node showing it, in the default scene.
-inline void add_mesh_scene(tinygltf::Model& model, tinygltf::Mesh mesh) {
+/// One node showing model.meshes[mesh], named as it, in a scene that becomes the default one.
+inline void add_mesh_node_scene(tinygltf::Model& model, int mesh) {
   tinygltf::Node node;
-  node.mesh = int(model.meshes.size());
-  node.name = mesh.name;
-  model.meshes.push_back(std::move(mesh));
+  node.mesh = mesh;
+  node.name = model.meshes[std::size_t(mesh)].name;
   model.nodes.push_back(node);
   tinygltf::Scene scene;
   scene.nodes.push_back(int(model.nodes.size()) - 1);
   model.scenes.push_back(scene);
   model.defaultScene = int(model.scenes.size()) - 1;
+}
+
+/// Adds `mesh` to the model with one node showing it, in the default scene.
+inline void add_mesh_scene(tinygltf::Model& model, tinygltf::Mesh mesh) {
+  model.meshes.push_back(std::move(mesh));
+  add_mesh_node_scene(model, int(model.meshes.size()) - 1);
 }
 
 /// Writes the model as GLB (binary) or as one .gltf with the buffer embedded (pretty JSON).

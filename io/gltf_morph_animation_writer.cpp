@@ -98,8 +98,6 @@ struct TextureImage {
 /// parts: each with its name for the message.
 SurfaceLayout surface_layout(const std::vector<std::pair<const MorphPart*, std::string>>& named,
                              const MorphMaterials& m, const std::filesystem::path& path) {
-  std::vector<const MorphPart*> parts;
-  for (const auto& [part, name] : named) parts.push_back(part);
   SurfaceLayout layout;
   bool seen = false;
   auto visit = [&](const MorphPart& part, const std::string& name) {
@@ -119,11 +117,11 @@ SurfaceLayout surface_layout(const std::vector<std::pair<const MorphPart*, std::
   for (const auto& [part, name] : named) visit(*part, name);
   for (std::size_t set = 0; set < 2; ++set) {
     bool unit = layout.uv[set];
-    for (const MorphPart* part : parts)
+    for (const auto& [part, name] : named)
       unit = unit && within_unit_range(set == 0 ? part->uv_source : part->uv_target);
     layout.uv_short[set] = unit;
     bool signed_unit = layout.uv[set] && !unit;
-    for (const MorphPart* part : parts)
+    for (const auto& [part, name] : named)
       for (const double x : set == 0 ? part->uv_source : part->uv_target)
         signed_unit = signed_unit && x >= -1 && x <= 1;
     layout.uv_signed_short[set] = signed_unit;
@@ -725,16 +723,8 @@ void write_metamesh_gltf(const MorphPart& part, const MorphMaterials& materials,
   model.asset.generator = "genusmap";
   BufferBuilder builder(model);
   double error = 0;
-  const int mesh = add_morph_mesh(model, builder, part, "genusmap metamesh", target_name, weight,
-                                  {weight, weight}, error, layout);
-  tinygltf::Node node;
-  node.name = model.meshes[std::size_t(mesh)].name;
-  node.mesh = mesh;
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes.push_back(0);
-  model.scenes.push_back(scene);
-  model.defaultScene = 0;
+  add_mesh_node_scene(model, add_morph_mesh(model, builder, part, "genusmap metamesh", target_name, weight,
+                                            {weight, weight}, error, layout));
   add_materials(model, builder, materials, layout, images);
   write_atomically(path, [&](const std::filesystem::path& temporary) {
     write_gltf_model(model, temporary, path, ext == ".glb");
