@@ -163,7 +163,8 @@ struct BadFile {
   std::string name;
   std::string bytes;
   std::string keyword;
-  bool unreadable = true;  ///< read_mesh refuses it (else it reads, but is no closed surface)
+  bool unreadable = true;         ///< read_mesh refuses it (else it reads, but is no closed surface)
+  std::string open_keyword = {};  ///< what `morph` (which takes open surfaces) says instead, if it differs
 };
 
 std::string cut(const std::string& bytes, double fraction) {
@@ -223,7 +224,8 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
   const std::vector<BadFile> files = {
       // Truncated files.
       // OBJ declares no counts: cut in its face list, the surface is open; before it, it has no faces.
-      {"truncated.obj", cut_in_faces, "not closed", false},
+      // `loops` needs a closed surface; `morph` closes holes but takes one part only.
+      {"truncated.obj", cut_in_faces, "not closed", false, "components"},
       {"truncated-before-faces.obj", good_obj.substr(0, first_face), "no faces"},
       {"truncated.ply", cut(good_ply, 0.6), "truncated"},
       {"truncated-ascii.ply", ascii_ply("4", "4", kPlyVertices + "3 0 2 1\n3 0 1 3\n"), "truncated"},
@@ -306,7 +308,9 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
       CHECK(run.out.empty());
       CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
       CHECK_THAT(run.err, Catch::StartsWith("genusmap: error: " + path + ": "));
-      CHECK_THAT(run.err, Catch::Contains(bad.keyword));
+      CHECK_THAT(run.err,
+                 Catch::Contains(command[0] == "morph" && !bad.open_keyword.empty() ? bad.open_keyword
+                                                                                    : bad.keyword));
       CHECK(listing(out_folder).empty());
       CHECK(run.seconds < kHangGuardSeconds);
       CHECK(run.max_rss_kb < 1024 * 1024);

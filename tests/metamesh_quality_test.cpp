@@ -336,8 +336,18 @@ TEST_CASE("failed checks are named with their figure and limit", "[quality]") {
   start.input_to_frame = 2e-6;
   const auto start_failed = start_failures(start, 2);
   REQUIRE(start_failed.size() == 2);
-  CHECK(start_failed[0] == "start frame not a closed connected surface (source genus 2)");
+  CHECK(start_failed[0] == "start frame not a connected manifold surface (source genus 2)");
   CHECK(start_failed[1] == "start distance 2e-06 of the source's diagonal (limit 1e-06)");
+  // An open input: the frame must have its holes, no more and no fewer.
+  EndQuality open = end;
+  open.folded_area = open.input_to_frame = 0;
+  open.holes = 2;
+  CHECK(end_failures(open, 1, {}, 2).empty());
+  CHECK(names(end_failures(open, 1, {}, 3), "end holes 2 (target holes 3)"));
+  CHECK(names(end_failures(open, 1), "end holes 2 (target holes 0)"));
+  EndQuality open_start;
+  open_start.genus = 2;
+  CHECK(names(start_failures(open_start, 2, {}, 1), "start holes 0 (source holes 1)"));
   // Limits are the caller's to tighten.
   QualityLimits strict;
   strict.end_sliver_faces = 0.001;

@@ -42,12 +42,12 @@ gm::io::ImportedMesh load_input(const std::string& path) {
   }
 }
 
-gm::Mesh load_closed_surface(const std::string& path, gm::SurfaceAttributes* attributes) {
+gm::Mesh load_closed_surface(const std::string& path, gm::SurfaceAttributes* attributes, bool allow_holes) {
   gm::io::ImportedMesh imported = load_input(path);
   if (attributes) *attributes = std::move(imported.attributes);
   gm::Mesh mesh = std::move(imported.mesh);
   try {
-    return gm::prepare_closed_surface(std::move(mesh));
+    return gm::prepare_closed_surface(std::move(mesh), allow_holes);
   } catch (const gm::SurfaceDefect& e) {
     throw CommandError{kExitInvalidInput, gm::io::file_message(path, e.what())};
   }

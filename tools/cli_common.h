@@ -44,7 +44,9 @@ io::ImportedMesh load_input(const std::string& path);
 /// A closed, manifold, single-component surface ready for the pipeline (prepare_closed_surface()).
 /// \throw CommandError (invalid input): one line naming the file and the defect.
 /// attributes: when given, the file's UVs, colours and material go there (empty when it has none).
-Mesh load_closed_surface(const std::string& path, SurfaceAttributes* attributes = nullptr);
+/// allow_holes: an open surface passes too (`map` and `morph` close its holes with hole disks).
+Mesh load_closed_surface(const std::string& path, SurfaceAttributes* attributes = nullptr,
+                         bool allow_holes = false);
 
 /// The cross-parameterization of two loaded inputs; an input too degenerate for the loop search is
 /// refused as invalid input, in one line naming its file, and landmarks that cannot be honoured in

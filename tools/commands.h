@@ -32,6 +32,7 @@ struct GenerateCommand {
   std::string out;
   bool textured = false;  ///< OBJ with box-projected UVs, an MTL and a generated texture
   bool colors = false;    ///< with vertex colours from the position
+  int holes = 0;          ///< round holes cut into the plate (an open surface), 0 to 6
 };
 CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command);
 int run_generate(const GenerateCommand& command);

@@ -25,11 +25,17 @@ CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command) {
       "--textured", command.textured,
       "OBJ only: box-projected UVs (a 3 x 2 atlas, with seams), an MTL beside it and a generated "
       "checker texture NAME.png, as a textured asset comes from a modelling tool");
+  generate
+      ->add_option("--holes", command.holes,
+                   "Round holes cut into the surface, 0 to 6 (default 0): an open surface, whose "
+                   "boundary loops map and morph close with hole disks")
+      ->check(CLI::Range(0, 6));
   generate->add_flag("--colors", command.colors,
                      "OBJ only: vertex colours from the position (red, green, blue = x, y, z)");
   generate->footer(
       "Example:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb\n"
-      "  genusmap generate --genus 1 --faces 5000 --textured -o plate1.obj   # plate1.obj, .mtl, .png");
+      "  genusmap generate --genus 1 --faces 5000 --textured -o plate1.obj   # plate1.obj, .mtl, .png\n"
+      "  genusmap generate --genus 2 --faces 8000 --holes 2 -o open2.obj       # genus 2, two holes");
   return generate;
 }
 
@@ -38,6 +44,7 @@ int run_generate(const GenerateCommand& command) {
   gm::Mesh mesh;
   try {
     mesh = gm::make_genus_surface(command.genus, command.faces.value_or(20000));
+    if (command.holes > 0) mesh = gm::cut_holes(mesh, command.holes);
   } catch (const gm::InvalidInput& e) {
     throw CommandError{kExitUsage, e.what()};
   }

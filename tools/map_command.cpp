@@ -112,6 +112,8 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
   nlohmann::json j;
   j["source"] = input_json(source_path, map.source, map.source_genus, map.source_loops.size());
   j["target"] = input_json(target_path, map.target, map.target_genus, map.target_loops.size());
+  j["source"]["holes"] = map.source_holes;
+  j["target"]["holes"] = map.target_holes;
   const gm::Metamesh& meta = map.metamesh;
   j["metamesh"] = {{"vertices", meta.mesh.num_vertices()},
                    {"faces", meta.mesh.num_faces()},
@@ -126,10 +128,14 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
     j["tunnels"].push_back({{"src", tunnel.source}, {"dst", tunnel.target}});
   add_quality(quality, j);
   j["quality"] = quality_json(quality.start, quality.end, quality.metamesh_ratio, quality.composite);
-  j["checks"] = {{"start_genus", quality.start.genus}, {"end_genus", quality.end.genus}};
+  j["checks"] = {{"start_genus", quality.start.genus},
+                 {"end_genus", quality.end.genus},
+                 {"start_holes", quality.start.holes},
+                 {"end_holes", quality.end.holes}};
   const gm::QualityLimits limits;
-  add_check_verdict(gm::start_failures(quality.start, map.source_genus, limits),
-                    gm::end_failures(quality.end, map.target_genus, limits), limits, j["checks"]);
+  add_check_verdict(gm::start_failures(quality.start, map.source_genus, limits, map.source_holes),
+                    gm::end_failures(quality.end, map.target_genus, limits, map.target_holes), limits,
+                    j["checks"]);
   j["seconds"] = map_seconds(map);
   j["seconds"]["checks"] = check_seconds;
   return j;
@@ -226,8 +232,8 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
       throw CommandError{kExitUsage, command.out + ": the metamesh is written as glTF: use .glb or .gltf"};
   }
   InputAttributes inputs;
-  const gm::Mesh source = load_closed_surface(command.source, &inputs.source);
-  const gm::Mesh target = load_closed_surface(command.target, &inputs.target);
+  const gm::Mesh source = load_closed_surface(command.source, &inputs.source, true);
+  const gm::Mesh target = load_closed_surface(command.target, &inputs.target, true);
   load_landmarks(command.landmarks, source, target, options);
   const gm::CrossParameterization result =
       cross_parameterize_files(source, target, options, command.source, command.target, command.landmarks);

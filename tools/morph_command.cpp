@@ -45,6 +45,8 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
   };
   j["source"] = input(source_path, map.source, map.source_genus, map.source_loops.size());
   j["target"] = input(target_path, map.target, map.target_genus, map.target_loops.size());
+  j["source"]["holes"] = map.source_holes;
+  j["target"]["holes"] = map.target_holes;
   const gm::Metamesh& meta = map.metamesh;
   std::size_t flipped = 0;
   for (const auto* m : {&map.source, &map.target})
@@ -71,12 +73,16 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
       quality_json(checks.start, checks.end, gm::metamesh_ratio(meta, map.source, map.target), composite);
   j["checks"] = {{"start_genus", checks.start_genus},
                  {"end_genus", checks.end_genus},
+                 {"start_holes", checks.start.holes},
+                 {"end_holes", checks.end.holes},
                  {"start_hausdorff", checks.start_distance},
                  {"end_hausdorff", checks.end_distance},
                  {"nonmanifold_edges", checks.nonmanifold_edges}};
   const gm::QualityLimits limits;
-  const std::vector<std::string> start_failed = gm::start_failures(checks.start, map.source_genus, limits);
-  const std::vector<std::string> end_failed = gm::end_failures(checks.end, map.target_genus, limits);
+  const std::vector<std::string> start_failed =
+      gm::start_failures(checks.start, map.source_genus, limits, map.source_holes);
+  const std::vector<std::string> end_failed =
+      gm::end_failures(checks.end, map.target_genus, limits, map.target_holes);
   add_check_verdict(start_failed, end_failed, limits, j["checks"]);
   if (checks.nonmanifold_edges > 0)
     j["checks"]["failed"].push_back("non-manifold edges in the keyframes " +
@@ -272,8 +278,8 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   const gm::SubdivisionScheme scheme = check_job_options(job);
   progress.stage(0, "reading");
   InputAttributes inputs;
-  const gm::Mesh source = load_closed_surface(job.source, &inputs.source);
-  const gm::Mesh target = load_closed_surface(job.target, &inputs.target);
+  const gm::Mesh source = load_closed_surface(job.source, &inputs.source, true);
+  const gm::Mesh target = load_closed_surface(job.target, &inputs.target, true);
   load_landmarks(job.landmarks, source, target, options);
   progress.stage(10, "map");
   const gm::CrossParameterization map =

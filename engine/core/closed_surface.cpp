@@ -22,15 +22,18 @@ Index drop_unreferenced_vertices(Mesh& mesh) {
   return dropped;
 }
 
-Mesh prepare_closed_surface(Mesh mesh) {
+Mesh prepare_closed_surface(Mesh mesh, bool allow_holes) {
   TopologyReport report = validate_mesh(mesh);
   // Orientation is repaired only where it is the last defect: orient_consistently needs an
-  // orientable edge-manifold, and an open or non-manifold mesh is refused anyway.
-  if (report.orientable && report.inconsistent_edges && report.manifold() && report.closed()) {
+  // orientable edge-manifold, and a non-manifold mesh (or an open one, unless holes are allowed)
+  // is refused anyway.
+  if (report.orientable && report.inconsistent_edges && report.manifold() &&
+      (allow_holes || report.closed())) {
     orient_consistently(mesh);
     report = validate_mesh(mesh);
   }
-  if (std::string defect = closed_surface_defect(report); !defect.empty()) throw SurfaceDefect(defect);
+  if (std::string defect = closed_surface_defect(report, allow_holes); !defect.empty())
+    throw SurfaceDefect(defect);
   if (report.unreferenced_vertices) drop_unreferenced_vertices(mesh);
   mesh.build_corner_table();
   return mesh;

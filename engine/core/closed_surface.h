@@ -24,6 +24,7 @@ Index drop_unreferenced_vertices(Mesh& mesh);
 /// finite coordinates, no unreferenced vertex, corner table built. Faces are flipped
 /// (orient_consistently) when inconsistent orientation is all that is wrong with a closed manifold.
 /// \throw SurfaceDefect naming what else is wrong (closed_surface_defect()).
-Mesh prepare_closed_surface(Mesh mesh);
+/// allow_holes: an open surface passes too (boundary loops are left to the pipeline's hole disks).
+Mesh prepare_closed_surface(Mesh mesh, bool allow_holes = false);
 
 }  // namespace genusmap

@@ -351,7 +351,7 @@ EdgeKinds count_edge_kinds(std::span<const Index> triangles, Index num_vertices)
   return k;
 }
 
-std::string closed_surface_defect(const TopologyReport& r) {
+std::string closed_surface_defect(const TopologyReport& r, bool allow_holes) {
   auto n = [](Index v, const char* one, const char* many) {
     return std::to_string(v) + " " + (v == 1 ? one : many);
   };
@@ -374,15 +374,22 @@ std::string closed_surface_defect(const TopologyReport& r) {
   if (r.nonmanifold_vertices)
     return "is not manifold: " + n(r.nonmanifold_vertices, "vertex joins", "vertices join") +
            " separate fans of faces";
-  if (r.boundary_edges)
+  if (r.boundary_edges && !allow_holes)
     return "is not closed: " + n(r.boundary_edges, "boundary edge", "boundary edges") + " in " +
            n(r.boundary_loops, "open boundary loop", "open boundary loops");
   // Closed and manifold on three vertices is one triangle twice, front and back.
-  if (r.vertices - r.unreferenced_vertices < 4)
+  if (!r.boundary_edges && r.vertices - r.unreferenced_vertices < 4)
     return "is one triangle seen from both sides (two faces on 3 vertices): a closed surface needs at least "
            "4 "
            "vertices";
   if (r.components > 1) return "has " + std::to_string(r.components) + " components (one surface expected)";
+  // The constrained silhouette takes its four corners off the hole rims.
+  if (r.boundary_edges) {
+    Index rim = 0;
+    for (const BoundaryLoop& loop : r.loops) rim += loop.vertices;
+    if (const Index inner = r.vertices - r.unreferenced_vertices - rim; inner < 4)
+      return "is open with " + n(inner, "vertex", "vertices") + " off its boundary: at least 4 are needed";
+  }
   if (!r.orientable) return "is not orientable";
   if (r.inconsistent_edges)
     return "is inconsistently oriented: " + n(r.inconsistent_edges, "edge has", "edges have") +

@@ -73,7 +73,8 @@ EdgeKinds count_edge_kinds(std::span<const Index> triangles, Index num_vertices)
 /// What a closed-surface stage demands: finite coordinates, at least one face, closed, manifold,
 /// orientable, consistently oriented, one component. Returns an empty string when acceptable,
 /// otherwise one sentence naming the defect ("has 16 boundary edges in 1 open boundary loop").
-std::string closed_surface_defect(const TopologyReport& report);
+/// allow_holes: boundary loops are no defect (open surfaces, whose holes the pipeline closes).
+std::string closed_surface_defect(const TopologyReport& report, bool allow_holes = false);
 
 /// Flips faces so that every component is consistently oriented (breadth-first over two-face
 /// edges) and, for closed components, so that the enclosed volume is positive (normals outward).

@@ -14,6 +14,8 @@
 #include <tbb/parallel_for.h>
 
 #include "errors.h"
+#include "geometry.h"
+#include "weld.h"
 
 namespace genusmap {
 
@@ -775,6 +777,67 @@ SurfaceAttributes box_projected_attributes(const Mesh& mesh, bool colors) {
     }
   }
   return out;
+}
+
+Mesh cut_holes(const Mesh& mesh, int holes, double radius) {
+  if (holes < 0 || holes > 6) throw InvalidInput("holes must be 0 to 6, not " + std::to_string(holes));
+  if (!(radius > 0 && radius <= 0.25)) throw InvalidInput("hole radius must be in (0, 0.25]");
+  const Index nv = mesh.num_vertices(), nf = mesh.num_faces();
+  const double reach = radius * bounding_box_diagonal(mesh);
+  std::vector<char> removed(nf, 0);
+  for (int k = 0; k < holes; ++k) {
+    Eigen::Vector3d direction = Eigen::Vector3d::Zero();
+    direction[k / 2] = k % 2 == 0 ? 1.0 : -1.0;
+    Index centre = 0;
+    for (Index v = 1; v < nv; ++v)
+      if (mesh.position(v).dot(direction) > mesh.position(centre).dot(direction)) centre = v;
+    for (Index f = 0; f < nf; ++f) {
+      const Eigen::Vector3d c = (mesh.position(mesh.vertex(3 * f)) + mesh.position(mesh.vertex(3 * f + 1)) +
+                                 mesh.position(mesh.vertex(3 * f + 2))) /
+                                3;
+      if ((c - mesh.position(centre)).norm() < reach) removed[f] = 1;
+    }
+  }
+  // A rim vertex with more than two boundary edges joins two fans: take its faces out too, until
+  // none is left (each round only removes faces, so this ends).
+  for (bool changed = true; changed;) {
+    changed = false;
+    std::vector<std::uint64_t> edges;
+    for (Index f = 0; f < nf; ++f)
+      if (!removed[f])
+        for (int k = 0; k < 3; ++k) {
+          const Index a = mesh.vertex(3 * f + k), b = mesh.vertex(3 * f + (k + 1) % 3);
+          edges.push_back(a < b ? (std::uint64_t{a} << 32 | b) : (std::uint64_t{b} << 32 | a));
+        }
+    std::sort(edges.begin(), edges.end());
+    std::vector<Index> boundary_edges(nv, 0);
+    for (std::size_t i = 0; i < edges.size();) {
+      std::size_t j = i;
+      while (j < edges.size() && edges[j] == edges[i]) ++j;
+      if (j - i == 1) {
+        ++boundary_edges[edges[i] >> 32];
+        ++boundary_edges[edges[i] & 0xffffffffu];
+      }
+      i = j;
+    }
+    for (Index f = 0; f < nf; ++f)
+      if (!removed[f])
+        for (int k = 0; k < 3; ++k)
+          if (boundary_edges[mesh.vertex(3 * f + k)] > 2) {
+            removed[f] = 1;
+            changed = true;
+            break;
+          }
+  }
+  std::vector<double> positions;
+  positions.reserve(3 * std::size_t(nv));
+  for (Index v = 0; v < nv; ++v) positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+  std::vector<Index> triangles;
+  for (Index f = 0; f < nf; ++f)
+    if (!removed[f])
+      triangles.insert(triangles.end(), {mesh.vertex(3 * f), mesh.vertex(3 * f + 1), mesh.vertex(3 * f + 2)});
+  remove_unreferenced_vertices(positions, triangles);
+  return Mesh(positions, triangles);
 }
 
 }  // namespace genusmap

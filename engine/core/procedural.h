@@ -30,6 +30,14 @@ Mesh make_torus(double R, double r, Index nu, Index nv);
 /// \throw InvalidInput unless 0 <= genus <= 32 and 250 * (genus + 1) <= faces <= 100'000'000.
 Mesh make_genus_surface(int genus, Index faces);
 
+/// `mesh` with `holes` round holes cut into it, an open surface as a scan or a modelled asset with
+/// an opening has them: hole k is the faces whose centroid lies within radius * (bounding-box
+/// diagonal) of the vertex farthest along direction k of +x, -x, +y, -y, +z, -z (the lowest index
+/// on a tie), grown where needed so that every rim is a simple loop (no vertex joins two fans).
+/// Vertices no face keeps are dropped; the others keep their order. Holes that meet are one.
+/// \throw InvalidInput unless 0 <= holes <= 6 and 0 < radius <= 0.25.
+Mesh cut_holes(const Mesh& mesh, int holes, double radius = 0.05);
+
 /// Generated attributes for any mesh, as a textured asset has them: UV set 0 by box projection
 /// into a 3 x 2 atlas (each face goes to the slot of its normal's dominant axis and sign, and is
 /// projected onto that axis' plane, scaled by the bounding box into the slot with a 2% margin), so

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <span>
 #include <string_view>
 
@@ -32,9 +33,14 @@ Prepared prepare(const Mesh& input, const Orientation& orientation, const char* 
   try {
     Prepared out;
     auto start = std::chrono::steady_clock::now();
+    // An open input: each boundary loop closed by a hole disk, which the loop search stays off.
+    std::optional<ClosedHoles> closed;
+    for (Index c = 0; c < input.num_corners() && !closed; ++c)
+      if (input.opposite(c) == kInvalid) closed = close_holes(input);
     TunnelLoops found;
     try {
-      found = find_tunnel_loops(input, orientation);
+      found = closed ? find_tunnel_loops(closed->mesh, orientation, closed->hole_face)
+                     : find_tunnel_loops(input, orientation);
     } catch (const TopologyError& e) {
       throw InputGeometryError(role == std::string_view("source") ? 0 : 1, e.what());
     }
@@ -44,7 +50,9 @@ Prepared prepare(const Mesh& input, const Orientation& orientation, const char* 
     start = std::chrono::steady_clock::now();
     std::vector<std::vector<Index>> cuts;
     for (const auto& loop : out.loops) cuts.push_back(loop.vertices);
-    out.mesh.reduction = reduce_genus(found.loops.mesh, cuts);
+    out.mesh.reduction =
+        reduce_genus(found.loops.mesh, cuts,
+                     closed ? std::span<const HoleDisk>(closed->holes) : std::span<const HoleDisk>{});
     out.mesh.input_vertices = input.num_vertices();
     out.reduction_seconds = seconds_since(start);
 
@@ -203,6 +211,12 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.target_loops = std::move(pt.loops);
   out.source_genus = int(out.source_loops.size());
   out.target_genus = int(out.target_loops.size());
+  auto holes = [](const ParameterizedMesh& m) {
+    return int(std::count_if(m.reduction.patches.begin(), m.reduction.patches.end(),
+                             [](const ScaffoldPatch& p) { return p.hole != kInvalid; }));
+  };
+  out.source_holes = holes(out.source);
+  out.target_holes = holes(out.target);
   out.silhouette_landmarks = options.silhouette_landmarks;
 
   if (!options.landmarks.empty() || !options.tunnels.empty()) add_landmarks(out, options);

@@ -45,6 +45,7 @@ struct CrossParameterization {
   ParameterizedMesh source, target;
   std::vector<JacobiLoop> source_loops, target_loops;  ///< as traced (vertex ids of the loop stage's mesh)
   int source_genus = 0, target_genus = 0;
+  int source_holes = 0, target_holes = 0;  ///< boundary loops, each closed by a hole disk
   /// The landmark vertex pairs as given; pair k is base corner 4 + S + 4 T + k of both partitions
   /// (S silhouette landmarks, T landmark tunnels), unless it is a pair of silhouette corners.
   std::vector<LandmarkPair> landmarks;
@@ -70,7 +71,9 @@ struct CrossParameterization {
   } seconds;
 };
 
-/// \pre both meshes closed, manifold, one component, corner tables built.
+/// An open mesh has each boundary loop closed by a hole disk first (close_holes()), a scaffold patch
+/// of its own (ScaffoldPatch::hole) that the morph never shows while that mesh is on screen.
+/// \pre both meshes manifold, one component, corner tables built.
 /// \throw LandmarkError for landmarks that cannot be honoured (see landmarks.h).
 /// \throw TopologyError when a stage fails (the message names the mesh: "source: ..." / "target: ...").
 CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,

@@ -1413,7 +1413,8 @@ private:
     std::vector<std::uint64_t> chain_edges;
     std::vector<Fix> fixes;
     for (std::size_t i = 0; i + 1 < reduction.patches.size(); i += 2) {
-      if (reduction.patches[i].landmark) continue;  // already a seam: the twin sides of its disks
+      if (reduction.patches[i].hole != kInvalid) break;  // hole disks follow the loops' pairs
+      if (reduction.patches[i].landmark) continue;       // already a seam: the twin sides of its disks
       const auto& b0 = reduction.patches[i].boundary;
       const auto& b1 = reduction.patches[i + 1].boundary;
       const std::size_t n = b0.size();
@@ -1431,6 +1432,24 @@ private:
         m.target_twin[at[1][j]] = at[0][j];
         fixes.push_back({at[0][j], loop[0][j], loop[0][j], 0.0});
         fixes.push_back({at[1][j], loop[0][j], loop[0][j], 0.0});
+      }
+    }
+    // A hole disk's rim has one copy: a seam without twins.
+    for (std::size_t i = 0; i < reduction.patches.size(); ++i) {
+      if (reduction.patches[i].hole == kInvalid) continue;
+      LoopCopies copies;
+      copies.loop[0] = reduction.patches[i].boundary;
+      trace_loop_copy(i, 0, copies);
+      const auto& loop = copies.loop[0];
+      const auto& at = copies.at[0];
+      const std::size_t n = loop.size();
+      for (std::size_t j = 0; j < n; ++j) {
+        fixes.push_back({at[j], loop[j], loop[j], 0.0});
+        for (const ChainPoint& p : copies.chain[0][j])
+          fixes.push_back({p.vertex, loop[j], loop[(j + 1) % n], p.lambda});
+        const std::vector<ChainPoint> line = edge_chain(at[j], copies.chain[0][j], at[(j + 1) % n]);
+        for (std::size_t e = 0; e + 1 < line.size(); ++e)
+          chain_edges.push_back(edge_key(line[e].vertex, line[e + 1].vertex));
       }
     }
     classify_target_scaffold(chain_edges);

@@ -154,8 +154,13 @@ std::string percent(double share) {
 
 std::string genus_failure(const char* end, int genus, const char* role, int wanted) {
   const std::string figure =
-      genus < 0 ? std::string(" frame not a closed connected surface") : " genus " + std::to_string(genus);
+      genus < 0 ? std::string(" frame not a connected manifold surface") : " genus " + std::to_string(genus);
   return end + figure + " (" + role + " genus " + std::to_string(wanted) + ")";
+}
+
+std::string holes_failure(const char* end, int holes, const char* role, int wanted) {
+  return std::string(end) + " holes " + std::to_string(holes) + " (" + role + " holes " +
+         std::to_string(wanted) + ")";
 }
 
 }  // namespace
@@ -164,7 +169,8 @@ EndQuality measure_end(const Mesh& frame, const Mesh& input, std::span<const Ind
   EndQuality q;
   q.topology = validate_mesh(frame);
   const TopologyReport& r = q.topology;
-  q.genus = r.closed() && r.manifold() && r.components == 1 && r.genus ? *r.genus : -1;
+  q.genus = r.manifold() && r.components == 1 && r.genus ? *r.genus : -1;
+  q.holes = q.genus >= 0 ? int(r.boundary_loops) : -1;
   const double diagonal = bounding_box_diagonal(input);
   if (!(diagonal > 0)) return q;
   detail::invoke_both(
@@ -289,10 +295,12 @@ MetameshQuality measure_metamesh(const Metamesh& metamesh, const ParameterizedMe
 }
 
 std::vector<std::string> start_failures(const EndQuality& start, int source_genus,
-                                        const QualityLimits& limits) {
+                                        const QualityLimits& limits, int source_holes) {
   std::vector<std::string> failed;
   if (start.genus != source_genus)
     failed.push_back(genus_failure("start", start.genus, "source", source_genus));
+  else if (start.holes != source_holes)
+    failed.push_back(holes_failure("start", start.holes, "source", source_holes));
   if (!(start.distance() <= limits.start_distance)) {
     char text[96];
     std::snprintf(text, sizeof text, "start distance %.3g of the source's diagonal (limit %.3g)",
@@ -305,9 +313,13 @@ std::vector<std::string> start_failures(const EndQuality& start, int source_genu
   return failed;
 }
 
-std::vector<std::string> end_failures(const EndQuality& end, int target_genus, const QualityLimits& limits) {
+std::vector<std::string> end_failures(const EndQuality& end, int target_genus, const QualityLimits& limits,
+                                      int target_holes) {
   std::vector<std::string> failed;
-  if (end.genus != target_genus) failed.push_back(genus_failure("end", end.genus, "target", target_genus));
+  if (end.genus != target_genus)
+    failed.push_back(genus_failure("end", end.genus, "target", target_genus));
+  else if (end.holes != target_holes)
+    failed.push_back(holes_failure("end", end.holes, "target", target_holes));
   auto check = [&](const char* name, double figure, double limit, const char* unit) {
     if (!(figure <= limit))
       failed.push_back(std::string("end ") + name + " " + percent(figure) + unit + " (limit " +

@@ -37,7 +37,8 @@ inline constexpr std::size_t kCoverageSamples = std::size_t{1} << 17;
 /// One end of the map against its input. Distances relative to the input's bounding-box diagonal.
 struct EndQuality {
   TopologyReport topology;    ///< of the frame
-  int genus = -1;             ///< of the frame; -1 unless it is a closed, manifold, connected surface
+  int genus = -1;             ///< of the frame; -1 unless it is a manifold, orientable, connected surface
+  int holes = 0;              ///< its boundary loops (0: closed); -1 when genus is
   std::size_t faces = 0;      ///< faces of the frame
   double folded_area = 0;     ///< share of the frame's area facing against the input (rule above)
   double sliver_faces = 0;    ///< share of the frame's faces with a 3-D angle under 1 degree
@@ -111,10 +112,11 @@ struct QualityLimits {
 };
 
 /// The checks one end fails, each as one phrase naming the check, its figure and its limit (e.g.
-/// "end folded area 10.1% (limit 0.1%)"); empty when the end passes. The genus must be the input's.
+/// "end folded area 10.1% (limit 0.1%)"); empty when the end passes. The genus and the number of
+/// holes (boundary loops) must be the input's.
 std::vector<std::string> start_failures(const EndQuality& start, int source_genus,
-                                        const QualityLimits& limits = {});
+                                        const QualityLimits& limits = {}, int source_holes = 0);
 std::vector<std::string> end_failures(const EndQuality& end, int target_genus,
-                                      const QualityLimits& limits = {});
+                                      const QualityLimits& limits = {}, int target_holes = 0);
 
 }  // namespace genusmap

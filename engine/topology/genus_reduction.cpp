@@ -241,13 +241,61 @@ Separation first_separating_loop(const Mesh& cut, std::span<const std::array<Ind
   return separation;
 }
 
+/// No loop vertex on a hole disk: the loop search keeps its paths off the disks, but a saddle it
+/// starts from may lie on a rim.
+void require_loops_off_holes(const Mesh& mesh, std::span<const std::vector<Index>> loops,
+                             std::span<const HoleDisk> holes) {
+  if (holes.empty()) return;
+  std::vector<Index> hole_of(mesh.num_vertices(), kInvalid);
+  for (std::size_t h = 0; h < holes.size(); ++h)
+    for (Index f = holes[h].first_face; f < holes[h].first_face + holes[h].face_count; ++f)
+      for (int k = 0; k < 3; ++k) hole_of[mesh.vertex(3 * f + k)] = Index(h);
+  for (std::size_t i = 0; i < loops.size(); ++i)
+    for (Index v : loops[i])
+      if (hole_of[v] != kInvalid)
+        throw TopologyError(loop_name(i) + " touches hole " + std::to_string(hole_of[v]) + " at vertex " +
+                            std::to_string(v) + " (a tunnel's saddle lies on the rim of a hole)");
+}
+
 }  // namespace
 
-GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>> loops) {
+ClosedHoles close_holes(const Mesh& mesh) {
+  assert(mesh.has_corner_table());
+  ClosedHoles result;
+  result.mesh = mesh;
+  result.input_vertices = mesh.num_vertices();
+  result.input_faces = mesh.num_faces();
+  const std::vector<std::vector<Index>> loops = mesh.boundary_loops();
+  std::vector<Mesh::FillPatch> fills(loops.size());
+  detail::run_tasks(loops.size(), [&](std::size_t i) {
+    ScaffoldTopology topology = scaffold_topology(Index(loops[i].size()));
+    fills[i].interior_positions = solve_scaffold_positions(mesh, loops[i], topology);
+    fills[i].triangles = std::move(topology.triangles);
+  });
+  Mesh& out = result.mesh;
+  for (std::size_t i = 0; i < loops.size(); ++i) {
+    HoleDisk disk;
+    disk.first_face = out.fill_boundary_loop(loops[i], fills[i]);
+    disk.face_count = out.num_faces() - disk.first_face;
+    disk.centre = out.num_vertices() - 1;
+    disk.boundary = loops[i];
+    for (std::size_t j = 0; j < loops[i].size(); ++j)
+      disk.length += (mesh.position(loops[i][j]) - mesh.position(loops[i][(j + 1) % loops[i].size()])).norm();
+    result.holes.push_back(std::move(disk));
+    fills[i] = {};
+  }
+  result.hole_face.assign(out.num_faces(), 0);
+  std::fill(result.hole_face.begin() + result.input_faces, result.hole_face.end(), 1);
+  return result;
+}
+
+GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>> loops,
+                            std::span<const HoleDisk> holes) {
   assert(mesh.has_corner_table());
   require_closed(mesh);
   const Index input_vertices = mesh.num_vertices(), input_faces = mesh.num_faces();
   require_disjoint_loops(input_vertices, loops);
+  require_loops_off_holes(mesh, loops, holes);
 
   GenusReduction result;
   result.mesh = mesh;
@@ -323,6 +371,31 @@ GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>
   for (Index v = 0; v < input_vertices; ++v) result.original_vertex[v] = v;
   for (const auto& cut : cuts)
     for (std::size_t j = 0; j < cut.right.size(); ++j) result.original_vertex[cut.right[j]] = cut.left[j];
+  // Hole disks: their faces and interior vertices are scaffold (a rim vertex has a surface face).
+  std::vector<char> on_surface(out.num_vertices(), 0);
+  for (Index f = 0; f < input_faces; ++f)
+    for (int k = 0; k < 3; ++k) on_surface[out.vertex(3 * f + k)] = 1;
+  for (const HoleDisk& disk : holes)
+    for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f) {
+      result.scaffold_face[f] = 1;
+      for (int k = 0; k < 3; ++k) on_surface[out.vertex(3 * f + k)] = 0;
+    }
+  for (const HoleDisk& disk : holes)
+    for (Index v : disk.boundary) on_surface[v] = 1;
+  for (std::size_t h = 0; h < holes.size(); ++h) {
+    const HoleDisk& disk = holes[h];
+    for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f)
+      for (int k = 0; k < 3; ++k)
+        if (const Index v = out.vertex(3 * f + k); !on_surface[v]) result.original_vertex[v] = kInvalid;
+    ScaffoldPatch patch;
+    patch.side = 0;
+    patch.hole = Index(h);
+    patch.centre = disk.centre;
+    patch.first_face = disk.first_face;
+    patch.face_count = disk.face_count;
+    patch.boundary = disk.boundary;
+    result.patches.push_back(std::move(patch));
+  }
   result.scaffold_vertex.resize(out.num_vertices());
   for (Index v = 0; v < out.num_vertices(); ++v)
     result.scaffold_vertex[v] = result.original_vertex[v] == kInvalid;

@@ -1,6 +1,8 @@
 #pragma once
 /// Genus reduction (seed s.5): cut along Jacobi loops, close each of the two holes a cut makes with
-/// a scaffold patch, and record which part of the result is scaffold.
+/// a scaffold patch, and record which part of the result is scaffold. An open input's own boundary
+/// loops are closed the same way before the loop search (close_holes): hole disks, scaffold patches
+/// of one side each.
 #include <span>
 #include <vector>
 
@@ -10,7 +12,7 @@ namespace genusmap {
 
 /// One scaffold patch: a disk of concentric rings closing one side of a cut loop.
 struct ScaffoldPatch {
-  Index loop = kInvalid;    ///< index of the loop in the input list
+  Index loop = kInvalid;    ///< index of the loop in the input list; kInvalid for a hole disk
   Index side = 0;           ///< 0: faces left of the loop kept the original vertices; 1: the copies
   Index centre = kInvalid;  ///< the centre vertex (the negative constraint of the implicit morph)
   Index first_face = 0;     ///< the patch's faces are first_face .. first_face + face_count - 1
@@ -21,11 +23,39 @@ struct ScaffoldPatch {
                                 ///< base sides, which then hold the full list)
   bool landmark = false;        ///< a landmark tunnel's disk: a base patch of its own, kept open (never
                                 ///< shown, never closed by the morph)
+  Index hole = kInvalid;        ///< a hole disk: the index of the input's boundary loop it closes
+                                ///< (close_holes()); it has no twin, and is never shown while its
+                                ///< mesh is the one on screen
 };
+
+/// One boundary loop of an open input closed by a disk built as a scaffold patch is.
+struct HoleDisk {
+  std::vector<Index> boundary;  ///< the loop in boundary order: the input's faces hold
+                                ///< boundary[j] -> boundary[j + 1], the disk the reverse
+  Index centre = kInvalid;      ///< the disk's centre vertex
+  Index first_face = 0;         ///< the disk's faces: first_face .. first_face + face_count - 1
+  Index face_count = 0;
+  double length = 0;  ///< of the boundary loop
+};
+
+struct ClosedHoles {
+  Mesh mesh;                                  ///< closed, manifold; corner table built
+  std::vector<HoleDisk> holes;                ///< in the order of Mesh::boundary_loops() of the input
+  Index input_vertices = 0, input_faces = 0;  ///< the input's vertices and faces come first, unchanged
+  std::vector<char> hole_face;                ///< #F of mesh: 1 for the disks' faces
+};
+
+/// Every boundary loop of `mesh` closed by a disk of concentric rings with interior positions from
+/// the same Laplace solve as a scaffold patch (see reduce_genus()). The input's vertices and faces
+/// keep their indices and positions; each disk's interior vertices and faces follow, disk by disk.
+/// A closed mesh comes back as it is, with no hole. Deterministic whatever the number of threads.
+/// \pre corner table built, manifold.
+ClosedHoles close_holes(const Mesh& mesh);
 
 struct GenusReduction {
   Mesh mesh;                           ///< closed, manifold, genus g - k; corner table built
-  std::vector<ScaffoldPatch> patches;  ///< 2 per loop: patches[2i] and patches[2i+1] close loop i
+  std::vector<ScaffoldPatch> patches;  ///< 2 per loop: patches[2i] and patches[2i+1] close loop i;
+                                       ///< then one per hole disk
   std::vector<char> scaffold_face;     ///< #F of `mesh`: 1 for scaffold faces
   std::vector<char> scaffold_vertex;   ///< #V of `mesh`: 1 for interior scaffold vertices
   std::vector<Index> original_vertex;  ///< #V of `mesh`: the input vertex it copies, or kInvalid (scaffold)
@@ -47,9 +77,15 @@ struct GenusReduction {
 /// patch's faces in patch order. patches[2i].boundary is loops[i] as given; patches[2i+1].boundary
 /// is the copies of loops[i][0], loops[i][n-1], ..., loops[i][1]. Deterministic whatever the
 /// number of threads.
+/// Hole disks (`holes`, on `mesh`: faces, rims and centres of close_holes(), still valid after the
+/// loop search when its paths avoided the disks) become scaffold patches too, after the loops'
+/// 2 k: one patch each (side 0, `hole` its index), their faces scaffold, their interior vertices
+/// scaffold vertices.
 /// \pre corner table built. \throw TopologyError when the mesh has a boundary edge, a loop is not
-/// a simple closed edge path, two loops share a vertex, or cutting the loops separates the mesh
-/// (the message names the first loop whose cut, after those before it, splits it).
-GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>> loops);
+/// a simple closed edge path, two loops share a vertex, a loop touches a hole disk, or cutting the
+/// loops separates the mesh (the message names the first loop whose cut, after those before it,
+/// splits it).
+GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>> loops,
+                            std::span<const HoleDisk> holes = {});
 
 }  // namespace genusmap

@@ -22,7 +22,8 @@ std::uint64_t edge_key(Index a, Index b) {
 /// The mesh being refined, with what tracing needs to know about every face and edge.
 class LoopTracer {
 public:
-  LoopTracer(const Mesh& mesh, const ReebGraph& graph) : mesh_(mesh), graph_(graph) {
+  LoopTracer(const Mesh& mesh, const ReebGraph& graph, std::span<const char> avoid)
+      : mesh_(mesh), graph_(graph), avoid_(avoid) {
     origin_.resize(mesh_.num_faces());
     std::iota(origin_.begin(), origin_.end(), Index{0});
   }
@@ -30,8 +31,8 @@ public:
   /// Continues on a mesh refined by earlier tracing, whose faces map to the graph's faces through
   /// `origin`, with the given loops' edges already blocked.
   LoopTracer(const Mesh& refined, std::span<const Index> origin, const ReebGraph& graph,
-             std::span<const std::vector<Index>> kept_loops)
-      : mesh_(refined), graph_(graph), origin_(origin.begin(), origin.end()) {
+             std::span<const std::vector<Index>> kept_loops, std::span<const char> avoid)
+      : mesh_(refined), graph_(graph), avoid_(avoid), origin_(origin.begin(), origin.end()) {
     for (const auto& loop : kept_loops)
       for (std::size_t i = 0; i < loop.size(); ++i)
         blocked_.insert(edge_key(loop[i], loop[(i + 1) % loop.size()]));
@@ -47,17 +48,19 @@ public:
         if (accept(arc)) return true;
       return false;
     };
+    auto avoided = [&](Index f) { return !avoid_.empty() && avoid_[origin_[f]] != 0; };
     auto in_branch = [&](Index f) {
-      return labelled(f, [&](Index arc) { return std::binary_search(arcs.begin(), arcs.end(), arc); });
+      return !avoided(f) &&
+             labelled(f, [&](Index arc) { return std::binary_search(arcs.begin(), arcs.end(), arc); });
     };
 
     std::vector<Index> starts;
     for_each_face_around(from, [&](Index f) {
-      if (labelled(f, [&](Index arc) { return arc == first_arc; })) starts.push_back(f);
+      if (!avoided(f) && labelled(f, [&](Index arc) { return arc == first_arc; })) starts.push_back(f);
     });
     std::vector<char> target(mesh_.num_faces(), 0);
     for_each_face_around(to, [&](Index f) {
-      if (labelled(f, [&](Index arc) { return arc == last_arc; })) target[f] = 1;
+      if (!avoided(f) && labelled(f, [&](Index arc) { return arc == last_arc; })) target[f] = 1;
     });
     const detail::FacePath face_path = detail::shortest_face_path(mesh_, starts, target, [&](Index c) {
       return !blocked(mesh_.vertex(Mesh::next(c)), mesh_.vertex(Mesh::prev(c))) &&
@@ -65,7 +68,8 @@ public:
     });
     if (face_path.reached == kInvalid)
       throw TopologyError("no admissible face path between saddle vertices " + std::to_string(from) +
-                          " and " + std::to_string(to));
+                          " and " + std::to_string(to) +
+                          (avoid_.empty() ? "" : " that stays off the disks closing the mesh's holes"));
     // New faces inherit the Reeb labels of the face they were cut from.
     std::vector<Index> path =
         detail::extract_edge_path(mesh_, from, to, face_path, [&](const detail::Refinement& step) {
@@ -101,6 +105,7 @@ private:
 
   Mesh mesh_;
   const ReebGraph& graph_;
+  std::span<const char> avoid_;  // per face of the graph's mesh: paths never enter it
   std::vector<Index> origin_;
   std::unordered_set<std::uint64_t> blocked_;  // edges of loops traced so far
 };
@@ -126,9 +131,11 @@ JacobiLoop trace_loop(LoopTracer& tracer, const ReebGraph& graph, const LoopPair
 
 }  // namespace
 
-JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs) {
+JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs,
+                               std::span<const char> avoid_face) {
   assert(mesh.has_corner_table());
-  LoopTracer tracer(mesh, graph);
+  assert(avoid_face.empty() || avoid_face.size() == mesh.num_faces());
+  LoopTracer tracer(mesh, graph, avoid_face);
   JacobiLoops result;
   result.input_vertices = mesh.num_vertices();
   for (const LoopPair& pair : pairs) result.loops.push_back(trace_loop(tracer, graph, pair));
@@ -138,7 +145,7 @@ JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::sp
 }
 
 JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGraph& graph,
-                         const LoopPair& pair) {
+                         const LoopPair& pair, std::span<const char> avoid_face) {
   if (k >= current.loops.size()) throw TopologyError("there is no loop " + std::to_string(k) + " to retrace");
   std::vector<std::vector<Index>> kept;
   std::vector<char> on_kept(current.mesh.num_vertices(), 0);
@@ -151,7 +158,7 @@ JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGr
   if (on_kept[split] || on_kept[merge])
     throw TopologyError("the new loop for tunnel " + std::to_string(k) +
                         " would touch another loop at a saddle");
-  LoopTracer tracer(current.mesh, current.origin_face, graph, kept);
+  LoopTracer tracer(current.mesh, current.origin_face, graph, kept, avoid_face);
   JacobiLoops result;
   result.input_vertices = current.input_vertices;
   result.loops = current.loops;
@@ -162,14 +169,15 @@ JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGr
 }
 
 std::optional<JacobiLoops> choose_loop_homotopy(const Mesh& mesh, const JacobiLoops& current,
-                                                const HomotopyChoice& choice) {
+                                                const HomotopyChoice& choice,
+                                                std::span<const char> avoid_face) {
   const MorseFunction function = fair_morse_function(mesh, choice.orientation);
   const ReebGraph graph = build_reeb_graph(mesh, function.rank);
   const std::vector<LoopPair> pairs = pair_saddles(graph);
   // A function of degenerate geometry can have fewer pairs than the surface has tunnels, so
   // whether the chosen loop exists under it is known only now.
   if (choice.loop >= pairs.size() || choice.loop >= current.loops.size()) return std::nullopt;
-  return retrace_loop(current, choice.loop, graph, pairs[choice.loop]);
+  return retrace_loop(current, choice.loop, graph, pairs[choice.loop], avoid_face);
 }
 
 std::string independent_loops_defect(const Mesh& mesh, std::span<const JacobiLoop> loops) {
@@ -194,7 +202,8 @@ std::string independent_loops_defect(const Mesh& mesh, std::span<const JacobiLoo
   return {};
 }
 
-TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation) {
+TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation,
+                              std::span<const char> avoid_face) {
   using Clock = std::chrono::steady_clock;
   auto seconds_since = [](Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
@@ -227,7 +236,7 @@ TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation) 
                         ": the geometry is too degenerate to find one loop per tunnel");
   }
   start = Clock::now();
-  out.loops = trace_jacobi_loops(mesh, out.graph, out.pairs);
+  out.loops = trace_jacobi_loops(mesh, out.graph, out.pairs, avoid_face);
   out.trace_seconds = seconds_since(start);
   return out;
 }

@@ -32,9 +32,12 @@ struct JacobiLoops {
   Index input_vertices = 0;        ///< vertices 0 .. input_vertices - 1 are the input's, unmoved
 };
 
+/// avoid_face: empty, or per face of `mesh` 1 where no path may go (the disks closing an open
+/// input's holes, close_holes()): loops then share no vertex with those faces but a saddle's.
 /// \pre mesh: corner table built, closed manifold; graph and pairs computed on it.
 /// \throw TopologyError when a branch has no admissible face path.
-JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs);
+JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::span<const LoopPair> pairs,
+                               std::span<const char> avoid_face = {});
 
 /// Homotopy choice (seed Figure 7): a loop goes around a tunnel or around its handle depending on
 /// the function. Replaces loop k of `current` by the loop of `pair`, traced with another function
@@ -43,7 +46,7 @@ JacobiLoops trace_jacobi_loops(const Mesh& mesh, const ReebGraph& graph, std::sp
 /// loop's saddles lie on another loop. The caller checks that the combination is still a set of g
 /// independent loops.
 JacobiLoops retrace_loop(const JacobiLoops& current, std::size_t k, const ReebGraph& graph,
-                         const LoopPair& pair);
+                         const LoopPair& pair, std::span<const char> avoid_face = {});
 
 /// A homotopy choice for one tunnel (seed Figure 7): loop `loop` traced with the fair Morse function
 /// of another screen orientation.
@@ -61,7 +64,8 @@ struct HomotopyChoice {
 /// \throw what fair_morse_function() and retrace_loop() throw. The caller checks the final set with
 /// independent_loops_defect(): one choice can make the set dependent and a later one repair it.
 std::optional<JacobiLoops> choose_loop_homotopy(const Mesh& mesh, const JacobiLoops& current,
-                                                const HomotopyChoice& choice);
+                                                const HomotopyChoice& choice,
+                                                std::span<const char> avoid_face = {});
 
 /// Empty when `loops` are simple closed edge paths of `mesh`, pairwise vertex-disjoint, and cutting
 /// along all of them leaves one connected surface of genus 0; otherwise the first defect found.
@@ -79,6 +83,8 @@ struct TunnelLoops {
 
 /// The seed's loop search: fair Morse function of screen height, critical points, Reeb graph,
 /// extended-persistence pairs, Jacobi loops. \pre corner table built, closed manifold, one component.
-TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation = Orientation::standard());
+/// avoid_face as for trace_jacobi_loops().
+TunnelLoops find_tunnel_loops(const Mesh& mesh, const Orientation& orientation = Orientation::standard(),
+                              std::span<const char> avoid_face = {});
 
 }  // namespace genusmap
