@@ -338,7 +338,11 @@ std::vector<PairSpec> pair_specs(const Options& o) {
                                                         {"3holes.off", "fertility.off"},
                                                         {"bunny-30k.obj", "kitten-750v.obj"},
                                                         {"fish-945v.obj", "knight-502v.off"},
-                                                        {"torus-2304v.obj", "spot.obj"}};
+                                                        {"torus-2304v.obj", "spot.obj"},
+                                                        // Open surfaces: holes closed by hole disks.
+                                                        {"bad/hand-open-boundary.obj", "spot.obj"},
+                                                        {"spot.obj", "bad/hand-open-boundary.obj"},
+                                                        {"bad/hand-open-boundary.obj", "fertility.off"}};
   auto stem = [](const std::string& file) { return fs::path(file).stem().string(); };
   for (const auto& [from, to] : shared)
     pairs.push_back({stem(from) + " -> " + stem(to), {from, {}}, {to, {}}, true});
@@ -360,6 +364,12 @@ std::vector<PairSpec> pair_specs(const Options& o) {
       name += " + ";
       name += k;
       pairs.push_back({name, generate(3), generate(1), false});
+      // An open plate: genus 2 with three holes, onto a closed genus-0 plate.
+      InputSpec open = generate(2);
+      open.file = "generated-g2-3holes-" + k + ".obj";
+      open.make.back() = open.file;
+      open.make.insert(open.make.end() - 2, {"--holes", "3"});
+      pairs.push_back({"generated open g2 (3 holes) -> g0, " + k + " + " + k, open, generate(0), false});
     }
   if (o.refined) {
     // Loop refinement, one level: x4 faces; fertility -> armadillo as in the table, at 36k + 117k.

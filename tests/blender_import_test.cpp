@@ -57,3 +57,22 @@ TEST_CASE("Blender imports the plain and quantized textured morph, and refuses m
   REQUIRE(m.contains("error"));
   CHECK(m["error"].get<std::string>().find("EXT_meshopt_compression") != std::string::npos);
 }
+
+TEST_CASE("Blender imports the morph of an open surface: every part with its shape key, and the action",
+          "[blender][open_surface]") {
+  if (run_command("command -v blender > /dev/null").exit_code != 0) {
+    WARN("skipped: blender is not installed (apt-get install blender python3-numpy)");
+    return;
+  }
+  const auto folder = scratch_folder("blender-open");
+  const auto src = folder / "open.obj", dst = folder / "plate.obj", glb = folder / "open.glb";
+  REQUIRE(run_tool("generate --genus 1 --faces 2000 --holes 2 -o " + src.string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 0 --faces 1500 -o " + dst.string()).exit_code == 0);
+  REQUIRE(wrote_outputs(run_tool("morph " + src.string() + " " + dst.string() + " --frames 5 -o " + glb.string())));
+  const nlohmann::json r = blender_import(glb);
+  INFO(r.dump());
+  REQUIRE_FALSE(r.contains("error"));
+  CHECK(r["meshes"].get<int>() > 1);
+  CHECK(r["shape_keys"] == r["meshes"]);
+  CHECK(r["actions"].get<int>() >= 1);
+}

@@ -277,3 +277,56 @@ TEST_CASE("what open surfaces do not lift: several parts, non-manifold input, th
   CHECK(loops.exit_code == 3);
   CHECK_THAT(loops.err, Catch::Contains("not closed"));
 }
+
+TEST_CASE("three.js plays an open surface's morph: SRC with its holes at the start, DST at the end",
+          "[open_surface][threejs]") {
+  const std::filesystem::path clients = GENUSMAP_CLIENTS;
+  if (!std::filesystem::exists(clients / "node_modules" / "three"))
+    FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
+  const auto folder = scratch_folder("open-threejs");
+  const auto src = folder / "src.glb", dst = folder / "dst.glb", glb = folder / "morph.glb";
+  // Holes on the plate's faces (+z, -z: seen by the camera on +z) and at its +x end.
+  REQUIRE(run_tool("generate --genus 0 --faces 4000 --holes 5 -o " + src.string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 1 --faces 4000 -o " + dst.string()).exit_code == 0);
+  REQUIRE(wrote_outputs(
+      run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() + " --frames 8 --duration 2")));
+  const TopologyReport a = validate_mesh(io::read_mesh(src).mesh), b = validate_mesh(io::read_mesh(dst).mesh);
+  REQUIRE(a.boundary_loops >= 4);
+  std::string box;
+  for (int k = 0; k < 3; ++k) box += std::to_string(std::min(a.bbox_min[k], b.bbox_min[k])) + ",";
+  for (int k = 0; k < 3; ++k)
+    box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
+  const ToolRun render = run_client("render_gltf.js", "--out " + (folder / "shots").string() + " --box " + box +
+                                                          " " + src.string() + " " + dst.string() + " " +
+                                                          glb.string() + ":0,end");
+  INFO(render.out << render.err);
+  REQUIRE(render.exit_code == 0);
+  std::map<std::string, std::string> png;
+  for (const auto& f : nlohmann::json::parse(render.out)) {
+    const std::string file = std::filesystem::path(f["file"].get<std::string>()).filename().string();
+    png[file == "morph.glb" ? std::to_string(f["appliedTime"].get<double>()) : file] = f["png"].get<std::string>();
+  }
+  REQUIRE(png.size() == 4);
+  auto compare = [&](const std::string& x, const std::string& y) {
+    const ToolRun run = run_client("compare_png.js", "--tolerance 16 " + x + " " + y);
+    INFO(run.err);
+    REQUIRE(run.exit_code == 0);
+    return nlohmann::json::parse(run.out);
+  };
+  const auto at_start = compare(png[std::to_string(0.0)], png["src.glb"]);
+  const auto at_end = compare(png[std::to_string(2.0)], png["dst.glb"]);
+  INFO("start vs SRC " << at_start.dump() << "\nend vs DST " << at_end.dump());
+  // The holes show at the start as they do in SRC alone: a hole disk drawn there would differ.
+  CHECK(at_start["silhouetteFraction"].get<double>() <= 0.002);
+  CHECK(at_start["fraction"].get<double>() <= 0.02);
+  CHECK(at_end["silhouetteFraction"].get<double>() <= 0.01);
+  CHECK(at_end["fraction"].get<double>() <= 0.05);
+  // And the comparison sees a hole: SRC differs from the same plate closed.
+  const auto closed = folder / "closed.glb";
+  REQUIRE(run_tool("generate --genus 0 --faces 4000 -o " + closed.string()).exit_code == 0);
+  const ToolRun again = run_client("render_gltf.js", "--out " + (folder / "shots2").string() + " --box " + box +
+                                                         " " + closed.string());
+  REQUIRE(again.exit_code == 0);
+  const auto closed_png = nlohmann::json::parse(again.out)[0]["png"].get<std::string>();
+  CHECK(compare(closed_png, png["src.glb"])["fraction"].get<double>() > at_start["fraction"].get<double>());
+}
