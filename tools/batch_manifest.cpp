@@ -63,6 +63,10 @@ void read_job(const nlohmann::json& j, const std::filesystem::path& folder, Batc
       e.job.quantize = value.get<bool>();
     } else if (key == "compress" && value.is_string() && value.get<std::string>() == "meshopt") {
       e.job.compress = value.get<std::string>();
+    } else if (key == "align" && (value == "auto" || value == "none")) {
+      e.job.align = value.get<std::string>();
+    } else if (key == "morph_space" && (value == "target" || value == "aligned")) {
+      e.job.morph_space = value.get<std::string>();
     } else if (key == "landmarks" && value.is_string()) {
       e.job.landmarks = resolve(value.get<std::string>());
     } else {

@@ -1,5 +1,6 @@
 #include "cli_common.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -245,6 +246,56 @@ void emit_report(const nlohmann::json& report, const std::string& json, bool qui
     }
     if (!quiet) print_text();
   }
+}
+
+void add_align_option(CLI::App* command, std::string& align) {
+  command
+      ->add_option("--align", align,
+                   "auto (default): find the similarity (rotation, uniform scale, translation) taking DST "
+                   "onto SRC and view DST from the direction matching SRC's view, so both silhouettes "
+                   "correspond; the report's `alignment` gives it. When --dst-up or --dst-view is given, "
+                   "that orients DST and the alignment is only reported. none: DST is oriented by "
+                   "--dst-up/--dst-view (default 0,1,0 / 0,0,-1) alone")
+      ->check(CLI::IsMember({"auto", "none"}));
+}
+
+PairAlignment align_pair(const std::string& mode, const gm::Mesh& source, const gm::Mesh& target,
+                         bool target_orientation_given, gm::CrossParameterizationOptions& options) {
+  if (mode == "none") return {};
+  if (mode != "auto") throw CommandError{kExitUsage, "align: '" + mode + "' is neither auto nor none"};
+  PairAlignment pair{gm::align_surfaces(source, target), !target_orientation_given};
+  if (pair.orients_target)
+    options.target_orientation = pair.alignment->target_orientation(options.source_orientation);
+  return pair;
+}
+
+nlohmann::json alignment_json(const PairAlignment& pair) {
+  const gm::Alignment& a = *pair.alignment;
+  nlohmann::json rotation = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) rotation.push_back({a.rotation(i, 0), a.rotation(i, 1), a.rotation(i, 2)});
+  return {{"rotation", rotation},
+          {"scale", a.scale},
+          {"translation", {a.translation.x(), a.translation.y(), a.translation.z()}},
+          {"residual", a.residual},
+          {"coarse_residual", a.coarse_residual},
+          {"candidate", a.candidate},
+          {"iterations", a.iterations},
+          {"orients_target", pair.orients_target},
+          {"seconds", a.seconds}};
+}
+
+void print_alignment_text(const nlohmann::json& report) {
+  if (!report.contains("alignment")) return;
+  const auto& a = report["alignment"];
+  const auto& r = a["rotation"];
+  const double trace = r[0][0].get<double>() + r[1][1].get<double>() + r[2][2].get<double>();
+  const double angle = std::acos(std::clamp((trace - 1) / 2, -1.0, 1.0)) * 180 / 3.141592653589793;
+  std::printf(
+      "alignment DST onto SRC: %.1f degree rotation, scale %.4g, residual %.3g%% of the diagonal "
+      "(candidate %d, %.3f s)%s\n",
+      angle, a["scale"].get<double>(), 100 * a["residual"].get<double>(), a["candidate"].get<int>(),
+      a["seconds"].get<double>(),
+      a["orients_target"].get<bool>() ? "" : "; DST oriented by --dst-up/--dst-view");
 }
 
 }  // namespace genusmap::cli

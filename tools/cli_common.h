@@ -5,10 +5,12 @@
 /// failed), 2 usage error, 3 invalid input.
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "alignment.h"
 #include "cross_parameterization.h"
 #include "mesh_io.h"
 #include "metamesh_quality.h"
@@ -70,6 +72,26 @@ CrossParameterizationOptions pair_options(const std::string& src_up, const std::
 void add_orientation_options(CLI::App* command, std::string& up, std::string& view);
 void add_pair_orientation_options(CLI::App* command, std::string& src_up, std::string& src_view,
                                   std::string& dst_up, std::string& dst_view);
+
+/// --align and its help: `auto` (the default) or `none`.
+void add_align_option(CLI::App* command, std::string& align);
+
+/// What --align gives a pair: with `auto`, the similarity taking DST onto SRC (align_surfaces());
+/// it orients DST (Alignment::target_orientation of SRC's orientation) unless the user gave
+/// --dst-up or --dst-view (`target_orientation_given`), which then win. With `none`, nothing.
+struct PairAlignment {
+  std::optional<Alignment> alignment;
+  bool orients_target = false;
+};
+/// \throw CommandError (usage) for a mode other than auto or none.
+PairAlignment align_pair(const std::string& mode, const Mesh& source, const Mesh& target,
+                         bool target_orientation_given, CrossParameterizationOptions& options);
+
+/// The report's "alignment": rotation (3 rows), scale, translation, residual (of SRC's diagonal),
+/// coarse_residual, candidate, iterations, orients_target, seconds.
+nlohmann::json alignment_json(const PairAlignment& pair);
+/// Its line in a text report (nothing without an alignment).
+void print_alignment_text(const nlohmann::json& report);
 
 /// \throw CommandError (usage) unless a mesh writer is registered for the path's extension.
 void check_output_extension(const std::string& path);

@@ -52,6 +52,7 @@ struct MapCommand {
   bool json = false;
   bool embed_textures = false;  ///< texture images inside the glTF (else referenced by relative URI)
   std::string src_up, src_view, dst_up, dst_view;
+  std::string align = "auto";  ///< --align: auto or none
   int refine_passes = MetameshOptions{}.max_passes;
   double tolerance = MetameshOptions{}.tolerance;
 };

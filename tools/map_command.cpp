@@ -143,6 +143,7 @@ void print_map_text(const nlohmann::json& j) {
                 m["loops"].get<std::size_t>(), m["prepared_vertices"].get<unsigned>(),
                 m["prepared_faces"].get<unsigned>());
   }
+  print_alignment_text(j);
   const auto& meta = j["metamesh"];
   std::printf("metamesh  %u vertices, %u faces, %d refinement passes%s\n", meta["vertices"].get<unsigned>(),
               meta["faces"].get<unsigned>(), meta["refinement_passes"].get<int>(),
@@ -192,6 +193,7 @@ CLI::App* add_map_command(CLI::App& app, MapCommand& command) {
                   "Landmark file (JSON): vertex pairs the map takes exactly onto each other, and landmark "
                   "tunnels it maps loop to loop and keeps open");
   add_pair_orientation_options(map, command.src_up, command.src_view, command.dst_up, command.dst_view);
+  add_align_option(map, command.align);
   map->add_option("--refine", command.refine_passes,
                   "Refinement passes at most (default 48; 0 keeps the source connectivity)")
       ->check(CLI::Range(0, 1000));
@@ -229,6 +231,8 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
   const gm::Mesh source = load_closed_surface(command.source, &inputs.source);
   const gm::Mesh target = load_closed_surface(command.target, &inputs.target);
   load_landmarks(command.landmarks, source, target, options);
+  const PairAlignment aligned = align_pair(command.align, source, target,
+                                           !command.dst_up.empty() || !command.dst_view.empty(), options);
   const gm::CrossParameterization result =
       cross_parameterize_files(source, target, options, command.source, command.target, command.landmarks);
   const auto check_start = std::chrono::steady_clock::now();
@@ -244,7 +248,8 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
     gm::io::write_morph_target_gltf(result.metamesh.mesh, result.metamesh.target, command.out, "target");
   }
   nlohmann::json report = map_report(command.source, command.target, result, quality, check_seconds);
-  if (inputs.any()) report["attributes"] = inputs.json();       // inputs without any: the report as before
+  if (inputs.any()) report["attributes"] = inputs.json();  // inputs without any: the report as before
+  if (aligned.alignment) report["alignment"] = alignment_json(aligned);  // --align none: as before
   report["seconds"]["command"] = seconds_since(command_start);  // reading, the map, the file, the checks
   if (command.json)
     std::cout << report.dump(2) << '\n';

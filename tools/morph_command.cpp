@@ -101,6 +101,7 @@ void print_morph_text(const nlohmann::json& j) {
     std::printf("%-9s %s: genus %d, %u vertices, %zu loops\n", role, m["file"].get<std::string>().c_str(),
                 m["genus"].get<int>(), m["vertices"].get<unsigned>(), m["loops"].get<std::size_t>());
   }
+  print_alignment_text(j);
   const auto& a = j["animation"];
   const auto& c = j["checks"];
   std::printf("metamesh  %u vertices, %u faces\n", j["metamesh"]["vertices"].get<unsigned>(),
@@ -149,6 +150,12 @@ gm::SubdivisionScheme check_job_options(const MorphJob& job) {
   if (!job.preview.empty() && gm::io::lower_extension(job.preview) != ".png")
     throw CommandError{kExitUsage, job.preview + ": the preview is written as PNG: use .png"};
   if (job.preview_frames < 1) throw CommandError{kExitUsage, "preview frames: at least 1"};
+  if (job.align != "auto" && job.align != "none")
+    throw CommandError{kExitUsage, "align: '" + job.align + "' is neither auto nor none"};
+  if (job.morph_space != "target" && job.morph_space != "aligned")
+    throw CommandError{kExitUsage, "morph space: '" + job.morph_space + "' is neither target nor aligned"};
+  if (job.morph_space == "aligned" && job.align != "auto")
+    throw CommandError{kExitUsage, "morph space aligned: needs align auto"};
   if (!job.compress.empty() && job.compress != "meshopt")
     throw CommandError{kExitUsage,
                        "compress: '" + job.compress + "' is not a codec genusmap writes (meshopt)"};
@@ -264,6 +271,21 @@ void write_preview(const MorphJob& job, const gm::Morph& result, const gm::Metam
   gm::io::write_preview_png(frames, preview_options, job.preview);
 }
 
+/// --morph-space aligned: DST, its corners' attribute positions and its tunnel points moved onto SRC
+/// by the alignment; its orientation turns with it (the same screen directions on the moved mesh).
+void move_target_onto_source(const gm::Alignment& alignment, gm::Mesh& target,
+                             gm::SurfaceAttributes& attributes, gm::CrossParameterizationOptions& options) {
+  gm::apply_alignment(alignment, target);
+  gm::apply_alignment(alignment, attributes.corner_positions);
+  for (gm::LandmarkTunnel& tunnel : options.tunnels) {
+    if (tunnel.target.point) *tunnel.target.point = alignment.apply(*tunnel.target.point);
+    if (tunnel.target.corners)
+      for (Eigen::Vector3d& c : *tunnel.target.corners) c = alignment.apply(c);
+  }
+  options.target_orientation =
+      gm::Orientation::from_rotation(options.target_orientation.rotation * alignment.rotation.transpose());
+}
+
 }  // namespace
 
 nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
@@ -273,8 +295,12 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   progress.stage(0, "reading");
   InputAttributes inputs;
   const gm::Mesh source = load_closed_surface(job.source, &inputs.source);
-  const gm::Mesh target = load_closed_surface(job.target, &inputs.target);
+  gm::Mesh target = load_closed_surface(job.target, &inputs.target);
   load_landmarks(job.landmarks, source, target, options);
+  const PairAlignment aligned =
+      align_pair(job.align, source, target, !job.dst_up.empty() || !job.dst_view.empty(), options);
+  if (job.morph_space == "aligned")
+    move_target_onto_source(*aligned.alignment, target, inputs.target, options);
   progress.stage(10, "map");
   const gm::CrossParameterization map =
       cross_parameterize_files(source, target, options, job.source, job.target, job.landmarks);
@@ -336,6 +362,10 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
     report["output"]["max_position_error"] = exported.file.max_position_error;
   }
   if (inputs.any()) report["attributes"] = inputs.json();  // inputs without any: the report as before
+  if (aligned.alignment) {                                 // --align none: the report as before
+    report["alignment"] = alignment_json(aligned);
+    report["alignment"]["morph_space"] = job.morph_space;
+  }
   if (!job.preview.empty()) {
     report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
     report["seconds"]["preview"] = preview_seconds;
@@ -369,6 +399,13 @@ CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
                     "tunnels it maps loop to loop and keeps open");
   add_pair_orientation_options(morph, command.job.src_up, command.job.src_view, command.job.dst_up,
                                command.job.dst_view);
+  add_align_option(morph, command.job.align);
+  morph
+      ->add_option("--morph-space", command.job.morph_space,
+                   "target (default): the GLB morphs SRC in its place into DST in its place; aligned: into "
+                   "DST moved onto SRC by the alignment (needs --align auto; the checks then measure "
+                   "against the moved DST)")
+      ->check(CLI::IsMember({"target", "aligned"}));
   morph
       ->add_option(
           "--time-scale", command.job.time_scale,

@@ -22,6 +22,8 @@ struct MorphJob {
   bool quantize = false;        ///< KHR_mesh_quantization
   std::string compress;         ///< "meshopt" (EXT_meshopt_compression, implies quantize) or "" for none
   bool embed_textures = false;  ///< texture images inside the glTF (else referenced by relative URI)
+  std::string align = "auto";   ///< --align: auto (DST onto SRC, align_pair()) or none
+  std::string morph_space = "target";  ///< --morph-space: target (DST in its place) or aligned (onto SRC)
 };
 
 /// Stage progress on standard error, only when it is a terminal (a build farm's logs stay clean)
