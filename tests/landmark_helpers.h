@@ -126,7 +126,11 @@ inline std::vector<Index> screen_extremes(const ParameterizedMesh& m,
 }
 
 /// The landmark-free map of a pair of shared meshes, made once per pair: it tells the regions and
-/// the loops.
+/// the loops. It sees both meshes under the standard orientation, so the CLI runs that use the
+/// landmarks found on it pass --align none (kAlignNone): an automatic alignment would view DST
+/// another way and put the landmarks in other regions.
+inline const std::string kAlignNone = " --align none";
+
 inline const CrossParameterization& plain_map(const std::string& from, const std::string& to) {
   static std::map<std::pair<std::string, std::string>, CrossParameterization> plain_maps;
   auto it = plain_maps.find({from, to});
@@ -144,9 +148,10 @@ std::string require_same_landmark_morph(const std::filesystem::path& folder, con
   std::string first;
   for (const int threads : {1, 2}) {
     const auto out = folder / ("morph-" + std::to_string(threads) + ".glb");
-    const ToolRun morph = run_tool("--threads " + std::to_string(threads) + " morph " + source + " " +
-                                   target + " --frames " + std::to_string(frames) + " --landmarks " +
-                                   landmarks.string() + " -o " + out.string() + " --json -");
+    const ToolRun morph =
+        run_tool("--threads " + std::to_string(threads) + " morph " + source + " " + target + kAlignNone +
+                 " --frames " + std::to_string(frames) + " --landmarks " + landmarks.string() + " -o " +
+                 out.string() + " --json -");
     INFO(morph.err);
     REQUIRE(wrote_outputs(morph));
     report(morph.out);
@@ -164,7 +169,8 @@ inline void require_batch_bytes(const std::filesystem::path& folder, const std::
                                 const std::string& expected) {
   write_text(folder / "manifest.json", R"({"jobs": [{"src": ")" + source + R"(", "dst": ")" + target +
                                            R"(", "out": "batch.glb", "frames": )" + std::to_string(frames) +
-                                           R"(, "landmarks": ")" + landmarks_name + R"("}]})");
+                                           R"(, "align": "none", "landmarks": ")" + landmarks_name +
+                                           R"("}]})");
   const ToolRun batch = run_tool("batch " + (folder / "manifest.json").string());
   INFO(batch.err << batch.out);
   REQUIRE(batch_wrote_outputs(batch));
@@ -181,8 +187,8 @@ inline void require_landmarks_refused(const std::filesystem::path& folder, const
   write_text(path, text);
   for (const std::string command : {"map", "morph"}) {
     const auto out = folder / "out.glb";
-    const ToolRun run = run_tool(command + " " + source + " " + target + " --landmarks " + path.string() +
-                                 " -o " + out.string());
+    const ToolRun run = run_tool(command + " " + source + " " + target + kAlignNone + " --landmarks " +
+                                 path.string() + " -o " + out.string());
     INFO(command << ": " << run.err);
     CHECK(run.exit_code == 3);
     CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);

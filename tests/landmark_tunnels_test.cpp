@@ -324,7 +324,7 @@ TEST_CASE("landmark tunnels from a file: map report, same bytes on any thread co
                  std::to_string(ss[1]) + R"(, "dst": )" + std::to_string(st[1]) +
                  R"(, "on_silhouette": true}]})");
   const ToolRun map =
-      run_tool("map " + fertility + " " + holes + " --landmarks " + file.string() + " --json");
+      run_tool("map " + fertility + " " + holes + kAlignNone + " --landmarks " + file.string() + " --json");
   INFO(map.err);
   REQUIRE(wrote_outputs(map));
   const auto report = nlohmann::json::parse(map.out);

@@ -223,7 +223,8 @@ TEST_CASE("map and morph take --landmarks, and the report gives each landmark's 
   const auto landmarks = folder / "spot-cow.json";
   write_text(landmarks, landmark_json(pairs));
 
-  const ToolRun map = run_tool("map " + spot + " " + cow + " --landmarks " + landmarks.string() + " --json");
+  const ToolRun map =
+      run_tool("map " + spot + " " + cow + kAlignNone + " --landmarks " + landmarks.string() + " --json");
   INFO(map.err);
   REQUIRE(wrote_outputs(map));
   const auto report = nlohmann::json::parse(map.out);
@@ -246,8 +247,9 @@ TEST_CASE("map and morph take --landmarks, and the report gives each landmark's 
                       holes = (shared_meshes() / "3holes.off").string();
     const auto lm = folder / "fertility-3holes.json";
     write_text(lm, landmark_json(pairs_of("fertility.off", "3holes.off", 3, 2)));
-    const ToolRun morph = run_tool("morph " + fertility + " " + holes + " --frames 5 --landmarks " +
-                                   lm.string() + " -o " + (folder / "fertility.glb").string() + " --json -");
+    const ToolRun morph =
+        run_tool("morph " + fertility + " " + holes + kAlignNone + " --frames 5 --landmarks " + lm.string() +
+                 " -o " + (folder / "fertility.glb").string() + " --json -");
     INFO(morph.err);
     REQUIRE(wrote_outputs(morph));
     const auto checks = nlohmann::json::parse(morph.out)["checks"];

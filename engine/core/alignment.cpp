@@ -371,14 +371,29 @@ Alignment align_surfaces(const Mesh& source, const Mesh& target, const Alignment
   for (std::size_t c = 0; c < starts.size(); ++c) scored.emplace_back(clouds.evaluate(starts[c], nullptr), c);
   std::sort(scored.begin(), scored.end());
 
-  // A few rounds for each of the best starts, then the best of them to convergence.
-  const std::size_t tried = std::min(options.refined_candidates, scored.size());
-  Refined best;
-  std::size_t winner = 0;
-  for (std::size_t k = 0; k < tried; ++k) {
-    const Refined r = refine(clouds, starts[scored[k].second], options.candidate_iterations);
-    if (k == 0 || r.residual < best.residual) best = r, winner = k;
+  // A few rounds for each of the best starts and for the files' own frame; among those that fit
+  // about as well as the best (a symmetric shape fits several ways), the one nearest the files'
+  // frame; then that one to convergence.
+  std::vector<std::size_t> tried;
+  for (std::size_t k = 0; k < std::min(options.refined_candidates, scored.size()); ++k) tried.push_back(k);
+  for (std::size_t k = tried.size(); k < scored.size(); ++k)
+    if (scored[k].second == starts.size() - 1) tried.push_back(k);
+  std::vector<Refined> refined;
+  double least = 0;
+  for (const std::size_t k : tried) {
+    refined.push_back(refine(clouds, starts[scored[k].second], options.candidate_iterations));
+    least = refined.size() == 1 ? refined.back().residual : std::min(least, refined.back().residual);
   }
+  const double limit = least * (1 + options.equal_fit);
+  std::size_t chosen = refined.size();
+  double nearest_angle = 0;
+  for (std::size_t i = 0; i < refined.size(); ++i) {
+    if (refined[i].residual > limit) continue;
+    const double angle = Eigen::AngleAxisd(orthonormalized(refined[i].similarity.rotation)).angle();
+    if (chosen == refined.size() || angle < nearest_angle) chosen = i, nearest_angle = angle;
+  }
+  const Refined& best = refined[chosen];
+  const std::size_t winner = tried[chosen];
   const Refined converged = refine(clouds, best.similarity, options.max_iterations);
 
   const TriangleTree3 source_tree(source), target_tree(target);

@@ -6,10 +6,12 @@
 ///
 /// Principal axes of both surfaces (area-weighted) give 24 proper rotations (axis order and signs);
 /// each, and the files' own frame, is scored by the symmetric trimmed distance between clouds of a
-/// few hundred surface samples (to the nearest sample's tangent plane); the best few are refined by trimmed
+/// few hundred surface samples (to the nearest sample's tangent plane); the best few and the files'
+/// frame are refined by trimmed
 /// ICP on closest-point pairs both ways (a point-to-plane Gauss-Newton step per round, Umeyama's
-/// point-to-point step where that does not lower the distance), the lowest residual wins and is polished
-/// against the exact surfaces. Same bits whatever the thread count: fixed sample order, closest points
+/// point-to-point step where that does not lower the distance); of those within a few percent of the
+/// lowest residual, the rotation nearest the files' frame wins and is polished against the exact
+/// surfaces. Same bits whatever the thread count: fixed sample order, closest points
 /// independent of the schedule, sequential reductions.
 #include <cstddef>
 #include <span>
@@ -28,7 +30,10 @@ struct AlignmentOptions {
   int candidate_iterations = 6;  ///< ICP rounds on the clouds for each refined candidate
   int max_iterations = 30;       ///< then for the best of them
   int final_iterations = 5;      ///< then on the exact surfaces
-  double trim = 0.9;             ///< fraction of each direction's closest-point pairs kept (the nearest)
+  /// Refined candidates within this relative margin of the lowest residual fit equally well; of
+  /// those, the rotation nearest the files' own frame wins (symmetric shapes fit several ways).
+  double equal_fit = 0.05;
+  double trim = 0.9;  ///< fraction of each direction's closest-point pairs kept (the nearest)
 };
 
 /// x_src ~ scale * rotation * x_dst + translation.
