@@ -68,7 +68,8 @@ TEST_CASE("Blender imports the morph of an open surface: every part with its sha
   const auto src = folder / "open.obj", dst = folder / "plate.obj", glb = folder / "open.glb";
   REQUIRE(run_tool("generate --genus 1 --faces 2000 --holes 2 -o " + src.string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 0 --faces 1500 -o " + dst.string()).exit_code == 0);
-  REQUIRE(wrote_outputs(run_tool("morph " + src.string() + " " + dst.string() + " --frames 5 -o " + glb.string())));
+  REQUIRE(wrote_outputs(
+      run_tool("morph " + src.string() + " " + dst.string() + " --frames 5 -o " + glb.string())));
   const nlohmann::json r = blender_import(glb);
   INFO(r.dump());
   REQUIRE_FALSE(r.contains("error"));

@@ -288,23 +288,24 @@ TEST_CASE("three.js plays an open surface's morph: SRC with its holes at the sta
   // Holes on the plate's faces (+z, -z: seen by the camera on +z) and at its +x end.
   REQUIRE(run_tool("generate --genus 0 --faces 4000 --holes 5 -o " + src.string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 1 --faces 4000 -o " + dst.string()).exit_code == 0);
-  REQUIRE(wrote_outputs(
-      run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() + " --frames 8 --duration 2")));
+  REQUIRE(wrote_outputs(run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+                                 " --frames 8 --duration 2")));
   const TopologyReport a = validate_mesh(io::read_mesh(src).mesh), b = validate_mesh(io::read_mesh(dst).mesh);
   REQUIRE(a.boundary_loops >= 4);
   std::string box;
   for (int k = 0; k < 3; ++k) box += std::to_string(std::min(a.bbox_min[k], b.bbox_min[k])) + ",";
   for (int k = 0; k < 3; ++k)
     box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
-  const ToolRun render = run_client("render_gltf.js", "--out " + (folder / "shots").string() + " --box " + box +
-                                                          " " + src.string() + " " + dst.string() + " " +
-                                                          glb.string() + ":0,end");
+  const ToolRun render =
+      run_client("render_gltf.js", "--out " + (folder / "shots").string() + " --box " + box + " " +
+                                       src.string() + " " + dst.string() + " " + glb.string() + ":0,end");
   INFO(render.out << render.err);
   REQUIRE(render.exit_code == 0);
   std::map<std::string, std::string> png;
   for (const auto& f : nlohmann::json::parse(render.out)) {
     const std::string file = std::filesystem::path(f["file"].get<std::string>()).filename().string();
-    png[file == "morph.glb" ? std::to_string(f["appliedTime"].get<double>()) : file] = f["png"].get<std::string>();
+    png[file == "morph.glb" ? std::to_string(f["appliedTime"].get<double>()) : file] =
+        f["png"].get<std::string>();
   }
   REQUIRE(png.size() == 4);
   auto compare = [&](const std::string& x, const std::string& y) {
@@ -324,8 +325,8 @@ TEST_CASE("three.js plays an open surface's morph: SRC with its holes at the sta
   // And the comparison sees a hole: SRC differs from the same plate closed.
   const auto closed = folder / "closed.glb";
   REQUIRE(run_tool("generate --genus 0 --faces 4000 -o " + closed.string()).exit_code == 0);
-  const ToolRun again = run_client("render_gltf.js", "--out " + (folder / "shots2").string() + " --box " + box +
-                                                         " " + closed.string());
+  const ToolRun again = run_client(
+      "render_gltf.js", "--out " + (folder / "shots2").string() + " --box " + box + " " + closed.string());
   REQUIRE(again.exit_code == 0);
   const auto closed_png = nlohmann::json::parse(again.out)[0]["png"].get<std::string>();
   CHECK(compare(closed_png, png["src.glb"])["fraction"].get<double>() > at_start["fraction"].get<double>());
