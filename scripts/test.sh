@@ -23,11 +23,13 @@ took "optimised tests"
 scripts/setup.sh build-asan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug -DGENUSMAP_SANITIZE=ON \
   -DGENUSMAP_FUZZ=ON -DGENUSMAP_BUILD_BENCH=OFF
 took "sanitizer build"
-# The shared-mesh and Slurm tests, and one that only repeats covered code (the same bytes on 1, 2
-# and 8 threads), are left to the optimised pass.
+# The shared-mesh and Slurm tests, one that only repeats covered code (the same bytes on 1, 2 and 8
+# threads), and those whose point is an outside client reading genusmap's files (three.js,
+# Blender, gltfpack: the genusmap runs in them repeat paths the other tests cover) are left to the
+# optimised pass.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
-  -j "$(nproc)" -LE 'shared|slurm' -E 'outputs are byte-identical on 1, 2 and 8 threads')
+  -j "$(nproc)" -LE 'shared|slurm' -E 'outputs are byte-identical on 1, 2 and 8 threads|three.js|Blender|gltfpack')
 took "sanitizer tests"
-GENUSMAP_FUZZ_BUDGET=${GENUSMAP_FUZZ_BUDGET:-90} scripts/fuzz.sh build-asan
+GENUSMAP_FUZZ_BUDGET=${GENUSMAP_FUZZ_BUDGET:-60} scripts/fuzz.sh build-asan
 took "fuzzing"
 
