@@ -210,6 +210,9 @@ TEST_CASE("the shared open hand maps and morphs onto closed shared meshes and ba
     const OpenMorph m = require_open_morph(*a, *b);
     CHECK((m.rims.front() > 0) == (a == &hand));
     CHECK((m.rims.back() > 0) == (b == &hand));
+    // Onto itself the map takes the hole disk onto itself, and psi keeps the hole open throughout.
+    if (a == b)
+      for (const double rim : m.rims) CHECK(rim == Approx(m.rims.front()).epsilon(0.05));
   }
 }
 
@@ -241,6 +244,11 @@ TEST_CASE("morph and map take open files: reports name the holes, the GLB is val
   const ToolRun valid = validate_gltf({glb});
   INFO(valid.out << valid.err);
   CHECK(valid.exit_code == 0);
+  // The same bytes on one thread.
+  const auto one = folder / "one.glb";
+  REQUIRE(wrote_outputs(run_tool("--threads 1 morph " + src.string() + " " + dst.string() + " -o " +
+                                 one.string() + " --frames 8")));
+  CHECK(read_text(one) == read_text(glb));
 
   const auto map_glb = folder / "map.glb";
   const ToolRun map =
