@@ -109,6 +109,14 @@ TEST_CASE("close_holes closes every boundary loop with a disk and keeps the inpu
               kInvalid);
     }
     CHECK(std::count(closed.hole_face.begin(), closed.hole_face.end(), 1) == disk_faces);
+    // Numbered as `info` numbers the holes.
+    for (std::size_t h = 0; h < closed.holes.size(); ++h) {
+      CHECK(closed.holes[h].length == Approx(r.loops[h].length).epsilon(1e-12));
+      CHECK(closed.holes[h].boundary.size() == r.loops[h].vertices);
+      const Eigen::Vector3d point(r.loops[h].point[0], r.loops[h].point[1], r.loops[h].point[2]);
+      CHECK(std::any_of(closed.holes[h].boundary.begin(), closed.holes[h].boundary.end(),
+                        [&](Index v) { return open.position(v) == point; }));
+    }
     CHECK(closed.mesh.num_faces() == open.num_faces() + disk_faces);
   }
   // A closed mesh has no hole.

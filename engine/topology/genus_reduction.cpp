@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <numeric>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -265,7 +266,25 @@ ClosedHoles close_holes(const Mesh& mesh) {
   result.mesh = mesh;
   result.input_vertices = mesh.num_vertices();
   result.input_faces = mesh.num_faces();
-  const std::vector<std::vector<Index>> loops = mesh.boundary_loops();
+  // Numbered as `genusmap info` numbers holes (validate_mesh()): by their first boundary edge in
+  // face order, so a landmark file's hole index names the same hole here.
+  std::vector<std::vector<Index>> loops = mesh.boundary_loops();
+  {
+    std::vector<Index> loop_of(mesh.num_vertices(), kInvalid), first(loops.size(), kInvalid);
+    for (std::size_t l = 0; l < loops.size(); ++l)
+      for (const Index v : loops[l]) loop_of[v] = Index(l);
+    for (Index c = 0; c < mesh.num_corners(); ++c)
+      if (mesh.opposite(c) == kInvalid) {
+        const Index l = loop_of[mesh.vertex(Mesh::next(c))];
+        if (first[l] == kInvalid) first[l] = c;
+      }
+    std::vector<Index> order(loops.size());
+    std::iota(order.begin(), order.end(), Index{0});
+    std::sort(order.begin(), order.end(), [&](Index a, Index b) { return first[a] < first[b]; });
+    std::vector<std::vector<Index>> sorted;
+    for (const Index l : order) sorted.push_back(std::move(loops[l]));
+    loops = std::move(sorted);
+  }
   std::vector<Mesh::FillPatch> fills(loops.size());
   detail::run_tasks(loops.size(), [&](std::size_t i) {
     ScaffoldTopology topology = scaffold_topology(Index(loops[i].size()));

@@ -39,8 +39,9 @@ struct HoleDisk {
 };
 
 struct ClosedHoles {
-  Mesh mesh;                                  ///< closed, manifold; corner table built
-  std::vector<HoleDisk> holes;                ///< in the order of Mesh::boundary_loops() of the input
+  Mesh mesh;                    ///< closed, manifold; corner table built
+  std::vector<HoleDisk> holes;  ///< numbered as validate_mesh() (and `genusmap info`) number the input's
+                                ///< boundary loops: by their first boundary edge in face order
   Index input_vertices = 0, input_faces = 0;  ///< the input's vertices and faces come first, unchanged
   std::vector<char> hole_face;                ///< #F of mesh: 1 for the disks' faces
 };
