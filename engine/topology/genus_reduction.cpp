@@ -282,6 +282,7 @@ ClosedHoles close_holes(const Mesh& mesh) {
     std::iota(order.begin(), order.end(), Index{0});
     std::sort(order.begin(), order.end(), [&](Index a, Index b) { return first[a] < first[b]; });
     std::vector<std::vector<Index>> sorted;
+    sorted.reserve(loops.size());
     for (const Index l : order) sorted.push_back(std::move(loops[l]));
     loops = std::move(sorted);
   }
