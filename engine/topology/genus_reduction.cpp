@@ -392,16 +392,12 @@ GenusReduction reduce_genus(const Mesh& mesh, std::span<const std::vector<Index>
   for (const auto& cut : cuts)
     for (std::size_t j = 0; j < cut.right.size(); ++j) result.original_vertex[cut.right[j]] = cut.left[j];
   // Hole disks: their faces and interior vertices are scaffold (a rim vertex has a surface face).
-  std::vector<char> on_surface(out.num_vertices(), 0);
-  for (Index f = 0; f < input_faces; ++f)
-    for (int k = 0; k < 3; ++k) on_surface[out.vertex(3 * f + k)] = 1;
   for (const HoleDisk& disk : holes)
-    for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f) {
-      result.scaffold_face[f] = 1;
-      for (int k = 0; k < 3; ++k) on_surface[out.vertex(3 * f + k)] = 0;
-    }
-  for (const HoleDisk& disk : holes)
-    for (Index v : disk.boundary) on_surface[v] = 1;
+    std::fill_n(result.scaffold_face.begin() + disk.first_face, disk.face_count, 1);
+  std::vector<char> on_surface(holes.empty() ? 0 : out.num_vertices(), 0);
+  for (Index f = 0; f < input_faces && !holes.empty(); ++f)
+    if (!result.scaffold_face[f])
+      for (int k = 0; k < 3; ++k) on_surface[out.vertex(3 * f + k)] = 1;
   for (std::size_t h = 0; h < holes.size(); ++h) {
     const HoleDisk& disk = holes[h];
     for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f)
