@@ -346,6 +346,14 @@ std::vector<PairSpec> pair_specs(const Options& o) {
   auto stem = [](const std::string& file) { return fs::path(file).stem().string(); };
   for (const auto& [from, to] : shared)
     pairs.push_back({stem(from) + " -> " + stem(to), {from, {}}, {to, {}}, true});
+  auto refine = [](const std::string& shared_file, const std::string& file) {
+    return InputSpec{file, {"refine", "@" + shared_file, "--level", "1", "-o", file}};
+  };
+  // Open onto open: the hand onto its refined copy, the hole paired by position (kept open).
+  pairs.push_back({"hand-open-boundary -> hand-6k (refine --level 1; hole paired)",
+                   {"bad/hand-open-boundary.obj", {}},
+                   refine("bad/hand-open-boundary.obj", "hand-6k.obj"),
+                   true});
   if (o.generated)
     for (const unsigned faces : {10000u, 100000u}) {
       const std::string k = std::to_string(faces / 1000) + "k";
@@ -370,12 +378,16 @@ std::vector<PairSpec> pair_specs(const Options& o) {
       open.make.back() = open.file;
       open.make.insert(open.make.end() - 2, {"--holes", "3"});
       pairs.push_back({"generated open g2 (3 holes) -> g0, " + k + " + " + k, open, generate(0), false});
+      // Open onto open: the three holes of each, at the same places, paired by position.
+      InputSpec open1 = generate(1);
+      open1.file = "generated-g1-3holes-" + k + ".obj";
+      open1.make.back() = open1.file;
+      open1.make.insert(open1.make.end() - 2, {"--holes", "3"});
+      pairs.push_back(
+          {"generated open g2 (3 holes) -> open g1 (3 holes), " + k + " + " + k, open, open1, false});
     }
   if (o.refined) {
     // Loop refinement, one level: x4 faces; fertility -> armadillo as in the table, at 36k + 117k.
-    auto refine = [](const std::string& shared_file, const std::string& file) {
-      return InputSpec{file, {"refine", "@" + shared_file, "--level", "1", "-o", file}};
-    };
     pairs.push_back({"fertility-36k -> armadillo-117k (refine --level 1)",
                      refine("fertility.off", "fertility-36k.obj"),
                      refine("armadillo-14k.obj", "armadillo-117k.obj"), true});

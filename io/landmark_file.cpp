@@ -3,6 +3,8 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -52,6 +54,65 @@ Index nearest_vertex(const Mesh& mesh, const std::array<double, 3>& p) {
   return best;
 }
 
+/// The entries of "tunnels" or "holes": {"src": ..., "dst": ...} with a loop (hole) index or a point,
+/// and optional src_corners / dst_corners.
+std::vector<std::pair<TunnelRef, TunnelRef>> parse_loop_refs(const std::filesystem::path& path,
+                                                             const nlohmann::json& list, const char* key,
+                                                             const char* what) {
+  if (!list.is_array()) throw IoError(file_message(path, std::string("'") + key + "' must be an array"));
+  std::vector<std::pair<TunnelRef, TunnelRef>> out;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const nlohmann::json& entry = list[k];
+    const std::string name = std::string(key) + "[" + std::to_string(k) + "]";
+    if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst"))
+      throw IoError(file_message(path, name + ": expected {\"src\": ..., \"dst\": ...}"));
+    std::pair<TunnelRef, TunnelRef> refs;
+    for (const auto& item : entry.items()) {
+      if (item.key() == "src" || item.key() == "dst") continue;
+      if (item.key() != "src_corners" && item.key() != "dst_corners")
+        throw IoError(file_message(
+            path, name + ": unknown key '" + item.key() + "' (src, dst, src_corners, dst_corners)"));
+      const nlohmann::json& value = item.value();
+      std::vector<Eigen::Vector3d> corners;
+      bool ok = value.is_array() && value.size() >= 2;
+      for (std::size_t i = 0; ok && i < value.size(); ++i) {
+        ok = value[i].is_array() && value[i].size() == 3 && value[i][0].is_number() &&
+             value[i][1].is_number() && value[i][2].is_number();
+        if (ok)
+          corners.emplace_back(value[i][0].get<double>(), value[i][1].get<double>(),
+                               value[i][2].get<double>());
+        ok = ok && corners.back().allFinite();
+      }
+      if (!ok)
+        throw IoError(file_message(
+            path,
+            name + "." + item.key() + ": expected two or more finite points [[x, y, z], [x, y, z], ...]"));
+      (item.key() == "src_corners" ? refs.first : refs.second).corners = corners;
+    }
+    for (const char* side : {"src", "dst"}) {
+      const nlohmann::json& value = entry[side];
+      TunnelRef& ref = side[0] == 's' ? refs.first : refs.second;
+      if (value.is_number_integer()) {
+        if (value.get<long long>() < 0 || value.get<long long>() > std::numeric_limits<Index>::max())
+          throw IoError(file_message(
+              path, name + "." + side + ": " + what + " index " + value.dump() + " is out of range"));
+        ref.loop = Index(value.get<long long>());
+      } else if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() &&
+                 value[2].is_number()) {
+        const Eigen::Vector3d p(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
+        if (!p.allFinite())
+          throw IoError(file_message(path, name + "." + side + ": the point is not finite"));
+        ref.point = p;
+      } else {
+        throw IoError(file_message(path, name + "." + side + ": expected a " + what +
+                                             " index or a point [x, y, z], got " + value.dump()));
+      }
+    }
+    out.push_back(refs);
+  }
+  return out;
+}
+
 }  // namespace
 
 LandmarkFile read_landmark_file(const std::filesystem::path& path) {
@@ -67,65 +128,23 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   }
   if (!j.is_object()) throw IoError(file_message(path, "a landmark file is a JSON object"));
   for (const auto& item : j.items())
-    if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "silhouette")
-      throw IoError(file_message(path, "unknown key '" + item.key() + "' (vertices, tunnels, silhouette)"));
+    if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "holes" &&
+        item.key() != "silhouette")
+      throw IoError(
+          file_message(path, "unknown key '" + item.key() + "' (vertices, tunnels, holes, silhouette)"));
   if (j.contains("silhouette") && j["silhouette"] != true)
     throw IoError(file_message(path,
                                "only partitions with the constrained silhouette are supported: 'silhouette' "
                                "must be true or absent"));
   LandmarkFile out;
   out.path = path;
-  if (j.contains("tunnels")) {
-    if (!j["tunnels"].is_array()) throw IoError(file_message(path, "'tunnels' must be an array"));
-    for (std::size_t k = 0; k < j["tunnels"].size(); ++k) {
-      const nlohmann::json& entry = j["tunnels"][k];
-      const std::string name = "tunnels[" + std::to_string(k) + "]";
-      if (!entry.is_object() || !entry.contains("src") || !entry.contains("dst"))
-        throw IoError(file_message(path, name + ": expected {\"src\": ..., \"dst\": ...}"));
-      LandmarkTunnel tunnel;
-      for (const auto& item : entry.items()) {
-        if (item.key() == "src" || item.key() == "dst") continue;
-        if (item.key() != "src_corners" && item.key() != "dst_corners")
-          throw IoError(file_message(
-              path, name + ": unknown key '" + item.key() + "' (src, dst, src_corners, dst_corners)"));
-        const nlohmann::json& value = item.value();
-        std::vector<Eigen::Vector3d> corners;
-        bool ok = value.is_array() && value.size() >= 2;
-        for (std::size_t i = 0; ok && i < value.size(); ++i) {
-          ok = value[i].is_array() && value[i].size() == 3 && value[i][0].is_number() &&
-               value[i][1].is_number() && value[i][2].is_number();
-          if (ok)
-            corners.emplace_back(value[i][0].get<double>(), value[i][1].get<double>(),
-                                 value[i][2].get<double>());
-          ok = ok && corners.back().allFinite();
-        }
-        if (!ok)
-          throw IoError(file_message(
-              path,
-              name + "." + item.key() + ": expected two or more finite points [[x, y, z], [x, y, z], ...]"));
-        (item.key() == "src_corners" ? tunnel.source : tunnel.target).corners = corners;
-      }
-      for (const char* key : {"src", "dst"}) {
-        const nlohmann::json& value = entry[key];
-        TunnelRef& ref = key[0] == 's' ? tunnel.source : tunnel.target;
-        if (value.is_number_integer()) {
-          if (value.get<long long>() < 0 || value.get<long long>() > std::numeric_limits<Index>::max())
-            throw IoError(
-                file_message(path, name + "." + key + ": loop index " + value.dump() + " is out of range"));
-          ref.loop = Index(value.get<long long>());
-        } else if (value.is_array() && value.size() == 3 && value[0].is_number() && value[1].is_number() &&
-                   value[2].is_number()) {
-          const Eigen::Vector3d p(value[0].get<double>(), value[1].get<double>(), value[2].get<double>());
-          if (!p.allFinite())
-            throw IoError(file_message(path, name + "." + key + ": the point is not finite"));
-          ref.point = p;
-        } else {
-          throw IoError(file_message(
-              path, name + "." + key + ": expected a loop index or a point [x, y, z], got " + value.dump()));
-        }
-      }
-      out.tunnels.push_back(tunnel);
-    }
+  if (j.contains("tunnels"))
+    for (const auto& [source, target] : parse_loop_refs(path, j["tunnels"], "tunnels", "loop"))
+      out.tunnels.push_back({source, target});
+  if (j.contains("holes")) {
+    out.holes.emplace();
+    for (const auto& [source, target] : parse_loop_refs(path, j["holes"], "holes", "hole"))
+      out.holes->push_back({source, target});
   }
   if (!j.contains("vertices")) return out;
   if (!j["vertices"].is_array()) throw IoError(file_message(path, "'vertices' must be an array"));

@@ -3,7 +3,8 @@
 /// `landmarks` key:
 ///
 ///     {"vertices": [{"src": 17, "dst": [0.1, 0.5, 0.2]}, ...],
-///      "tunnels": [{"src": 0, "dst": [0.0, 1.2, 0.3]}, ...], "silhouette": true}
+///      "tunnels": [{"src": 0, "dst": [0.0, 1.2, 0.3]}, ...],
+///      "holes": [{"src": 1, "dst": 0}, ...], "silhouette": true}
 ///
 /// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
 /// to the nearest vertex of that mesh; `"on_silhouette": true` makes a pair a silhouette landmark
@@ -11,10 +12,14 @@
 /// --json` numbers them) or a 3-D point, which takes the nearest loop (within 10% of the mesh's bounding-box
 /// diagonal); `src_corners` / `dst_corners` ([[x, y, z], [x, y, z], ...], optional) choose the
 /// tunnel's landmark vertices (two or more, as many on both meshes, in the same order round the
-/// tunnel), snapped to the nearest loop vertex. `silhouette` must be absent or true (partitions without the
+/// tunnel), snapped to the nearest loop vertex. A hole is named the same way: a boundary loop index
+/// (as `genusmap info --json` lists them under `holes`) or a point, which takes the nearest rim, with
+/// optional corners snapped to rim vertices; `"holes": []` turns the automatic pairing of holes off.
+/// `silhouette` must be absent or true (partitions without the
 /// constrained silhouette are not implemented); the file is refused otherwise, as it is for unknown keys.
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <variant>
 #include <vector>
 
@@ -31,6 +36,8 @@ struct LandmarkFile {
   std::vector<std::array<LandmarkVertex, 2>> vertices;  ///< {src, dst} per pair, in file order
   std::vector<char> on_silhouette;                      ///< per pair: the silhouette passes through it
   std::vector<LandmarkTunnel> tunnels;                  ///< in file order
+  /// "holes", in file order; absent: holes are paired by position (CrossParameterizationOptions::holes)
+  std::optional<std::vector<LandmarkHole>> holes;
 };
 
 /// \throw IoError naming the file and the defect (unreadable, not JSON, wrong schema).

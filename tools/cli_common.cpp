@@ -78,6 +78,7 @@ void load_landmarks(const std::string& path, const gm::Mesh& source, const gm::M
     for (std::size_t k = 0; k < pairs.size(); ++k)
       (file.on_silhouette[k] ? options.silhouette_landmarks : options.landmarks).push_back(pairs[k]);
     options.tunnels = file.tunnels;
+    options.holes = file.holes;
   } catch (const gm::IoError& e) {
     throw CommandError{kExitInvalidInput, e.what()};
   }
@@ -283,6 +284,32 @@ nlohmann::json alignment_json(const PairAlignment& pair) {
           {"iterations", a.iterations},
           {"orients_target", pair.orients_target},
           {"seconds", a.seconds}};
+}
+
+void add_hole_pairing(const CrossParameterization& map, nlohmann::json& report) {
+  if (map.source_holes == 0 && map.target_holes == 0) return;
+  report["hole_pairs"] = nlohmann::json::array();
+  for (const HolePair& pair : map.holes)
+    report["hole_pairs"].push_back({{"src", pair.source},
+                                    {"dst", pair.target},
+                                    {"automatic", pair.automatic},
+                                    {"distance", pair.distance}});
+  report["unpaired_holes"] = map.unpaired_holes;
+}
+
+void print_hole_pairing_text(const nlohmann::json& report) {
+  if (!report.contains("hole_pairs")) return;
+  for (const auto& pair : report["hole_pairs"]) {
+    if (pair["automatic"].get<bool>())
+      std::printf(
+          "holes     source %u onto target %u, paired by position (rims %.3g apart in the unit boxes)\n",
+          pair["src"].get<unsigned>(), pair["dst"].get<unsigned>(), pair["distance"].get<double>());
+    else
+      std::printf("holes     source %u onto target %u (landmark file)\n", pair["src"].get<unsigned>(),
+                  pair["dst"].get<unsigned>());
+  }
+  for (const auto& line : report["unpaired_holes"])
+    std::printf("holes     %s: opens or closes\n", line.get<std::string>().c_str());
 }
 
 void print_alignment_text(const nlohmann::json& report) {

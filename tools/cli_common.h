@@ -95,6 +95,13 @@ nlohmann::json alignment_json(const PairAlignment& pair);
 /// Its line in a text report (nothing without an alignment).
 void print_alignment_text(const nlohmann::json& report);
 
+/// The report's "hole_pairs" (src, dst, automatic, distance: the rims' distance in the unit
+/// boxes for an automatic pair) and "unpaired_holes" (one line per hole left unpaired, why); both
+/// only when either input has a hole.
+void add_hole_pairing(const CrossParameterization& map, nlohmann::json& report);
+/// Their lines in a text report (nothing without holes).
+void print_hole_pairing_text(const nlohmann::json& report);
+
 /// \throw CommandError (usage) unless a mesh writer is registered for the path's extension.
 void check_output_extension(const std::string& path);
 

@@ -122,6 +122,7 @@ nlohmann::json map_report(const std::string& source_path, const std::string& tar
                    {"max_correspondence_error", meta.max_error}};
   add_embeddings(map, j);
   add_landmarks(map, j);
+  add_hole_pairing(map, j);
   j["merged_sides"] = map.merged_sides;
   j["tunnels"] = nlohmann::json::array();
   for (const gm::TunnelPair& tunnel : map.tunnels)
@@ -150,6 +151,7 @@ void print_map_text(const nlohmann::json& j) {
                 m["prepared_faces"].get<unsigned>());
   }
   print_alignment_text(j);
+  print_hole_pairing_text(j);
   const auto& meta = j["metamesh"];
   std::printf("metamesh  %u vertices, %u faces, %d refinement passes%s\n", meta["vertices"].get<unsigned>(),
               meta["faces"].get<unsigned>(), meta["refinement_passes"].get<int>(),

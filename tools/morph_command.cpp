@@ -47,6 +47,7 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
   j["target"] = input(target_path, map.target, map.target_genus, map.target_loops.size());
   j["source"]["holes"] = map.source_holes;
   j["target"]["holes"] = map.target_holes;
+  add_hole_pairing(map, j);
   const gm::Metamesh& meta = map.metamesh;
   std::size_t flipped = 0;
   for (const auto* m : {&map.source, &map.target})
@@ -108,6 +109,7 @@ void print_morph_text(const nlohmann::json& j) {
                 m["genus"].get<int>(), m["vertices"].get<unsigned>(), m["loops"].get<std::size_t>());
   }
   print_alignment_text(j);
+  print_hole_pairing_text(j);
   const auto& a = j["animation"];
   const auto& c = j["checks"];
   std::printf("metamesh  %u vertices, %u faces\n", j["metamesh"]["vertices"].get<unsigned>(),
@@ -277,17 +279,20 @@ void write_preview(const MorphJob& job, const gm::Morph& result, const gm::Metam
   gm::io::write_preview_png(frames, preview_options, job.preview);
 }
 
-/// --morph-space aligned: DST, its corners' attribute positions and its tunnel points moved onto SRC
+/// --morph-space aligned: DST, its corners' attribute positions and its tunnel and hole points moved onto SRC
 /// by the alignment; its orientation turns with it (the same screen directions on the moved mesh).
 void move_target_onto_source(const gm::Alignment& alignment, gm::Mesh& target,
                              gm::SurfaceAttributes& attributes, gm::CrossParameterizationOptions& options) {
   gm::apply_alignment(alignment, target);
   gm::apply_alignment(alignment, attributes.corner_positions);
-  for (gm::LandmarkTunnel& tunnel : options.tunnels) {
-    if (tunnel.target.point) *tunnel.target.point = alignment.apply(*tunnel.target.point);
-    if (tunnel.target.corners)
-      for (Eigen::Vector3d& c : *tunnel.target.corners) c = alignment.apply(c);
-  }
+  auto move = [&](gm::TunnelRef& ref) {
+    if (ref.point) *ref.point = alignment.apply(*ref.point);
+    if (ref.corners)
+      for (Eigen::Vector3d& c : *ref.corners) c = alignment.apply(c);
+  };
+  for (gm::LandmarkTunnel& tunnel : options.tunnels) move(tunnel.target);
+  if (options.holes)
+    for (gm::LandmarkHole& hole : *options.holes) move(hole.target);
   options.target_orientation =
       gm::Orientation::from_rotation(options.target_orientation.rotation * alignment.rotation.transpose());
 }

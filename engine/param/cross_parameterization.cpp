@@ -145,13 +145,39 @@ void check_silhouette_landmarks(const ConstrainedSilhouette& a, const Constraine
           "different order along the silhouette on the two meshes (on screen, clockwise from x_min)");
 }
 
-/// Landmark tunnels, then landmark vertices, then the merging of patches, on both partitions.
+/// Landmark tunnels and holes, then landmark vertices, then the merging of patches, on both
+/// partitions. Holes paired automatically that cannot be made landmarks (their disks in different
+/// regions, no consistent joining) are left unpaired, with the reason.
 void add_landmarks(CrossParameterization& out, const CrossParameterizationOptions& options) {
   const auto stage = std::chrono::steady_clock::now();
   out.tunnels = resolve_landmark_tunnels(options.tunnels, out.source.reduction, out.target.reduction);
+  if (options.holes) {
+    out.holes = resolve_landmark_holes(*options.holes, out.source.reduction, out.target.reduction);
+  } else {
+    HolePairing pairing = pair_holes_by_position(out.source.reduction, out.target.reduction);
+    out.holes = std::move(pairing.pairs);
+    out.unpaired_holes = std::move(pairing.unpaired);
+  }
   const std::size_t silhouette_sides = out.source.partition.sides.size();
-  add_landmark_tunnels(out.source, out.target, out.tunnels, options.source_orientation,
-                       options.target_orientation, options.landmarks);
+  if (!out.holes.empty() && out.holes.front().automatic) {
+    const ParameterizedMesh source = out.source, target = out.target;
+    try {
+      add_landmark_tunnels(out.source, out.target, out.tunnels, out.holes, options.source_orientation,
+                           options.target_orientation, options.landmarks);
+    } catch (const LandmarkError& e) {
+      out.source = source;
+      out.target = target;
+      for (const HolePair& pair : out.holes)
+        out.unpaired_holes.push_back("source hole " + std::to_string(pair.source) + " and target hole " +
+                                     std::to_string(pair.target) + ": paired by position, but " + e.what());
+      out.holes.clear();
+      add_landmark_tunnels(out.source, out.target, out.tunnels, out.holes, options.source_orientation,
+                           options.target_orientation, options.landmarks);
+    }
+  } else {
+    add_landmark_tunnels(out.source, out.target, out.tunnels, out.holes, options.source_orientation,
+                         options.target_orientation, options.landmarks);
+  }
   if (!options.landmarks.empty()) add_landmark_vertices(out.source, out.target, options.landmarks);
   if (options.merge_patches)
     out.merged_sides = merge_landmark_patches(out.source, out.target, silhouette_sides);
@@ -219,7 +245,11 @@ CrossParameterization cross_parameterize(const Mesh& source, const Mesh& target,
   out.target_holes = holes(out.target);
   out.silhouette_landmarks = options.silhouette_landmarks;
 
-  if (!options.landmarks.empty() || !options.tunnels.empty()) add_landmarks(out, options);
+  if (!options.landmarks.empty() || !options.tunnels.empty() || (options.holes && !options.holes->empty()) ||
+      (!options.holes && out.source_holes > 0 && out.target_holes > 0))
+    add_landmarks(out, options);
+  else if (!options.holes && out.source_holes + out.target_holes > 0)
+    out.unpaired_holes = pair_holes_by_position(out.source.reduction, out.target.reduction).unpaired;
 
   const std::string mismatch = layout_mismatch(out.source.partition, out.target.partition);
   if (!mismatch.empty()) throw TopologyError("internal error: the two base partitions differ: " + mismatch);

@@ -3,6 +3,7 @@
 /// reduction on both, constrained silhouettes, the common base partition, aligned patch sides,
 /// bijective patch embeddings, the metamesh and the map in both directions. What a user reads about
 /// a result's quality: measure_metamesh(result.metamesh, result.source, result.target).
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,10 @@ struct CrossParameterizationOptions {
   std::vector<LandmarkPair> landmarks;
   /// Landmark tunnels: mapped loop onto loop and kept open through the morph.
   std::vector<LandmarkTunnel> tunnels;
+  /// Landmark holes: mapped rim onto rim and kept open through the morph. Absent: the holes of the
+  /// two meshes are paired by position where that is unambiguous (pair_holes_by_position); a list
+  /// (also an empty one): exactly those.
+  std::optional<std::vector<LandmarkHole>> holes;
   /// Silhouette landmarks: vertex pairs the constrained silhouette passes through on both meshes
   /// (base corners 4, 5, ...; each must fall between the same two silhouette corners, in the same
   /// order, on both).
@@ -51,6 +56,10 @@ struct CrossParameterization {
   std::vector<LandmarkPair> landmarks;
   /// The landmark tunnels as loop indices of source_loops and target_loops.
   std::vector<TunnelPair> tunnels;
+  /// The landmark holes as boundary loop indices, from the landmark file or paired automatically
+  /// (HolePair::automatic), and per hole of either mesh left unpaired one line saying why.
+  std::vector<HolePair> holes;
+  std::vector<std::string> unpaired_holes;
   /// The silhouette landmarks as given; pair i is base corner 4 + i.
   std::vector<LandmarkPair> silhouette_landmarks;
   std::size_t merged_sides = 0;     ///< sides removed by merging patches (0 without landmarks)

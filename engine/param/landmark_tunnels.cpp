@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <tuple>
@@ -24,6 +26,19 @@ using detail::Layout;
 using detail::Region;
 
 std::string tunnel_name(std::size_t k) { return "landmark tunnel " + std::to_string(k); }
+std::string hole_name(std::size_t k) { return "landmark hole " + std::to_string(k); }
+
+/// The scaffold patch (index into r.patches) of hole disk `hole` (ScaffoldPatch::hole).
+Index hole_patch(const GenusReduction& r, Index hole) {
+  for (Index i = 0; i < r.patches.size(); ++i)
+    if (r.patches[i].hole == hole) return i;
+  return kInvalid;
+}
+
+Index hole_count(const GenusReduction& r) {
+  return Index(std::count_if(r.patches.begin(), r.patches.end(),
+                             [](const ScaffoldPatch& p) { return p.hole != kInvalid; }));
+}
 
 /// Distance from p to the polygon of a closed vertex loop.
 double loop_distance(const Mesh& mesh, const std::vector<Index>& loop, const Eigen::Vector3d& p) {
@@ -53,19 +68,18 @@ std::pair<std::size_t, std::size_t> extreme_positions(const Mesh& mesh, const st
   return {hi, lo};
 }
 
-/// A tunnel's corners on one mesh as positions on its loop (patches[2 loop].boundary), in the
-/// order given (chosen points snapped to the nearest loop vertex), or the automatic two.
-std::vector<std::size_t> corner_positions(const GenusReduction& r, Index loop,
+/// A tunnel's or hole's corners on one mesh as positions on its loop (b0: patches[2 loop].boundary,
+/// or the hole disk's), in the order given (chosen points snapped to the nearest loop vertex), or
+/// the automatic two. `name` names the landmark in messages.
+std::vector<std::size_t> corner_positions(const GenusReduction& r, const std::vector<Index>& b0,
                                           const std::optional<std::vector<Eigen::Vector3d>>& chosen,
-                                          const Orientation& orientation, std::size_t tunnel,
+                                          const Orientation& orientation, const std::string& name,
                                           const char* role) {
-  const std::vector<Index>& b0 = r.patches[2 * loop].boundary;
   if (!chosen) {
     const auto [hi, lo] = extreme_positions(r.mesh, b0, orientation);
     return {hi, lo};
   }
-  if (chosen->size() < 2)
-    throw LandmarkError(tunnel_name(tunnel) + ": a tunnel has at least two " + role + " corners");
+  if (chosen->size() < 2) throw LandmarkError(name + ": at least two " + role + " corners are needed");
   std::vector<std::size_t> out;
   for (const Eigen::Vector3d& p : *chosen) {
     std::size_t best = 0;
@@ -73,8 +87,7 @@ std::vector<std::size_t> corner_positions(const GenusReduction& r, Index loop,
       if ((r.mesh.position(b0[j]) - p).squaredNorm() < (r.mesh.position(b0[best]) - p).squaredNorm())
         best = j;
     if (std::find(out.begin(), out.end(), best) != out.end())
-      throw LandmarkError(tunnel_name(tunnel) + ": two " + role +
-                          " corners snap to the same vertex of the loop");
+      throw LandmarkError(name + ": two " + role + " corners snap to the same vertex of the loop");
     out.push_back(best);
   }
   return out;
@@ -151,6 +164,40 @@ void carve_tunnel(ParameterizedMesh& m, Index loop, const std::vector<std::size_
   }
 }
 
+/// Carves hole disk `patch_index` (of r.patches) out of its region as a patch of its own, as
+/// carve_tunnel does one copy of a loop: its corners (corner i of `positions` is corner base + i),
+/// its sides round the disk from corner 0 (each stored from its lower-numbered corner), its patch.
+void carve_hole(ParameterizedMesh& m, Index patch_index, const std::vector<std::size_t>& positions) {
+  GenusReduction& r = m.reduction;
+  BasePartition& partition = m.partition;
+  ScaffoldPatch& disk = r.patches[patch_index];
+  disk.landmark = true;
+  const std::vector<Index>& rim = disk.boundary;
+  const std::size_t n = rim.size(), corners = positions.size();
+  if (partition.twin_side.empty()) partition.twin_side.assign(partition.sides.size(), kInvalid);
+  if (partition.tunnel_patch.empty()) partition.tunnel_patch.assign(partition.patches.size(), 0);
+  const Index base = Index(partition.corner_vertex.size());
+  for (std::size_t i = 0; i < corners; ++i) {
+    partition.vertex_corner[rim[positions[i]]] = Index(partition.corner_vertex.size());
+    partition.corner_vertex.push_back(rim[positions[i]]);
+  }
+  const std::vector<std::size_t> order = disk_order(positions, n, 0);
+  for (std::size_t t = 0; t < corners; ++t) {
+    const std::size_t a = order[t], b = order[(t + 1) % corners];
+    std::vector<Index> path;  // down the rim's order, as the disk runs
+    for (std::size_t j = positions[a];; j = (j + n - 1) % n) {
+      path.push_back(rim[j]);
+      if (j == positions[b]) break;
+    }
+    if (a > b) std::reverse(path.begin(), path.end());
+    add_side(r.mesh, partition, base + Index(std::min(a, b)), base + Index(std::max(a, b)), path);
+  }
+  const Index patch = Index(partition.patches.size());
+  partition.patches.emplace_back();
+  partition.tunnel_patch.push_back(1);
+  for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f) partition.face_patch[f] = patch;
+}
+
 /// The patch around a hole: the one across its disk's first side.
 Index patch_around(const Layout& layout, Index disk_patch) {
   const BasePartition& partition = layout.partition();
@@ -202,10 +249,12 @@ std::vector<std::array<std::vector<std::size_t>, 2>> tunnel_corner_positions(
     const std::vector<std::array<std::array<std::size_t, 2>, 2>>& roles) {
   std::vector<std::array<std::vector<std::size_t>, 2>> positions(tunnels.size());
   for (std::size_t k = 0; k < tunnels.size(); ++k) {
-    positions[k][0] = corner_positions(source.reduction, tunnels[k].source, tunnels[k].source_corners,
-                                       source_orientation, k, "source");
-    positions[k][1] = corner_positions(target.reduction, tunnels[k].target, tunnels[k].target_corners,
-                                       target_orientation, k, "target");
+    positions[k][0] =
+        corner_positions(source.reduction, source.reduction.patches[2 * tunnels[k].source].boundary,
+                         tunnels[k].source_corners, source_orientation, tunnel_name(k), "source");
+    positions[k][1] =
+        corner_positions(target.reduction, target.reduction.patches[2 * tunnels[k].target].boundary,
+                         tunnels[k].target_corners, target_orientation, tunnel_name(k), "target");
     if (positions[k][0].size() != positions[k][1].size())
       throw LandmarkError(tunnel_name(k) + ": " + std::to_string(positions[k][0].size()) +
                           " source corners but " + std::to_string(positions[k][1].size()) +
@@ -229,19 +278,81 @@ void carve_tunnels(ParameterizedMesh& m, std::span<const TunnelPair> tunnels,
   rebuild_patch_boundaries(m.mesh(), m.partition);
 }
 
-/// Per hole (tunnel, then role): its first corner (its corners 0 and 1 join the layout).
-std::vector<Index> first_hole_corners(const BasePartition& partition,
-                                      const std::vector<std::array<std::vector<std::size_t>, 2>>& positions) {
-  std::vector<Index> hole_corner;
-  std::size_t total = 0;
-  for (const auto& p : positions) total += 2 * p[0].size();
-  Index next = Index(partition.corner_vertex.size() - total);
-  for (const auto& p : positions)
-    for (int role = 0; role < 2; ++role) {
-      hole_corner.push_back(next);
-      next += Index(p[0].size());
+/// Corner positions on each landmark hole's rim, [hole][mesh]: both lists must run the same way
+/// round the rim. Both disks must lie in the same region (front or back).
+std::vector<std::array<std::vector<std::size_t>, 2>> hole_corner_positions(
+    const std::array<Layout, 2>& layouts, std::span<const HolePair> holes,
+    const Orientation& source_orientation, const Orientation& target_orientation) {
+  std::vector<std::array<std::vector<std::size_t>, 2>> positions(holes.size());
+  for (std::size_t k = 0; k < holes.size(); ++k) {
+    std::array<int, 2> region{};
+    std::array<std::size_t, 2> n{};
+    for (int side = 0; side < 2; ++side) {
+      const ParameterizedMesh& m = *layouts[side].m;
+      const ScaffoldPatch& disk =
+          m.reduction.patches[hole_patch(m.reduction, side == 0 ? holes[k].source : holes[k].target)];
+      region[side] = m.silhouette.front_face[disk.first_face] ? 0 : 1;
+      n[side] = disk.boundary.size();
+      positions[k][side] = corner_positions(
+          m.reduction, disk.boundary, side == 0 ? holes[k].source_corners : holes[k].target_corners,
+          side == 0 ? source_orientation : target_orientation, hole_name(k), layouts[side].role);
     }
-  return hole_corner;
+    auto where = [](int r) { return std::string(r == 0 ? "the front region" : "the back region"); };
+    if (region[0] != region[1])
+      throw LandmarkError(hole_name(k) + ": the source's hole lies in " + where(region[0]) +
+                          " but the target's in " + where(region[1]) +
+                          "; the constrained silhouette must leave both in the same region (another view "
+                          "orientation may)");
+    if (positions[k][0].size() != positions[k][1].size())
+      throw LandmarkError(hole_name(k) + ": " + std::to_string(positions[k][0].size()) +
+                          " source corners but " + std::to_string(positions[k][1].size()) +
+                          " target corners");
+    if (disk_order(positions[k][0], n[0], 0) != disk_order(positions[k][1], n[1], 0))
+      throw LandmarkError(hole_name(k) +
+                          ": its corners run round the rim in a different order on the target than on "
+                          "the source");
+  }
+  return positions;
+}
+
+/// Carves every landmark hole's disk on mesh `side` out of its region.
+void carve_holes(ParameterizedMesh& m, std::span<const HolePair> holes,
+                 const std::vector<std::array<std::vector<std::size_t>, 2>>& positions, std::size_t side) {
+  for (std::size_t k = 0; k < holes.size(); ++k)
+    carve_hole(m, hole_patch(m.reduction, side == 0 ? holes[k].source : holes[k].target), positions[k][side]);
+  rebuild_patch_boundaries(m.mesh(), m.partition);
+}
+
+/// A disk to join to the layout: its first corner (its corners 0 and 1 join) and its name in
+/// messages.
+struct DiskJoin {
+  Index first_corner;
+  std::string name;
+};
+
+/// Per disk, in patch order (tunnel, then role; then the landmark holes): its first corner.
+std::vector<DiskJoin> disk_joins(const BasePartition& partition,
+                                 const std::vector<std::array<std::vector<std::size_t>, 2>>& tunnels,
+                                 const std::vector<std::array<std::vector<std::size_t>, 2>>& holes) {
+  std::vector<DiskJoin> joins;
+  std::size_t total = 0;
+  for (const auto& p : tunnels) total += 2 * p[0].size();
+  for (const auto& p : holes) total += p[0].size();
+  Index next = Index(partition.corner_vertex.size() - total);
+  for (std::size_t k = 0; k < tunnels.size(); ++k)
+    for (int role = 0; role < 2; ++role) {
+      joins.push_back({next, tunnel_name(k) +
+                                 " could not be connected consistently: no pair of paths from "
+                                 "the corners of its loop's " +
+                                 std::string(role == 0 ? "first" : "second") + " side"});
+      next += Index(tunnels[k][0].size());
+    }
+  for (std::size_t k = 0; k < holes.size(); ++k) {
+    joins.push_back({next, hole_name(k) + " could not be connected consistently: no pair of paths from the "
+                                          "corners of its rim"});
+    next += Index(holes[k][0].size());
+  }
+  return joins;
 }
 
 /// Every (corner a, corner b) of `region` a hole's corners hi and lo may join, a != b, shortest
@@ -288,11 +399,13 @@ bool same_patches(const std::array<Layout, 2>& trial, std::size_t h, std::size_t
   return ok;
 }
 
-/// Hole h (disk patch first_disk + h) joined by two sides from its corners hi and hi + 1 to two
-/// distinct corners of the region around it: the first choice after which the later holes and
-/// the pending landmark vertices stay in the same patch on both meshes. \throw LandmarkError.
+/// Disk h (disk patch first_disk + h: a tunnel's copy or a landmark hole) joined by two sides from
+/// its corners hi and hi + 1 to two distinct corners of the region around it: the first choice
+/// after which the later disks and the pending landmark vertices stay in the same patch on both
+/// meshes. \throw LandmarkError.
 void join_hole(const std::array<Layout, 2>& layouts, std::size_t h, std::size_t holes, Index first_disk,
-               Index hi, std::span<const LandmarkPair> pending) {
+               const DiskJoin& disk_join, std::span<const LandmarkPair> pending) {
+  const Index hi = disk_join.first_corner;
   const Index disk = first_disk + Index(h);
   const Index lo = hi + 1;
   const Index region = patch_around(layouts[0], disk);
@@ -310,12 +423,9 @@ void join_hole(const std::array<Layout, 2>& layouts, std::size_t h, std::size_t 
     };
     if (detail::try_on_copies(layouts, join_on, consistent)) return;
   }
-  throw LandmarkError(
-      tunnel_name(h / 2) +
-      " could not be connected consistently: no pair of paths from the corners of its loop's " +
-      (h % 2 == 0 ? "first" : "second") +
-      " side to two corners of the region around it can be traced on both meshes without "
-      "leaving another landmark in different patches");
+  throw LandmarkError(disk_join.name +
+                      " to two corners of the region around it can be traced on both meshes without "
+                      "leaving another landmark in different patches");
 }
 
 }  // namespace
@@ -370,25 +480,172 @@ std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel>
   return out;
 }
 
+std::vector<HolePair> resolve_landmark_holes(std::span<const LandmarkHole> holes,
+                                             const GenusReduction& source, const GenusReduction& target) {
+  std::vector<HolePair> out;
+  for (std::size_t k = 0; k < holes.size(); ++k) {
+    HolePair pair;
+    for (int side = 0; side < 2; ++side) {
+      const GenusReduction& r = side == 0 ? source : target;
+      const TunnelRef& ref = side == 0 ? holes[k].source : holes[k].target;
+      const char* role = side == 0 ? "source" : "target";
+      const Index count = hole_count(r);
+      Index hole = ref.loop;
+      if (ref.point) {
+        const double diagonal = bounding_box_diagonal(r.mesh);
+        double best = kUnreachable;
+        for (Index i = 0; i < count; ++i) {
+          const double d = loop_distance(r.mesh, r.patches[hole_patch(r, i)].boundary, *ref.point);
+          if (d < best) best = d, hole = i;
+        }
+        if (count == 0)
+          throw LandmarkError(hole_name(k) + ": the " + role + " has no hole (it is a closed surface)");
+        if (best > kTunnelPointTolerance * diagonal)
+          throw LandmarkError(hole_name(k) + ": the " + role + " point is " + std::to_string(best) +
+                              " from the nearest hole's rim, farther than the tolerance " +
+                              std::to_string(kTunnelPointTolerance * diagonal) +
+                              " (10% of the bounding-box diagonal)");
+      } else if (hole >= count) {
+        throw LandmarkError(hole_name(k) + ": " + role + " hole " + std::to_string(hole) +
+                            " is out of range (the " + role + " has " + std::to_string(count) + " hole" +
+                            (count == 1 ? "" : "s") +
+                            ", numbered as `genusmap info --json` lists its holes)");
+      }
+      (side == 0 ? pair.source : pair.target) = hole;
+      (side == 0 ? pair.source_corners : pair.target_corners) = ref.corners;
+      for (std::size_t j = 0; j < out.size(); ++j)
+        if ((side == 0 ? out[j].source : out[j].target) == hole)
+          throw LandmarkError("landmark holes " + std::to_string(j) + " and " + std::to_string(k) +
+                              ": the same " + role + " hole " + std::to_string(hole) + " twice");
+    }
+    out.push_back(pair);
+  }
+  return out;
+}
+
+namespace {
+
+/// A rim's vertices moved and scaled onto the unit-diagonal box at the origin.
+std::vector<Eigen::Vector3d> unit_box_rim(const GenusReduction& r, Index hole) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(kUnreachable), hi = -lo;
+  for (Index v = 0; v < r.mesh.num_vertices(); ++v) {
+    lo = lo.cwiseMin(r.mesh.position(v));
+    hi = hi.cwiseMax(r.mesh.position(v));
+  }
+  const double diagonal = std::max((hi - lo).norm(), 1e-300);
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  std::vector<Eigen::Vector3d> out;
+  for (Index v : r.patches[hole_patch(r, hole)].boundary)
+    out.push_back((r.mesh.position(v) - centre) / diagonal);
+  return out;
+}
+
+/// Mean distance from the points of a to the closed polygon b.
+double mean_polygon_distance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  double sum = 0;
+  for (const Eigen::Vector3d& p : a) {
+    double best = kUnreachable;
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      const Eigen::Vector3d &u = b[j], &w = b[(j + 1) % b.size()];
+      const Eigen::Vector3d d = w - u;
+      const double len2 = d.squaredNorm();
+      const double t = len2 > 0 ? std::clamp((p - u).dot(d) / len2, 0.0, 1.0) : 0.0;
+      best = std::min(best, (u + t * d - p).squaredNorm());
+    }
+    sum += std::sqrt(best);
+  }
+  return a.empty() ? kUnreachable : sum / double(a.size());
+}
+
+double rims_apart(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  return std::max(mean_polygon_distance(a, b), mean_polygon_distance(b, a));
+}
+
+}  // namespace
+
+double rim_distance(const GenusReduction& source, Index a, const GenusReduction& target, Index b) {
+  return rims_apart(unit_box_rim(source, a), unit_box_rim(target, b));
+}
+
+HolePairing pair_holes_by_position(const GenusReduction& source, const GenusReduction& target) {
+  const Index ns = hole_count(source), nt = hole_count(target);
+  std::vector<std::vector<Eigen::Vector3d>> rs(ns), rt(nt);
+  for (Index i = 0; i < ns; ++i) rs[i] = unit_box_rim(source, i);
+  for (Index j = 0; j < nt; ++j) rt[j] = unit_box_rim(target, j);
+  std::vector<double> d(std::size_t(ns) * nt);
+  tbb::parallel_for(Index(0), ns, [&](Index i) {
+    for (Index j = 0; j < nt; ++j) d[std::size_t(i) * nt + j] = rims_apart(rs[i], rt[j]);
+  });
+  auto at = [&](Index i, Index j) { return d[std::size_t(i) * nt + j]; };
+  // A pair is unambiguous when every other rim of either is at least twice as far and 0.02 farther.
+  auto clear_of = [](double best, double other) { return other >= std::max(2 * best, best + 0.02); };
+  HolePairing out;
+  std::vector<char> paired_target(nt, 0);
+  for (Index i = 0; i < ns; ++i) {
+    Index j = kInvalid;
+    for (Index c = 0; c < nt; ++c)
+      if (j == kInvalid || at(i, c) < at(i, j)) j = c;
+    if (j == kInvalid) {
+      out.unpaired.push_back("source hole " + std::to_string(i) + ": the target has no hole");
+      continue;
+    }
+    const double best = at(i, j);
+    bool clear = best <= kHolePairingDistance;
+    for (Index c = 0; c < nt && clear; ++c) clear = c == j || clear_of(best, at(i, c));
+    for (Index c = 0; c < ns && clear; ++c) clear = c == i || clear_of(best, at(c, j));
+    if (!clear) {
+      char figure[32];
+      std::snprintf(figure, sizeof figure, "%.3g", best);
+      out.unpaired.push_back("source hole " + std::to_string(i) + ": nearest target hole " +
+                             std::to_string(j) + " at " + figure +
+                             (best <= kHolePairingDistance
+                                  ? " (of the unit box), but another is about as near"
+                                  : " (of the unit box), farther than 0.1"));
+      continue;
+    }
+    HolePair pair;
+    pair.source = i;
+    pair.target = j;
+    pair.automatic = true;
+    pair.distance = best;
+    out.pairs.push_back(pair);
+    paired_target[j] = 1;
+  }
+  for (Index j = 0; j < nt; ++j)
+    if (!paired_target[j])
+      out.unpaired.push_back("target hole " + std::to_string(j) +
+                             (ns == 0 ? ": the source has no hole" : ": no source hole paired with it"));
+  return out;
+}
+
 void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target,
-                          std::span<const TunnelPair> tunnels, const Orientation& source_orientation,
-                          const Orientation& target_orientation, std::span<const LandmarkPair> pending) {
-  if (tunnels.empty()) return;
+                          std::span<const TunnelPair> tunnels, std::span<const HolePair> holes,
+                          const Orientation& source_orientation, const Orientation& target_orientation,
+                          std::span<const LandmarkPair> pending) {
+  if (tunnels.empty() && holes.empty()) return;
   const std::array<Layout, 2> layouts{Layout{&source, "source"}, Layout{&target, "target"}};
   detail::check_regions(layouts, pending);
   const auto roles = pair_copies_by_region(layouts, tunnels);
   const auto positions =
       tunnel_corner_positions(source, target, tunnels, source_orientation, target_orientation, roles);
-  detail::invoke_both([&] { carve_tunnels(source, tunnels, positions, roles, 0); },
-                      [&] { carve_tunnels(target, tunnels, positions, roles, 1); });
+  const auto rim_positions = hole_corner_positions(layouts, holes, source_orientation, target_orientation);
+  detail::invoke_both(
+      [&] {
+        carve_tunnels(source, tunnels, positions, roles, 0);
+        carve_holes(source, holes, rim_positions, 0);
+      },
+      [&] {
+        carve_tunnels(target, tunnels, positions, roles, 1);
+        carve_holes(target, holes, rim_positions, 1);
+      });
 
-  // Each hole in turn (tunnel, then role): joined by two sides to two distinct corners of the
-  // region around it, shortest combined length first, keeping every hole and vertex landmark still
-  // to come in the same patch on both meshes.
-  const std::size_t holes = 2 * tunnels.size();
-  const Index first_disk = Index(source.partition.patches.size() - holes);
-  const std::vector<Index> hole_corner = first_hole_corners(source.partition, positions);
-  for (std::size_t h = 0; h < holes; ++h) join_hole(layouts, h, holes, first_disk, hole_corner[h], pending);
+  // Each disk in turn (tunnel, then role; then the landmark holes): joined by two sides to two
+  // distinct corners of the region around it, shortest combined length first, keeping every disk
+  // and vertex landmark still to come in the same patch on both meshes.
+  const std::size_t disks = 2 * tunnels.size() + holes.size();
+  const Index first_disk = Index(source.partition.patches.size() - disks);
+  const std::vector<DiskJoin> joins = disk_joins(source.partition, positions, rim_positions);
+  for (std::size_t h = 0; h < disks; ++h) join_hole(layouts, h, disks, first_disk, joins[h], pending);
 }
 
 }  // namespace genusmap

@@ -70,6 +70,47 @@ struct LandmarkTunnel {
   TunnelRef source, target;
 };
 
+/// A landmark hole (issue: open inputs): a boundary loop of each mesh that the map takes rim onto
+/// rim and the morph keeps open. Named as a tunnel is (TunnelRef), `loop` being the index of the
+/// boundary loop as `genusmap info --json` lists them under `holes` (the order of
+/// ScaffoldPatch::hole), a point taking the nearest rim; corners snap to rim vertices.
+struct LandmarkHole {
+  TunnelRef source, target;
+};
+
+/// A landmark hole as boundary loop indices of the two meshes.
+struct HolePair {
+  Index source = kInvalid, target = kInvalid;
+  std::optional<std::vector<Eigen::Vector3d>> source_corners, target_corners;  ///< as in TunnelRef
+  bool automatic = false;  ///< paired by pair_holes_by_position, not by the landmark file
+  double distance = 0;     ///< automatic: the rims' distance in the unit boxes (rim_distance)
+};
+
+/// What the automatic pairing of holes decided: the pairs, and per hole left open why.
+struct HolePairing {
+  std::vector<HolePair> pairs;
+  std::vector<std::string> unpaired;  ///< one line per hole of either mesh not paired
+};
+
+/// Rims closer than this (symmetric mean distance, of the unit box's diagonal) may be paired.
+constexpr double kHolePairingDistance = 0.1;
+
+/// Distance between rim a of `source` and rim b of `target` after both bounding boxes are moved
+/// and scaled onto the unit-diagonal box at the origin: the larger of the two mean distances
+/// from one rim's vertices to the other rim's polygon.
+double rim_distance(const GenusReduction& source, Index a, const GenusReduction& target, Index b);
+
+/// Holes paired without landmarks: rim a of the source with rim b of the target when each is the
+/// other's nearest (rim_distance), within kHolePairingDistance, and unambiguous: every other rim
+/// of either is at least twice as far and 0.02 farther. \pre both genus-reduced.
+HolePairing pair_holes_by_position(const GenusReduction& source, const GenusReduction& target);
+
+/// Boundary loop indices of landmark holes: a point takes the rim nearest to it. 	hrow
+/// LandmarkError ("landmark hole k: ...") for an index out of range, a point farther than
+/// kTunnelPointTolerance of the diagonal from every rim, or a rim named twice.
+std::vector<HolePair> resolve_landmark_holes(std::span<const LandmarkHole> holes,
+                                             const GenusReduction& source, const GenusReduction& target);
+
 /// A landmark tunnel as loop indices of the two meshes.
 struct TunnelPair {
   Index source = kInvalid, target = kInvalid;
@@ -87,12 +128,16 @@ std::vector<TunnelPair> resolve_landmark_tunnels(std::span<const LandmarkTunnel>
                                                  const GenusReduction& source, const GenusReduction& target);
 
 /// Makes every landmark tunnel part of both partitions (see above): per tunnel and copy role its m
-/// corners (appended in tunnel, role, corner order), m sides along the loop and one patch. Vertex
-/// landmarks still to come (`pending`) are kept in the same patch on both meshes.
+/// corners (appended in tunnel, role, corner order), m sides along the loop and one patch; then
+/// every landmark hole likewise with its one disk (the hole disk of close_holes(), which becomes a
+/// tunnel patch: never shown, the rim a chain of sides on both meshes, so rim maps onto rim). The
+/// disks of both meshes must lie in the same region. Vertex landmarks still to come (`pending`)
+/// are kept in the same patch on both meshes.
 /// \pre both silhouette-partitioned (same layout), no landmark vertex yet. \throw LandmarkError.
 void add_landmark_tunnels(ParameterizedMesh& source, ParameterizedMesh& target,
-                          std::span<const TunnelPair> tunnels, const Orientation& source_orientation,
-                          const Orientation& target_orientation, std::span<const LandmarkPair> pending);
+                          std::span<const TunnelPair> tunnels, std::span<const HolePair> holes,
+                          const Orientation& source_orientation, const Orientation& target_orientation,
+                          std::span<const LandmarkPair> pending);
 
 /// Adds every pair as a base corner of both partitions (the next corners, in the order given). A
 /// pair of silhouette corners with the same label (x_min, y_max, x_max, y_min) is kept as it is: it

@@ -1436,7 +1436,8 @@ private:
     }
     // A hole disk's rim has one copy: a seam without twins.
     for (std::size_t i = 0; i < reduction.patches.size(); ++i) {
-      if (reduction.patches[i].hole == kInvalid) continue;
+      // A landmark hole's rim is a chain of sides already (both meshes share the layout).
+      if (reduction.patches[i].hole == kInvalid || reduction.patches[i].landmark) continue;
       LoopCopies copies;
       copies.loop[0] = reduction.patches[i].boundary;
       trace_loop_copy(i, 0, copies);
