@@ -59,3 +59,8 @@ target_link_libraries(genusmap_engine INTERFACE genusmap_morph genusmap_param ge
                       genusmap_core)
 set_target_properties(genusmap_engine PROPERTIES EXPORT_NAME engine)
 install(TARGETS genusmap_engine EXPORT genusmapTargets)
+
+# portable_math.cpp: every rounding as IEEE-754 prescribes, whatever -march a build adds (no fused
+# multiply-add), so its functions give the same bits on every machine.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/core/portable_math.cpp PROPERTIES COMPILE_OPTIONS
+                            -ffp-contract=off)

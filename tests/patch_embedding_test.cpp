@@ -25,6 +25,7 @@
 #include "fixtures.h"
 #include "mesh.h"
 #include "patch_embedding.h"
+#include "portable_math.h"
 #include "procedural.h"
 
 using namespace genusmap;
@@ -41,7 +42,7 @@ bool same_bits(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 /// The stated boundary angle, written out independently of the engine.
 Eigen::Vector2d expected_point(std::size_t n, std::size_t k, double param) {
   const double angle = std::numbers::pi + 2 * std::numbers::pi * (double(k) + param) / double(n);
-  return {std::cos(angle), std::sin(angle)};
+  return {portable::cos(angle), portable::sin(angle)};
 }
 
 /// The two-patch partition cut by a simple closed edge loop: patch 0 is left of the loop (the
@@ -224,7 +225,7 @@ void require_valid_embedding(const Mesh& mesh, const BasePartition& partition,
       REQUIRE(std::abs(uv.norm() - 1) < 1e-15);
       if (walk[i].param == 0) {
         const double angle = std::numbers::pi + 2 * std::numbers::pi * double(walk[i].k) / double(n);
-        REQUIRE(same_bits(uv, Eigen::Vector2d(std::cos(angle), std::sin(angle))));
+        REQUIRE(same_bits(uv, Eigen::Vector2d(portable::cos(angle), portable::sin(angle))));
       }
       fixed[walk[i].vertex] = uv;
       const Eigen::Vector2d next =
@@ -367,7 +368,7 @@ TEST_CASE("patch_boundary_point puts corner k at pi + 2 pi k / n, sides between"
     for (std::size_t k = 0; k < n; ++k) {
       const Eigen::Vector2d corner = patch_boundary_point(n, k, 0);
       const double angle = std::numbers::pi + 2 * std::numbers::pi * double(k) / double(n);
-      REQUIRE(same_bits(corner, Eigen::Vector2d(std::cos(angle), std::sin(angle))));
+      REQUIRE(same_bits(corner, Eigen::Vector2d(portable::cos(angle), portable::sin(angle))));
       // The end of side k is the next corner; parameters run counter-clockwise.
       REQUIRE((patch_boundary_point(n, k, 1) - patch_boundary_point(n, (k + 1) % n, 0)).norm() < 1e-15);
       const Eigen::Vector2d mid = patch_boundary_point(n, k, 0.5);

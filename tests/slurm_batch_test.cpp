@@ -75,11 +75,11 @@ TEST_CASE("batch as a Slurm job array: merged summary, cancelled task resubmitte
     {"src": "in/bad.obj", "dst": "in/c.obj", "out": "out/bad.glb"},
     {"src": "in/a.obj", "dst": "in/a.obj", "out": "out/aa.glb", "frames": 3},
     {"src": "in/a.obj", "dst": "in/c.obj", "out": "out/ac.glb", "frames": 3},
-    {"src": "in/c.obj", "dst": "in/b.obj", "out": "out/cb.glb", "frames": 3},
+    {"src": "in/b.obj", "dst": "in/c.obj", "out": "out/bc3.glb", "frames": 3},
     {"src": "in/big.obj", "dst": "in/big0.obj", "out": "out/big.glb", "frames": 30}
   ]})");
   const std::string manifest = (folder / "farm.json").string();
-  const std::vector<std::string> outputs = {"ab.glb", "bc.glb", "aa.glb", "ac.glb", "cb.glb", "big.glb"};
+  const std::vector<std::string> outputs = {"ab.glb", "bc.glb", "aa.glb", "ac.glb", "bc3.glb", "big.glb"};
 
   // The local run every Slurm run must match byte for byte.
   REQUIRE(run_tool("batch " + manifest + " --summary " + (folder / "local.jsonl").string()).exit_code == 1);

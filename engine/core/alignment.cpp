@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "geometry.h"
+#include "portable_math.h"
 #include "spatial_index.h"
 
 namespace genusmap {
@@ -231,7 +232,7 @@ struct Refined {
 std::optional<Similarity> point_to_point_step(const SymmetricDistance::Pairs& pairs) {
   const Eigen::Matrix4d t = Eigen::umeyama(pairs.target, pairs.source, true);
   const Eigen::Matrix3d sr = t.topLeftCorner<3, 3>();
-  const double scale = std::cbrt(sr.determinant());
+  const double scale = portable::cbrt(sr.determinant());
   if (!(scale > 0) || !std::isfinite(scale)) return std::nullopt;
   return Similarity{sr / scale, scale, t.topRightCorner<3, 1>()};
 }

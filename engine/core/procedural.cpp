@@ -15,6 +15,7 @@
 
 #include "errors.h"
 #include "geometry.h"
+#include "portable_math.h"
 #include "weld.h"
 
 namespace genusmap {
@@ -163,9 +164,9 @@ Counts ideal_counts(double h) {
   const double mean_half = (kTileHalfX + kTileHalfY) / 2;
   // Geometric grading from spacing a to b over a length L needs L * ln(b/a) / (b - a) rings.
   const double hole_radial = kMeanRadialFactor * mean_half - kHoleRimRadius;
-  const double hole_rings = hole_radial * std::log(side / arc) / (side - arc);
+  const double hole_rings = hole_radial * portable::log(side / arc) / (side - arc);
   const double solid_radial = kMeanRadialFactor * (1 - kCoreScale) * mean_half;
-  const double solid_rings = solid_radial * std::log(1 / kCoreScale) / (side * (1 - kCoreScale));
+  const double solid_rings = solid_radial * portable::log(1 / kCoreScale) / (side * (1 - kCoreScale));
   const double wall = kPi * kHalfThickness / std::sqrt(arc * waist);
   const double rim = kPi * kHalfThickness / side;
   Counts n = {nx, ny, hole_rings, solid_rings, wall, rim};
@@ -192,7 +193,7 @@ Resolution choose_resolution(const Plate& plate, Index faces) {
     double deviation = 0;
     for (std::size_t i = 0; i < n.size(); ++i) {
       n[i] = std::max(kMinCounts[i], (mask >> i & 1) ? std::ceil(ideal[i]) : std::floor(ideal[i]));
-      deviation = std::max(deviation, std::abs(std::log(n[i] / ideal[i])));
+      deviation = std::max(deviation, std::abs(portable::log(n[i] / ideal[i])));
     }
     // Errors inside the slack count as equal, so the shape decides between them.
     const double error = std::max(std::abs(face_count(plate, n) - faces) / faces, kCountSlack);
@@ -208,9 +209,10 @@ Resolution choose_resolution(const Plate& plate, Index faces) {
 /// Geometric spacing of ring parameters from 0 to 1 whose last step is `ratio` times the first.
 std::vector<double> graded_parameters(Index rings, double ratio) {
   std::vector<double> s(rings + 1);
-  const double q = rings > 1 ? std::pow(ratio, 1.0 / (rings - 1)) : 1.0;
+  const double q = rings > 1 ? portable::pow(ratio, 1.0 / (rings - 1)) : 1.0;
   for (Index j = 0; j <= rings; ++j)
-    s[j] = std::abs(q - 1) < 1e-9 ? double(j) / rings : (std::pow(q, j) - 1) / (std::pow(q, rings) - 1);
+    s[j] = std::abs(q - 1) < 1e-9 ? double(j) / rings
+                                  : (portable::pow(q, j) - 1) / (portable::pow(q, rings) - 1);
   s[rings] = 1.0;
   return s;
 }
@@ -472,14 +474,14 @@ void GenusSurfaceBuilder::place_outer_boundary() {
         Vec2 p, normal;
         if (a < head) {
           const double angle = -kPi / 4 + a / rho;
-          normal = std::cos(angle) * s.nu + std::sin(angle) * s.tau;
+          normal = portable::cos(angle) * s.nu + portable::sin(angle) * s.tau;
           p = start_centre + rho * normal;
         } else if (a <= head + line) {
           normal = s.nu;
           p = s.depth * s.nu + (line_start + (a - head)) * s.tau;
         } else {
           const double angle = (a - head - line) / rho;
-          normal = std::cos(angle) * s.nu + std::sin(angle) * s.tau;
+          normal = portable::cos(angle) * s.nu + portable::sin(angle) * s.tau;
           p = end_centre + rho * normal;
         }
         const Index id = outer_side_id(k, w, q);
@@ -504,14 +506,14 @@ void GenusSurfaceBuilder::place_tiles() {
       double angle[5];
       for (Index b = 0; b < 4; ++b) {
         const Vec2 d = outer[first[b]] - cell.centre;
-        angle[b] = std::atan2(d.y(), d.x());
+        angle[b] = portable::atan2(d.y(), d.x());
       }
       angle[4] = angle[0] + 2 * kPi;
       for (Index b = 0; b < 4; ++b)
         for (Index l = first[b]; l < first[b + 1]; ++l) {
           const double a =
               angle[b] + (angle[b + 1] - angle[b]) * double(l - first[b]) / double(first[b + 1] - first[b]);
-          inner[l] = cell.centre + cell.radius * Vec2(std::cos(a), std::sin(a));
+          inner[l] = cell.centre + cell.radius * Vec2(portable::cos(a), portable::sin(a));
         }
       ratio = 4 * (kTileHalfX + kTileHalfY) / (2 * kPi * cell.radius);
     } else {
@@ -545,7 +547,7 @@ void GenusSurfaceBuilder::place_half_circle(Index first, const Vec2& p, const Ve
                                             Index stride) {
   for (Index j = 1; j < segments; ++j) {
     const double angle = kPi / 2 - kPi * j / segments;
-    set_position(first + (j - 1) * stride, p + t_ * std::cos(angle) * n, t_ * std::sin(angle));
+    set_position(first + (j - 1) * stride, p + t_ * portable::cos(angle) * n, t_ * portable::sin(angle));
   }
 }
 
@@ -612,8 +614,8 @@ void GenusSurfaceBuilder::bend_and_normalise() {
   const double radius = kBendRadius * (plate_.half_x + t_);
   parallel_for_each_index(num_vertices_, [&](Index v) {
     const double x = pos_[3 * v], z = pos_[3 * v + 2];
-    pos_[3 * v] = (radius - z) * std::sin(x / radius);
-    pos_[3 * v + 2] = radius - (radius - z) * std::cos(x / radius);
+    pos_[3 * v] = (radius - z) * portable::sin(x / radius);
+    pos_[3 * v + 2] = radius - (radius - z) * portable::cos(x / radius);
   });
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (Index v = 0; v < num_vertices_; ++v) {
@@ -710,9 +712,9 @@ Mesh make_torus(double R, double r, Index nu, Index nv) {
     for (Index j = 0; j < nv; ++j) {
       const double v = 2 * kPi * j / nv;
       const std::size_t k = std::size_t(i) * nv + j;
-      pos[3 * k] = (R + r * std::cos(v)) * std::cos(u);
-      pos[3 * k + 1] = (R + r * std::cos(v)) * std::sin(u);
-      pos[3 * k + 2] = r * std::sin(v);
+      pos[3 * k] = (R + r * portable::cos(v)) * portable::cos(u);
+      pos[3 * k + 1] = (R + r * portable::cos(v)) * portable::sin(u);
+      pos[3 * k + 2] = r * portable::sin(v);
       // d/du x d/dv points outward, so (u, v) counter-clockwise is counter-clockwise outside.
       const Index j1 = (j + 1) % nv;
       const Index a = i * nv + j, b = i1 * nv + j, c = i1 * nv + j1, d = i * nv + j1;

@@ -7,6 +7,8 @@
 #include <limits>
 #include <utility>
 
+#include "portable_math.h"
+
 namespace genusmap::numeric {
 
 namespace {
@@ -36,7 +38,7 @@ Eigen::Matrix2d edges(std::span<const Index> triangles, std::span<const Eigen::V
 Eigen::Matrix2d slim_weight_matrix(const Eigen::Matrix2d& k) {
   const double e = 0.5 * (k(0, 0) + k(1, 1)), f = 0.5 * (k(0, 0) - k(1, 1));
   const double g = 0.5 * (k(1, 0) + k(0, 1)), h = 0.5 * (k(1, 0) - k(0, 1));
-  const double q = std::hypot(e, h), r = std::hypot(f, g);
+  const double q = portable::hypot(e, h), r = portable::hypot(f, g);
   const double s1 = q + r, s2 = k.determinant() / s1;  // no cancellation for a small s2
   // (s - s^-3) / (s - 1), written without the removable singularity at s = 1.
   const auto weight2 = [](double s) { return (1 + s) * (1 + s * s) / (s * s * s); };

@@ -19,6 +19,7 @@
 #include "errors.h"
 #include "geometry.h"
 #include "metamesh_cells.h"
+#include "portable_math.h"
 #include "predicates.h"
 
 namespace genusmap {
@@ -775,7 +776,7 @@ private:
                               c1 = position_at_target(v[2]);
         const bool folded = !((b1 - a1).cross(c1 - a1).dot(vertex_normal_[v[0]] + vertex_normal_[v[1]] +
                                                            vertex_normal_[v[2]]) > 0);
-        const double poor_sine = std::sin(kPoorAngle);
+        const double poor_sine = portable::sin(kPoorAngle);
         poor[f] = detail::sin_min_angle(m.mesh.position(v[0]), m.mesh.position(v[1]), m.mesh.position(v[2])) <
                       poor_sine ||
                   (!m.target_scaffold_face[f] && (folded || detail::sin_min_angle(a1, b1, c1) < poor_sine));

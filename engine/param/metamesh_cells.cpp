@@ -13,6 +13,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "portable_math.h"
 #include "predicates.h"
 
 namespace genusmap::detail {
@@ -20,7 +21,7 @@ namespace genusmap::detail {
 double min_angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   auto angle = [](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
     const Eigen::Vector3d u = q - p, v = r - p;
-    return std::atan2(u.cross(v).norm(), u.dot(v));
+    return portable::atan2(u.cross(v).norm(), u.dot(v));
   };
   return std::min({angle(a, b, c), angle(b, c, a), angle(c, a, b)});
 }
@@ -194,7 +195,7 @@ private:
     for (int k = 0; k < 3; ++k)
       if (!fixed[k]) error = std::max(error, crossing(v[(k + 1) % 3], v[(k + 2) % 3]).error);
     // Beyond the tolerance the farther crossing is the worse face, whatever its angles.
-    if (error > options_.tolerance) return q - 2 - std::min(std::log2(error / options_.tolerance), 32.0);
+    if (error > options_.tolerance) return q - 2 - std::min(portable::log2(error / options_.tolerance), 32.0);
     return q;
   }
 

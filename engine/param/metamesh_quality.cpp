@@ -12,6 +12,7 @@
 #include "geometry.h"
 #include "parallel_tasks.h"
 #include "patch_embedding.h"
+#include "portable_math.h"
 #include "reductions.h"
 #include "spatial_index.h"
 #include "weld.h"
@@ -77,7 +78,7 @@ double min_angle(const std::array<Eigen::Vector3d, 3>& p) {
   for (int k = 0; k < 3; ++k) {
     const Eigen::Vector3d u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
     // atan2 of |u x v| and u . v is accurate for needles, where acos of the cosine is not.
-    smallest = std::min(smallest, std::atan2(u.cross(v).norm(), u.dot(v)));
+    smallest = std::min(smallest, portable::atan2(u.cross(v).norm(), u.dot(v)));
   }
   return smallest;
 }

@@ -19,6 +19,7 @@
 #include "csr.h"
 #include "errors.h"
 #include "laplacian.h"
+#include "portable_math.h"
 #include "sparse_cholesky.h"
 
 namespace genusmap {
@@ -317,7 +318,7 @@ PatchEmbedding PatchEmbedder::embed(PatchWeights first) {
 Eigen::Vector2d patch_boundary_point(std::size_t corner_count, std::size_t k, double param) {
   assert(corner_count > 0 && k < corner_count);
   const double angle = std::numbers::pi + 2 * std::numbers::pi * (double(k) + param) / double(corner_count);
-  return {std::cos(angle), std::sin(angle)};
+  return {portable::cos(angle), portable::sin(angle)};
 }
 
 MeshEmbedding embed_patches(const Mesh& mesh, const BasePartition& partition) {

@@ -19,6 +19,7 @@
 
 #include "errors.h"
 #include "face_paths.h"
+#include "portable_math.h"
 #include "predicates.h"
 
 namespace genusmap {
@@ -165,7 +166,7 @@ public:
     std::vector<double> largest(kOutlineBins, 0);
     for (std::size_t v = 0; v < x.size(); ++v) {
       double& l = largest[sector(x[v], y[v])];
-      l = std::max(l, std::hypot(x[v] - cx_, y[v] - cy_));
+      l = std::max(l, portable::hypot(x[v] - cx_, y[v] - cy_));
     }
     for (int b = 0; b < kOutlineBins; ++b)
       reach_[b] = std::max(
@@ -175,10 +176,10 @@ public:
   /// 1 on the outline, 0 at the centre.
   double outerness(double x, double y) const {
     const double r = reach_[sector(x, y)];
-    return r > 0 ? std::min(1.0, std::hypot(x - cx_, y - cy_) / r) : 1.0;
+    return r > 0 ? std::min(1.0, portable::hypot(x - cx_, y - cy_) / r) : 1.0;
   }
   /// Screen angle about the centre, counter-clockwise, in (-pi, pi].
-  double angle(double x, double y) const { return std::atan2(y - cy_, x - cx_); }
+  double angle(double x, double y) const { return portable::atan2(y - cy_, x - cx_); }
 
 private:
   int sector(double x, double y) const {
@@ -438,9 +439,9 @@ void assign_waypoints(const ScreenCoordinates& screen, std::span<const Index> wa
                       ConstrainedSilhouette& out) {
   double cx = 0, cy = 0;
   for (Index c : out.corners) cx += screen.x[c] / 4, cy += screen.y[c] / 4;
-  const double start = std::atan2(screen.y[out.corners[0]] - cy, screen.x[out.corners[0]] - cx);
+  const double start = portable::atan2(screen.y[out.corners[0]] - cy, screen.x[out.corners[0]] - cx);
   auto clockwise = [&](Index v) {
-    double a = start - std::atan2(screen.y[v] - cy, screen.x[v] - cx);
+    double a = start - portable::atan2(screen.y[v] - cy, screen.x[v] - cx);
     while (a < 0) a += 2 * M_PI;
     while (a >= 2 * M_PI) a -= 2 * M_PI;
     return a;

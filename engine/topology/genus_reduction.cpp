@@ -21,6 +21,7 @@
 #include "errors.h"
 #include "laplacian.h"
 #include "parallel_tasks.h"
+#include "portable_math.h"
 
 namespace genusmap {
 
@@ -100,7 +101,7 @@ ScaffoldTopology scaffold_topology(Index n) {
   topology.loop_size = n;
   const auto on_circle = [](double radius, double turns) {
     const double angle = 2 * std::numbers::pi * turns;
-    return Eigen::Vector2d(radius * std::cos(angle), radius * std::sin(angle));
+    return Eigen::Vector2d(radius * portable::cos(angle), radius * portable::sin(angle));
   };
   // The patch's boundary must be the loop reversed (fill_boundary_loop's contract), so walking
   // the loop backwards is the patch's own counter-clockwise order.
