@@ -25,10 +25,10 @@ scripts/setup.sh build-asan -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debu
 took "sanitizer build"
 # The shared-mesh and Slurm tests, one that only repeats covered code (the same bytes on 1, 2 and 8
 # threads), and those whose point is an outside client reading genusmap's files (three.js,
-# Blender, gltfpack: the genusmap runs in them repeat paths the other tests cover) are left to the
-# optimised pass.
+# Blender, gltfpack: the genusmap runs in them repeat paths the other tests cover), and the
+# 100k-face regression tests (minutes under the sanitizers) are left to the optimised pass.
 (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure \
-  -j "$(nproc)" -LE 'shared|slurm' -E 'outputs are byte-identical on 1, 2 and 8 threads|three.js|Blender|gltfpack')
+  -j "$(nproc)" -LE 'shared|slurm' -E 'outputs are byte-identical on 1, 2 and 8 threads|three.js|Blender|gltfpack|100k-face')
 took "sanitizer tests"
 GENUSMAP_FUZZ_BUDGET=${GENUSMAP_FUZZ_BUDGET:-60} scripts/fuzz.sh build-asan
 took "fuzzing"

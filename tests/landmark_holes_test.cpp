@@ -377,3 +377,14 @@ TEST_CASE("the shared open hand onto itself: its hole paired by position, open a
   require_rims_mapped(map);
   require_open_throughout(map, 1, *validate_mesh(hand).genus);
 }
+
+TEST_CASE("100k-face open plates of different genus: three holes each, two paired, joined on both",
+          "[landmark_holes]") {
+  // Joining the second hole here once split the first hole's single-edge joining side (a crash in
+  // rebuild_patch_boundaries); such a choice is now discarded and the next one taken.
+  const Mesh source = open_surface(2, 100000, 3), target = open_surface(1, 100000, 3);
+  const CrossParameterization map = cross_parameterize(source, target);
+  CHECK(map.holes.size() == 2);
+  CHECK(map.unpaired_holes.size() == 2);
+  require_rims_mapped(map);
+}

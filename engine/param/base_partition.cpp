@@ -86,6 +86,10 @@ void rebuild_patch_boundaries(const Mesh& mesh, BasePartition& partition) {
   for (Index f = 0; f < mesh.num_faces(); ++f) partition.patches[partition.face_patch[f]].faces.push_back(f);
   std::vector<Index> lowest(partition.patches.size(), kInvalid);
   for (const BaseSide& side : partition.sides) {
+    for (std::size_t i = 0; i + 1 < side.vertices.size(); ++i)
+      if (mesh.find_half_edge(side.vertices[i], side.vertices[i + 1]) == kInvalid ||
+          mesh.find_half_edge(side.vertices[i + 1], side.vertices[i]) == kInvalid)
+        throw TopologyError("internal error: a base side runs between two vertices that share no edge");
     const Index left =
         partition.face_patch[Mesh::face(mesh.find_half_edge(side.vertices[0], side.vertices[1]))];
     const Index right =

@@ -159,6 +159,12 @@ bool join(const Layout& layout, Index patch, Index from1, Index corner1, Index a
   const std::vector<Index> to_a = embed(layout, from1, va, *first);
   const std::vector<Index> to_b = embed(layout, from2, vb, *second);
   const Mesh& mesh = layout.mesh();
+  // The second path's refinement can split an edge of the first when the first is a single edge
+  // the second runs along (seen joining two landmark holes of a 100k-face plate): not a side, so
+  // the choice is not taken (the caller tries the next, on copies).
+  for (const std::vector<Index>* path : {&to_a, &to_b})
+    for (std::size_t i = 0; i + 1 < path->size(); ++i)
+      if (mesh.find_half_edge((*path)[i], (*path)[i + 1]) == kInvalid) return false;
   std::vector<std::pair<Index, Index>> side_edges;
   add_side(mesh, partition, corner1, a, to_a);
   add_side(mesh, partition, corner2, b, to_b);

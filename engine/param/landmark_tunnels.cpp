@@ -164,6 +164,44 @@ void carve_tunnel(ParameterizedMesh& m, Index loop, const std::vector<std::size_
   }
 }
 
+/// The faces of hole disk `disk` in the current mesh (the stages after close_holes, the loop
+/// search's refinement and the silhouette, may have split some of them: the disk is the scaffold
+/// faces reached from its first face across edges), and its rim as a vertex cycle in the disk's
+/// boundary order (the faces outside hold rim[j] -> rim[j + 1]), from disk.boundary[0].
+std::pair<std::vector<Index>, std::vector<Index>> current_disk(const GenusReduction& r,
+                                                               const ScaffoldPatch& disk) {
+  const Mesh& mesh = r.mesh;
+  std::vector<char> inside(mesh.num_faces(), 0);
+  std::vector<Index> faces{disk.first_face}, stack{disk.first_face};
+  inside[disk.first_face] = 1;
+  while (!stack.empty()) {
+    const Index f = stack.back();
+    stack.pop_back();
+    for (Index c = 3 * f; c < 3 * f + 3; ++c) {
+      const Index g = Mesh::face(mesh.opposite(c));
+      if (inside[g] || !r.scaffold_face[g]) continue;
+      inside[g] = 1;
+      faces.push_back(g);
+      stack.push_back(g);
+    }
+  }
+  // Each rim edge as the disk holds it, w -> u: the outside face holds u -> w.
+  std::vector<Index> next(mesh.num_vertices(), kInvalid);
+  for (Index f : faces)
+    for (Index c = 3 * f; c < 3 * f + 3; ++c)
+      if (!inside[Mesh::face(mesh.opposite(c))])
+        next[mesh.vertex(Mesh::prev(c))] = mesh.vertex(Mesh::next(c));
+  std::vector<Index> rim{disk.boundary.front()};
+  while (rim.size() <= mesh.num_vertices()) {
+    const Index w = next[rim.back()];
+    if (w == kInvalid) throw TopologyError("internal error: a hole disk's rim is not a cycle");
+    if (w == rim.front()) break;
+    rim.push_back(w);
+  }
+  std::sort(faces.begin(), faces.end());
+  return {faces, rim};
+}
+
 /// Carves hole disk `patch_index` (of r.patches) out of its region as a patch of its own, as
 /// carve_tunnel does one copy of a loop: its corners (corner i of `positions` is corner base + i),
 /// its sides round the disk from corner 0 (each stored from its lower-numbered corner), its patch.
@@ -172,7 +210,7 @@ void carve_hole(ParameterizedMesh& m, Index patch_index, const std::vector<std::
   BasePartition& partition = m.partition;
   ScaffoldPatch& disk = r.patches[patch_index];
   disk.landmark = true;
-  const std::vector<Index>& rim = disk.boundary;
+  const auto [faces, rim] = current_disk(r, disk);
   const std::size_t n = rim.size(), corners = positions.size();
   if (partition.twin_side.empty()) partition.twin_side.assign(partition.sides.size(), kInvalid);
   if (partition.tunnel_patch.empty()) partition.tunnel_patch.assign(partition.patches.size(), 0);
@@ -195,7 +233,8 @@ void carve_hole(ParameterizedMesh& m, Index patch_index, const std::vector<std::
   const Index patch = Index(partition.patches.size());
   partition.patches.emplace_back();
   partition.tunnel_patch.push_back(1);
-  for (Index f = disk.first_face; f < disk.first_face + disk.face_count; ++f) partition.face_patch[f] = patch;
+  for (Index f : faces) partition.face_patch[f] = patch;
+  disk.boundary = rim;  // the full rim, as the sides hold it
 }
 
 /// The patch around a hole: the one across its disk's first side.
@@ -292,9 +331,10 @@ std::vector<std::array<std::vector<std::size_t>, 2>> hole_corner_positions(
       const ScaffoldPatch& disk =
           m.reduction.patches[hole_patch(m.reduction, side == 0 ? holes[k].source : holes[k].target)];
       region[side] = m.silhouette.front_face[disk.first_face] ? 0 : 1;
-      n[side] = disk.boundary.size();
+      const std::vector<Index> rim = current_disk(m.reduction, disk).second;
+      n[side] = rim.size();
       positions[k][side] = corner_positions(
-          m.reduction, disk.boundary, side == 0 ? holes[k].source_corners : holes[k].target_corners,
+          m.reduction, rim, side == 0 ? holes[k].source_corners : holes[k].target_corners,
           side == 0 ? source_orientation : target_orientation, hole_name(k), layouts[side].role);
     }
     auto where = [](int r) { return std::string(r == 0 ? "the front region" : "the back region"); };
