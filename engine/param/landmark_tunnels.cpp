@@ -40,17 +40,23 @@ Index hole_count(const GenusReduction& r) {
                              [](const ScaffoldPatch& p) { return p.hole != kInvalid; }));
 }
 
-/// Distance from p to the polygon of a closed vertex loop.
-double loop_distance(const Mesh& mesh, const std::vector<Index>& loop, const Eigen::Vector3d& p) {
+/// Distance from p to the closed polygon through the points point(0) ... point(n - 1).
+template <class Point>
+double polygon_distance(std::size_t n, const Point& point, const Eigen::Vector3d& p) {
   double best = kUnreachable;
-  for (std::size_t j = 0; j < loop.size(); ++j) {
-    const Eigen::Vector3d a = mesh.position(loop[j]), b = mesh.position(loop[(j + 1) % loop.size()]);
-    const Eigen::Vector3d d = b - a;
+  for (std::size_t j = 0; j < n; ++j) {
+    const Eigen::Vector3d a = point(j), d = point((j + 1) % n) - a;
     const double len2 = d.squaredNorm();
     const double t = len2 > 0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0.0;
-    best = std::min(best, (a + t * d - p).norm());
+    best = std::min(best, (a + t * d - p).squaredNorm());
   }
-  return best;
+  return std::sqrt(best);
+}
+
+/// Distance from p to the polygon of a closed vertex loop.
+double loop_distance(const Mesh& mesh, const std::vector<Index>& loop, const Eigen::Vector3d& p) {
+  return polygon_distance(
+      loop.size(), [&](std::size_t j) { return mesh.position(loop[j]); }, p);
 }
 
 /// The loop vertices highest and lowest on screen (ties: the lower loop position; a loop at one
@@ -565,8 +571,9 @@ std::vector<HolePair> resolve_landmark_holes(std::span<const LandmarkHole> holes
 
 namespace {
 
-/// A rim's vertices moved and scaled onto the unit-diagonal box at the origin.
-std::vector<Eigen::Vector3d> unit_box_rim(const GenusReduction& r, Index hole) {
+/// Every rim of `r` (hole order), its vertices moved and scaled with the mesh's bounding box onto
+/// the unit-diagonal box at the origin.
+std::vector<std::vector<Eigen::Vector3d>> unit_box_rims(const GenusReduction& r) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(kUnreachable), hi = -lo;
   for (Index v = 0; v < r.mesh.num_vertices(); ++v) {
     lo = lo.cwiseMin(r.mesh.position(v));
@@ -574,26 +581,19 @@ std::vector<Eigen::Vector3d> unit_box_rim(const GenusReduction& r, Index hole) {
   }
   const double diagonal = std::max((hi - lo).norm(), 1e-300);
   const Eigen::Vector3d centre = 0.5 * (lo + hi);
-  std::vector<Eigen::Vector3d> out;
-  for (Index v : r.patches[hole_patch(r, hole)].boundary)
-    out.push_back((r.mesh.position(v) - centre) / diagonal);
+  std::vector<std::vector<Eigen::Vector3d>> out(hole_count(r));
+  for (const ScaffoldPatch& patch : r.patches)
+    if (patch.hole != kInvalid)
+      for (Index v : patch.boundary) out[patch.hole].push_back((r.mesh.position(v) - centre) / diagonal);
   return out;
 }
 
 /// Mean distance from the points of a to the closed polygon b.
 double mean_polygon_distance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
   double sum = 0;
-  for (const Eigen::Vector3d& p : a) {
-    double best = kUnreachable;
-    for (std::size_t j = 0; j < b.size(); ++j) {
-      const Eigen::Vector3d &u = b[j], &w = b[(j + 1) % b.size()];
-      const Eigen::Vector3d d = w - u;
-      const double len2 = d.squaredNorm();
-      const double t = len2 > 0 ? std::clamp((p - u).dot(d) / len2, 0.0, 1.0) : 0.0;
-      best = std::min(best, (u + t * d - p).squaredNorm());
-    }
-    sum += std::sqrt(best);
-  }
+  for (const Eigen::Vector3d& p : a)
+    sum += polygon_distance(
+        b.size(), [&](std::size_t j) { return b[j]; }, p);
   return a.empty() ? kUnreachable : sum / double(a.size());
 }
 
@@ -604,14 +604,12 @@ double rims_apart(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen
 }  // namespace
 
 double rim_distance(const GenusReduction& source, Index a, const GenusReduction& target, Index b) {
-  return rims_apart(unit_box_rim(source, a), unit_box_rim(target, b));
+  return rims_apart(unit_box_rims(source)[a], unit_box_rims(target)[b]);
 }
 
 HolePairing pair_holes_by_position(const GenusReduction& source, const GenusReduction& target) {
   const Index ns = hole_count(source), nt = hole_count(target);
-  std::vector<std::vector<Eigen::Vector3d>> rs(ns), rt(nt);
-  for (Index i = 0; i < ns; ++i) rs[i] = unit_box_rim(source, i);
-  for (Index j = 0; j < nt; ++j) rt[j] = unit_box_rim(target, j);
+  const std::vector<std::vector<Eigen::Vector3d>> rs = unit_box_rims(source), rt = unit_box_rims(target);
   std::vector<double> d(std::size_t(ns) * nt);
   tbb::parallel_for(Index(0), ns, [&](Index i) {
     for (Index j = 0; j < nt; ++j) d[std::size_t(i) * nt + j] = rims_apart(rs[i], rt[j]);
