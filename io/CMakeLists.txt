@@ -14,6 +14,7 @@ add_library(genusmap_io SHARED
   gltf_writer.cpp
   gltf_morph_target_writer.cpp
   morph_scene.cpp
+  morph_parts.cpp
   gltf_morph_animation_writer.cpp
   gltf_compression.cpp
   # tinygltf's parser and writer with hidden symbols (see tinygltf.h).
@@ -55,5 +56,5 @@ install(TARGETS genusmap_import RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR})
 # Public headers only: the reader's parts (assimp_scene.h, declared_sizes.h, import_helper.h), the
 # glTF internals (gltf_buffer.h and gltf_loader.h include tiny_gltf.h) and text_output.h are not.
 install(FILES files.h mesh_io.h morph_animation.h gltf_morph_animation_writer.h gltf_morph_animation_reader.h
-              gltf_morph_target_writer.h morph_scene.h morph_refine.h preview.h landmark_file.h
+              gltf_morph_target_writer.h morph_scene.h morph_parts.h morph_refine.h preview.h landmark_file.h
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/genusmap/io)

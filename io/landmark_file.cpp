@@ -129,9 +129,9 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   if (!j.is_object()) throw IoError(file_message(path, "a landmark file is a JSON object"));
   for (const auto& item : j.items())
     if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "holes" &&
-        item.key() != "silhouette")
-      throw IoError(
-          file_message(path, "unknown key '" + item.key() + "' (vertices, tunnels, holes, silhouette)"));
+        item.key() != "parts" && item.key() != "silhouette")
+      throw IoError(file_message(path, "unknown key '" + item.key() +
+                                           "' (vertices, tunnels, holes, parts, silhouette)"));
   if (j.contains("silhouette") && j["silhouette"] != true)
     throw IoError(file_message(path,
                                "only partitions with the constrained silhouette are supported: 'silhouette' "
@@ -145,6 +145,27 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
     out.holes.emplace();
     for (const auto& [source, target] : parse_loop_refs(path, j["holes"], "holes", "hole"))
       out.holes->push_back({source, target});
+  }
+  if (j.contains("parts")) {
+    const nlohmann::json& list = j["parts"];
+    if (!list.is_array()) throw IoError(file_message(path, "'parts' must be an array"));
+    out.parts.emplace();
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const nlohmann::json& entry = list[k];
+      const std::string name = "parts[" + std::to_string(k) + "]";
+      if (!entry.is_object() || entry.size() != 2 || !entry.contains("src") || !entry.contains("dst"))
+        throw IoError(file_message(path, name + ": expected {\"src\": part index, \"dst\": part index}"));
+      std::array<Index, 2> ids{};
+      for (int side = 0; side < 2; ++side) {
+        const nlohmann::json& value = entry[side == 0 ? "src" : "dst"];
+        if (!value.is_number_integer() || value.get<long long>() < 0 ||
+            value.get<long long>() > std::numeric_limits<Index>::max())
+          throw IoError(file_message(path, name + "." + (side == 0 ? "src" : "dst") +
+                                               ": expected a part index, got " + value.dump()));
+        ids[side] = Index(value.get<long long>());
+      }
+      out.parts->emplace_back(ids[0], ids[1]);
+    }
   }
   if (!j.contains("vertices")) return out;
   if (!j["vertices"].is_array()) throw IoError(file_message(path, "'vertices' must be an array"));

@@ -4,7 +4,8 @@
 ///
 ///     {"vertices": [{"src": 17, "dst": [0.1, 0.5, 0.2]}, ...],
 ///      "tunnels": [{"src": 0, "dst": [0.0, 1.2, 0.3]}, ...],
-///      "holes": [{"src": 1, "dst": 0}, ...], "silhouette": true}
+///      "holes": [{"src": 1, "dst": 0}, ...], "parts": [{"src": 0, "dst": 2}, ...],
+///      "silhouette": true}
 ///
 /// A vertex is an index into the input file's vertex list (counted from 0) or a 3-D point, snapped
 /// to the nearest vertex of that mesh; `"on_silhouette": true` makes a pair a silhouette landmark
@@ -15,11 +16,14 @@
 /// tunnel), snapped to the nearest loop vertex. A hole is named the same way: a boundary loop index
 /// (as `genusmap info --json` lists them under `holes`) or a point, which takes the nearest rim, with
 /// optional corners snapped to rim vertices; `"holes": []` turns the automatic pairing of holes off.
+/// A part (a file of several parts, mesh_parts.h) is named by its index as `genusmap info --json`
+/// lists them under `parts`; "parts" pairs exactly those, every other part shrinks or grows.
 /// `silhouette` must be absent or true (partitions without the
 /// constrained silhouette are not implemented); the file is refused otherwise, as it is for unknown keys.
 #include <array>
 #include <filesystem>
 #include <optional>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -38,6 +42,8 @@ struct LandmarkFile {
   std::vector<LandmarkTunnel> tunnels;                  ///< in file order
   /// "holes", in file order; absent: holes are paired by position (CrossParameterizationOptions::holes)
   std::optional<std::vector<LandmarkHole>> holes;
+  /// "parts" {src, dst} part indices, in file order; absent: parts are paired by size and position
+  std::optional<std::vector<std::pair<Index, Index>>> parts;
 };
 
 /// \throw IoError naming the file and the defect (unreadable, not JSON, wrong schema).

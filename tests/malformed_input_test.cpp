@@ -165,6 +165,7 @@ struct BadFile {
   std::string keyword;
   bool unreadable = true;         ///< read_mesh refuses it (else it reads, but is no closed surface)
   std::string open_keyword = {};  ///< what `morph` (which takes open surfaces) says instead, if it differs
+  bool morph_takes = false;       ///< `morph` takes it (an open file of several parts): not refused there
 };
 
 std::string cut(const std::string& bytes, double fraction) {
@@ -224,8 +225,8 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
   const std::vector<BadFile> files = {
       // Truncated files.
       // OBJ declares no counts: cut in its face list, the surface is open; before it, it has no faces.
-      // `loops` needs a closed surface; `morph` closes holes but takes one part only.
-      {"truncated.obj", cut_in_faces, "not closed", false, "components"},
+      // `loops` needs a closed surface; `morph` closes the holes and pairs the parts, so it takes it.
+      {"truncated.obj", cut_in_faces, "not closed", false, "", true},
       {"truncated-before-faces.obj", good_obj.substr(0, first_face), "no faces"},
       {"truncated.ply", cut(good_ply, 0.6), "truncated"},
       {"truncated-ascii.ply", ascii_ply("4", "4", kPlyVertices + "3 0 2 1\n3 0 1 3\n"), "truncated"},
@@ -299,6 +300,7 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
          (out_folder / "frames").string()},
         {"morph", good.string(), path, "-o", out_glb.string(), "--frames", "3"},
     };
+    if (bad.morph_takes) commands.resize(1);
     if (bad.unreadable) commands.push_back({"info", path});
     for (const auto& command : commands) {
       INFO(bad.name << ": genusmap " << command[0] << (command[1] == path ? " BAD" : " GOOD BAD"));
@@ -314,6 +316,15 @@ TEST_CASE("malformed input: one clear line, exit 3, no output, seconds and megab
       CHECK(listing(out_folder).empty());
       CHECK(run.seconds < kHangGuardSeconds);
       CHECK(run.max_rss_kb < 1024 * 1024);
+    }
+    if (bad.morph_takes) {
+      INFO(bad.name << ": genusmap morph BAD GOOD");
+      const MeasuredRun run =
+          run_measured({"morph", path, good.string(), "-o", out_glb.string(), "--frames", "3"}, folder);
+      INFO("stderr: " << run.err);
+      CHECK((run.exit_code == 0 || run.exit_code == 1));  // 1: written, a quality check failed
+      CHECK(std::filesystem::exists(out_glb));
+      std::filesystem::remove(out_glb);
     }
   }
 }

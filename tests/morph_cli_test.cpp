@@ -292,10 +292,10 @@ TEST_CASE("morph refuses bad input with one line and writes nothing", "[morph_cl
   // Three triangles on one edge.
   write_text(folder / "nonmanifold.obj",
              "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n");
-  // Two tetrahedra.
+  // Two parts (morph takes several), the second with three triangles on one edge.
   write_text(folder / "two.obj",
-             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 5 0 0\nv 6 0 0\nv 5 1 0\nv 5 0 1\n"
-             "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\nf 5 7 6\nf 5 6 8\nf 6 7 8\nf 7 5 8\n");
+             "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 5 0 0\nv 6 0 0\nv 5 1 0\nv 5 -1 0\nv 5 0 1\n"
+             "f 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\nf 5 6 7\nf 6 5 8\nf 5 6 9\n");
   write_text(folder / "nan.obj",
              "v 0 0 0\nv 1 0 0\nv 0 nan 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n");
   write_text(folder / "garbage.obj", "this is not a mesh\n");
@@ -310,6 +310,7 @@ TEST_CASE("morph refuses bad input with one line and writes nothing", "[morph_cl
           run_tool("morph " + pair + " -o " + out.string() + " --frames-dir " + (folder / "f").string());
       CHECK(run.exit_code == 3);
       CHECK_THAT(run.err, Catch::Contains(bad));
+      if (std::string(bad) == "two.obj") CHECK_THAT(run.err, Catch::Contains("part 1 of 2 is not manifold"));
       CHECK(std::count(run.err.begin(), run.err.end(), '\n') == 1);
       CHECK(!std::filesystem::exists(out));
       CHECK(!std::filesystem::exists(folder / "f"));

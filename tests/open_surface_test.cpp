@@ -269,7 +269,7 @@ TEST_CASE("morph and map take open files: reports name the holes, the GLB is val
   CHECK(validate_gltf({map_glb}).exit_code == 0);
 }
 
-TEST_CASE("what open surfaces do not lift: several parts, non-manifold input, the loops command",
+TEST_CASE("what open surfaces do not lift: non-manifold input, several parts in map, the loops command",
           "[open_surface][cli][suite]") {
   if (shared_meshes().empty()) {
     WARN("skipped: ../shared/meshes is absent");
@@ -278,16 +278,17 @@ TEST_CASE("what open surfaces do not lift: several parts, non-manifold input, th
   const auto folder = scratch_folder("open-refusals");
   const std::string spot = (shared_meshes() / "spot.obj").string();
   const auto out = folder / "out.glb";
+  // `morph` pairs the parts of two files; `map` takes one part per file.
   const ToolRun teapot =
-      run_tool("morph " + (shared_meshes() / "bad/teapot-open-multicomponent.obj").string() + " " + spot +
+      run_tool("map " + (shared_meshes() / "bad/teapot-open-multicomponent.obj").string() + " " + spot +
                " -o " + out.string());
   CHECK(teapot.exit_code == 3);
-  CHECK_THAT(teapot.err, Catch::Contains("teapot-open-multicomponent.obj: is not manifold"));
+  CHECK_THAT(teapot.err, Catch::Contains("teapot-open-multicomponent.obj: has 4 parts: map takes files of one part"));
   const ToolRun beetle =
       run_tool("map " + spot + " " + (shared_meshes() / "bad/beetle-nonmanifold.obj").string() + " -o " +
                out.string());
   CHECK(beetle.exit_code == 3);
-  CHECK_THAT(beetle.err, Catch::Contains("beetle-nonmanifold.obj") && Catch::Contains("not manifold"));
+  CHECK_THAT(beetle.err, Catch::Contains("beetle-nonmanifold.obj: part 0 of 2 is not manifold"));
   CHECK(!std::filesystem::exists(out));
   const ToolRun loops = run_tool("loops " + (shared_meshes() / "bad/hand-open-boundary.obj").string());
   CHECK(loops.exit_code == 3);

@@ -6,7 +6,7 @@ target_link_libraries(genusmap_batch_manifest PUBLIC genusmap::io genusmap::engi
 
 # One file per subcommand (commands.h), the options, loading and reports they share (cli_common.h).
 add_executable(genusmap main.cpp cli_common.cpp info_command.cpp generate_command.cpp loops_command.cpp
-                        map_command.cpp morph_command.cpp refine_command.cpp batch_command.cpp batch_farm.cpp)
+                        map_command.cpp morph_command.cpp morph_parts.cpp refine_command.cpp batch_command.cpp batch_farm.cpp)
 target_link_libraries(genusmap PRIVATE genusmap_batch_manifest genusmap::io genusmap::engine CLI11::CLI11
                       nlohmann_json::nlohmann_json TBB::tbb OpenSSL::Crypto)
 target_compile_definitions(genusmap PRIVATE GENUSMAP_VERSION="${PROJECT_VERSION}")

@@ -13,6 +13,7 @@
 #include "closed_surface.h"
 #include "errors.h"
 #include "landmark_file.h"
+#include "mesh_parts.h"
 
 namespace gm = genusmap;
 
@@ -43,15 +44,33 @@ gm::io::ImportedMesh load_input(const std::string& path) {
   }
 }
 
-gm::Mesh load_closed_surface(const std::string& path, gm::SurfaceAttributes* attributes, bool allow_holes) {
-  gm::io::ImportedMesh imported = load_input(path);
+gm::Mesh closed_surface(const std::string& path, gm::io::ImportedMesh imported, gm::SurfaceAttributes* attributes,
+                        bool allow_holes) {
   if (attributes) *attributes = std::move(imported.attributes);
-  gm::Mesh mesh = std::move(imported.mesh);
   try {
-    return gm::prepare_closed_surface(std::move(mesh), allow_holes);
+    return gm::prepare_closed_surface(std::move(imported.mesh), allow_holes);
   } catch (const gm::SurfaceDefect& e) {
     throw CommandError{kExitInvalidInput, gm::io::file_message(path, e.what())};
   }
+}
+
+std::vector<gm::Mesh> closed_parts(const std::string& path, const gm::io::ImportedMesh& file) {
+  std::vector<gm::MeshPart> parts = gm::split_into_parts(file.mesh);
+  std::vector<gm::Mesh> out;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    try {
+      out.push_back(gm::prepare_closed_surface(std::move(parts[i].mesh), true));
+    } catch (const gm::SurfaceDefect& e) {
+      throw CommandError{kExitInvalidInput,
+                         gm::io::file_message(path, "part " + std::to_string(i) + " of " +
+                                                        std::to_string(parts.size()) + " " + e.what())};
+    }
+  }
+  return out;
+}
+
+gm::Mesh load_closed_surface(const std::string& path, gm::SurfaceAttributes* attributes, bool allow_holes) {
+  return closed_surface(path, load_input(path), attributes, allow_holes);
 }
 
 gm::CrossParameterization cross_parameterize_files(const gm::Mesh& source, const gm::Mesh& target,

@@ -49,6 +49,13 @@ io::ImportedMesh load_input(const std::string& path);
 /// allow_holes: an open surface passes too (`map` and `morph` close its holes with hole disks).
 Mesh load_closed_surface(const std::string& path, SurfaceAttributes* attributes = nullptr,
                          bool allow_holes = false);
+/// The parts of a file read from `path` (split_into_parts()), each through the closed-surface gate
+/// with holes allowed. \throw CommandError (invalid input) naming the file, the part and its defect
+/// ("part 0 of 2 is not manifold: ...").
+std::vector<Mesh> closed_parts(const std::string& path, const io::ImportedMesh& file);
+/// load_closed_surface() of a mesh already read from `path`.
+Mesh closed_surface(const std::string& path, io::ImportedMesh imported, SurfaceAttributes* attributes,
+                    bool allow_holes);
 
 /// The cross-parameterization of two loaded inputs; an input too degenerate for the loop search is
 /// refused as invalid input, in one line naming its file, and landmarks that cannot be honoured in

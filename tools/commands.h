@@ -33,6 +33,7 @@ struct GenerateCommand {
   bool textured = false;  ///< OBJ with box-projected UVs, an MTL and a generated texture
   bool colors = false;    ///< with vertex colours from the position
   int holes = 0;          ///< round holes cut into the plate (an open surface), 0 to 6
+  int parts = 1;          ///< the plate and parts - 1 small spheres (a file of several parts), 1 to 8
 };
 CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command);
 int run_generate(const GenerateCommand& command);

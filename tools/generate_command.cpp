@@ -30,12 +30,18 @@ CLI::App* add_generate_command(CLI::App& app, GenerateCommand& command) {
                    "Round holes cut into the surface, 0 to 6 (default 0): an open surface, whose "
                    "boundary loops map and morph close with hole disks")
       ->check(CLI::Range(0, 6));
+  generate
+      ->add_option("--parts", command.parts,
+                   "Parts in the file, 1 to 8 (default 1): the surface and PARTS - 1 small spheres above "
+                   "it, as an asset modelled from separate pieces; `morph` pairs the parts of two such files")
+      ->check(CLI::Range(1, 8));
   generate->add_flag("--colors", command.colors,
                      "OBJ only: vertex colours from the position (red, green, blue = x, y, z)");
   generate->footer(
       "Example:\n  genusmap generate --genus 3 --faces 20000 -o plate3.glb\n"
       "  genusmap generate --genus 1 --faces 5000 --textured -o plate1.obj   # plate1.obj, .mtl, .png\n"
-      "  genusmap generate --genus 2 --faces 8000 --holes 2 -o open2.obj       # genus 2, two holes");
+      "  genusmap generate --genus 2 --faces 8000 --holes 2 -o open2.obj       # genus 2, two holes\n"
+      "  genusmap generate --genus 1 --faces 8000 --parts 3 -o parts3.obj      # a plate and two spheres");
   return generate;
 }
 
@@ -45,6 +51,7 @@ int run_generate(const GenerateCommand& command) {
   try {
     mesh = gm::make_genus_surface(command.genus, command.faces.value_or(20000));
     if (command.holes > 0) mesh = gm::cut_holes(mesh, command.holes);
+    if (command.parts > 1) mesh = gm::add_parts(mesh, command.parts);
   } catch (const gm::InvalidInput& e) {
     throw CommandError{kExitUsage, e.what()};
   }

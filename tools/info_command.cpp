@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "mesh_parts.h"
 #include "mesh_validation.h"
 
 namespace gm = genusmap;
@@ -76,7 +77,25 @@ void print_attributes(const gm::SurfaceAttributes& a) {
   if (a.materials_dropped) std::printf("other materials    %zu (not carried)\n", a.materials_dropped);
 }
 
-nlohmann::json info_json(const gm::TopologyReport& r) {
+/// The file's parts as `morph` splits it (split_into_parts(): faces joined by edges; a vertex two
+/// parts share belongs to both), each validated on its own, and per face its part.
+struct Parts {
+  std::vector<gm::TopologyReport> reports;
+  std::vector<gm::Index> part_of_face;
+};
+
+Parts file_parts(const gm::Mesh& mesh) {
+  Parts out;
+  out.part_of_face.assign(mesh.num_faces(), 0);
+  std::vector<gm::MeshPart> parts = gm::split_into_parts(mesh);
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    for (const gm::Index f : parts[i].face) out.part_of_face[f] = gm::Index(i);
+    out.reports.push_back(gm::validate_mesh(parts[i].mesh));
+  }
+  return out;
+}
+
+nlohmann::json info_json(const gm::TopologyReport& r, const Parts& parts) {
   nlohmann::json j;
   j["vertices"] = r.vertices;
   j["faces"] = r.faces;
@@ -97,26 +116,30 @@ nlohmann::json info_json(const gm::TopologyReport& r) {
                           {"vertices", loop.vertices},
                           {"length", loop.length},
                           {"point", loop.point},
-                          {"part", loop.component}});
-  // Each connected component, numbered as a landmark file's "parts" name them.
+                          {"part", parts.part_of_face[loop.face]}});
+  // Each part, numbered as a landmark file's "parts" name them and as `morph` pairs them.
   j["parts"] = nlohmann::json::array();
-  for (const gm::ComponentReport& c : r.component_reports)
-    j["parts"].push_back({{"vertices", c.vertices},
-                          {"faces", c.faces},
-                          {"boundary_loops", c.boundary_loops},
-                          {"genus", c.genus ? nlohmann::json(*c.genus) : nlohmann::json(nullptr)}});
+  for (const gm::TopologyReport& p : parts.reports)
+    j["parts"].push_back({{"vertices", p.vertices - p.unreferenced_vertices},
+                          {"faces", p.faces},
+                          {"boundary_loops", p.boundary_loops},
+                          {"genus", p.genus ? nlohmann::json(*p.genus) : nlohmann::json(nullptr)}});
   j["bbox_min"] = r.bbox_min;
   j["bbox_max"] = r.bbox_max;
   return j;
 }
 
-void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, const gm::TopologyReport& r) {
+void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, const gm::TopologyReport& r,
+                     const Parts& parts) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   std::printf("file               %s\n", path.c_str());
   std::printf("vertices           %u\n", r.vertices);
   std::printf("faces              %u\n", r.faces);
   std::printf("edges              %u\n", r.edges);
   std::printf("components         %u\n", r.components);
+  if (parts.reports.size() != r.components)
+    std::printf("parts              %zu (faces joined by edges: what morph pairs; a vertex two share is in both)\n",
+                parts.reports.size());
   std::printf("boundary loops     %u (%u boundary edges)\n", r.boundary_loops, r.boundary_edges);
   std::printf("non-manifold       %u edges, %u vertices\n", r.nonmanifold_edges, r.nonmanifold_vertices);
   if (r.duplicate_faces) std::printf("duplicate faces    %u\n", r.duplicate_faces);
@@ -141,18 +164,18 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
   for (std::size_t i = 0; i < r.loops.size() && i < kListed; ++i) {
     const gm::BoundaryLoop& h = r.loops[i];
     std::printf("hole %-13zu %u edges, %u vertices, length %g, at [%g, %g, %g], part %u\n", i, h.edges,
-                h.vertices, h.length, h.point[0], h.point[1], h.point[2], h.component);
+                h.vertices, h.length, h.point[0], h.point[1], h.point[2], parts.part_of_face[h.face]);
   }
   if (r.loops.size() > kListed)
     std::printf("                   ... %zu holes more\n", r.loops.size() - kListed);
-  for (std::size_t i = 0; r.component_reports.size() > 1 && i < r.component_reports.size() && i < kListed;
-       ++i) {
-    const gm::ComponentReport& c = r.component_reports[i];
-    std::printf("part %-13zu %u vertices, %u faces, %u boundary loops, genus %s\n", i, c.vertices, c.faces,
-                c.boundary_loops, c.genus ? std::to_string(*c.genus).c_str() : "undefined");
+  for (std::size_t i = 0; parts.reports.size() > 1 && i < parts.reports.size() && i < kListed; ++i) {
+    const gm::TopologyReport& p = parts.reports[i];
+    std::printf("part %-13zu %u vertices, %u faces, %u boundary loops, genus %s\n", i,
+                p.vertices - p.unreferenced_vertices, p.faces, p.boundary_loops,
+                p.genus ? std::to_string(*p.genus).c_str() : "undefined");
   }
-  if (r.component_reports.size() > kListed)
-    std::printf("                   ... %zu parts more\n", r.component_reports.size() - kListed);
+  if (parts.reports.size() > kListed)
+    std::printf("                   ... %zu parts more\n", parts.reports.size() - kListed);
   std::printf("closed             %s\n", yes(r.closed()));
   std::printf("manifold           %s\n", yes(r.manifold()));
   std::printf("bbox               [%g, %g, %g] .. [%g, %g, %g]\n", r.bbox_min[0], r.bbox_min[1],
@@ -174,13 +197,14 @@ CLI::App* add_info_command(CLI::App& app, InfoCommand& command) {
 int run_info(const InfoCommand& command) {
   const gm::io::ImportedMesh in = load_input(command.path);
   const gm::TopologyReport report = gm::validate_mesh(in.mesh);
+  const Parts parts = file_parts(in.mesh);
   if (command.json) {
-    nlohmann::json j = info_json(report);
+    nlohmann::json j = info_json(report, parts);
     add_attributes(j, in.attributes);
     // A name or path from the file need not be UTF-8.
     std::cout << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
   } else {
-    print_info_text(command.path, in, report);
+    print_info_text(command.path, in, report, parts);
   }
   return kExitOk;
 }

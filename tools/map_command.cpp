@@ -13,6 +13,7 @@
 #include "gltf_morph_animation_writer.h"
 #include "gltf_morph_target_writer.h"
 #include "input_attributes.h"
+#include "mesh_parts.h"
 #include "metamesh_quality.h"
 #include "morph_scene.h"
 
@@ -236,8 +237,19 @@ int run_map(const MapCommand& command, const GlobalOptions& global) {
       throw CommandError{kExitUsage, command.out + ": the metamesh is written as glTF: use .glb or .gltf"};
   }
   InputAttributes inputs;
-  const gm::Mesh source = load_closed_surface(command.source, &inputs.source, true);
-  const gm::Mesh target = load_closed_surface(command.target, &inputs.target, true);
+  auto one_part = [](const std::string& path) {
+    gm::io::ImportedMesh file = load_input(path);
+    if (const gm::Index parts = gm::count_parts(file.mesh); parts > 1) {
+      closed_parts(path, file);  // a part's own defect first
+      throw CommandError{kExitInvalidInput,
+                         gm::io::file_message(path, "has " + std::to_string(parts) +
+                                                        " parts: map takes files of one part (morph pairs "
+                                                        "the parts of two files)")};
+    }
+    return file;
+  };
+  const gm::Mesh source = closed_surface(command.source, one_part(command.source), &inputs.source, true);
+  const gm::Mesh target = closed_surface(command.target, one_part(command.target), &inputs.target, true);
   load_landmarks(command.landmarks, source, target, options);
   const PairAlignment aligned = align_pair(command.align, source, target,
                                            !command.dst_up.empty() || !command.dst_view.empty(), options);

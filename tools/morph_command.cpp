@@ -22,7 +22,9 @@
 #include "mesh_io.h"
 #include "metamesh_attributes.h"
 #include "morph.h"
+#include "morph_export.h"
 #include "morph_job.h"
+#include "mesh_parts.h"
 #include "morph_refine.h"
 #include "morph_scene.h"
 #include "preview.h"
@@ -31,8 +33,6 @@
 namespace gm = genusmap;
 
 namespace genusmap::cli {
-
-namespace {
 
 nlohmann::json morph_report(const std::string& source_path, const std::string& target_path,
                             const gm::CrossParameterization& map, const gm::Morph& morph,
@@ -102,6 +102,8 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
   return j;
 }
 
+namespace {
+
 void print_morph_text(const nlohmann::json& j) {
   for (const char* role : {"source", "target"}) {
     const auto& m = j[role];
@@ -145,90 +147,17 @@ void print_morph_text(const nlohmann::json& j) {
       t["command"].get<double>());
 }
 
-/// The job's options that can be refused before anything is read. \throw CommandError (usage).
-gm::SubdivisionScheme check_job_options(const MorphJob& job) {
-  const std::string ext = std::filesystem::path(job.out).extension().string();
-  if (ext != ".glb" && ext != ".gltf")
-    throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
-  if (job.frames < 2) throw CommandError{kExitUsage, "frames: at least 2 keyframes"};
-  if (!(job.duration > 0)) throw CommandError{kExitUsage, "duration: must be positive"};
-  if (job.subdiv < 0 || job.subdiv > gm::kMaxSubdivisionLevel)
-    throw CommandError{kExitUsage, "subdiv: a level from 0 to " + std::to_string(gm::kMaxSubdivisionLevel)};
-  const gm::SubdivisionScheme scheme = scheme_option(job.subdiv_scheme);
-  if (!job.preview.empty() && gm::io::lower_extension(job.preview) != ".png")
-    throw CommandError{kExitUsage, job.preview + ": the preview is written as PNG: use .png"};
-  if (job.preview_frames < 1) throw CommandError{kExitUsage, "preview frames: at least 1"};
-  if (job.align != "auto" && job.align != "none")
-    throw CommandError{kExitUsage, "align: '" + job.align + "' is neither auto nor none"};
-  if (job.morph_space != "target" && job.morph_space != "aligned")
-    throw CommandError{kExitUsage, "morph space: '" + job.morph_space + "' is neither target nor aligned"};
-  if (job.morph_space == "aligned" && job.align != "auto")
-    throw CommandError{kExitUsage, "morph space aligned: needs align auto"};
-  if (!job.compress.empty() && job.compress != "meshopt")
-    throw CommandError{kExitUsage,
-                       "compress: '" + job.compress + "' is not a codec genusmap writes (meshopt)"};
-  return scheme;
-}
-
-struct ExportFigures {
-  std::size_t animation_faces = 0;  ///< triangles in the written file
-  double export_seconds = 0, subdivision_seconds = 0;
-  gm::io::GltfMorphFigures file;
-};
-
 /// The animated glTF of the morph (s.6), refined first when the job asks for it. `kept` receives
 /// the unrefined animation when given (the preview and keyframe files of attributed inputs use it).
 ExportFigures write_animation(const MorphJob& job, gm::SubdivisionScheme scheme, const gm::Morph& result,
                               const gm::Metamesh& metamesh, const InputAttributes& inputs,
                               const Progress& progress, gm::io::MorphAnimation* kept) {
-  ExportFigures figures;
   const auto export_start = std::chrono::steady_clock::now();
   gm::io::MorphAnimation animation = gm::io::morph_animation(result, metamesh, job.duration, "morph",
                                                              &inputs.on_metamesh, inputs.target_charts.get());
   animation.materials = inputs.materials(job.embed_textures);
   if (kept) *kept = animation;
-  if (job.subdiv > 0) {
-    progress.stage(78, "subdivision");
-    const auto start = std::chrono::steady_clock::now();
-    animation = gm::io::refine_morph_animation(animation, {job.subdiv, scheme, true});
-    figures.subdivision_seconds = seconds_since(start);
-  }
-  figures.animation_faces = animation.fixed.triangles.size() / 3;
-  for (const auto& part : animation.parts) figures.animation_faces += part.triangles.size() / 3;
-  gm::io::GltfCompression compression;
-  compression.meshopt = job.compress == "meshopt";
-  compression.quantize = job.quantize || compression.meshopt;
-  figures.file = gm::io::write_morph_animation_gltf(animation, job.out, compression);
-  animation = {};
-  figures.export_seconds = seconds_since(export_start) - figures.subdivision_seconds;
-  return figures;
-}
-
-/// Keyframe k of an animation as the preview draws it: the parts shown at k, at k's weight, with
-/// both inputs' UVs and the colours at that weight.
-gm::io::PreviewFrame preview_frame(const gm::io::MorphAnimation& animation, std::size_t k) {
-  gm::io::PreviewFrame frame;
-  const double w = animation.weights[k];
-  frame.blend = w;
-  frame.time = animation.times[k];
-  auto add = [&](const gm::io::MorphPart& part) {
-    const Index offset = Index(frame.positions.size() / 3);
-    for (std::size_t i = 0; i < part.base.size(); ++i)
-      frame.positions.push_back(w == 0   ? part.base[i]
-                                : w == 1 ? part.target[i]
-                                         : part.base[i] + w * (part.target[i] - part.base[i]));
-    frame.uv_source.insert(frame.uv_source.end(), part.uv_source.begin(), part.uv_source.end());
-    frame.uv_target.insert(frame.uv_target.end(), part.uv_target.begin(), part.uv_target.end());
-    for (std::size_t i = 0; i < part.color_base.size(); ++i)
-      frame.colors.push_back(part.color_target.empty()
-                                 ? part.color_base[i]
-                                 : part.color_base[i] + w * (part.color_target[i] - part.color_base[i]));
-    for (const Index v : part.triangles) frame.triangles.push_back(offset + v);
-  };
-  add(animation.fixed);
-  for (const auto& part : animation.parts)
-    if (part.first <= k && k <= part.last) add(part);
-  return frame;
+  return write_animation_file(job, scheme, std::move(animation), progress, export_start);
 }
 
 /// Every keyframe as FOLDER/frame_0000.obj ...
@@ -299,14 +228,111 @@ void move_target_onto_source(const gm::Alignment& alignment, gm::Mesh& target,
 
 }  // namespace
 
+gm::SubdivisionScheme check_job_options(const MorphJob& job) {
+  const std::string ext = std::filesystem::path(job.out).extension().string();
+  if (ext != ".glb" && ext != ".gltf")
+    throw CommandError{kExitUsage, job.out + ": the morph is written as glTF: use .glb or .gltf"};
+  if (job.frames < 2) throw CommandError{kExitUsage, "frames: at least 2 keyframes"};
+  if (!(job.duration > 0)) throw CommandError{kExitUsage, "duration: must be positive"};
+  if (job.subdiv < 0 || job.subdiv > gm::kMaxSubdivisionLevel)
+    throw CommandError{kExitUsage, "subdiv: a level from 0 to " + std::to_string(gm::kMaxSubdivisionLevel)};
+  const gm::SubdivisionScheme scheme = scheme_option(job.subdiv_scheme);
+  if (!job.preview.empty() && gm::io::lower_extension(job.preview) != ".png")
+    throw CommandError{kExitUsage, job.preview + ": the preview is written as PNG: use .png"};
+  if (job.preview_frames < 1) throw CommandError{kExitUsage, "preview frames: at least 1"};
+  if (job.align != "auto" && job.align != "none")
+    throw CommandError{kExitUsage, "align: '" + job.align + "' is neither auto nor none"};
+  if (job.morph_space != "target" && job.morph_space != "aligned")
+    throw CommandError{kExitUsage, "morph space: '" + job.morph_space + "' is neither target nor aligned"};
+  if (job.morph_space == "aligned" && job.align != "auto")
+    throw CommandError{kExitUsage, "morph space aligned: needs align auto"};
+  if (!job.compress.empty() && job.compress != "meshopt")
+    throw CommandError{kExitUsage,
+                       "compress: '" + job.compress + "' is not a codec genusmap writes (meshopt)"};
+  return scheme;
+}
+
+ExportFigures write_animation_file(const MorphJob& job, gm::SubdivisionScheme scheme, gm::io::MorphAnimation animation,
+                                   const Progress& progress, std::chrono::steady_clock::time_point export_start) {
+  ExportFigures figures;
+  if (job.subdiv > 0) {
+    progress.stage(78, "subdivision");
+    const auto start = std::chrono::steady_clock::now();
+    animation = gm::io::refine_morph_animation(animation, {job.subdiv, scheme, true});
+    figures.subdivision_seconds = seconds_since(start);
+  }
+  figures.animation_faces = animation.fixed.triangles.size() / 3;
+  for (const auto& part : animation.parts) figures.animation_faces += part.triangles.size() / 3;
+  gm::io::GltfCompression compression;
+  compression.meshopt = job.compress == "meshopt";
+  compression.quantize = job.quantize || compression.meshopt;
+  figures.file = gm::io::write_morph_animation_gltf(animation, job.out, compression);
+  animation = {};
+  figures.export_seconds = seconds_since(export_start) - figures.subdivision_seconds;
+  return figures;
+}
+
+gm::io::PreviewFrame preview_frame(const gm::io::MorphAnimation& animation, std::size_t k) {
+  gm::io::PreviewFrame frame;
+  const double w = animation.weights[k];
+  frame.blend = w;
+  frame.time = animation.times[k];
+  auto add = [&](const gm::io::MorphPart& part) {
+    const Index offset = Index(frame.positions.size() / 3);
+    for (std::size_t i = 0; i < part.base.size(); ++i)
+      frame.positions.push_back(w == 0   ? part.base[i]
+                                : w == 1 ? part.target[i]
+                                         : part.base[i] + w * (part.target[i] - part.base[i]));
+    frame.uv_source.insert(frame.uv_source.end(), part.uv_source.begin(), part.uv_source.end());
+    frame.uv_target.insert(frame.uv_target.end(), part.uv_target.begin(), part.uv_target.end());
+    for (std::size_t i = 0; i < part.color_base.size(); ++i)
+      frame.colors.push_back(part.color_target.empty()
+                                 ? part.color_base[i]
+                                 : part.color_base[i] + w * (part.color_target[i] - part.color_base[i]));
+    for (const Index v : part.triangles) frame.triangles.push_back(offset + v);
+  };
+  add(animation.fixed);
+  for (const auto& part : animation.parts)
+    if (part.first <= k && k <= part.last) add(part);
+  return frame;
+}
+
+void write_animation_preview(const MorphJob& job, const gm::io::MorphAnimation& animation,
+                             const gm::Orientation& view) {
+  const std::size_t keys = animation.times.size();
+  const std::size_t shown = std::min<std::size_t>(std::size_t(job.preview_frames), keys);
+  std::vector<gm::io::PreviewFrame> frames;
+  for (std::size_t i = 0; i < shown; ++i)
+    frames.push_back(preview_frame(animation, shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1)));
+  gm::io::PreviewOptions preview_options;
+  preview_options.view = view;
+  gm::io::write_preview_png(frames, preview_options, job.preview);
+}
+
+void write_animation_keyframes(const std::string& folder_name, const gm::io::MorphAnimation& animation) {
+  std::filesystem::create_directories(folder_name);
+  const std::filesystem::path folder = folder_name;
+  const bool materials = animation.materials.has_source || animation.materials.has_target;
+  if (materials) gm::io::write_keyframe_mtl(animation.materials, folder / "frames.mtl");
+  for (std::size_t k = 0; k < animation.times.size(); ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
+    gm::io::write_keyframe_obj(animation, k, folder / name,
+                               materials ? folder / "frames.mtl" : std::filesystem::path());
+  }
+}
+
 nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   const auto job_start = std::chrono::steady_clock::now();
   gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
   const gm::SubdivisionScheme scheme = check_job_options(job);
   progress.stage(0, "reading");
   InputAttributes inputs;
-  const gm::Mesh source = load_closed_surface(job.source, &inputs.source, true);
-  gm::Mesh target = load_closed_surface(job.target, &inputs.target, true);
+  gm::io::ImportedMesh source_file = load_input(job.source), target_file = load_input(job.target);
+  if (gm::count_parts(source_file.mesh) > 1 || gm::count_parts(target_file.mesh) > 1)
+    return run_parts_morph_job(job, scheme, progress, std::move(source_file), std::move(target_file), job_start);
+  const gm::Mesh source = closed_surface(job.source, std::move(source_file), &inputs.source, true);
+  gm::Mesh target = closed_surface(job.target, std::move(target_file), &inputs.target, true);
   load_landmarks(job.landmarks, source, target, options);
   const PairAlignment aligned =
       align_pair(job.align, source, target, !job.dst_up.empty() || !job.dst_view.empty(), options);
@@ -332,16 +358,7 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
       write_animation(job, scheme, result, map.metamesh, inputs, progress, keep ? &kept : nullptr);
   if (!job.frames_dir.empty() && keep) {
     // With attributes: each keyframe with the UVs, colours and material of the input it is nearer.
-    std::filesystem::create_directories(job.frames_dir);
-    const std::filesystem::path folder = job.frames_dir;
-    const bool materials = kept.materials.has_source || kept.materials.has_target;
-    if (materials) gm::io::write_keyframe_mtl(kept.materials, folder / "frames.mtl");
-    for (std::size_t k = 0; k < kept.times.size(); ++k) {
-      char name[32];
-      std::snprintf(name, sizeof name, "frame_%04zu.obj", k);
-      gm::io::write_keyframe_obj(kept, k, folder / name,
-                                 materials ? folder / "frames.mtl" : std::filesystem::path());
-    }
+    write_animation_keyframes(job.frames_dir, kept);
   } else if (!job.frames_dir.empty()) {
     write_keyframes(job.frames_dir, result, map.metamesh);
   }
@@ -464,7 +481,12 @@ CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
 int run_morph(const MorphCommand& command, const GlobalOptions& global) {
   const Progress progress{!global.quiet && ::isatty(STDERR_FILENO) != 0};
   const nlohmann::json report = run_morph_job(command.job, progress);
-  emit_report(report, command.json, global.quiet, [&] { print_morph_text(report); });
+  emit_report(report, command.json, global.quiet, [&] {
+    if (report.contains("parts"))
+      print_parts_morph_text(report);
+    else
+      print_morph_text(report);
+  });
   return check_exit_code("morph", report);
 }
 

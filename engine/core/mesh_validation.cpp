@@ -260,6 +260,7 @@ void count_components(const Mesh& mesh, std::span<const char> referenced, std::s
       loop_of[root] = static_cast<Index>(r.loops.size());
       BoundaryLoop loop;
       loop.component = comp;
+      loop.face = c / 3;
       loop.point = {mesh.x()[a], mesh.y()[a], mesh.z()[a]};
       r.loops.push_back(loop);
       ++loops_in[comp];

@@ -19,6 +19,8 @@ struct BoundaryLoop {
   double length = 0;                     ///< sum of its edges' lengths
   std::array<double, 3> point{0, 0, 0};  ///< a vertex on it
   Index component = 0;                   ///< the component it bounds (TopologyReport::component_reports)
+  Index face = 0;                        ///< the face of its first boundary edge (loops are numbered
+                                         ///< in the order of these faces)
 };
 
 /// One edge-connected component of faces.

@@ -842,4 +842,41 @@ Mesh cut_holes(const Mesh& mesh, int holes, double radius) {
   return Mesh(positions, triangles);
 }
 
+Mesh add_parts(const Mesh& mesh, int parts) {
+  if (parts < 1 || parts > 8)
+    throw InvalidInput("add_parts: parts must be between 1 and 8 (got " + std::to_string(parts) + ")");
+  if (mesh.num_vertices() == 0) throw InvalidInput("add_parts: the mesh has no vertex");
+  Eigen::Vector3d lo = mesh.position(0), hi = lo;
+  for (Index v = 1; v < mesh.num_vertices(); ++v) {
+    lo = lo.cwiseMin(mesh.position(v));
+    hi = hi.cwiseMax(mesh.position(v));
+  }
+  const double extent = (hi - lo).maxCoeff();
+  std::vector<double> positions;
+  for (Index v = 0; v < mesh.num_vertices(); ++v)
+    positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+  std::vector<Index> triangles(mesh.triangles().begin(), mesh.triangles().end());
+  // The level whose 20 * 4^level faces is nearest 4% of the mesh's, by the ratio.
+  int level = 2;
+  const double wanted = 0.04 * double(mesh.num_faces());
+  while (level < 6 && std::abs(portable::log(20.0 * double(1 << (2 * (level + 1))) / wanted)) <
+                          std::abs(portable::log(20.0 * double(1 << (2 * level)) / wanted)))
+    ++level;
+  const Mesh sphere = make_sphere(level);
+  const int spheres = parts - 1;
+  for (int k = 0; k < spheres; ++k) {
+    const double radius = (0.08 + 0.03 * k) * extent;
+    const double along = spheres == 1 ? 0.5 : 0.25 + 0.5 * double(k) / double(spheres - 1);
+    const Eigen::Vector3d centre(lo.x() + along * (hi.x() - lo.x()), hi.y() + 1.5 * radius,
+                                 0.5 * (lo.z() + hi.z()));
+    const Index offset = Index(positions.size() / 3);
+    for (Index v = 0; v < sphere.num_vertices(); ++v) {
+      const Eigen::Vector3d p = centre + radius * sphere.position(v);
+      positions.insert(positions.end(), {p.x(), p.y(), p.z()});
+    }
+    for (const Index v : sphere.triangles()) triangles.push_back(offset + v);
+  }
+  return Mesh(positions, triangles);
+}
+
 }  // namespace genusmap

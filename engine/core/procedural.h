@@ -38,6 +38,15 @@ Mesh make_genus_surface(int genus, Index faces);
 /// \throw InvalidInput unless 0 <= holes <= 6 and 0 < radius <= 0.25.
 Mesh cut_holes(const Mesh& mesh, int holes, double radius = 0.05);
 
+/// `mesh` with `parts - 1` icospheres beside it, a file of several parts as a modelled asset with
+/// separate pieces (eyes, buttons) is: sphere k (from 0) has radius (0.08 + 0.03 k) * the largest
+/// extent of the mesh's bounding box, its centre 1.5 radii above the box along +y, the spheres
+/// spread evenly along x over the box's middle half (centred when there is one). Each sphere has
+/// the subdivision level whose face count is nearest 4% of the mesh's (at least 2, at most 6).
+/// The mesh's own vertices and faces come first, unchanged.
+/// \throw InvalidInput unless 1 <= parts <= 8 and the mesh has a vertex.
+Mesh add_parts(const Mesh& mesh, int parts);
+
 /// Generated attributes for any mesh, as a textured asset has them: UV set 0 by box projection
 /// into a 3 x 2 atlas (each face goes to the slot of its normal's dominant axis and sign, and is
 /// projected onto that axis' plane, scaled by the bounding box into the slot with a 2% margin), so

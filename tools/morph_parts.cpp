@@ -1,0 +1,381 @@
+// `genusmap morph` of files with several parts (issue 20, item 3): every part of SRC and of DST
+// is split off (mesh_parts.h), the parts are paired (part_pairing.h), each pair is mapped and
+// morphed exactly as a file of one part is, and the animations are laid side by side in one file.
+// A part without a partner shrinks to the point of the other file's surface nearest its centroid
+// (a source part) or grows from it (a target part), and is hidden where it is collapsed.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+
+#include <tbb/parallel_invoke.h>
+
+#include "closed_surface.h"
+#include "commands.h"
+#include "cross_parameterization.h"
+#include "landmark_file.h"
+#include "mesh_parts.h"
+#include "mesh_validation.h"
+#include "morph_export.h"
+#include "morph_parts.h"
+#include "morph_scene.h"
+#include "part_pairing.h"
+#include "spatial_index.h"
+
+namespace gm = genusmap;
+
+namespace genusmap::cli {
+
+namespace {
+
+/// The parts of one file, each through the closed-surface gate (holes allowed), with its genus.
+struct FileParts {
+  std::vector<gm::Mesh> parts;
+  std::vector<int> genus;
+  std::size_t vertices = 0;  ///< of the file as read
+};
+
+FileParts split_file(const std::string& path, const gm::io::ImportedMesh& file) {
+  FileParts out;
+  out.vertices = file.mesh.num_vertices();
+  out.parts = closed_parts(path, file);
+  if (out.parts.empty()) throw CommandError{kExitInvalidInput, gm::io::file_message(path, "has no faces")};
+  for (const gm::Mesh& part : out.parts) out.genus.push_back(gm::validate_mesh(part).genus.value_or(-1));
+  return out;
+}
+
+/// The landmark file of a morph of several parts: its "parts", checked against the part counts.
+/// Vertex landmarks, landmark tunnels and landmark holes name features of one part and are not
+/// routed to the parts yet: a file with them is refused.
+std::optional<std::vector<std::pair<gm::Index, gm::Index>>> read_part_landmarks(const std::string& path,
+                                                                              std::size_t source_parts,
+                                                                              std::size_t target_parts) {
+  if (path.empty()) return std::nullopt;
+  gm::io::LandmarkFile file;
+  try {
+    file = gm::io::read_landmark_file(path);
+  } catch (const gm::IoError& e) {
+    throw CommandError{kExitInvalidInput, e.what()};
+  }
+  if (!file.vertices.empty() || !file.tunnels.empty() || (file.holes && !file.holes->empty()))
+    throw CommandError{kExitInvalidInput,
+                       gm::io::file_message(path, "vertex, tunnel and hole landmarks are not supported yet for "
+                                                  "files of several parts (only \"parts\" is read)")};
+  if (!file.parts) return std::nullopt;
+  std::set<gm::Index> sources, targets;
+  for (std::size_t k = 0; k < file.parts->size(); ++k) {
+    const auto [s, t] = (*file.parts)[k];
+    const std::string name = "parts[" + std::to_string(k) + "]";
+    if (s >= source_parts)
+      throw CommandError{kExitInvalidInput,
+                         gm::io::file_message(path, name + ".src: part " + std::to_string(s) +
+                                                        " is out of range (the source has " +
+                                                        std::to_string(source_parts) + ")")};
+    if (t >= target_parts)
+      throw CommandError{kExitInvalidInput,
+                         gm::io::file_message(path, name + ".dst: part " + std::to_string(t) +
+                                                        " is out of range (the target has " +
+                                                        std::to_string(target_parts) + ")")};
+    if (!sources.insert(s).second || !targets.insert(t).second)
+      throw CommandError{kExitInvalidInput,
+                         gm::io::file_message(path, name + ": a part is paired twice")};
+  }
+  return file.parts;
+}
+
+/// The worst of several reports' quality figures, key by key: the largest number (null, an
+/// infinite energy, is the largest), face counts summed.
+nlohmann::json worst_quality(const std::vector<nlohmann::json>& qualities) {
+  if (qualities.empty()) return nlohmann::json::object();
+  std::function<nlohmann::json(const std::vector<const nlohmann::json*>&, const std::string&)> merge =
+      [&](const std::vector<const nlohmann::json*>& values, const std::string& key) -> nlohmann::json {
+    const nlohmann::json& first = *values.front();
+    if (first.is_object()) {
+      nlohmann::json out = nlohmann::json::object();
+      for (const auto& item : first.items()) {
+        std::vector<const nlohmann::json*> children;
+        for (const nlohmann::json* v : values)
+          if (v->contains(item.key())) children.push_back(&(*v)[item.key()]);
+        out[item.key()] = merge(children, item.key());
+      }
+      return out;
+    }
+    const bool counted = key == "faces" || key == "degenerate_faces";
+    double total = 0, largest = -INFINITY;
+    for (const nlohmann::json* v : values) {
+      if (v->is_null()) return nullptr;
+      if (!v->is_number()) return first;
+      total += v->get<double>();
+      largest = std::max(largest, v->get<double>());
+    }
+    if (counted) return std::uintmax_t(total);
+    return largest;
+  };
+  std::vector<const nlohmann::json*> all;
+  for (const nlohmann::json& q : qualities) all.push_back(&q);
+  return merge(all, "");
+}
+
+nlohmann::json point_json(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+
+}  // namespace
+
+nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme scheme, const Progress& progress,
+                                   gm::io::ImportedMesh source_file, gm::io::ImportedMesh target_file,
+                                   std::chrono::steady_clock::time_point job_start) {
+  const bool dropped_attributes = !source_file.attributes.empty() || !target_file.attributes.empty();
+  const FileParts source = split_file(job.source, source_file);
+  FileParts target = split_file(job.target, target_file);
+  const auto explicit_pairs = read_part_landmarks(job.landmarks, source.parts.size(), target.parts.size());
+  gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
+  const PairAlignment aligned = align_pair(job.align, source_file.mesh, target_file.mesh,
+                                           !job.dst_up.empty() || !job.dst_view.empty(), options);
+  if (job.morph_space == "aligned") {
+    gm::apply_alignment(*aligned.alignment, target_file.mesh);
+    for (gm::Mesh& part : target.parts) {
+      gm::apply_alignment(*aligned.alignment, part);
+      part.build_corner_table();
+    }
+  }
+  std::vector<const gm::Mesh*> source_parts, target_parts;
+  for (const gm::Mesh& m : source.parts) source_parts.push_back(&m);
+  for (const gm::Mesh& m : target.parts) target_parts.push_back(&m);
+  const gm::PartPairing pairing =
+      gm::pair_parts(gm::part_shapes(source_parts), gm::part_shapes(target_parts), explicit_pairs);
+
+  gm::MorphOptions morph_options;
+  morph_options.frames = job.frames;
+  morph_options.implicit.time_scale = job.time_scale;
+  std::vector<gm::io::MorphAnimation> animations;
+  std::vector<nlohmann::json> pair_reports, qualities;
+  nlohmann::json report;
+  report["parts"] = {{"pairs", nlohmann::json::array()},
+                     {"unpaired_source", nlohmann::json::array()},
+                     {"unpaired_target", nlohmann::json::array()}};
+  int start_genus = 0, end_genus = 0;
+  nlohmann::json failed = nlohmann::json::array();
+  std::size_t meta_vertices = 0, meta_faces = 0, flipped = 0, fixed_faces = 0, keyframe_triangles = 0;
+  std::size_t seed_constraints = 0, fitted_constraints = 0, sign_mismatches = 0, nonmanifold_edges = 0;
+  int refinement_passes = 0, fit_rounds = 0, start_holes = 0, end_holes = 0;
+  bool converged = true;
+  double start_hausdorff = 0, end_hausdorff = 0, map_seconds = 0, fit_seconds = 0, frame_seconds = 0,
+         check_seconds = 0;
+  nlohmann::json limits;
+  for (std::size_t i = 0; i < pairing.pairs.size(); ++i) {
+    const gm::PartPair& pair = pairing.pairs[i];
+    progress.stage(int(10 + 60 * i / pairing.pairs.size()), "map and morph parts");
+    const gm::Mesh& s = source.parts[pair.source];
+    const gm::Mesh& t = target.parts[pair.target];
+    const gm::CrossParameterization map =
+        cross_parameterize_files(s, t, options, job.source, job.target, job.landmarks);
+    const gm::Morph morph = gm::build_morph(map, morph_options);
+    animations.push_back(gm::io::morph_animation(morph, map.metamesh, job.duration, "morph"));
+    const auto check_start = std::chrono::steady_clock::now();
+    gm::MorphChecks checks;
+    gm::CompositeDistortion composite;
+    tbb::parallel_invoke([&] { checks = gm::check_morph(morph, map.metamesh, s, t); },
+                         [&] { composite = gm::composite_distortion(map.metamesh); });
+    const double checked = seconds_since(check_start);
+    nlohmann::json r = morph_report(job.source, job.target, map, morph, checks, composite, job.out, 0,
+                                    job.duration, 0, checked);
+    r.erase("output");
+    const std::string name = "part " + std::to_string(pair.source) + " -> " + std::to_string(pair.target);
+    for (const auto& f : r["checks"]["failed"]) failed.push_back(name + ": " + f.get<std::string>());
+    limits = r["checks"]["limits"];
+    qualities.push_back(r["quality"]);
+    auto add_genus = [](int& sum, int g) { sum = sum < 0 || g < 0 ? -1 : sum + g; };
+    add_genus(start_genus, checks.start_genus);
+    add_genus(end_genus, checks.end_genus);
+    start_holes += checks.start.holes;
+    end_holes += checks.end.holes;
+    start_hausdorff = std::max(start_hausdorff, checks.start_distance);
+    end_hausdorff = std::max(end_hausdorff, checks.end_distance);
+    nonmanifold_edges += checks.nonmanifold_edges;
+    meta_vertices += map.metamesh.mesh.num_vertices();
+    meta_faces += map.metamesh.mesh.num_faces();
+    flipped += r["metamesh"]["flipped"].get<std::size_t>();
+    refinement_passes = std::max(refinement_passes, map.metamesh.refinement_passes);
+    converged = converged && map.metamesh.converged;
+    fixed_faces += morph.fixed_faces.size();
+    keyframe_triangles += r["animation"]["keyframe_triangles"].get<std::size_t>();
+    seed_constraints += morph.seed_constraints;
+    fitted_constraints += morph.fitted_constraints;
+    fit_rounds = std::max(fit_rounds, morph.fit_rounds);
+    sign_mismatches += morph.sign_mismatches;
+    map_seconds += map.seconds.total;
+    fit_seconds += morph.seconds.fit;
+    frame_seconds += morph.seconds.frames;
+    check_seconds += checked;
+    report["parts"]["pairs"].push_back({{"src", pair.source},
+                                        {"dst", pair.target},
+                                        {"automatic", pair.automatic},
+                                        {"cost", pair.cost},
+                                        {"report", r}});
+  }
+  // Parts without a partner: the point of the other file's surface nearest the part's centroid.
+  const gm::TriangleTree3 source_tree(source_file.mesh), target_tree(target_file.mesh);
+  auto add_genus = [](int& sum, int g) { sum = sum < 0 || g < 0 ? -1 : sum + g; };
+  std::vector<gm::io::MorphPart> vanishing;
+  for (const gm::Index p : pairing.unpaired_source) {
+    const Eigen::Vector3d point = target_tree.closest(gm::area_centroid(source.parts[p])).point;
+    vanishing.push_back(gm::io::vanishing_part(source.parts[p], point, false, std::size_t(job.frames)));
+    add_genus(start_genus, source.genus[p]);
+    report["parts"]["unpaired_source"].push_back({{"part", p}, {"genus", source.genus[p]}, {"to", point_json(point)}});
+  }
+  for (const gm::Index p : pairing.unpaired_target) {
+    const Eigen::Vector3d point = source_tree.closest(gm::area_centroid(target.parts[p])).point;
+    vanishing.push_back(gm::io::vanishing_part(target.parts[p], point, true, std::size_t(job.frames)));
+    add_genus(end_genus, target.genus[p]);
+    report["parts"]["unpaired_target"].push_back(
+        {{"part", p}, {"genus", target.genus[p]}, {"from", point_json(point)}});
+  }
+  if (!vanishing.empty()) {
+    // The times and weights every pair's animation has (all of them share the keyframes).
+    gm::io::MorphAnimation shrinking;
+    shrinking.name = "morph";
+    for (int k = 0; k < job.frames; ++k) {
+      const double s = double(k) / double(job.frames - 1);
+      shrinking.times.push_back(s * job.duration);
+      shrinking.weights.push_back(s);
+    }
+    if (!animations.empty()) {
+      shrinking.times = animations.front().times;
+      shrinking.weights = animations.front().weights;
+    }
+    shrinking.parts = std::move(vanishing);
+    animations.push_back(std::move(shrinking));
+  }
+
+  progress.stage(75, "animated glTF");
+  const auto export_start = std::chrono::steady_clock::now();
+  gm::io::MorphAnimation animation = gm::io::merge_morph_animations(std::move(animations));
+  const bool keep = !job.preview.empty() || !job.frames_dir.empty();
+  gm::io::MorphAnimation kept;
+  if (keep) kept = animation;
+  const std::size_t nodes = animation.parts.size() + (animation.fixed.triangles.empty() ? 0 : 1);
+  const ExportFigures exported = write_animation_file(job, scheme, std::move(animation), progress, export_start);
+  if (!job.frames_dir.empty()) write_animation_keyframes(job.frames_dir, kept);
+  double preview_seconds = 0;
+  if (!job.preview.empty()) {
+    progress.stage(82, "preview");
+    const auto start = std::chrono::steady_clock::now();
+    write_animation_preview(job, kept, options.source_orientation);
+    preview_seconds = seconds_since(start);
+  }
+  progress.done();
+
+  auto input = [](const std::string& path, const FileParts& parts, const std::vector<gm::Index>& unpaired) {
+    int genus = 0;
+    for (const int g : parts.genus) genus = genus < 0 || g < 0 ? -1 : genus + g;
+    return nlohmann::json{{"file", path},
+                          {"genus", genus},
+                          {"vertices", parts.vertices},
+                          {"parts", parts.parts.size()},
+                          {"part_genus", parts.genus},
+                          {"unpaired_parts", unpaired.size()}};
+  };
+  report["source"] = input(job.source, source, pairing.unpaired_source);
+  report["target"] = input(job.target, target, pairing.unpaired_target);
+  report["metamesh"] = {{"vertices", meta_vertices},
+                        {"faces", meta_faces},
+                        {"refinement_passes", refinement_passes},
+                        {"converged", converged},
+                        {"flipped", flipped}};
+  report["implicit"] = {{"seed_constraints", seed_constraints},
+                        {"fitted_constraints", fitted_constraints},
+                        {"fit_rounds", fit_rounds},
+                        {"sign_mismatches", sign_mismatches}};
+  report["animation"] = {{"keyframes", job.frames},
+                         {"parts", nodes},
+                         {"duration", job.duration},
+                         {"fixed_faces", fixed_faces},
+                         {"keyframe_triangles", keyframe_triangles},
+                         {"subdivision", {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}}},
+                         {"glb_faces", exported.animation_faces}};
+  // The worst part pair's figure, key by key.
+  report["quality"] = worst_quality(qualities);
+  bool start_ok = true, end_ok = true;
+  for (const auto& p : report["parts"]["pairs"]) {
+    start_ok = start_ok && p["report"]["checks"]["start_ok"].get<bool>();
+    end_ok = end_ok && p["report"]["checks"]["end_ok"].get<bool>();
+  }
+  report["checks"] = {{"start_genus", start_genus},
+                      {"end_genus", end_genus},
+                      {"start_holes", start_holes},
+                      {"end_holes", end_holes},
+                      {"start_hausdorff", start_hausdorff},
+                      {"end_hausdorff", end_hausdorff},
+                      {"nonmanifold_edges", nonmanifold_edges},
+                      {"start_ok", start_ok},
+                      {"end_ok", end_ok},
+                      {"failed", failed},
+                      {"limits", limits.is_null() ? limits_json(gm::QualityLimits{}) : limits}};
+  report["output"] = {{"file", job.out}, {"bytes", std::filesystem::file_size(job.out)}};
+  if (job.quantize || !job.compress.empty()) {
+    report["output"]["quantize"] = true;
+    report["output"]["compress"] = job.compress.empty() ? "none" : job.compress;
+    report["output"]["bytes_uncompressed"] = exported.file.bytes_uncompressed;
+    report["output"]["max_position_error"] = exported.file.max_position_error;
+  }
+  if (dropped_attributes)
+    report["attributes"] = {{"carried", false},
+                            {"reason", "UVs, colours and materials are not carried for files of several parts yet"}};
+  if (aligned.alignment) {
+    report["alignment"] = alignment_json(aligned);
+    report["alignment"]["morph_space"] = job.morph_space;
+  }
+  if (!job.preview.empty()) {
+    report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
+    report["seconds"]["preview"] = preview_seconds;
+  }
+  report["seconds"]["map"] = map_seconds;
+  report["seconds"]["implicit_fit"] = fit_seconds;
+  report["seconds"]["keyframes"] = frame_seconds;
+  report["seconds"]["export"] = exported.export_seconds;
+  report["seconds"]["subdivision"] = exported.subdivision_seconds;
+  report["seconds"]["total"] =
+      map_seconds + fit_seconds + frame_seconds + exported.export_seconds + exported.subdivision_seconds;
+  report["seconds"]["checks"] = check_seconds;
+  report["seconds"]["command"] = seconds_since(job_start);
+  return report;
+}
+
+void print_parts_morph_text(const nlohmann::json& j) {
+  for (const char* role : {"source", "target"}) {
+    const auto& m = j[role];
+    std::printf("%-9s %s: %zu parts, genus %d in all, %zu vertices\n", role, m["file"].get<std::string>().c_str(),
+                m["parts"].get<std::size_t>(), m["genus"].get<int>(), m["vertices"].get<std::size_t>());
+  }
+  print_alignment_text(j);
+  for (const auto& p : j["parts"]["pairs"]) {
+    const auto& r = p["report"];
+    std::printf("part      %u -> %u%s: genus %d -> %d, metamesh %u vertices, end %.4f%% of the diagonal%s\n",
+                p["src"].get<unsigned>(), p["dst"].get<unsigned>(),
+                p["automatic"].get<bool>() ? " (paired by size and position)" : "", r["source"]["genus"].get<int>(),
+                r["target"]["genus"].get<int>(), r["metamesh"]["vertices"].get<unsigned>(),
+                100 * r["checks"]["end_hausdorff"].get<double>(),
+                r["checks"]["failed"].empty() ? "" : "  (CHECK FAILED)");
+  }
+  for (const auto& p : j["parts"]["unpaired_source"])
+    std::printf("part      %u of the source has no partner: it shrinks to a point of the target\n",
+                p["part"].get<unsigned>());
+  for (const auto& p : j["parts"]["unpaired_target"])
+    std::printf("part      %u of the target has no partner: it grows from a point of the source\n",
+                p["part"].get<unsigned>());
+  const auto& c = j["checks"];
+  std::printf("start     genus %d in all, %.2e of the source's diagonal from it%s\n", c["start_genus"].get<int>(),
+              c["start_hausdorff"].get<double>(), c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("end       genus %d in all, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
+              100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  print_quality_text(j["quality"]);
+  if (j.contains("attributes")) std::printf("note      %s\n", j["attributes"]["reason"].get<std::string>().c_str());
+  std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
+              j["output"]["bytes"].get<std::uintmax_t>());
+  const auto& t = j["seconds"];
+  std::printf("seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f; command %.3f\n",
+              t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
+              t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>(),
+              t["command"].get<double>());
+}
+
+}  // namespace genusmap::cli
