@@ -342,7 +342,12 @@ std::vector<PairSpec> pair_specs(const Options& o) {
                                                         // Open surfaces: holes closed by hole disks.
                                                         {"bad/hand-open-boundary.obj", "spot.obj"},
                                                         {"spot.obj", "bad/hand-open-boundary.obj"},
-                                                        {"bad/hand-open-boundary.obj", "fertility.off"}};
+                                                        {"bad/hand-open-boundary.obj", "fertility.off"},
+                                                        // Several parts: the teapot's body, lid, spout
+                                                        // and handle; the body paired, the rest shrink.
+                                                        {"bad/teapot-open-multicomponent.obj", "spot.obj"},
+                                                        {"bad/teapot-open-multicomponent.obj",
+                                                         "bad/hand-open-boundary.obj"}};
   auto stem = [](const std::string& file) { return fs::path(file).stem().string(); };
   for (const auto& [from, to] : shared)
     pairs.push_back({stem(from) + " -> " + stem(to), {from, {}}, {to, {}}, true});
@@ -385,6 +390,16 @@ std::vector<PairSpec> pair_specs(const Options& o) {
       open1.make.insert(open1.make.end() - 2, {"--holes", "3"});
       pairs.push_back(
           {"generated open g2 (3 holes) -> open g1 (3 holes), " + k + " + " + k, open, open1, false});
+      // Several parts: a plate and two spheres onto a plate and one sphere (paired by size and
+      // position; the other sphere shrinks).
+      InputSpec parts3 = generate(2), parts2 = generate(1);
+      parts3.file = "generated-g2-3parts-" + k + ".obj";
+      parts3.make.back() = parts3.file;
+      parts3.make.insert(parts3.make.end() - 2, {"--parts", "3"});
+      parts2.file = "generated-g1-2parts-" + k + ".obj";
+      parts2.make.back() = parts2.file;
+      parts2.make.insert(parts2.make.end() - 2, {"--parts", "2"});
+      pairs.push_back({"generated g2 + 2 spheres -> g1 + 1 sphere, " + k + " + " + k, parts3, parts2, false});
     }
   if (o.refined) {
     // Loop refinement, one level: x4 faces; fertility -> armadillo as in the table, at 36k + 117k.

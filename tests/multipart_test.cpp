@@ -309,3 +309,79 @@ TEST_CASE("the shared teapot of four open parts morphs onto closed shared meshes
     CHECK(valid.exit_code == 0);
   }
 }
+
+TEST_CASE("three.js plays a morph of several parts: SRC's parts at the start, DST's at the end",
+          "[multipart][threejs]") {
+  const std::filesystem::path clients = GENUSMAP_CLIENTS;
+  if (!std::filesystem::exists(clients / "node_modules" / "three"))
+    FAIL("the test clients are not installed: run scripts/clients.sh (scripts/test.sh does)");
+  const auto folder = scratch_folder("multipart-threejs");
+  const auto src = folder / "src.glb", dst = folder / "dst.glb", glb = folder / "morph.glb";
+  REQUIRE(run_tool("generate --genus 1 --faces 4000 --parts 3 -o " + src.string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 0 --faces 20000 --parts 2 -o " + dst.string()).exit_code == 0);
+  REQUIRE(wrote_outputs(run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+                                 " --frames 8 --duration 2")));
+  const TopologyReport a = validate_mesh(io::read_mesh(src).mesh), b = validate_mesh(io::read_mesh(dst).mesh);
+  std::string box;
+  for (int k = 0; k < 3; ++k) box += std::to_string(std::min(a.bbox_min[k], b.bbox_min[k])) + ",";
+  for (int k = 0; k < 3; ++k)
+    box += std::to_string(std::max(a.bbox_max[k], b.bbox_max[k])) + (k < 2 ? "," : "");
+  const ToolRun render =
+      run_client("render_gltf.js", "--out " + (folder / "shots").string() + " --box " + box + " " +
+                                       src.string() + " " + dst.string() + " " + glb.string() + ":0,end");
+  INFO(render.out << render.err);
+  REQUIRE(render.exit_code == 0);
+  std::map<std::string, std::string> png;
+  for (const auto& f : nlohmann::json::parse(render.out)) {
+    const std::string file = std::filesystem::path(f["file"].get<std::string>()).filename().string();
+    png[file == "morph.glb" ? std::to_string(f["appliedTime"].get<double>()) : file] =
+        f["png"].get<std::string>();
+  }
+  REQUIRE(png.size() == 4);
+  auto compare = [&](const std::string& x, const std::string& y) {
+    const ToolRun run = run_client("compare_png.js", "--tolerance 16 " + x + " " + y);
+    INFO(run.err);
+    REQUIRE(run.exit_code == 0);
+    return nlohmann::json::parse(run.out);
+  };
+  const auto at_start = compare(png[std::to_string(0.0)], png["src.glb"]);
+  const auto at_end = compare(png[std::to_string(2.0)], png["dst.glb"]);
+  INFO("start vs SRC " << at_start.dump() << "\nend vs DST " << at_end.dump());
+  CHECK(at_start["silhouetteFraction"].get<double>() <= 0.002);
+  CHECK(at_start["fraction"].get<double>() <= 0.02);
+  CHECK(at_end["silhouetteFraction"].get<double>() <= 0.01);
+  CHECK(at_end["fraction"].get<double>() <= 0.05);
+  // And the comparison sees the parts: the start differs from DST, whose spheres are fewer.
+  CHECK(compare(png[std::to_string(0.0)], png["dst.glb"])["silhouetteFraction"].get<double>() >
+        10 * at_start["silhouetteFraction"].get<double>() + 0.002);
+}
+
+TEST_CASE("batch morphs files of several parts as morph does, with their figures in the summary",
+          "[multipart][cli]") {
+  const auto folder = scratch_folder("multipart-batch");
+  std::filesystem::create_directories(folder / "in");
+  REQUIRE(run_tool("generate --genus 1 --faces 4000 --parts 3 -o " + (folder / "in" / "a.obj").string())
+              .exit_code == 0);
+  REQUIRE(run_tool("generate --genus 0 --faces 20000 --parts 2 -o " + (folder / "in" / "b.obj").string())
+              .exit_code == 0);
+  write_text(folder / "farm.json", R"({"jobs": [
+    {"src": "in/a.obj", "dst": "in/b.obj", "out": "out/ab.glb", "frames": 4}
+  ]})");
+  std::filesystem::create_directories(folder / "out");
+  const auto summary = folder / "summary.jsonl";
+  const ToolRun run = run_tool("batch " + (folder / "farm.json").string() + " --summary " + summary.string());
+  INFO(run.err);
+  CHECK(run.exit_code == 0);
+  const auto lines = summary_lines(read_text(summary));
+  REQUIRE(lines.size() == 1);
+  CHECK(lines[0]["status"] == "ok");
+  CHECK(lines[0]["source_genus"] == 1);
+  CHECK(lines[0]["target_genus"] == 0);
+  CHECK(lines[0]["checks_ok"] == true);
+  CHECK(lines[0]["quality"]["end_folded_area"].get<double>() <= 0.001);
+  // The same bytes as `morph` writes for the same job.
+  const auto glb = folder / "morph.glb";
+  REQUIRE(wrote_outputs(run_tool("morph " + (folder / "in" / "a.obj").string() + " " +
+                                 (folder / "in" / "b.obj").string() + " -o " + glb.string() + " --frames 4")));
+  CHECK(read_text(glb) == read_text(folder / "out" / "ab.glb"));
+}
