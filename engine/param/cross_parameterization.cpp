@@ -101,18 +101,27 @@ void insert_side_vertex(ParameterizedMesh& m, Index s, double param) {
 }
 
 /// After this, every side has the same parameter list on both meshes, bit for bit: each mesh gets a
-/// vertex at every side parameter of the other (parameters closer than 1e-12 are taken as one), so
-/// the two embeddings of a patch have the same boundary polygon.
+/// vertex at every side parameter of the other, so the two embeddings of a patch have the same
+/// boundary polygon. Parameters that are nearly equal are taken as one (b's snapped onto a's):
+/// within 1e-6 of the side and 1% of the gaps to their neighbours on both meshes. Two copies of
+/// one shape (the same eye twice, a mesh moved aside) trace the same side vertices with
+/// parameters a few 1e-9 apart; a vertex inserted that close to another would be a sliver at every
+/// side vertex, and the metamesh would carry them into the morph.
 void align_sides(ParameterizedMesh& a, ParameterizedMesh& b) {
-  constexpr double kSame = 1e-12;
+  constexpr double kNear = 1e-6, kGapShare = 0.01;
   for (Index s = 0; s < a.partition.sides.size(); ++s) {
     // Snap near-equal parameters of b onto a's.
     {
       auto& pb = b.partition.sides[s].param;
       const auto& pa = a.partition.sides[s].param;
       for (std::size_t j = 1; j + 1 < pb.size(); ++j) {
-        const auto it = std::lower_bound(pa.begin(), pa.end(), pb[j] - kSame);
-        if (it != pa.end() && std::abs(*it - pb[j]) <= kSame && *it > pb[j - 1] && *it < pb[j + 1]) {
+        // a's parameter nearest pb[j], strictly inside (0, 1).
+        auto it = std::lower_bound(pa.begin(), pa.end(), pb[j]);
+        if (it != pa.begin() && (it == pa.end() || pb[j] - *(it - 1) < *it - pb[j])) --it;
+        if (it == pa.begin() || it + 1 >= pa.end()) continue;
+        const double d = std::abs(*it - pb[j]);
+        const double gap = std::min({pb[j] - pb[j - 1], pb[j + 1] - pb[j], *it - *(it - 1), *(it + 1) - *it});
+        if (d > 0 && d <= kNear && d <= kGapShare * gap && *it > pb[j - 1] && *it < pb[j + 1]) {
           pb[j] = *it;
           b.partition.vertex_param[b.partition.sides[s].vertices[j]] = *it;
         }
