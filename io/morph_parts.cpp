@@ -18,6 +18,9 @@ void append(MorphPart& to, const MorphPart& from) {
   to.base_normals.insert(to.base_normals.end(), from.base_normals.begin(), from.base_normals.end());
   to.target_normals.insert(to.target_normals.end(), from.target_normals.begin(), from.target_normals.end());
   for (const Index v : from.triangles) to.triangles.push_back(offset + v);
+  for (auto [a, b] : {std::pair{&to.uv_source, &from.uv_source}, std::pair{&to.uv_target, &from.uv_target},
+                      std::pair{&to.color_base, &from.color_base}, std::pair{&to.color_target, &from.color_target}})
+    a->insert(a->end(), b->begin(), b->end());
 }
 
 }  // namespace
@@ -54,21 +57,45 @@ MorphAnimation merge_morph_animations(std::vector<MorphAnimation> animations) {
   return out;
 }
 
-MorphPart vanishing_part(const Mesh& part, const Eigen::Vector3d& point, bool grows, std::size_t keyframes) {
+MorphPart vanishing_part(const Mesh& part, const Eigen::Vector3d& point, bool grows, std::size_t keyframes,
+                         const VanishingAttributes& attributes) {
   MorphPart out;
-  std::vector<double> own;
-  for (Index v = 0; v < part.num_vertices(); ++v) {
-    const Eigen::Vector3d p = part.position(v);
-    own.insert(own.end(), {p.x(), p.y(), p.z()});
-  }
-  std::vector<double> collapsed;
-  for (Index v = 0; v < part.num_vertices(); ++v) collapsed.insert(collapsed.end(), {point.x(), point.y(), point.z()});
   const std::vector<double> normals = vertex_normals(part);
-  out.base = grows ? collapsed : own;
-  out.target = grows ? own : collapsed;
-  out.base_normals = normals;
-  out.target_normals = normals;
-  out.triangles.assign(part.triangles().begin(), part.triangles().end());
+  const bool split = !attributes.own_uv.empty() || !attributes.own_color.empty() ||
+                     !attributes.other_uv.empty() || !attributes.other_color.empty();
+  // Without attributes the part's own vertices; with them one vertex per face corner.
+  const Index n = split ? part.num_corners() : part.num_vertices();
+  auto vertex = [&](Index i) { return split ? part.triangles()[i] : i; };
+  std::vector<double>& own = grows ? out.target : out.base;
+  std::vector<double>& collapsed = grows ? out.base : out.target;
+  for (Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = part.position(vertex(i));
+    own.insert(own.end(), {p.x(), p.y(), p.z()});
+    collapsed.insert(collapsed.end(), {point.x(), point.y(), point.z()});
+    for (auto* array : {&out.base_normals, &out.target_normals})
+      array->insert(array->end(), normals.begin() + 3 * vertex(i), normals.begin() + 3 * vertex(i) + 3);
+  }
+  if (split) {
+    for (Index i = 0; i < n; ++i) out.triangles.push_back(i);
+    // TEXCOORD_0 is the source's, TEXCOORD_1 the target's; the part's own values are the corners',
+    // the other file's one value repeated.
+    auto fill = [&](std::vector<double>& to, const std::vector<double>& own_values,
+                    const std::vector<double>& other_values, bool own_side) {
+      if (own_side)
+        to = own_values;
+      else
+        for (Index i = 0; i < n && !other_values.empty(); ++i)
+          to.insert(to.end(), other_values.begin(), other_values.end());
+    };
+    fill(out.uv_source, attributes.own_uv, attributes.other_uv, !grows);
+    fill(out.uv_target, attributes.own_uv, attributes.other_uv, grows);
+    fill(out.color_base, attributes.own_color, attributes.other_color, !grows);
+    fill(out.color_target, attributes.own_color, attributes.other_color, grows);
+    // Only the target has colours: from white, as the pairs' parts do.
+    if (!out.color_target.empty() && out.color_base.empty()) out.color_base.assign(out.color_target.size(), 1.0);
+  } else {
+    out.triangles.assign(part.triangles().begin(), part.triangles().end());
+  }
   out.first = grows ? 1 : 0;
   out.last = grows ? keyframes - 1 : keyframes - 2;
   return out;

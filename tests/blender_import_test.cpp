@@ -77,3 +77,26 @@ TEST_CASE("Blender imports the morph of an open surface: every part with its sha
   CHECK(r["shape_keys"] == r["meshes"]);
   CHECK(r["actions"].get<int>() >= 1);
 }
+
+TEST_CASE("Blender imports the morph of files with several parts: every triangle, shape keys, the action",
+          "[blender][multipart]") {
+  if (run_command("command -v blender > /dev/null").exit_code != 0) {
+    WARN("skipped: blender is not installed (apt-get install blender python3-numpy)");
+    return;
+  }
+  const auto folder = scratch_folder("blender-parts");
+  const auto src = folder / "parts3.obj", dst = folder / "parts2.obj", glb = folder / "parts.glb";
+  REQUIRE(run_tool("generate --genus 1 --faces 4000 --parts 3 -o " + src.string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 0 --faces 20000 --parts 2 -o " + dst.string()).exit_code == 0);
+  const ToolRun run =
+      run_tool("morph " + src.string() + " " + dst.string() + " --frames 5 -o " + glb.string() + " --json -");
+  REQUIRE(wrote_outputs(run));
+  const nlohmann::json report = nlohmann::json::parse(run.out);
+  const nlohmann::json r = blender_import(glb);
+  INFO(r.dump());
+  REQUIRE_FALSE(r.contains("error"));
+  CHECK(r["meshes"] == report["animation"]["parts"]);
+  CHECK(r["shape_keys"] == r["meshes"]);
+  CHECK(r["faces"] == report["animation"]["glb_faces"]);
+  CHECK(r["actions"].get<int>() >= 1);
+}

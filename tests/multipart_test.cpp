@@ -9,6 +9,7 @@
 
 #include "closed_surface.h"
 #include "geometry.h"
+#include "gltf_morph_animation_reader.h"
 #include "gltf_player.h"
 #include "landmark_file.h"
 #include "mesh_io.h"
@@ -384,4 +385,43 @@ TEST_CASE("batch morphs files of several parts as morph does, with their figures
   REQUIRE(wrote_outputs(run_tool("morph " + (folder / "in" / "a.obj").string() + " " +
                                  (folder / "in" / "b.obj").string() + " -o " + glb.string() + " --frames 4")));
   CHECK(read_text(glb) == read_text(folder / "out" / "ab.glb"));
+}
+
+TEST_CASE("textured files of several parts: every part carries both files' UVs, colours and materials",
+          "[multipart][cli]") {
+  const auto folder = scratch_folder("multipart-textured");
+  const auto src = folder / "src.obj", dst = folder / "dst.obj", glb = folder / "morph.glb";
+  REQUIRE(run_tool("generate --genus 1 --faces 4000 --parts 3 --textured -o " + src.string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 0 --faces 20000 --parts 2 --textured --colors -o " + dst.string()).exit_code ==
+          0);
+  const ToolRun run = run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+                               " --frames 5 --embed-textures --json - --preview " + (folder / "sheet.png").string());
+  INFO(run.err);
+  REQUIRE(wrote_outputs(run));
+  const nlohmann::json report = nlohmann::json::parse(run.out);
+  CHECK(report["attributes"]["source"]["uv_sets"] == 1);
+  CHECK(report["attributes"]["target"]["vertex_colors"] == true);
+  CHECK(report["parts"]["unpaired_source"].size() == 1);
+  const std::optional<io::MorphAnimation> animation = io::read_morph_animation_gltf(glb);
+  REQUIRE(animation);
+  CHECK(animation->materials.has_source);
+  CHECK(animation->materials.has_target);
+  std::size_t parts = 0;
+  auto check_part = [&](const io::MorphPart& part) {
+    if (part.triangles.empty()) return;
+    ++parts;
+    const std::size_t n = part.base.size() / 3;
+    CHECK(part.uv_source.size() == 2 * n);
+    CHECK(part.uv_target.size() == 2 * n);
+    CHECK(part.color_target.size() == 4 * n);
+    CHECK(part.color_base.size() == 4 * n);
+    for (const double uv : part.uv_source) CHECK((uv >= 0 && uv <= 1));
+  };
+  check_part(animation->fixed);
+  for (const io::MorphPart& part : animation->parts) check_part(part);
+  CHECK(parts >= 2);
+  const ToolRun valid = validate_gltf({glb});
+  INFO(valid.out << valid.err);
+  CHECK(valid.exit_code == 0);
+  CHECK(std::filesystem::file_size(folder / "sheet.png") > 0);
 }

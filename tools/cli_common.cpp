@@ -54,19 +54,18 @@ gm::Mesh closed_surface(const std::string& path, gm::io::ImportedMesh imported, 
   }
 }
 
-std::vector<gm::Mesh> closed_parts(const std::string& path, const gm::io::ImportedMesh& file) {
+std::vector<gm::MeshPart> closed_parts(const std::string& path, const gm::io::ImportedMesh& file) {
   std::vector<gm::MeshPart> parts = gm::split_into_parts(file.mesh);
-  std::vector<gm::Mesh> out;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     try {
-      out.push_back(gm::prepare_closed_surface(std::move(parts[i].mesh), true));
+      parts[i].mesh = gm::prepare_closed_surface(std::move(parts[i].mesh), true);
     } catch (const gm::SurfaceDefect& e) {
       throw CommandError{kExitInvalidInput,
                          gm::io::file_message(path, "part " + std::to_string(i) + " of " +
                                                         std::to_string(parts.size()) + " " + e.what())};
     }
   }
-  return out;
+  return parts;
 }
 
 gm::Mesh load_closed_surface(const std::string& path, gm::SurfaceAttributes* attributes, bool allow_holes) {

@@ -12,6 +12,7 @@
 
 #include "alignment.h"
 #include "cross_parameterization.h"
+#include "mesh_parts.h"
 #include "mesh_io.h"
 #include "metamesh_quality.h"
 #include "orientation.h"
@@ -52,7 +53,9 @@ Mesh load_closed_surface(const std::string& path, SurfaceAttributes* attributes 
 /// The parts of a file read from `path` (split_into_parts()), each through the closed-surface gate
 /// with holes allowed. \throw CommandError (invalid input) naming the file, the part and its defect
 /// ("part 0 of 2 is not manifold: ...").
-std::vector<Mesh> closed_parts(const std::string& path, const io::ImportedMesh& file);
+/// Each part's `mesh` is the gated one (oriented; its faces in the same order, so `face` still
+/// names them in the file).
+std::vector<MeshPart> closed_parts(const std::string& path, const io::ImportedMesh& file);
 /// load_closed_surface() of a mesh already read from `path`.
 Mesh closed_surface(const std::string& path, io::ImportedMesh imported, SurfaceAttributes* attributes,
                     bool allow_holes);

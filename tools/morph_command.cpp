@@ -171,6 +171,25 @@ void write_keyframes(const std::string& folder, const gm::Morph& result, const g
   }
 }
 
+/// The contact sheet of these frames seen from `view`, with the inputs' textures where they have them.
+void write_sheet(const MorphJob& job, const std::vector<gm::io::PreviewFrame>& frames, const gm::Orientation& view,
+                 const gm::SurfaceAttributes& source, const gm::SurfaceAttributes& target) {
+  gm::io::PreviewOptions preview_options;
+  preview_options.view = view;
+  std::optional<gm::io::PreviewTexture> source_texture, target_texture;
+  try {
+    if (source.has_material && source.material.has_texture())
+      source_texture = gm::io::load_preview_texture(source.material);
+    if (target.has_material && target.material.has_texture())
+      target_texture = gm::io::load_preview_texture(target.material);
+  } catch (const gm::IoError& e) {
+    throw CommandError{kExitInvalidInput, e.what()};
+  }
+  if (source_texture) preview_options.source_texture = &*source_texture;
+  if (target_texture) preview_options.target_texture = &*target_texture;
+  gm::io::write_preview_png(frames, preview_options, job.preview);
+}
+
 /// The contact sheet: keyframes evenly spread from SRC to DST (both ends included), seen as SRC is
 /// oriented. With a textured input (`animation` given), SRC's texture at t = 0, DST's at the end,
 /// blended between by the morph weight.
@@ -192,20 +211,7 @@ void write_preview(const MorphJob& job, const gm::Morph& result, const gm::Metam
     frame.triangles = std::move(surface.triangles);
     frame.time = job.duration * double(k) / double(keys - 1);
   }
-  gm::io::PreviewOptions preview_options;
-  preview_options.view = view;
-  std::optional<gm::io::PreviewTexture> source_texture, target_texture;
-  try {
-    if (inputs.source.has_material && inputs.source.material.has_texture())
-      source_texture = gm::io::load_preview_texture(inputs.source.material);
-    if (inputs.target.has_material && inputs.target.material.has_texture())
-      target_texture = gm::io::load_preview_texture(inputs.target.material);
-  } catch (const gm::IoError& e) {
-    throw CommandError{kExitInvalidInput, e.what()};
-  }
-  if (source_texture) preview_options.source_texture = &*source_texture;
-  if (target_texture) preview_options.target_texture = &*target_texture;
-  gm::io::write_preview_png(frames, preview_options, job.preview);
+  write_sheet(job, frames, view, inputs.source, inputs.target);
 }
 
 /// --morph-space aligned: DST, its corners' attribute positions and its tunnel and hole points moved onto SRC
@@ -298,15 +304,14 @@ gm::io::PreviewFrame preview_frame(const gm::io::MorphAnimation& animation, std:
 }
 
 void write_animation_preview(const MorphJob& job, const gm::io::MorphAnimation& animation,
-                             const gm::Orientation& view) {
+                             const gm::Orientation& view, const gm::SurfaceAttributes& source,
+                             const gm::SurfaceAttributes& target) {
   const std::size_t keys = animation.times.size();
   const std::size_t shown = std::min<std::size_t>(std::size_t(job.preview_frames), keys);
   std::vector<gm::io::PreviewFrame> frames;
   for (std::size_t i = 0; i < shown; ++i)
     frames.push_back(preview_frame(animation, shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1)));
-  gm::io::PreviewOptions preview_options;
-  preview_options.view = view;
-  gm::io::write_preview_png(frames, preview_options, job.preview);
+  write_sheet(job, frames, view, source, target);
 }
 
 void write_animation_keyframes(const std::string& folder_name, const gm::io::MorphAnimation& animation) {
@@ -407,8 +412,10 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
 CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
   auto* morph = app.add_subcommand(
       "morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
-  morph->add_option("SRC", command.job.source, "Source mesh (closed, manifold, any genus)")->required();
-  morph->add_option("DST", command.job.target, "Target mesh (closed, manifold, any genus)")->required();
+  morph->add_option("SRC", command.job.source, "Source mesh (manifold, any genus; holes and several parts allowed)")
+      ->required();
+  morph->add_option("DST", command.job.target, "Target mesh (manifold, any genus; holes and several parts allowed)")
+      ->required();
   morph
       ->add_option("-o,--output", command.job.out,
                    "Animated glTF to write: .glb (binary) or .gltf (embedded buffer)")

@@ -15,6 +15,7 @@
 #include "morph_job.h"
 #include "preview.h"
 #include "orientation.h"
+#include "surface_attributes.h"
 #include "subdivision.h"
 
 namespace genusmap::cli {
@@ -37,8 +38,10 @@ ExportFigures write_animation_file(const MorphJob& job, SubdivisionScheme scheme
 /// both inputs' UVs and the colours at that weight.
 io::PreviewFrame preview_frame(const io::MorphAnimation& animation, std::size_t k);
 
-/// The contact sheet of an animation without textures, seen from `view`.
-void write_animation_preview(const MorphJob& job, const io::MorphAnimation& animation, const Orientation& view);
+/// The contact sheet of an animation seen from `view`, with the inputs' textures when they have them
+/// (SRC's at t = 0, DST's at the end, blended by the morph weight).
+void write_animation_preview(const MorphJob& job, const io::MorphAnimation& animation, const Orientation& view,
+                             const SurfaceAttributes& source, const SurfaceAttributes& target);
 
 /// Every keyframe of an animation as FOLDER/frame_0000.obj ... (with its materials' MTL when it has any).
 void write_animation_keyframes(const std::string& folder, const io::MorphAnimation& animation);

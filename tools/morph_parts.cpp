@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <array>
 #include <set>
 
 #include <tbb/parallel_invoke.h>
@@ -13,6 +14,7 @@
 #include "closed_surface.h"
 #include "commands.h"
 #include "cross_parameterization.h"
+#include "input_attributes.h"
 #include "landmark_file.h"
 #include "mesh_parts.h"
 #include "mesh_validation.h"
@@ -31,6 +33,7 @@ namespace {
 /// The parts of one file, each through the closed-surface gate (holes allowed), with its genus.
 struct FileParts {
   std::vector<gm::Mesh> parts;
+  std::vector<std::vector<gm::Index>> faces;  ///< per part: its faces in the file
   std::vector<int> genus;
   std::size_t vertices = 0;  ///< of the file as read
 };
@@ -38,7 +41,10 @@ struct FileParts {
 FileParts split_file(const std::string& path, const gm::io::ImportedMesh& file) {
   FileParts out;
   out.vertices = file.mesh.num_vertices();
-  out.parts = closed_parts(path, file);
+  for (gm::MeshPart& part : closed_parts(path, file)) {
+    out.parts.push_back(std::move(part.mesh));
+    out.faces.push_back(std::move(part.face));
+  }
   if (out.parts.empty()) throw CommandError{kExitInvalidInput, gm::io::file_message(path, "has no faces")};
   for (const gm::Mesh& part : out.parts) out.genus.push_back(gm::validate_mesh(part).genus.value_or(-1));
   return out;
@@ -118,12 +124,70 @@ nlohmann::json worst_quality(const std::vector<nlohmann::json>& qualities) {
 
 nlohmann::json point_json(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
 
+/// A part's share of its file's per-corner attributes (its faces, in order), with the file's
+/// material.
+gm::SurfaceAttributes part_attributes(const gm::SurfaceAttributes& file, const std::vector<gm::Index>& faces) {
+  gm::SurfaceAttributes out;
+  out.has_material = file.has_material;
+  out.material = file.material;
+  out.materials_dropped = file.materials_dropped;
+  auto slice = [&](const std::vector<double>& from, std::vector<double>& to, std::size_t per_face) {
+    if (from.empty()) return;
+    for (const gm::Index f : faces) to.insert(to.end(), from.begin() + per_face * f, from.begin() + per_face * (f + 1));
+  };
+  slice(file.corner_positions, out.corner_positions, 9);
+  slice(file.uv[0], out.uv[0], 6);
+  slice(file.uv[1], out.uv[1], 6);
+  slice(file.color, out.color, 12);
+  return out;
+}
+
+/// A file's UV set 0 and colour at a point of its surface: interpolated in the face nearest it.
+struct SampledAttributes {
+  std::vector<double> uv, color;
+};
+SampledAttributes sample_attributes(const gm::SurfaceAttributes& file, const gm::TriangleTree3& tree,
+                                    const Eigen::Vector3d& point) {
+  SampledAttributes out;
+  if (!file.has_uv(0) && !file.has_color()) return out;
+  const gm::TriangleTree3::Hit hit = tree.closest(point);
+  const std::size_t f = hit.face;
+  const double* c = file.corner_positions.data() + 9 * f;
+  const Eigen::Vector3d a(c[0], c[1], c[2]), b(c[3], c[4], c[5]), d(c[6], c[7], c[8]);
+  // Barycentric coordinates of the closest point (the first corner's values on a degenerate face).
+  const Eigen::Vector3d e0 = b - a, e1 = d - a, e2 = hit.point - a;
+  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = e2.dot(e0), d21 = e2.dot(e1);
+  const double det = d00 * d11 - d01 * d01;
+  std::array<double, 3> w{1, 0, 0};
+  if (det > 0) {
+    w[1] = (d11 * d20 - d01 * d21) / det;
+    w[2] = (d00 * d21 - d01 * d20) / det;
+    w[0] = 1 - w[1] - w[2];
+  }
+  auto mix = [&](const std::vector<double>& values, std::size_t width, std::vector<double>& to) {
+    if (values.empty()) return;
+    for (std::size_t i = 0; i < width; ++i) {
+      double v = 0;
+      for (int k = 0; k < 3; ++k) v += w[k] * values[(3 * f + k) * width + i];
+      to.push_back(v);
+    }
+  };
+  mix(file.uv[0], 2, out.uv);
+  mix(file.color, 4, out.color);
+  return out;
+}
+
 }  // namespace
 
 nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme scheme, const Progress& progress,
                                    gm::io::ImportedMesh source_file, gm::io::ImportedMesh target_file,
                                    std::chrono::steady_clock::time_point job_start) {
-  const bool dropped_attributes = !source_file.attributes.empty() || !target_file.attributes.empty();
+  // Attributes are per face corner of the file; a reader whose attribute faces are not the mesh's
+  // one to one gives none to carry.
+  const bool dropped_attributes =
+      (!source_file.attributes.empty() && source_file.attributes.num_faces() != source_file.mesh.num_faces()) ||
+      (!target_file.attributes.empty() && target_file.attributes.num_faces() != target_file.mesh.num_faces());
+  if (dropped_attributes) source_file.attributes = target_file.attributes = {};
   const FileParts source = split_file(job.source, source_file);
   FileParts target = split_file(job.target, target_file);
   const auto explicit_pairs = read_part_landmarks(job.landmarks, source.parts.size(), target.parts.size());
@@ -158,6 +222,7 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   std::size_t seed_constraints = 0, fitted_constraints = 0, sign_mismatches = 0, nonmanifold_edges = 0;
   int refinement_passes = 0, fit_rounds = 0, start_holes = 0, end_holes = 0;
   bool converged = true;
+  double attribute_seconds = 0;
   double start_hausdorff = 0, end_hausdorff = 0, map_seconds = 0, fit_seconds = 0, frame_seconds = 0,
          check_seconds = 0;
   nlohmann::json limits;
@@ -169,7 +234,15 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
     const gm::CrossParameterization map =
         cross_parameterize_files(s, t, options, job.source, job.target, job.landmarks);
     const gm::Morph morph = gm::build_morph(map, morph_options);
-    animations.push_back(gm::io::morph_animation(morph, map.metamesh, job.duration, "morph"));
+    InputAttributes inputs;
+    inputs.source = part_attributes(source_file.attributes, source.faces[pair.source]);
+    inputs.target = part_attributes(target_file.attributes, target.faces[pair.target]);
+    if (inputs.any()) {
+      inputs.carry(map.metamesh);
+      attribute_seconds += inputs.seconds;
+    }
+    animations.push_back(gm::io::morph_animation(morph, map.metamesh, job.duration, "morph",
+                                                 &inputs.on_metamesh, inputs.target_charts.get()));
     const auto check_start = std::chrono::steady_clock::now();
     gm::MorphChecks checks;
     gm::CompositeDistortion composite;
@@ -216,15 +289,31 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   const gm::TriangleTree3 source_tree(source_file.mesh), target_tree(target_file.mesh);
   auto add_genus = [](int& sum, int g) { sum = sum < 0 || g < 0 ? -1 : sum + g; };
   std::vector<gm::io::MorphPart> vanishing;
+  auto vanishing_attributes = [](const gm::SurfaceAttributes& own, const gm::SurfaceAttributes& other,
+                                 const gm::TriangleTree3& other_tree, const Eigen::Vector3d& point) {
+    gm::io::VanishingAttributes a;
+    a.own_uv = own.uv[0];
+    a.own_color = own.color;
+    SampledAttributes sampled = sample_attributes(other, other_tree, point);
+    a.other_uv = std::move(sampled.uv);
+    a.other_color = std::move(sampled.color);
+    return a;
+  };
   for (const gm::Index p : pairing.unpaired_source) {
     const Eigen::Vector3d point = target_tree.closest(gm::area_centroid(source.parts[p])).point;
-    vanishing.push_back(gm::io::vanishing_part(source.parts[p], point, false, std::size_t(job.frames)));
+    vanishing.push_back(gm::io::vanishing_part(
+        source.parts[p], point, false, std::size_t(job.frames),
+        vanishing_attributes(part_attributes(source_file.attributes, source.faces[p]), target_file.attributes,
+                             target_tree, point)));
     add_genus(start_genus, source.genus[p]);
     report["parts"]["unpaired_source"].push_back({{"part", p}, {"genus", source.genus[p]}, {"to", point_json(point)}});
   }
   for (const gm::Index p : pairing.unpaired_target) {
     const Eigen::Vector3d point = source_tree.closest(gm::area_centroid(target.parts[p])).point;
-    vanishing.push_back(gm::io::vanishing_part(target.parts[p], point, true, std::size_t(job.frames)));
+    vanishing.push_back(gm::io::vanishing_part(
+        target.parts[p], point, true, std::size_t(job.frames),
+        vanishing_attributes(part_attributes(target_file.attributes, target.faces[p]), source_file.attributes,
+                             source_tree, point)));
     add_genus(end_genus, target.genus[p]);
     report["parts"]["unpaired_target"].push_back(
         {{"part", p}, {"genus", target.genus[p]}, {"from", point_json(point)}});
@@ -249,6 +338,11 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   progress.stage(75, "animated glTF");
   const auto export_start = std::chrono::steady_clock::now();
   gm::io::MorphAnimation animation = gm::io::merge_morph_animations(std::move(animations));
+  InputAttributes files;
+  files.source = std::move(source_file.attributes);
+  files.target = std::move(target_file.attributes);
+  files.seconds = attribute_seconds;
+  animation.materials = files.materials(job.embed_textures);
   const bool keep = !job.preview.empty() || !job.frames_dir.empty();
   gm::io::MorphAnimation kept;
   if (keep) kept = animation;
@@ -259,7 +353,7 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   if (!job.preview.empty()) {
     progress.stage(82, "preview");
     const auto start = std::chrono::steady_clock::now();
-    write_animation_preview(job, kept, options.source_orientation);
+    write_animation_preview(job, kept, options.source_orientation, files.source, files.target);
     preview_seconds = seconds_since(start);
   }
   progress.done();
@@ -317,9 +411,10 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
     report["output"]["bytes_uncompressed"] = exported.file.bytes_uncompressed;
     report["output"]["max_position_error"] = exported.file.max_position_error;
   }
+  if (files.any()) report["attributes"] = files.json();  // inputs without any: no key, as for one part
   if (dropped_attributes)
     report["attributes"] = {{"carried", false},
-                            {"reason", "UVs, colours and materials are not carried for files of several parts yet"}};
+                            {"reason", "the reader gave attributes for other faces than the mesh's: none carried"}};
   if (aligned.alignment) {
     report["alignment"] = alignment_json(aligned);
     report["alignment"]["morph_space"] = job.morph_space;
@@ -368,7 +463,8 @@ void print_parts_morph_text(const nlohmann::json& j) {
   std::printf("end       genus %d in all, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
               100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
   print_quality_text(j["quality"]);
-  if (j.contains("attributes")) std::printf("note      %s\n", j["attributes"]["reason"].get<std::string>().c_str());
+  if (j.contains("attributes") && j["attributes"].contains("reason"))
+    std::printf("note      %s\n", j["attributes"]["reason"].get<std::string>().c_str());
   std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
               j["output"]["bytes"].get<std::uintmax_t>());
   const auto& t = j["seconds"];
