@@ -331,23 +331,23 @@ Measured measure_glb(const fs::path& glb, const Mesh& source, const Mesh& target
 
 std::vector<PairSpec> pair_specs(const Options& o) {
   std::vector<PairSpec> pairs;
-  const std::pair<const char*, const char*> shared[] = {{"spot.obj", "cow.off"},
-                                                        {"kitten-750v.obj", "bunny-3k.off"},
-                                                        {"fertility.off", "armadillo-14k.obj"},
-                                                        {"skull-5k.obj", "elephant.obj"},
-                                                        {"3holes.off", "fertility.off"},
-                                                        {"bunny-30k.obj", "kitten-750v.obj"},
-                                                        {"fish-945v.obj", "knight-502v.off"},
-                                                        {"torus-2304v.obj", "spot.obj"},
-                                                        // Open surfaces: holes closed by hole disks.
-                                                        {"bad/hand-open-boundary.obj", "spot.obj"},
-                                                        {"spot.obj", "bad/hand-open-boundary.obj"},
-                                                        {"bad/hand-open-boundary.obj", "fertility.off"},
-                                                        // Several parts: the teapot's body, lid, spout
-                                                        // and handle; the body paired, the rest shrink.
-                                                        {"bad/teapot-open-multicomponent.obj", "spot.obj"},
-                                                        {"bad/teapot-open-multicomponent.obj",
-                                                         "bad/hand-open-boundary.obj"}};
+  const std::pair<const char*, const char*> shared[] = {
+      {"spot.obj", "cow.off"},
+      {"kitten-750v.obj", "bunny-3k.off"},
+      {"fertility.off", "armadillo-14k.obj"},
+      {"skull-5k.obj", "elephant.obj"},
+      {"3holes.off", "fertility.off"},
+      {"bunny-30k.obj", "kitten-750v.obj"},
+      {"fish-945v.obj", "knight-502v.off"},
+      {"torus-2304v.obj", "spot.obj"},
+      // Open surfaces: holes closed by hole disks.
+      {"bad/hand-open-boundary.obj", "spot.obj"},
+      {"spot.obj", "bad/hand-open-boundary.obj"},
+      {"bad/hand-open-boundary.obj", "fertility.off"},
+      // Several parts: the teapot's body, lid, spout
+      // and handle; the body paired, the rest shrink.
+      {"bad/teapot-open-multicomponent.obj", "spot.obj"},
+      {"bad/teapot-open-multicomponent.obj", "bad/hand-open-boundary.obj"}};
   auto stem = [](const std::string& file) { return fs::path(file).stem().string(); };
   for (const auto& [from, to] : shared)
     pairs.push_back({stem(from) + " -> " + stem(to), {from, {}}, {to, {}}, true});

@@ -130,8 +130,8 @@ LandmarkFile read_landmark_file(const std::filesystem::path& path) {
   for (const auto& item : j.items())
     if (item.key() != "vertices" && item.key() != "tunnels" && item.key() != "holes" &&
         item.key() != "parts" && item.key() != "silhouette")
-      throw IoError(file_message(path, "unknown key '" + item.key() +
-                                           "' (vertices, tunnels, holes, parts, silhouette)"));
+      throw IoError(file_message(
+          path, "unknown key '" + item.key() + "' (vertices, tunnels, holes, parts, silhouette)"));
   if (j.contains("silhouette") && j["silhouette"] != true)
     throw IoError(file_message(path,
                                "only partitions with the constrained silhouette are supported: 'silhouette' "

@@ -18,8 +18,9 @@ void append(MorphPart& to, const MorphPart& from) {
   to.base_normals.insert(to.base_normals.end(), from.base_normals.begin(), from.base_normals.end());
   to.target_normals.insert(to.target_normals.end(), from.target_normals.begin(), from.target_normals.end());
   for (const Index v : from.triangles) to.triangles.push_back(offset + v);
-  for (auto [a, b] : {std::pair{&to.uv_source, &from.uv_source}, std::pair{&to.uv_target, &from.uv_target},
-                      std::pair{&to.color_base, &from.color_base}, std::pair{&to.color_target, &from.color_target}})
+  for (auto [a, b] :
+       {std::pair{&to.uv_source, &from.uv_source}, std::pair{&to.uv_target, &from.uv_target},
+        std::pair{&to.color_base, &from.color_base}, std::pair{&to.color_target, &from.color_target}})
     a->insert(a->end(), b->begin(), b->end());
 }
 
@@ -92,7 +93,8 @@ MorphPart vanishing_part(const Mesh& part, const Eigen::Vector3d& point, bool gr
     fill(out.color_base, attributes.own_color, attributes.other_color, !grows);
     fill(out.color_target, attributes.own_color, attributes.other_color, grows);
     // Only the target has colours: from white, as the pairs' parts do.
-    if (!out.color_target.empty() && out.color_base.empty()) out.color_base.assign(out.color_target.size(), 1.0);
+    if (!out.color_target.empty() && out.color_base.empty())
+      out.color_base.assign(out.color_target.size(), 1.0);
   } else {
     out.triangles.assign(part.triangles().begin(), part.triangles().end());
   }

@@ -21,7 +21,7 @@ MorphAnimation merge_morph_animations(std::vector<MorphAnimation> animations);
 /// pairs have, morph_animation()): its own per face corner, and the other file's at the point it
 /// collapses to (one value for every corner). An empty set: the file has none.
 struct VanishingAttributes {
-  std::vector<double> own_uv, own_color;  ///< 2 / 4 per face corner of the part
+  std::vector<double> own_uv, own_color;      ///< 2 / 4 per face corner of the part
   std::vector<double> other_uv, other_color;  ///< 2 / 4: the other file's values at the point
 };
 

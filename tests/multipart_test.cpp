@@ -27,17 +27,18 @@ using namespace genusmap::test;
 namespace {
 
 // Two tetrahedra sharing vertex 3 (a handle welded to a body at one point), and a third apart.
-const std::vector<double> kBowtie = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 2, 0, 1, 2, 1, 0, 2,
-                                     5, 0, 0, 6, 0, 0, 5, 1, 0, 5, 0, 1};
-const std::vector<Index> kBowtieFaces = {0, 2, 1, 0, 1, 3, 1, 2, 3, 2, 0, 3,   // tetrahedron A
-                                        3, 5, 4, 3, 4, 6, 4, 5, 6, 5, 3, 6,   // B, at vertex 3 only
-                                        7, 9, 8, 7, 8, 10, 8, 9, 10, 9, 7, 10};  // C, apart
+const std::vector<double> kBowtie = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 2, 0, 1,
+                                     2, 1, 0, 2, 5, 0, 0, 6, 0, 0, 5, 1, 0, 5, 0, 1};
+const std::vector<Index> kBowtieFaces = {0, 2, 1, 0, 1, 3,  1, 2, 3,  2, 0, 3,    // tetrahedron A
+                                         3, 5, 4, 3, 4, 6,  4, 5, 6,  5, 3, 6,    // B, at vertex 3 only
+                                         7, 9, 8, 7, 8, 10, 8, 9, 10, 9, 7, 10};  // C, apart
 
 /// Largest distance of a played surface from `mesh` and back, over the mesh's diagonal.
 double two_way_distance(const io::PlayedSurface& played, const Mesh& mesh) {
   const Mesh frame(played.positions, played.triangles);
   const TriangleTree3 to_mesh(mesh), to_frame(frame);
-  const double d = std::max(max_distance(surface_samples(frame), to_mesh), max_distance(surface_samples(mesh), to_frame));
+  const double d =
+      std::max(max_distance(surface_samples(frame), to_mesh), max_distance(surface_samples(mesh), to_frame));
   return d / bounding_box_diagonal(mesh);
 }
 
@@ -141,7 +142,8 @@ TEST_CASE("the landmark file's parts: read, and refused when malformed", "[multi
   };
   CHECK_THAT(message(R"({"parts": {"src": 0}})"), Catch::Contains("'parts' must be an array"));
   CHECK_THAT(message(R"({"parts": [{"src": 0}]})"), Catch::Contains("parts[0]: expected"));
-  CHECK_THAT(message(R"({"parts": [{"src": -1, "dst": 0}]})"), Catch::Contains("parts[0].src: expected a part index"));
+  CHECK_THAT(message(R"({"parts": [{"src": -1, "dst": 0}]})"),
+             Catch::Contains("parts[0].src: expected a part index"));
   CHECK_THAT(message(R"({"parts": [{"src": 0, "dst": [1, 2, 3]}]})"), Catch::Contains("parts[0].dst"));
   CHECK_THAT(message(R"({"parts": [{"src": 0, "dst": 1, "x": 2}]})"), Catch::Contains("parts[0]: expected"));
 }
@@ -152,8 +154,8 @@ TEST_CASE("morph of files with several parts: pairs reported, SRC exactly at the
   const auto src = folder / "src.obj", dst = folder / "dst.obj", glb = folder / "morph.glb";
   REQUIRE(run_tool("generate --genus 2 --faces 10000 --parts 3 -o " + src.string()).exit_code == 0);
   REQUIRE(run_tool("generate --genus 1 --faces 40000 --parts 2 -o " + dst.string()).exit_code == 0);
-  const ToolRun run = run_tool("--threads 2 morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
-                               " --frames 9 --duration 2 --json -");
+  const ToolRun run = run_tool("--threads 2 morph " + src.string() + " " + dst.string() + " -o " +
+                               glb.string() + " --frames 9 --duration 2 --json -");
   INFO(run.err);
   REQUIRE(wrote_outputs(run));
   const nlohmann::json report = nlohmann::json::parse(run.out);
@@ -202,15 +204,16 @@ TEST_CASE("morph of files with several parts: pairs reported, SRC exactly at the
 
   // The same bytes on one thread.
   const auto one = folder / "one.glb";
-  REQUIRE(wrote_outputs(run_tool("--threads 1 morph " + src.string() + " " + dst.string() + " -o " + one.string() +
-                                 " --frames 9 --duration 2")));
+  REQUIRE(wrote_outputs(run_tool("--threads 1 morph " + src.string() + " " + dst.string() + " -o " +
+                                 one.string() + " --frames 9 --duration 2")));
   CHECK(read_text(one) == read_text(glb));
 
   // The text report names the pairs and the part without a partner.
   const ToolRun text = run_tool("morph " + src.string() + " " + dst.string() + " -o " +
                                 (folder / "text.glb").string() + " --frames 3");
   CHECK_THAT(text.out, Catch::Contains("part      0 -> 0 (paired by size and position)"));
-  CHECK_THAT(text.out, Catch::Contains("part      2 of the source has no partner"));
+  CHECK_THAT(text.out,
+             Catch::Contains("part      2 of the source shrinks to a point of the target (no partner)"));
 
   // Reversed: DST's part without a partner grows from a point, hidden at the start.
   const auto back = folder / "back.glb";
@@ -240,12 +243,46 @@ TEST_CASE("morph of several parts: the landmark file's parts, and what it refuse
   CHECK(report["parts"]["unpaired_target"].size() == 1);
   // The start shows SRC's 3 parts, the end DST's 2.
   CHECK(welded_topology(io::play_gltf_animation(glb, 0)).components == 3);
-  CHECK(welded_topology(io::play_gltf_animation(glb, report["animation"]["duration"].get<double>())).components == 2);
+  CHECK(welded_topology(io::play_gltf_animation(glb, report["animation"]["duration"].get<double>()))
+            .components == 2);
   std::filesystem::remove(glb);
+  // A landmark vertex pair pairs its parts: SRC's larger sphere (part 2) with DST's sphere, which
+  // size and position would have given SRC's smaller one (part 1).
+  const std::vector<MeshPart> a = split_into_parts(io::read_mesh(src).mesh),
+                              b = split_into_parts(io::read_mesh(dst).mesh);
+  REQUIRE(a.size() == 3);
+  REQUIRE(b.size() == 2);
+  auto pair_text = [](Index s, Index t) {
+    return "{\"src\": " + std::to_string(s) + ", \"dst\": " + std::to_string(t) + "}";
+  };
+  write_text(folder / "vertices.json", "{\"vertices\": [" + pair_text(a[2].vertex[0], b[1].vertex[0]) + "]}");
+  const ToolRun routed = run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+                                  " --frames 4 --json - --landmarks " + (folder / "vertices.json").string());
+  INFO(routed.err);
+  REQUIRE((routed.exit_code == 0 || routed.exit_code == 1));
+  const nlohmann::json with_vertices = nlohmann::json::parse(routed.out);
+  const auto& pairs = with_vertices["parts"]["pairs"];
+  REQUIRE(pairs.size() == 2);
+  CHECK(pairs[0]["src"] == 0);
+  CHECK(pairs[0]["dst"] == 0);
+  CHECK(pairs[0]["automatic"] == true);
+  CHECK(pairs[1]["src"] == 2);
+  CHECK(pairs[1]["dst"] == 1);
+  CHECK(pairs[1]["automatic"] == false);
+  CHECK(with_vertices["parts"]["unpaired_source"][0]["part"] == 1);
+  std::filesystem::remove(glb);
+  const std::string joins_unpaired = "{\"parts\": [{\"src\": 0, \"dst\": 0}], \"vertices\": [" +
+                                     pair_text(a[2].vertex[0], b[1].vertex[0]) + "]}";
+  const std::string conflicting = "{\"vertices\": [" + pair_text(a[2].vertex[0], b[1].vertex[0]) + ", " +
+                                  pair_text(a[2].vertex[1], b[0].vertex[0]) + "]}";
   for (const auto& [text, defect] : std::vector<std::pair<std::string, std::string>>{
-           {R"({"parts": [{"src": 3, "dst": 0}]})", "parts[0].src: part 3 is out of range (the source has 3)"},
+           {R"({"parts": [{"src": 3, "dst": 0}]})",
+            "parts[0].src: part 3 is out of range (the source has 3)"},
            {R"({"parts": [{"src": 0, "dst": 0}, {"src": 1, "dst": 0}]})", "parts[1]: a part is paired twice"},
-           {R"({"vertices": [{"src": 0, "dst": 0}]})", "vertex, tunnel and hole landmarks are not supported yet for files of several parts"}}) {
+           {joins_unpaired,
+            "vertices[0]: joins the source's part 2 and the target's part 1, which \"parts\" does not pair"},
+           {conflicting, "vertices[1]: pairs the source's part 2 with the target's part 0, where an earlier"},
+           {R"({"tunnels": [{"src": 0, "dst": 0}]})", "tunnel and hole landmarks are not supported yet"}}) {
     INFO(text);
     write_text(folder / "bad.json", text);
     const ToolRun bad = run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
@@ -255,6 +292,42 @@ TEST_CASE("morph of several parts: the landmark file's parts, and what it refuse
     CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
     CHECK(!std::filesystem::exists(glb));
   }
+}
+
+TEST_CASE(
+    "a part too small to map (a loose triangle) is left unpaired and shrinks; the landmark file may not pair "
+    "it",
+    "[multipart][cli]") {
+  const auto folder = scratch_folder("multipart-small");
+  const auto plate = folder / "plate.obj", src = folder / "decal.obj", dst = folder / "dst.obj",
+             glb = folder / "morph.glb";
+  REQUIRE(run_tool("generate --genus 1 --faces 3000 -o " + plate.string()).exit_code == 0);
+  REQUIRE(run_tool("generate --genus 0 --faces 3000 -o " + dst.string()).exit_code == 0);
+  // The plate and one loose triangle in front of it, as a decal on a modelled asset.
+  Mesh with_decal = io::read_mesh(plate).mesh;
+  const Index v = with_decal.add_vertex({0, 0, 0.5});
+  with_decal.add_vertex({0.1, 0, 0.5});
+  with_decal.add_vertex({0, 0.1, 0.5});
+  with_decal.add_face(v, v + 1, v + 2);
+  io::write_mesh(with_decal, src);
+  const ToolRun run =
+      run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() + " --frames 4 --json -");
+  INFO(run.err);
+  REQUIRE(wrote_outputs(run));
+  const nlohmann::json report = nlohmann::json::parse(run.out);
+  REQUIRE(report["parts"]["pairs"].size() == 1);
+  REQUIRE(report["parts"]["unpaired_source"].size() == 1);
+  CHECK(report["parts"]["unpaired_source"][0]["part"] == 1);
+  CHECK_THAT(report["parts"]["unpaired_source"][0]["reason"].get<std::string>(),
+             Catch::StartsWith("too small to map: it is open with 0 vertices off its boundary"));
+  CHECK(two_way_distance(io::play_gltf_animation(glb, 0), with_decal) < 1e-6);
+  write_text(folder / "parts.json", R"({"parts": [{"src": 1, "dst": 0}]})");
+  std::filesystem::remove(glb);
+  const ToolRun named = run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+                                 " --landmarks " + (folder / "parts.json").string());
+  CHECK(named.exit_code == 3);
+  CHECK_THAT(named.err, Catch::Contains("parts.json: parts: the source's part 1 is too small to map"));
+  CHECK(!std::filesystem::exists(glb));
 }
 
 TEST_CASE("info lists the parts morph pairs, and which part each hole is in", "[multipart][cli]") {
@@ -285,8 +358,8 @@ TEST_CASE("the shared teapot of four open parts morphs onto closed shared meshes
     INFO(other);
     const auto glb = folder / (std::string(other).substr(std::string(other).rfind('/') + 1) + ".glb");
     const Mesh dst = io::read_mesh(shared_meshes() / other).mesh;
-    const ToolRun run = run_tool("morph " + teapot.string() + " " + (shared_meshes() / other).string() + " -o " +
-                                 glb.string() + " --frames 5 --duration 1 --json -");
+    const ToolRun run = run_tool("morph " + teapot.string() + " " + (shared_meshes() / other).string() +
+                                 " -o " + glb.string() + " --frames 5 --duration 1 --json -");
     INFO(run.err);
     REQUIRE(wrote_outputs(run));
     const nlohmann::json report = nlohmann::json::parse(run.out);
@@ -382,8 +455,9 @@ TEST_CASE("batch morphs files of several parts as morph does, with their figures
   CHECK(lines[0]["quality"]["end_folded_area"].get<double>() <= 0.001);
   // The same bytes as `morph` writes for the same job.
   const auto glb = folder / "morph.glb";
-  REQUIRE(wrote_outputs(run_tool("morph " + (folder / "in" / "a.obj").string() + " " +
-                                 (folder / "in" / "b.obj").string() + " -o " + glb.string() + " --frames 4")));
+  REQUIRE(
+      wrote_outputs(run_tool("morph " + (folder / "in" / "a.obj").string() + " " +
+                             (folder / "in" / "b.obj").string() + " -o " + glb.string() + " --frames 4")));
   CHECK(read_text(glb) == read_text(folder / "out" / "ab.glb"));
 }
 
@@ -392,10 +466,11 @@ TEST_CASE("textured files of several parts: every part carries both files' UVs, 
   const auto folder = scratch_folder("multipart-textured");
   const auto src = folder / "src.obj", dst = folder / "dst.obj", glb = folder / "morph.glb";
   REQUIRE(run_tool("generate --genus 1 --faces 4000 --parts 3 --textured -o " + src.string()).exit_code == 0);
-  REQUIRE(run_tool("generate --genus 0 --faces 20000 --parts 2 --textured --colors -o " + dst.string()).exit_code ==
-          0);
-  const ToolRun run = run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
-                               " --frames 5 --embed-textures --json - --preview " + (folder / "sheet.png").string());
+  REQUIRE(run_tool("generate --genus 0 --faces 20000 --parts 2 --textured --colors -o " + dst.string())
+              .exit_code == 0);
+  const ToolRun run =
+      run_tool("morph " + src.string() + " " + dst.string() + " -o " + glb.string() +
+               " --frames 5 --embed-textures --json - --preview " + (folder / "sheet.png").string());
   INFO(run.err);
   REQUIRE(wrote_outputs(run));
   const nlohmann::json report = nlohmann::json::parse(run.out);

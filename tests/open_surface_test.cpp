@@ -279,11 +279,11 @@ TEST_CASE("what open surfaces do not lift: non-manifold input, several parts in 
   const std::string spot = (shared_meshes() / "spot.obj").string();
   const auto out = folder / "out.glb";
   // `morph` pairs the parts of two files; `map` takes one part per file.
-  const ToolRun teapot =
-      run_tool("map " + (shared_meshes() / "bad/teapot-open-multicomponent.obj").string() + " " + spot +
-               " -o " + out.string());
+  const ToolRun teapot = run_tool("map " + (shared_meshes() / "bad/teapot-open-multicomponent.obj").string() +
+                                  " " + spot + " -o " + out.string());
   CHECK(teapot.exit_code == 3);
-  CHECK_THAT(teapot.err, Catch::Contains("teapot-open-multicomponent.obj: has 4 parts: map takes files of one part"));
+  CHECK_THAT(teapot.err,
+             Catch::Contains("teapot-open-multicomponent.obj: has 4 parts: map takes files of one part"));
   const ToolRun beetle =
       run_tool("map " + spot + " " + (shared_meshes() / "bad/beetle-nonmanifold.obj").string() + " -o " +
                out.string());

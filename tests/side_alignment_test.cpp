@@ -27,10 +27,10 @@ Mesh moved(const Mesh& mesh, const Eigen::Vector3d& by) {
 /// An ellipsoid in no special position: an icosphere turned and stretched along its own axes.
 Mesh ellipsoid() {
   const Mesh sphere = make_sphere(3);
-  const Eigen::Matrix3d turn = (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
-                                Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) *
-                                Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitX()))
-                                   .toRotationMatrix();
+  const Eigen::Matrix3d turn =
+      (Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   Mesh out = sphere;
   for (Index v = 0; v < out.num_vertices(); ++v)
     out.set_position(v, (turn * sphere.position(v)).cwiseProduct(Eigen::Vector3d(1.0, 0.8, 0.65)));
@@ -43,14 +43,14 @@ Mesh ellipsoid() {
 TEST_CASE("a mesh onto its copy moved aside maps as onto itself: same metamesh, no slivers, isometric",
           "[cross_parameterization][side]") {
   for (const Mesh& shape : {ellipsoid(), [] {
-         Mesh m = make_genus_surface(2, 3000);
-         m.build_corner_table();
-         return m;
-       }()}) {
+                              Mesh m = make_genus_surface(2, 3000);
+                              m.build_corner_table();
+                              return m;
+                            }()}) {
     const Mesh original = moved(shape, Eigen::Vector3d::Zero());
     const CrossParameterization itself = cross_parameterize(original, original);
-    for (const Eigen::Vector3d& by : {Eigen::Vector3d(1e-3, 0, 0), Eigen::Vector3d(0.5, 0, 0),
-                                      Eigen::Vector3d(-3, 2, 7)}) {
+    for (const Eigen::Vector3d& by :
+         {Eigen::Vector3d(1e-3, 0, 0), Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d(-3, 2, 7)}) {
       INFO("moved by " << by.transpose() << ", " << shape.num_faces() << " faces");
       const Mesh copy = moved(original, by);
       const CrossParameterization map = cross_parameterize(original, copy);

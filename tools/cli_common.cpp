@@ -44,8 +44,8 @@ gm::io::ImportedMesh load_input(const std::string& path) {
   }
 }
 
-gm::Mesh closed_surface(const std::string& path, gm::io::ImportedMesh imported, gm::SurfaceAttributes* attributes,
-                        bool allow_holes) {
+gm::Mesh closed_surface(const std::string& path, gm::io::ImportedMesh imported,
+                        gm::SurfaceAttributes* attributes, bool allow_holes) {
   if (attributes) *attributes = std::move(imported.attributes);
   try {
     return gm::prepare_closed_surface(std::move(imported.mesh), allow_holes);

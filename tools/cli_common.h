@@ -12,8 +12,8 @@
 
 #include "alignment.h"
 #include "cross_parameterization.h"
-#include "mesh_parts.h"
 #include "mesh_io.h"
+#include "mesh_parts.h"
 #include "metamesh_quality.h"
 #include "orientation.h"
 #include "subdivision.h"

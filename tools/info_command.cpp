@@ -138,8 +138,9 @@ void print_info_text(const std::string& path, const gm::io::ImportedMesh& in, co
   std::printf("edges              %u\n", r.edges);
   std::printf("components         %u\n", r.components);
   if (parts.reports.size() != r.components)
-    std::printf("parts              %zu (faces joined by edges: what morph pairs; a vertex two share is in both)\n",
-                parts.reports.size());
+    std::printf(
+        "parts              %zu (faces joined by edges: what morph pairs; a vertex two share is in both)\n",
+        parts.reports.size());
   std::printf("boundary loops     %u (%u boundary edges)\n", r.boundary_loops, r.boundary_edges);
   std::printf("non-manifold       %u edges, %u vertices\n", r.nonmanifold_edges, r.nonmanifold_vertices);
   if (r.duplicate_faces) std::printf("duplicate faces    %u\n", r.duplicate_faces);

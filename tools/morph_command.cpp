@@ -20,11 +20,11 @@
 #include "input_attributes.h"
 #include "keyframe_obj_writer.h"
 #include "mesh_io.h"
+#include "mesh_parts.h"
 #include "metamesh_attributes.h"
 #include "morph.h"
 #include "morph_export.h"
 #include "morph_job.h"
-#include "mesh_parts.h"
 #include "morph_refine.h"
 #include "morph_scene.h"
 #include "preview.h"
@@ -102,6 +102,17 @@ nlohmann::json morph_report(const std::string& source_path, const std::string& t
   return j;
 }
 
+namespace {}  // namespace
+
+void print_seconds_text(const nlohmann::json& t) {
+  std::printf(
+      "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f; command "
+      "%.3f\n",
+      t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
+      t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>(),
+      t["command"].get<double>());
+}
+
 namespace {
 
 void print_morph_text(const nlohmann::json& j) {
@@ -138,13 +149,7 @@ void print_morph_text(const nlohmann::json& j) {
   else
     std::printf("wrote     %s (%ju bytes)\n", output["file"].get<std::string>().c_str(),
                 output["bytes"].get<std::uintmax_t>());
-  const auto& t = j["seconds"];
-  std::printf(
-      "seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f; command "
-      "%.3f\n",
-      t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
-      t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>(),
-      t["command"].get<double>());
+  print_seconds_text(j["seconds"]);
 }
 
 /// The animated glTF of the morph (s.6), refined first when the job asks for it. `kept` receives
@@ -172,8 +177,9 @@ void write_keyframes(const std::string& folder, const gm::Morph& result, const g
 }
 
 /// The contact sheet of these frames seen from `view`, with the inputs' textures where they have them.
-void write_sheet(const MorphJob& job, const std::vector<gm::io::PreviewFrame>& frames, const gm::Orientation& view,
-                 const gm::SurfaceAttributes& source, const gm::SurfaceAttributes& target) {
+void write_sheet(const MorphJob& job, const std::vector<gm::io::PreviewFrame>& frames,
+                 const gm::Orientation& view, const gm::SurfaceAttributes& source,
+                 const gm::SurfaceAttributes& target) {
   gm::io::PreviewOptions preview_options;
   preview_options.view = view;
   std::optional<gm::io::PreviewTexture> source_texture, target_texture;
@@ -258,8 +264,9 @@ gm::SubdivisionScheme check_job_options(const MorphJob& job) {
   return scheme;
 }
 
-ExportFigures write_animation_file(const MorphJob& job, gm::SubdivisionScheme scheme, gm::io::MorphAnimation animation,
-                                   const Progress& progress, std::chrono::steady_clock::time_point export_start) {
+ExportFigures write_animation_file(const MorphJob& job, gm::SubdivisionScheme scheme,
+                                   gm::io::MorphAnimation animation, const Progress& progress,
+                                   std::chrono::steady_clock::time_point export_start) {
   ExportFigures figures;
   if (job.subdiv > 0) {
     progress.stage(78, "subdivision");
@@ -310,7 +317,8 @@ void write_animation_preview(const MorphJob& job, const gm::io::MorphAnimation& 
   const std::size_t shown = std::min<std::size_t>(std::size_t(job.preview_frames), keys);
   std::vector<gm::io::PreviewFrame> frames;
   for (std::size_t i = 0; i < shown; ++i)
-    frames.push_back(preview_frame(animation, shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1)));
+    frames.push_back(
+        preview_frame(animation, shown == 1 ? 0 : (i * (keys - 1) + (shown - 1) / 2) / (shown - 1)));
   write_sheet(job, frames, view, source, target);
 }
 
@@ -335,7 +343,8 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
   InputAttributes inputs;
   gm::io::ImportedMesh source_file = load_input(job.source), target_file = load_input(job.target);
   if (gm::count_parts(source_file.mesh) > 1 || gm::count_parts(target_file.mesh) > 1)
-    return run_parts_morph_job(job, scheme, progress, std::move(source_file), std::move(target_file), job_start);
+    return run_parts_morph_job(job, scheme, progress, std::move(source_file), std::move(target_file),
+                               job_start);
   const gm::Mesh source = closed_surface(job.source, std::move(source_file), &inputs.source, true);
   gm::Mesh target = closed_surface(job.target, std::move(target_file), &inputs.target, true);
   load_landmarks(job.landmarks, source, target, options);
@@ -412,9 +421,13 @@ nlohmann::json run_morph_job(const MorphJob& job, const Progress& progress) {
 CLI::App* add_morph_command(CLI::App& app, MorphCommand& command) {
   auto* morph = app.add_subcommand(
       "morph", "Morph SRC into DST as an animated glTF: SRC's extra tunnels close, DST's open");
-  morph->add_option("SRC", command.job.source, "Source mesh (manifold, any genus; holes and several parts allowed)")
+  morph
+      ->add_option("SRC", command.job.source,
+                   "Source mesh (manifold, any genus; holes and several parts allowed)")
       ->required();
-  morph->add_option("DST", command.job.target, "Target mesh (manifold, any genus; holes and several parts allowed)")
+  morph
+      ->add_option("DST", command.job.target,
+                   "Target mesh (manifold, any genus; holes and several parts allowed)")
       ->required();
   morph
       ->add_option("-o,--output", command.job.out,

@@ -4,10 +4,11 @@
 // A part without a partner shrinks to the point of the other file's surface nearest its centroid
 // (a source part) or grows from it (a target part), and is hidden where it is collapsed.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
-#include <array>
 #include <set>
+#include <tuple>
 
 #include <tbb/parallel_invoke.h>
 
@@ -33,29 +34,57 @@ namespace {
 /// The parts of one file, each through the closed-surface gate (holes allowed), with its genus.
 struct FileParts {
   std::vector<gm::Mesh> parts;
-  std::vector<std::vector<gm::Index>> faces;  ///< per part: its faces in the file
+  std::vector<std::vector<gm::Index>> faces;          ///< per part: its faces in the file
+  std::vector<std::vector<gm::Index>> part_vertices;  ///< per part: its vertices in the file, ascending
   std::vector<int> genus;
+  /// per part: empty, or why it cannot be mapped (too few vertices for the pipeline): such a part
+  /// is never paired, it shrinks or grows
+  std::vector<std::string> unmappable;
   std::size_t vertices = 0;  ///< of the file as read
 };
+
+/// A part the gate refuses for its size alone (one triangle, a strip with fewer than 4 vertices off
+/// its rim): every defect that makes a surface unreadable or non-manifold is absent.
+bool too_small_to_map(const gm::TopologyReport& r) {
+  return r.nonfinite_vertices == 0 && r.degenerate_faces == 0 && r.duplicate_faces == 0 &&
+         r.nonmanifold_edges == 0 && r.nonmanifold_vertices == 0 && r.orientable &&
+         r.zero_area_faces < r.faces;
+}
 
 FileParts split_file(const std::string& path, const gm::io::ImportedMesh& file) {
   FileParts out;
   out.vertices = file.mesh.num_vertices();
-  for (gm::MeshPart& part : closed_parts(path, file)) {
-    out.parts.push_back(std::move(part.mesh));
-    out.faces.push_back(std::move(part.face));
+  std::vector<gm::MeshPart> parts = gm::split_into_parts(file.mesh);
+  if (parts.empty()) throw CommandError{kExitInvalidInput, gm::io::file_message(path, "has no faces")};
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    std::string unmappable;
+    gm::Mesh mesh;
+    try {
+      mesh = gm::prepare_closed_surface(parts[i].mesh, true);
+    } catch (const gm::SurfaceDefect& e) {
+      const gm::TopologyReport r = gm::validate_mesh(parts[i].mesh);
+      if (!too_small_to_map(r))
+        throw CommandError{kExitInvalidInput,
+                           gm::io::file_message(path, "part " + std::to_string(i) + " of " +
+                                                          std::to_string(parts.size()) + " " + e.what())};
+      mesh = std::move(parts[i].mesh);
+      if (r.inconsistent_edges) gm::orient_consistently(mesh);
+      unmappable = std::string("too small to map: it ") + e.what();
+    }
+    out.genus.push_back(gm::validate_mesh(mesh).genus.value_or(-1));
+    out.parts.push_back(std::move(mesh));
+    out.faces.push_back(std::move(parts[i].face));
+    out.part_vertices.push_back(std::move(parts[i].vertex));
+    out.unmappable.push_back(std::move(unmappable));
   }
-  if (out.parts.empty()) throw CommandError{kExitInvalidInput, gm::io::file_message(path, "has no faces")};
-  for (const gm::Mesh& part : out.parts) out.genus.push_back(gm::validate_mesh(part).genus.value_or(-1));
   return out;
 }
 
-/// The landmark file of a morph of several parts: its "parts", checked against the part counts.
-/// Vertex landmarks, landmark tunnels and landmark holes name features of one part and are not
-/// routed to the parts yet: a file with them is refused.
-std::optional<std::vector<std::pair<gm::Index, gm::Index>>> read_part_landmarks(const std::string& path,
-                                                                              std::size_t source_parts,
-                                                                              std::size_t target_parts) {
+/// The landmark file of a morph of several parts, its "parts" checked against the part counts.
+/// Landmark tunnels and holes name loops of one part and are not routed to the parts yet: a file
+/// with them is refused (`"holes": []` is taken: no hole is paired automatically).
+std::optional<gm::io::LandmarkFile> read_part_landmarks(const std::string& path, std::size_t source_parts,
+                                                        std::size_t target_parts) {
   if (path.empty()) return std::nullopt;
   gm::io::LandmarkFile file;
   try {
@@ -63,11 +92,13 @@ std::optional<std::vector<std::pair<gm::Index, gm::Index>>> read_part_landmarks(
   } catch (const gm::IoError& e) {
     throw CommandError{kExitInvalidInput, e.what()};
   }
-  if (!file.vertices.empty() || !file.tunnels.empty() || (file.holes && !file.holes->empty()))
-    throw CommandError{kExitInvalidInput,
-                       gm::io::file_message(path, "vertex, tunnel and hole landmarks are not supported yet for "
-                                                  "files of several parts (only \"parts\" is read)")};
-  if (!file.parts) return std::nullopt;
+  if (!file.tunnels.empty() || (file.holes && !file.holes->empty()))
+    throw CommandError{
+        kExitInvalidInput,
+        gm::io::file_message(path,
+                             "tunnel and hole landmarks are not supported yet for files of several "
+                             "parts (\"parts\" and \"vertices\" are)")};
+  if (!file.parts) return file;
   std::set<gm::Index> sources, targets;
   for (std::size_t k = 0; k < file.parts->size(); ++k) {
     const auto [s, t] = (*file.parts)[k];
@@ -83,10 +114,29 @@ std::optional<std::vector<std::pair<gm::Index, gm::Index>>> read_part_landmarks(
                                                         " is out of range (the target has " +
                                                         std::to_string(target_parts) + ")")};
     if (!sources.insert(s).second || !targets.insert(t).second)
-      throw CommandError{kExitInvalidInput,
-                         gm::io::file_message(path, name + ": a part is paired twice")};
+      throw CommandError{kExitInvalidInput, gm::io::file_message(path, name + ": a part is paired twice")};
   }
-  return file.parts;
+  return file;
+}
+
+/// A landmark vertex pair routed to its parts: the part holding each vertex (the first, for a
+/// vertex two parts share) and the vertex's number in it.
+struct RoutedLandmark {
+  gm::Index source_part = 0, target_part = 0;
+  gm::LandmarkPair local;
+  bool on_silhouette = false;
+};
+
+gm::Index part_holding(const FileParts& file, gm::Index vertex, gm::Index& local) {
+  for (gm::Index p = 0; p < file.part_vertices.size(); ++p) {
+    const auto& list = file.part_vertices[p];
+    const auto it = std::lower_bound(list.begin(), list.end(), vertex);
+    if (it != list.end() && *it == vertex) {
+      local = gm::Index(it - list.begin());
+      return p;
+    }
+  }
+  return gm::kInvalid;
 }
 
 /// The worst of several reports' quality figures, key by key: the largest number (null, an
@@ -126,14 +176,16 @@ nlohmann::json point_json(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z(
 
 /// A part's share of its file's per-corner attributes (its faces, in order), with the file's
 /// material.
-gm::SurfaceAttributes part_attributes(const gm::SurfaceAttributes& file, const std::vector<gm::Index>& faces) {
+gm::SurfaceAttributes part_attributes(const gm::SurfaceAttributes& file,
+                                      const std::vector<gm::Index>& faces) {
   gm::SurfaceAttributes out;
   out.has_material = file.has_material;
   out.material = file.material;
   out.materials_dropped = file.materials_dropped;
   auto slice = [&](const std::vector<double>& from, std::vector<double>& to, std::size_t per_face) {
     if (from.empty()) return;
-    for (const gm::Index f : faces) to.insert(to.end(), from.begin() + per_face * f, from.begin() + per_face * (f + 1));
+    for (const gm::Index f : faces)
+      to.insert(to.end(), from.begin() + per_face * f, from.begin() + per_face * (f + 1));
   };
   slice(file.corner_positions, out.corner_positions, 9);
   slice(file.uv[0], out.uv[0], 6);
@@ -179,18 +231,65 @@ SampledAttributes sample_attributes(const gm::SurfaceAttributes& file, const gm:
 
 }  // namespace
 
-nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme scheme, const Progress& progress,
-                                   gm::io::ImportedMesh source_file, gm::io::ImportedMesh target_file,
+nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme scheme,
+                                   const Progress& progress, gm::io::ImportedMesh source_file,
+                                   gm::io::ImportedMesh target_file,
                                    std::chrono::steady_clock::time_point job_start) {
   // Attributes are per face corner of the file; a reader whose attribute faces are not the mesh's
   // one to one gives none to carry.
   const bool dropped_attributes =
-      (!source_file.attributes.empty() && source_file.attributes.num_faces() != source_file.mesh.num_faces()) ||
+      (!source_file.attributes.empty() &&
+       source_file.attributes.num_faces() != source_file.mesh.num_faces()) ||
       (!target_file.attributes.empty() && target_file.attributes.num_faces() != target_file.mesh.num_faces());
   if (dropped_attributes) source_file.attributes = target_file.attributes = {};
   const FileParts source = split_file(job.source, source_file);
   FileParts target = split_file(job.target, target_file);
-  const auto explicit_pairs = read_part_landmarks(job.landmarks, source.parts.size(), target.parts.size());
+  const std::optional<gm::io::LandmarkFile> landmark_file =
+      read_part_landmarks(job.landmarks, source.parts.size(), target.parts.size());
+  std::optional<std::vector<std::pair<gm::Index, gm::Index>>> explicit_pairs;
+  if (landmark_file) explicit_pairs = landmark_file->parts;
+  // Landmark vertices, named in the whole files, routed to their parts; they pair their parts.
+  std::vector<RoutedLandmark> routed;
+  std::vector<std::pair<gm::Index, gm::Index>> implied;
+  if (landmark_file && !landmark_file->vertices.empty()) {
+    std::vector<gm::LandmarkPair> pairs;
+    try {
+      pairs = gm::io::resolve_landmarks(*landmark_file, source_file.mesh, target_file.mesh);
+    } catch (const gm::IoError& e) {
+      throw CommandError{kExitInvalidInput, e.what()};
+    }
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      RoutedLandmark r;
+      r.on_silhouette = landmark_file->on_silhouette[k] != 0;
+      r.source_part = part_holding(source, pairs[k].source, r.local.source);
+      r.target_part = part_holding(target, pairs[k].target, r.local.target);
+      const std::string name = "vertices[" + std::to_string(k) + "]";
+      auto refuse = [&](const std::string& why) {
+        throw CommandError{kExitInvalidInput, gm::io::file_message(job.landmarks, name + ": " + why)};
+      };
+      if (r.source_part == gm::kInvalid || r.target_part == gm::kInvalid) refuse("a vertex no face uses");
+      for (const auto& [file, part, role] :
+           {std::tuple{&source, r.source_part, "source"},
+            std::tuple{static_cast<const FileParts*>(&target), r.target_part, "target"}})
+        if (!file->unmappable[part].empty())
+          refuse(std::string("on the ") + role + "'s part " + std::to_string(part) + ", which is " +
+                 file->unmappable[part]);
+      const std::pair<gm::Index, gm::Index> parts{r.source_part, r.target_part};
+      if (explicit_pairs) {
+        if (std::find(explicit_pairs->begin(), explicit_pairs->end(), parts) == explicit_pairs->end())
+          refuse("joins the source's part " + std::to_string(r.source_part) + " and the target's part " +
+                 std::to_string(r.target_part) + ", which \"parts\" does not pair");
+      } else if (std::find(implied.begin(), implied.end(), parts) == implied.end()) {
+        for (const auto& [s, t] : implied)
+          if (s == parts.first || t == parts.second)
+            refuse("pairs the source's part " + std::to_string(parts.first) + " with the target's part " +
+                   std::to_string(parts.second) + ", where an earlier landmark paired part " +
+                   std::to_string(s) + " with part " + std::to_string(t));
+        implied.push_back(parts);
+      }
+      routed.push_back(r);
+    }
+  }
   gm::CrossParameterizationOptions options = pair_options(job.src_up, job.src_view, job.dst_up, job.dst_view);
   const PairAlignment aligned = align_pair(job.align, source_file.mesh, target_file.mesh,
                                            !job.dst_up.empty() || !job.dst_view.empty(), options);
@@ -201,11 +300,58 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
       part.build_corner_table();
     }
   }
+  // Parts too small to map take no part in the pairing; a landmark file may not name them.
+  // Parts the landmark vertices pair are paired so; the others by size and position.
+  auto implied_source = [&](gm::Index i) {
+    return std::any_of(implied.begin(), implied.end(), [&](const auto& p) { return p.first == i; });
+  };
+  auto implied_target = [&](gm::Index i) {
+    return std::any_of(implied.begin(), implied.end(), [&](const auto& p) { return p.second == i; });
+  };
+  std::vector<gm::Index> source_ids, target_ids;
+  for (gm::Index i = 0; i < source.parts.size(); ++i)
+    if (source.unmappable[i].empty() && !implied_source(i)) source_ids.push_back(i);
+  for (gm::Index i = 0; i < target.parts.size(); ++i)
+    if (target.unmappable[i].empty() && !implied_target(i)) target_ids.push_back(i);
   std::vector<const gm::Mesh*> source_parts, target_parts;
-  for (const gm::Mesh& m : source.parts) source_parts.push_back(&m);
-  for (const gm::Mesh& m : target.parts) target_parts.push_back(&m);
-  const gm::PartPairing pairing =
-      gm::pair_parts(gm::part_shapes(source_parts), gm::part_shapes(target_parts), explicit_pairs);
+  for (const gm::Index i : source_ids) source_parts.push_back(&source.parts[i]);
+  for (const gm::Index i : target_ids) target_parts.push_back(&target.parts[i]);
+  std::optional<std::vector<std::pair<gm::Index, gm::Index>>> named;
+  if (explicit_pairs) {
+    named.emplace();
+    auto check = [&](const FileParts& file, gm::Index id, const char* role) {
+      if (!file.unmappable[id].empty())
+        throw CommandError{
+            kExitInvalidInput,
+            gm::io::file_message(job.landmarks, std::string("parts: the ") + role + "'s part " +
+                                                    std::to_string(id) + " is " + file.unmappable[id])};
+    };
+    for (const auto& [s, t] : *explicit_pairs) {
+      check(source, s, "source");
+      check(target, t, "target");
+      named->emplace_back(
+          gm::Index(std::lower_bound(source_ids.begin(), source_ids.end(), s) - source_ids.begin()),
+          gm::Index(std::lower_bound(target_ids.begin(), target_ids.end(), t) - target_ids.begin()));
+    }
+  }
+  gm::PartPairing pairing =
+      gm::pair_parts(gm::part_shapes(source_parts), gm::part_shapes(target_parts), named);
+  // Back to the files' part numbers; the parts too small to map are left unpaired.
+  for (gm::PartPair& pair : pairing.pairs) {
+    pair.source = source_ids[pair.source];
+    pair.target = target_ids[pair.target];
+  }
+  auto unpaired = [](std::vector<gm::Index>& list, const std::vector<gm::Index>& ids, const FileParts& file) {
+    for (gm::Index& p : list) p = ids[p];
+    for (gm::Index i = 0; i < file.parts.size(); ++i)
+      if (!file.unmappable[i].empty()) list.push_back(i);
+    std::sort(list.begin(), list.end());
+  };
+  unpaired(pairing.unpaired_source, source_ids, source);
+  unpaired(pairing.unpaired_target, target_ids, target);
+  for (const auto& [s, t] : implied) pairing.pairs.push_back({s, t, false, 0});
+  std::sort(pairing.pairs.begin(), pairing.pairs.end(),
+            [](const gm::PartPair& a, const gm::PartPair& b) { return a.source < b.source; });
 
   gm::MorphOptions morph_options;
   morph_options.frames = job.frames;
@@ -231,8 +377,13 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
     progress.stage(int(10 + 60 * i / pairing.pairs.size()), "map and morph parts");
     const gm::Mesh& s = source.parts[pair.source];
     const gm::Mesh& t = target.parts[pair.target];
+    gm::CrossParameterizationOptions pair_options = options;
+    for (const RoutedLandmark& r : routed)
+      if (r.source_part == pair.source && r.target_part == pair.target)
+        (r.on_silhouette ? pair_options.silhouette_landmarks : pair_options.landmarks).push_back(r.local);
+    if (landmark_file && landmark_file->holes) pair_options.holes = landmark_file->holes;  // "holes": []
     const gm::CrossParameterization map =
-        cross_parameterize_files(s, t, options, job.source, job.target, job.landmarks);
+        cross_parameterize_files(s, t, pair_options, job.source, job.target, job.landmarks);
     const gm::Morph morph = gm::build_morph(map, morph_options);
     InputAttributes inputs;
     inputs.source = part_attributes(source_file.attributes, source.faces[pair.source]);
@@ -301,22 +452,29 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   };
   for (const gm::Index p : pairing.unpaired_source) {
     const Eigen::Vector3d point = target_tree.closest(gm::area_centroid(source.parts[p])).point;
-    vanishing.push_back(gm::io::vanishing_part(
-        source.parts[p], point, false, std::size_t(job.frames),
-        vanishing_attributes(part_attributes(source_file.attributes, source.faces[p]), target_file.attributes,
-                             target_tree, point)));
+    vanishing.push_back(
+        gm::io::vanishing_part(source.parts[p], point, false, std::size_t(job.frames),
+                               vanishing_attributes(part_attributes(source_file.attributes, source.faces[p]),
+                                                    target_file.attributes, target_tree, point)));
     add_genus(start_genus, source.genus[p]);
-    report["parts"]["unpaired_source"].push_back({{"part", p}, {"genus", source.genus[p]}, {"to", point_json(point)}});
+    report["parts"]["unpaired_source"].push_back(
+        {{"part", p},
+         {"genus", source.genus[p]},
+         {"to", point_json(point)},
+         {"reason", source.unmappable[p].empty() ? std::string("no partner") : source.unmappable[p]}});
   }
   for (const gm::Index p : pairing.unpaired_target) {
     const Eigen::Vector3d point = source_tree.closest(gm::area_centroid(target.parts[p])).point;
-    vanishing.push_back(gm::io::vanishing_part(
-        target.parts[p], point, true, std::size_t(job.frames),
-        vanishing_attributes(part_attributes(target_file.attributes, target.faces[p]), source_file.attributes,
-                             source_tree, point)));
+    vanishing.push_back(
+        gm::io::vanishing_part(target.parts[p], point, true, std::size_t(job.frames),
+                               vanishing_attributes(part_attributes(target_file.attributes, target.faces[p]),
+                                                    source_file.attributes, source_tree, point)));
     add_genus(end_genus, target.genus[p]);
     report["parts"]["unpaired_target"].push_back(
-        {{"part", p}, {"genus", target.genus[p]}, {"from", point_json(point)}});
+        {{"part", p},
+         {"genus", target.genus[p]},
+         {"from", point_json(point)},
+         {"reason", target.unmappable[p].empty() ? std::string("no partner") : target.unmappable[p]}});
   }
   if (!vanishing.empty()) {
     // The times and weights every pair's animation has (all of them share the keyframes).
@@ -347,7 +505,8 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   gm::io::MorphAnimation kept;
   if (keep) kept = animation;
   const std::size_t nodes = animation.parts.size() + (animation.fixed.triangles.empty() ? 0 : 1);
-  const ExportFigures exported = write_animation_file(job, scheme, std::move(animation), progress, export_start);
+  const ExportFigures exported =
+      write_animation_file(job, scheme, std::move(animation), progress, export_start);
   if (!job.frames_dir.empty()) write_animation_keyframes(job.frames_dir, kept);
   double preview_seconds = 0;
   if (!job.preview.empty()) {
@@ -413,8 +572,9 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   }
   if (files.any()) report["attributes"] = files.json();  // inputs without any: no key, as for one part
   if (dropped_attributes)
-    report["attributes"] = {{"carried", false},
-                            {"reason", "the reader gave attributes for other faces than the mesh's: none carried"}};
+    report["attributes"] = {
+        {"carried", false},
+        {"reason", "the reader gave attributes for other faces than the mesh's: none carried"}};
   if (aligned.alignment) {
     report["alignment"] = alignment_json(aligned);
     report["alignment"]["morph_space"] = job.morph_space;
@@ -438,40 +598,39 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
 void print_parts_morph_text(const nlohmann::json& j) {
   for (const char* role : {"source", "target"}) {
     const auto& m = j[role];
-    std::printf("%-9s %s: %zu parts, genus %d in all, %zu vertices\n", role, m["file"].get<std::string>().c_str(),
-                m["parts"].get<std::size_t>(), m["genus"].get<int>(), m["vertices"].get<std::size_t>());
+    std::printf("%-9s %s: %zu parts, genus %d in all, %zu vertices\n", role,
+                m["file"].get<std::string>().c_str(), m["parts"].get<std::size_t>(), m["genus"].get<int>(),
+                m["vertices"].get<std::size_t>());
   }
   print_alignment_text(j);
   for (const auto& p : j["parts"]["pairs"]) {
     const auto& r = p["report"];
     std::printf("part      %u -> %u%s: genus %d -> %d, metamesh %u vertices, end %.4f%% of the diagonal%s\n",
                 p["src"].get<unsigned>(), p["dst"].get<unsigned>(),
-                p["automatic"].get<bool>() ? " (paired by size and position)" : "", r["source"]["genus"].get<int>(),
-                r["target"]["genus"].get<int>(), r["metamesh"]["vertices"].get<unsigned>(),
-                100 * r["checks"]["end_hausdorff"].get<double>(),
+                p["automatic"].get<bool>() ? " (paired by size and position)" : "",
+                r["source"]["genus"].get<int>(), r["target"]["genus"].get<int>(),
+                r["metamesh"]["vertices"].get<unsigned>(), 100 * r["checks"]["end_hausdorff"].get<double>(),
                 r["checks"]["failed"].empty() ? "" : "  (CHECK FAILED)");
   }
   for (const auto& p : j["parts"]["unpaired_source"])
-    std::printf("part      %u of the source has no partner: it shrinks to a point of the target\n",
-                p["part"].get<unsigned>());
+    std::printf("part      %u of the source shrinks to a point of the target (%s)\n",
+                p["part"].get<unsigned>(), p["reason"].get<std::string>().c_str());
   for (const auto& p : j["parts"]["unpaired_target"])
-    std::printf("part      %u of the target has no partner: it grows from a point of the source\n",
-                p["part"].get<unsigned>());
+    std::printf("part      %u of the target grows from a point of the source (%s)\n",
+                p["part"].get<unsigned>(), p["reason"].get<std::string>().c_str());
   const auto& c = j["checks"];
-  std::printf("start     genus %d in all, %.2e of the source's diagonal from it%s\n", c["start_genus"].get<int>(),
-              c["start_hausdorff"].get<double>(), c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
-  std::printf("end       genus %d in all, %.4f%% of the target's diagonal from it%s\n", c["end_genus"].get<int>(),
-              100 * c["end_hausdorff"].get<double>(), c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("start     genus %d in all, %.2e of the source's diagonal from it%s\n",
+              c["start_genus"].get<int>(), c["start_hausdorff"].get<double>(),
+              c["start_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
+  std::printf("end       genus %d in all, %.4f%% of the target's diagonal from it%s\n",
+              c["end_genus"].get<int>(), 100 * c["end_hausdorff"].get<double>(),
+              c["end_ok"].get<bool>() ? "" : "  (CHECK FAILED)");
   print_quality_text(j["quality"]);
   if (j.contains("attributes") && j["attributes"].contains("reason"))
     std::printf("note      %s\n", j["attributes"]["reason"].get<std::string>().c_str());
   std::printf("wrote     %s (%ju bytes)\n", j["output"]["file"].get<std::string>().c_str(),
               j["output"]["bytes"].get<std::uintmax_t>());
-  const auto& t = j["seconds"];
-  std::printf("seconds   %.3f total (map %.3f, implicit fit %.3f, keyframes %.3f, export %.3f); checks %.3f; command %.3f\n",
-              t["total"].get<double>(), t["map"].get<double>(), t["implicit_fit"].get<double>(),
-              t["keyframes"].get<double>(), t["export"].get<double>(), t["checks"].get<double>(),
-              t["command"].get<double>());
+  print_seconds_text(j["seconds"]);
 }
 
 }  // namespace genusmap::cli

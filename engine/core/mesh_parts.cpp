@@ -61,7 +61,8 @@ std::vector<MeshPart> split_into_parts(const Mesh& mesh) {
     for (Index i = 0; i < part.vertex.size(); ++i) local[part.vertex[i]] = i;
     std::vector<double> positions;
     positions.reserve(3 * part.vertex.size());
-    for (const Index v : part.vertex) positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
+    for (const Index v : part.vertex)
+      positions.insert(positions.end(), {mesh.x()[v], mesh.y()[v], mesh.z()[v]});
     std::vector<Index> triangles;
     triangles.reserve(3 * part.face.size());
     for (const Index f : part.face)

@@ -10,9 +10,9 @@
 namespace genusmap {
 
 struct MeshPart {
-  Mesh mesh;                   ///< the part's faces (no corner table), in the whole mesh's face order
-  std::vector<Index> vertex;   ///< per part vertex: its vertex in the whole mesh
-  std::vector<Index> face;     ///< per part face: its face in the whole mesh
+  Mesh mesh;                  ///< the part's faces (no corner table), in the whole mesh's face order
+  std::vector<Index> vertex;  ///< per part vertex: its vertex in the whole mesh
+  std::vector<Index> face;    ///< per part face: its face in the whole mesh
 };
 
 /// Faces joined by an edge (two faces using the same two vertices, either way round, so also

@@ -17,9 +17,9 @@ struct PartPair {
 };
 
 struct PartPairing {
-  std::vector<PartPair> pairs;             ///< by source part
-  std::vector<Index> unpaired_source;      ///< ascending
-  std::vector<Index> unpaired_target;      ///< ascending
+  std::vector<PartPair> pairs;         ///< by source part
+  std::vector<Index> unpaired_source;  ///< ascending
+  std::vector<Index> unpaired_target;  ///< ascending
 };
 
 /// Where a part sits in its file and how much of it it is, in the file's unit box (the bounding
