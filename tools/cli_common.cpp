@@ -14,6 +14,7 @@
 #include "errors.h"
 #include "landmark_file.h"
 #include "mesh_parts.h"
+#include "mesh_validation.h"
 
 namespace gm = genusmap;
 
@@ -54,15 +55,34 @@ gm::Mesh closed_surface(const std::string& path, gm::io::ImportedMesh imported,
   }
 }
 
-std::vector<gm::MeshPart> closed_parts(const std::string& path, const gm::io::ImportedMesh& file) {
+namespace {
+
+/// A part the gate refuses for its size alone (one triangle, a strip with fewer than 4 vertices off
+/// its rim): every defect that makes a surface unreadable or non-manifold is absent.
+bool too_small_to_map(const gm::TopologyReport& r) {
+  return r.nonfinite_vertices == 0 && r.degenerate_faces == 0 && r.duplicate_faces == 0 &&
+         r.nonmanifold_edges == 0 && r.nonmanifold_vertices == 0 && r.orientable &&
+         r.zero_area_faces < r.faces;
+}
+
+}  // namespace
+
+std::vector<gm::MeshPart> closed_parts(const std::string& path, const gm::io::ImportedMesh& file,
+                                       std::vector<std::string>* too_small) {
   std::vector<gm::MeshPart> parts = gm::split_into_parts(file.mesh);
+  if (too_small) too_small->assign(parts.size(), {});
   for (std::size_t i = 0; i < parts.size(); ++i) {
     try {
-      parts[i].mesh = gm::prepare_closed_surface(std::move(parts[i].mesh), true);
+      parts[i].mesh = too_small ? gm::prepare_closed_surface(parts[i].mesh, true)
+                                : gm::prepare_closed_surface(std::move(parts[i].mesh), true);
     } catch (const gm::SurfaceDefect& e) {
-      throw CommandError{kExitInvalidInput,
-                         gm::io::file_message(path, "part " + std::to_string(i) + " of " +
-                                                        std::to_string(parts.size()) + " " + e.what())};
+      const gm::TopologyReport r = too_small ? gm::validate_mesh(parts[i].mesh) : gm::TopologyReport{};
+      if (!too_small || !too_small_to_map(r))
+        throw CommandError{kExitInvalidInput,
+                           gm::io::file_message(path, "part " + std::to_string(i) + " of " +
+                                                          std::to_string(parts.size()) + " " + e.what())};
+      if (r.inconsistent_edges) gm::orient_consistently(parts[i].mesh);
+      (*too_small)[i] = std::string("too small to map: it ") + e.what();
     }
   }
   return parts;

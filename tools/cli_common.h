@@ -51,11 +51,14 @@ io::ImportedMesh load_input(const std::string& path);
 Mesh load_closed_surface(const std::string& path, SurfaceAttributes* attributes = nullptr,
                          bool allow_holes = false);
 /// The parts of a file read from `path` (split_into_parts()), each through the closed-surface gate
-/// with holes allowed. \throw CommandError (invalid input) naming the file, the part and its defect
+/// with holes allowed; each part's `mesh` is the gated one (oriented; its faces in the same order,
+/// so `face` still names them in the file). With `too_small`, a part refused for its size alone (a
+/// loose triangle, fewer than 4 vertices off its rim) is kept as it is (oriented) and its entry
+/// says why; every other entry is empty.
+/// \throw CommandError (invalid input) naming the file, the part and its defect
 /// ("part 0 of 2 is not manifold: ...").
-/// Each part's `mesh` is the gated one (oriented; its faces in the same order, so `face` still
-/// names them in the file).
-std::vector<MeshPart> closed_parts(const std::string& path, const io::ImportedMesh& file);
+std::vector<MeshPart> closed_parts(const std::string& path, const io::ImportedMesh& file,
+                                   std::vector<std::string>* too_small = nullptr);
 /// load_closed_surface() of a mesh already read from `path`.
 Mesh closed_surface(const std::string& path, io::ImportedMesh imported, SurfaceAttributes* attributes,
                     bool allow_holes);

@@ -8,11 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <set>
-#include <tuple>
 
 #include <tbb/parallel_invoke.h>
 
-#include "closed_surface.h"
 #include "commands.h"
 #include "cross_parameterization.h"
 #include "input_attributes.h"
@@ -43,39 +41,16 @@ struct FileParts {
   std::size_t vertices = 0;  ///< of the file as read
 };
 
-/// A part the gate refuses for its size alone (one triangle, a strip with fewer than 4 vertices off
-/// its rim): every defect that makes a surface unreadable or non-manifold is absent.
-bool too_small_to_map(const gm::TopologyReport& r) {
-  return r.nonfinite_vertices == 0 && r.degenerate_faces == 0 && r.duplicate_faces == 0 &&
-         r.nonmanifold_edges == 0 && r.nonmanifold_vertices == 0 && r.orientable &&
-         r.zero_area_faces < r.faces;
-}
-
 FileParts split_file(const std::string& path, const gm::io::ImportedMesh& file) {
   FileParts out;
   out.vertices = file.mesh.num_vertices();
-  std::vector<gm::MeshPart> parts = gm::split_into_parts(file.mesh);
+  std::vector<gm::MeshPart> parts = closed_parts(path, file, &out.unmappable);
   if (parts.empty()) throw CommandError{kExitInvalidInput, gm::io::file_message(path, "has no faces")};
-  for (std::size_t i = 0; i < parts.size(); ++i) {
-    std::string unmappable;
-    gm::Mesh mesh;
-    try {
-      mesh = gm::prepare_closed_surface(parts[i].mesh, true);
-    } catch (const gm::SurfaceDefect& e) {
-      const gm::TopologyReport r = gm::validate_mesh(parts[i].mesh);
-      if (!too_small_to_map(r))
-        throw CommandError{kExitInvalidInput,
-                           gm::io::file_message(path, "part " + std::to_string(i) + " of " +
-                                                          std::to_string(parts.size()) + " " + e.what())};
-      mesh = std::move(parts[i].mesh);
-      if (r.inconsistent_edges) gm::orient_consistently(mesh);
-      unmappable = std::string("too small to map: it ") + e.what();
-    }
-    out.genus.push_back(gm::validate_mesh(mesh).genus.value_or(-1));
-    out.parts.push_back(std::move(mesh));
-    out.faces.push_back(std::move(parts[i].face));
-    out.part_vertices.push_back(std::move(parts[i].vertex));
-    out.unmappable.push_back(std::move(unmappable));
+  for (gm::MeshPart& part : parts) {
+    out.genus.push_back(gm::validate_mesh(part.mesh).genus.value_or(-1));
+    out.parts.push_back(std::move(part.mesh));
+    out.faces.push_back(std::move(part.face));
+    out.part_vertices.push_back(std::move(part.vertex));
   }
   return out;
 }
@@ -174,6 +149,27 @@ nlohmann::json worst_quality(const std::vector<nlohmann::json>& qualities) {
 
 nlohmann::json point_json(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
 
+/// Genera add up; -1 (not a closed manifold surface) stays -1.
+int add_genus(int sum, int genus) { return sum < 0 || genus < 0 ? -1 : sum + genus; }
+
+/// One figure of every pair's report (`pairs`: the report's parts.pairs), summed or the largest.
+template <class T>
+T sum_over(const nlohmann::json& pairs, const char* group, const char* key) {
+  T total{};
+  for (const auto& p : pairs) total += p["report"][group][key].get<T>();
+  return total;
+}
+template <class T>
+T largest_over(const nlohmann::json& pairs, const char* group, const char* key) {
+  T largest{};
+  for (const auto& p : pairs) largest = std::max(largest, p["report"][group][key].get<T>());
+  return largest;
+}
+bool all_over(const nlohmann::json& pairs, const char* group, const char* key) {
+  return std::all_of(pairs.begin(), pairs.end(),
+                     [&](const nlohmann::json& p) { return p["report"][group][key].get<bool>(); });
+}
+
 /// A part's share of its file's per-corner attributes (its faces, in order), with the file's
 /// material.
 gm::SurfaceAttributes part_attributes(const gm::SurfaceAttributes& file,
@@ -268,12 +264,13 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
         throw CommandError{kExitInvalidInput, gm::io::file_message(job.landmarks, name + ": " + why)};
       };
       if (r.source_part == gm::kInvalid || r.target_part == gm::kInvalid) refuse("a vertex no face uses");
-      for (const auto& [file, part, role] :
-           {std::tuple{&source, r.source_part, "source"},
-            std::tuple{static_cast<const FileParts*>(&target), r.target_part, "target"}})
-        if (!file->unmappable[part].empty())
+      auto on_small_part = [&](const FileParts& file, gm::Index part, const char* role) {
+        if (!file.unmappable[part].empty())
           refuse(std::string("on the ") + role + "'s part " + std::to_string(part) + ", which is " +
-                 file->unmappable[part]);
+                 file.unmappable[part]);
+      };
+      on_small_part(source, r.source_part, "source");
+      on_small_part(target, r.target_part, "target");
       const std::pair<gm::Index, gm::Index> parts{r.source_part, r.target_part};
       if (explicit_pairs) {
         if (std::find(explicit_pairs->begin(), explicit_pairs->end(), parts) == explicit_pairs->end())
@@ -357,20 +354,14 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   morph_options.frames = job.frames;
   morph_options.implicit.time_scale = job.time_scale;
   std::vector<gm::io::MorphAnimation> animations;
-  std::vector<nlohmann::json> pair_reports, qualities;
+  std::vector<nlohmann::json> qualities;
   nlohmann::json report;
   report["parts"] = {{"pairs", nlohmann::json::array()},
                      {"unpaired_source", nlohmann::json::array()},
                      {"unpaired_target", nlohmann::json::array()}};
-  int start_genus = 0, end_genus = 0;
+  nlohmann::json& pair_reports = report["parts"]["pairs"];
   nlohmann::json failed = nlohmann::json::array();
-  std::size_t meta_vertices = 0, meta_faces = 0, flipped = 0, fixed_faces = 0, keyframe_triangles = 0;
-  std::size_t seed_constraints = 0, fitted_constraints = 0, sign_mismatches = 0, nonmanifold_edges = 0;
-  int refinement_passes = 0, fit_rounds = 0, start_holes = 0, end_holes = 0;
-  bool converged = true;
   double attribute_seconds = 0;
-  double start_hausdorff = 0, end_hausdorff = 0, map_seconds = 0, fit_seconds = 0, frame_seconds = 0,
-         check_seconds = 0;
   nlohmann::json limits;
   for (std::size_t i = 0; i < pairing.pairs.size(); ++i) {
     const gm::PartPair& pair = pairing.pairs[i];
@@ -407,38 +398,19 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
     for (const auto& f : r["checks"]["failed"]) failed.push_back(name + ": " + f.get<std::string>());
     limits = r["checks"]["limits"];
     qualities.push_back(r["quality"]);
-    auto add_genus = [](int& sum, int g) { sum = sum < 0 || g < 0 ? -1 : sum + g; };
-    add_genus(start_genus, checks.start_genus);
-    add_genus(end_genus, checks.end_genus);
-    start_holes += checks.start.holes;
-    end_holes += checks.end.holes;
-    start_hausdorff = std::max(start_hausdorff, checks.start_distance);
-    end_hausdorff = std::max(end_hausdorff, checks.end_distance);
-    nonmanifold_edges += checks.nonmanifold_edges;
-    meta_vertices += map.metamesh.mesh.num_vertices();
-    meta_faces += map.metamesh.mesh.num_faces();
-    flipped += r["metamesh"]["flipped"].get<std::size_t>();
-    refinement_passes = std::max(refinement_passes, map.metamesh.refinement_passes);
-    converged = converged && map.metamesh.converged;
-    fixed_faces += morph.fixed_faces.size();
-    keyframe_triangles += r["animation"]["keyframe_triangles"].get<std::size_t>();
-    seed_constraints += morph.seed_constraints;
-    fitted_constraints += morph.fitted_constraints;
-    fit_rounds = std::max(fit_rounds, morph.fit_rounds);
-    sign_mismatches += morph.sign_mismatches;
-    map_seconds += map.seconds.total;
-    fit_seconds += morph.seconds.fit;
-    frame_seconds += morph.seconds.frames;
-    check_seconds += checked;
-    report["parts"]["pairs"].push_back({{"src", pair.source},
-                                        {"dst", pair.target},
-                                        {"automatic", pair.automatic},
-                                        {"cost", pair.cost},
-                                        {"report", r}});
+    pair_reports.push_back({{"src", pair.source},
+                            {"dst", pair.target},
+                            {"automatic", pair.automatic},
+                            {"cost", pair.cost},
+                            {"report", r}});
   }
   // Parts without a partner: the point of the other file's surface nearest the part's centroid.
   const gm::TriangleTree3 source_tree(source_file.mesh), target_tree(target_file.mesh);
-  auto add_genus = [](int& sum, int g) { sum = sum < 0 || g < 0 ? -1 : sum + g; };
+  int start_genus = 0, end_genus = 0;
+  for (const auto& p : pair_reports) {
+    start_genus = add_genus(start_genus, p["report"]["checks"]["start_genus"].get<int>());
+    end_genus = add_genus(end_genus, p["report"]["checks"]["end_genus"].get<int>());
+  }
   std::vector<gm::io::MorphPart> vanishing;
   auto vanishing_attributes = [](const gm::SurfaceAttributes& own, const gm::SurfaceAttributes& other,
                                  const gm::TriangleTree3& other_tree, const Eigen::Vector3d& point) {
@@ -456,7 +428,7 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
         gm::io::vanishing_part(source.parts[p], point, false, std::size_t(job.frames),
                                vanishing_attributes(part_attributes(source_file.attributes, source.faces[p]),
                                                     target_file.attributes, target_tree, point)));
-    add_genus(start_genus, source.genus[p]);
+    start_genus = add_genus(start_genus, source.genus[p]);
     report["parts"]["unpaired_source"].push_back(
         {{"part", p},
          {"genus", source.genus[p]},
@@ -469,7 +441,7 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
         gm::io::vanishing_part(target.parts[p], point, true, std::size_t(job.frames),
                                vanishing_attributes(part_attributes(target_file.attributes, target.faces[p]),
                                                     source_file.attributes, source_tree, point)));
-    add_genus(end_genus, target.genus[p]);
+    end_genus = add_genus(end_genus, target.genus[p]);
     report["parts"]["unpaired_target"].push_back(
         {{"part", p},
          {"genus", target.genus[p]},
@@ -519,7 +491,7 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
 
   auto input = [](const std::string& path, const FileParts& parts, const std::vector<gm::Index>& unpaired) {
     int genus = 0;
-    for (const int g : parts.genus) genus = genus < 0 || g < 0 ? -1 : genus + g;
+    for (const int g : parts.genus) genus = add_genus(genus, g);
     return nlohmann::json{{"file", path},
                           {"genus", genus},
                           {"vertices", parts.vertices},
@@ -529,38 +501,37 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   };
   report["source"] = input(job.source, source, pairing.unpaired_source);
   report["target"] = input(job.target, target, pairing.unpaired_target);
-  report["metamesh"] = {{"vertices", meta_vertices},
-                        {"faces", meta_faces},
-                        {"refinement_passes", refinement_passes},
-                        {"converged", converged},
-                        {"flipped", flipped}};
-  report["implicit"] = {{"seed_constraints", seed_constraints},
-                        {"fitted_constraints", fitted_constraints},
-                        {"fit_rounds", fit_rounds},
-                        {"sign_mismatches", sign_mismatches}};
-  report["animation"] = {{"keyframes", job.frames},
-                         {"parts", nodes},
-                         {"duration", job.duration},
-                         {"fixed_faces", fixed_faces},
-                         {"keyframe_triangles", keyframe_triangles},
-                         {"subdivision", {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}}},
-                         {"glb_faces", exported.animation_faces}};
+  // Sums over the pairs (the largest where a sum means nothing: passes, rounds, distances).
+  const nlohmann::json& pairs = pair_reports;
+  report["metamesh"] = {{"vertices", sum_over<std::uintmax_t>(pairs, "metamesh", "vertices")},
+                        {"faces", sum_over<std::uintmax_t>(pairs, "metamesh", "faces")},
+                        {"refinement_passes", largest_over<int>(pairs, "metamesh", "refinement_passes")},
+                        {"converged", all_over(pairs, "metamesh", "converged")},
+                        {"flipped", sum_over<std::uintmax_t>(pairs, "metamesh", "flipped")}};
+  report["implicit"] = {
+      {"seed_constraints", sum_over<std::uintmax_t>(pairs, "implicit", "seed_constraints")},
+      {"fitted_constraints", sum_over<std::uintmax_t>(pairs, "implicit", "fitted_constraints")},
+      {"fit_rounds", largest_over<int>(pairs, "implicit", "fit_rounds")},
+      {"sign_mismatches", sum_over<std::uintmax_t>(pairs, "implicit", "sign_mismatches")}};
+  report["animation"] = {
+      {"keyframes", job.frames},
+      {"parts", nodes},
+      {"duration", job.duration},
+      {"fixed_faces", sum_over<std::uintmax_t>(pairs, "animation", "fixed_faces")},
+      {"keyframe_triangles", sum_over<std::uintmax_t>(pairs, "animation", "keyframe_triangles")},
+      {"subdivision", {{"level", job.subdiv}, {"scheme", gm::to_string(scheme)}}},
+      {"glb_faces", exported.animation_faces}};
   // The worst part pair's figure, key by key.
   report["quality"] = worst_quality(qualities);
-  bool start_ok = true, end_ok = true;
-  for (const auto& p : report["parts"]["pairs"]) {
-    start_ok = start_ok && p["report"]["checks"]["start_ok"].get<bool>();
-    end_ok = end_ok && p["report"]["checks"]["end_ok"].get<bool>();
-  }
   report["checks"] = {{"start_genus", start_genus},
                       {"end_genus", end_genus},
-                      {"start_holes", start_holes},
-                      {"end_holes", end_holes},
-                      {"start_hausdorff", start_hausdorff},
-                      {"end_hausdorff", end_hausdorff},
-                      {"nonmanifold_edges", nonmanifold_edges},
-                      {"start_ok", start_ok},
-                      {"end_ok", end_ok},
+                      {"start_holes", sum_over<int>(pairs, "checks", "start_holes")},
+                      {"end_holes", sum_over<int>(pairs, "checks", "end_holes")},
+                      {"start_hausdorff", largest_over<double>(pairs, "checks", "start_hausdorff")},
+                      {"end_hausdorff", largest_over<double>(pairs, "checks", "end_hausdorff")},
+                      {"nonmanifold_edges", sum_over<std::uintmax_t>(pairs, "checks", "nonmanifold_edges")},
+                      {"start_ok", all_over(pairs, "checks", "start_ok")},
+                      {"end_ok", all_over(pairs, "checks", "end_ok")},
                       {"failed", failed},
                       {"limits", limits.is_null() ? limits_json(gm::QualityLimits{}) : limits}};
   report["output"] = {{"file", job.out}, {"bytes", std::filesystem::file_size(job.out)}};
@@ -583,6 +554,9 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
     report["preview"] = {{"file", job.preview}, {"bytes", std::filesystem::file_size(job.preview)}};
     report["seconds"]["preview"] = preview_seconds;
   }
+  const double map_seconds = sum_over<double>(pairs, "seconds", "map"),
+               fit_seconds = sum_over<double>(pairs, "seconds", "implicit_fit"),
+               frame_seconds = sum_over<double>(pairs, "seconds", "keyframes");
   report["seconds"]["map"] = map_seconds;
   report["seconds"]["implicit_fit"] = fit_seconds;
   report["seconds"]["keyframes"] = frame_seconds;
@@ -590,7 +564,7 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
   report["seconds"]["subdivision"] = exported.subdivision_seconds;
   report["seconds"]["total"] =
       map_seconds + fit_seconds + frame_seconds + exported.export_seconds + exported.subdivision_seconds;
-  report["seconds"]["checks"] = check_seconds;
+  report["seconds"]["checks"] = sum_over<double>(pairs, "seconds", "checks");
   report["seconds"]["command"] = seconds_since(job_start);
   return report;
 }
