@@ -50,15 +50,68 @@ Eigen::Vector3d at(std::span<const double> xyz, Index v) {
   return {xyz[3 * std::size_t(v)], xyz[3 * std::size_t(v) + 1], xyz[3 * std::size_t(v) + 2]};
 }
 
+/// The target's charts as transfer_attributes splits them (faces joined across edges whose ends
+/// carry equal UVs), each with a tree of its faces, and one tree of all: which chart a point at
+/// t = 1 reads (its nearest face's), and whether a point lies in a given chart.
+struct Charts {
+  std::vector<Index> chart;  ///< per target face
+  std::vector<TriangleTree3> trees;
+  TriangleTree3 all;
+  double diagonal = 0;
+  Charts(const Mesh& mesh, const SurfaceAttributes& a) : all(mesh) {
+    std::vector<Index> parent(mesh.num_faces());
+    for (Index f = 0; f < mesh.num_faces(); ++f) parent[f] = f;
+    auto root = [&](Index f) {
+      while (parent[f] != f) f = parent[f] = parent[parent[f]];
+      return f;
+    };
+    auto same_uv = [&](Index c, Index d) {
+      return a.uv[0][2 * c] == a.uv[0][2 * d] && a.uv[0][2 * c + 1] == a.uv[0][2 * d + 1];
+    };
+    for (Index c = 0; c < mesh.num_corners(); ++c) {
+      const Index o = mesh.opposite(c);
+      if (o == kInvalid) continue;
+      if (same_uv(Mesh::next(c), Mesh::prev(o)) && same_uv(Mesh::prev(c), Mesh::next(o)))
+        parent[root(Mesh::face(c))] = root(Mesh::face(o));
+    }
+    std::vector<Index> id(mesh.num_faces(), kInvalid);
+    std::vector<std::vector<Index>> faces;
+    chart.resize(mesh.num_faces());
+    for (Index f = 0; f < mesh.num_faces(); ++f) {
+      Index& r = id[root(f)];
+      if (r == kInvalid) r = Index(faces.size()), faces.emplace_back();
+      chart[f] = r;
+      faces[r].push_back(f);
+    }
+    for (const auto& list : faces) trees.emplace_back(mesh, list);
+    Eigen::Vector3d lo = mesh.position(0), hi = lo;
+    for (Index v = 1; v < mesh.num_vertices(); ++v) {
+      lo = lo.cwiseMin(mesh.position(v));
+      hi = hi.cwiseMax(mesh.position(v));
+    }
+    diagonal = (hi - lo).norm();
+  }
+  /// Whether metamesh face f's corners at t = 1 all lie in the chart of its centroid.
+  bool in_one_chart(const Metamesh& m, Index f) const {
+    Eigen::Vector3d corner[3], centroid{0, 0, 0};
+    for (int k = 0; k < 3; ++k) centroid += (corner[k] = at(m.target, m.mesh.vertex(3 * f + k))) / 3;
+    const TriangleTree3& tree = trees[chart[all.closest(centroid).face]];
+    for (const Eigen::Vector3d& p : corner)
+      if ((tree.closest(p).point - p).norm() > 1e-12 * diagonal) return false;
+    return true;
+  }
+};
+
 /// How one end's values on the metamesh agree with the projection.
 struct EndAgreement {
   std::size_t faces = 0, exact_faces = 0, mixed_slot_faces = 0, seam_vertices = 0;
-  double worst_uv = 0, worst_color = 0;  ///< over the exact faces' corners
+  std::size_t one_chart_faces = 0, one_chart_inexact = 0;  ///< with `charts`: corners in one chart
+  double worst_uv = 0, worst_color = 0;                    ///< over the exact faces' corners
 };
 
 EndAgreement agreement(const Metamesh& m, std::span<const double> positions, const BoxProjection& box,
                        const std::vector<double>& uv, const std::vector<double>& color,
-                       const std::vector<char>& skip_face) {
+                       const std::vector<char>& skip_face, const Charts* charts = nullptr) {
   EndAgreement out;
   std::vector<int> vertex_slot(m.mesh.num_vertices(), -1);
   std::vector<char> seam(m.mesh.num_vertices(), 0);
@@ -83,6 +136,10 @@ EndAgreement agreement(const Metamesh& m, std::span<const double> positions, con
       vertex_slot[v] = slot;
     }
     if (!one_slot) ++out.mixed_slot_faces;
+    if (charts && charts->in_one_chart(m, f)) {
+      ++out.one_chart_faces;
+      if (!(exact && one_slot)) ++out.one_chart_inexact;
+    }
     if (exact && one_slot) {
       ++out.exact_faces;
       out.worst_uv = std::max(out.worst_uv, worst_uv);
@@ -145,12 +202,16 @@ TEST_CASE("both inputs' UVs and colours reach every metamesh corner from the rig
 
   // t = 1: the corners lie on the target, the faces may cross its faces; faces across a target
   // seam read one side (one slot, extended past the seam: the morph's parts are cut along the
-  // seams, tested below), the others are exact.
+  // seams, tested below), the others are exact: every face whose corners lie in one chart of
+  // the target.
+  const Charts charts(target, b);
   const EndAgreement t = agreement(m, m.target, BoxProjection(target), carried.uv_target,
-                                   carried.color_target, m.target_scaffold_face);
-  CAPTURE(t.faces, t.exact_faces, t.mixed_slot_faces, t.worst_uv, t.worst_color, t.seam_vertices);
+                                   carried.color_target, m.target_scaffold_face, &charts);
+  CAPTURE(t.faces, t.exact_faces, t.mixed_slot_faces, t.worst_uv, t.worst_color, t.seam_vertices,
+          t.one_chart_faces, t.one_chart_inexact);
   CHECK(t.mixed_slot_faces == 0);
-  CHECK(double(t.exact_faces) >= 0.85 * double(t.faces));
+  CHECK(t.one_chart_inexact == 0);
+  CHECK(double(t.one_chart_faces) >= 0.5 * double(t.faces));
   CHECK(t.worst_color <= 1e-9);
   CHECK(t.seam_vertices > 0);
 }

@@ -242,6 +242,8 @@ TEST_CASE("end frames of the map-quality issue's real pairs", "[metamesh][refine
   // 15% slivers; skull -> elephant 0.47% folded, 3.5% slivers). Two figures rose with the
   // silhouette change while the rest fell: fish -> knight folded 0.20% -> 0.24%, spot -> cow end
   // slivers 4.6% -> 5.2%. Better maps move these towards the issue's limits, never past them.
+  // 3holes -> fertility meets the end sliver limit since the points of each target loop edge are
+  // kept apart along it at t = 1 (1.99% -> 0.71%: a needle across the seam where two were close).
   struct Case {
     const char *from, *to;
     EndLimits limits;
@@ -249,7 +251,7 @@ TEST_CASE("end frames of the map-quality issue's real pairs", "[metamesh][refine
   const std::vector<Case> cases = {
       {"kitten-750v.obj", "bunny-3k.off", {2, 0.001, 0.01, 0.01, 0.005}},
       {"bunny-30k.obj", "kitten-750v.obj", {2, 0.001, 0.01, 0.01, 0.005}},
-      {"3holes.off", "fertility.off", {2, 0.001, 0.03, 0.022, 0.005}},
+      {"3holes.off", "fertility.off", {2, 0.001, 0.03, 0.01, 0.005}},
       {"fertility.off", "armadillo-14k.obj", {2, 0.002, 0.01, 0.01, 0.005}},
       {"skull-5k.obj", "elephant.obj", {2, 0.0028, 0.01, 0.016, 0.005}},
       {"fish-945v.obj", "knight-502v.off", {4.2, 0.0026, 0.01, 0.01, 0.005}},

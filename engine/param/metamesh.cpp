@@ -1252,6 +1252,10 @@ private:
   static constexpr double kSnap = 1e-4;
   /// Domain distance (the patch disk has radius 1) under which it is moved likewise.
   static constexpr double kSnapDistance = 1e-6;
+  /// At t = 1 the points of a target loop edge lie at least this share of the even spacing
+  /// (1 / (n + 1) for n inner points) apart along it: two closer than that would make needles
+  /// across the seam. They move along the seam only, so they stay on the target.
+  static constexpr double kLoopSpacing = 0.35;
   /// Points of a target loop edge's two copies nearer each other than this fraction of their
   /// distances to their neighbours are one point (its position at t = 1 is copy 0's).
   static constexpr double kChainSnap = 0.25;
@@ -1571,10 +1575,20 @@ private:
         pts[side].push_back(p.point[side]);
       }
     }
-    for (const Pairing& p : merged) {
-      // At t = 1 both are the loop edge's point at the existing point's parameter (copy 0's
-      // when both existed).
-      const double lambda = p.point[p.split == 0 ? 1 : 0].lambda;
+    // At t = 1 both are the loop edge's point at the existing point's parameter (copy 0's when
+    // both existed), moved along the edge where that keeps kLoopSpacing (a forward pass, then a
+    // backward one).
+    std::vector<double> at_end(merged.size());
+    for (std::size_t e = 0; e < merged.size(); ++e)
+      at_end[e] = merged[e].point[merged[e].split == 0 ? 1 : 0].lambda;
+    const double spacing = kLoopSpacing / double(merged.size() + 1);
+    double last = 0;
+    for (double& x : at_end) last = x = std::max(x, last + spacing);
+    double next = 1;
+    for (std::size_t e = at_end.size(); e-- > 0;) next = at_end[e] = std::min(at_end[e], next - spacing);
+    for (std::size_t e = 0; e < merged.size(); ++e) {
+      const Pairing& p = merged[e];
+      const double lambda = at_end[e];
       const Index v0 = p.point[0].vertex, v1 = p.point[1].vertex;
       m.target_twin[v0] = v1;
       m.target_twin[v1] = v0;
