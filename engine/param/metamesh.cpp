@@ -1451,8 +1451,12 @@ private:
       const std::size_t n = loop.size();
       for (std::size_t j = 0; j < n; ++j) {
         fixes.push_back({at[j], loop[j], loop[j], 0.0});
-        for (const ChainPoint& p : copies.chain[0][j])
-          fixes.push_back({p.vertex, loop[j], loop[(j + 1) % n], p.lambda});
+        const std::vector<ChainPoint>& inner = copies.chain[0][j];
+        std::vector<double> at_end(inner.size());
+        for (std::size_t e = 0; e < inner.size(); ++e) at_end[e] = inner[e].lambda;
+        keep_apart(at_end);
+        for (std::size_t e = 0; e < inner.size(); ++e)
+          fixes.push_back({inner[e].vertex, loop[j], loop[(j + 1) % n], at_end[e]});
         const std::vector<ChainPoint> line = edge_chain(at[j], copies.chain[0][j], at[(j + 1) % n]);
         for (std::size_t e = 0; e + 1 < line.size(); ++e)
           chain_edges.push_back(edge_key(line[e].vertex, line[e + 1].vertex));
@@ -1581,11 +1585,7 @@ private:
     std::vector<double> at_end(merged.size());
     for (std::size_t e = 0; e < merged.size(); ++e)
       at_end[e] = merged[e].point[merged[e].split == 0 ? 1 : 0].lambda;
-    const double spacing = kLoopSpacing / double(merged.size() + 1);
-    double last = 0;
-    for (double& x : at_end) last = x = std::max(x, last + spacing);
-    double next = 1;
-    for (std::size_t e = at_end.size(); e-- > 0;) next = at_end[e] = std::min(at_end[e], next - spacing);
+    keep_apart(at_end);
     for (std::size_t e = 0; e < merged.size(); ++e) {
       const Pairing& p = merged[e];
       const double lambda = at_end[e];
@@ -1600,6 +1600,16 @@ private:
       for (std::size_t e = 0; e + 1 < line.size(); ++e)
         chain_edges.push_back(edge_key(line[e].vertex, line[e + 1].vertex));
     }
+  }
+
+  /// Parameters of the inner points of one target loop edge at t = 1 (ascending in (0, 1)), moved
+  /// the least (a forward pass, then a backward one) to lie kLoopSpacing of the even spacing apart.
+  static void keep_apart(std::vector<double>& lambda) {
+    const double spacing = kLoopSpacing / double(lambda.size() + 1);
+    double last = 0;
+    for (double& x : lambda) last = x = std::max(x, last + spacing);
+    double next = 1;
+    for (std::size_t e = lambda.size(); e-- > 0;) next = lambda[e] = std::min(lambda[e], next - spacing);
   }
 
   /// The chain segment of `line` holding parameter q.lambda: index s of its first end.
