@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <set>
 
 #include <tbb/parallel_invoke.h>
@@ -17,6 +18,7 @@
 #include "landmark_file.h"
 #include "mesh_parts.h"
 #include "mesh_validation.h"
+#include "metamesh_attributes.h"
 #include "morph_export.h"
 #include "morph_parts.h"
 #include "morph_scene.h"
@@ -187,41 +189,6 @@ gm::SurfaceAttributes part_attributes(const gm::SurfaceAttributes& file,
   slice(file.uv[0], out.uv[0], 6);
   slice(file.uv[1], out.uv[1], 6);
   slice(file.color, out.color, 12);
-  return out;
-}
-
-/// A file's UV set 0 and colour at a point of its surface: interpolated in the face nearest it.
-struct SampledAttributes {
-  std::vector<double> uv, color;
-};
-SampledAttributes sample_attributes(const gm::SurfaceAttributes& file, const gm::TriangleTree3& tree,
-                                    const Eigen::Vector3d& point) {
-  SampledAttributes out;
-  if (!file.has_uv(0) && !file.has_color()) return out;
-  const gm::TriangleTree3::Hit hit = tree.closest(point);
-  const std::size_t f = hit.face;
-  const double* c = file.corner_positions.data() + 9 * f;
-  const Eigen::Vector3d a(c[0], c[1], c[2]), b(c[3], c[4], c[5]), d(c[6], c[7], c[8]);
-  // Barycentric coordinates of the closest point (the first corner's values on a degenerate face).
-  const Eigen::Vector3d e0 = b - a, e1 = d - a, e2 = hit.point - a;
-  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = e2.dot(e0), d21 = e2.dot(e1);
-  const double det = d00 * d11 - d01 * d01;
-  std::array<double, 3> w{1, 0, 0};
-  if (det > 0) {
-    w[1] = (d11 * d20 - d01 * d21) / det;
-    w[2] = (d00 * d21 - d01 * d20) / det;
-    w[0] = 1 - w[1] - w[2];
-  }
-  auto mix = [&](const std::vector<double>& values, std::size_t width, std::vector<double>& to) {
-    if (values.empty()) return;
-    for (std::size_t i = 0; i < width; ++i) {
-      double v = 0;
-      for (int k = 0; k < 3; ++k) v += w[k] * values[(3 * f + k) * width + i];
-      to.push_back(v);
-    }
-  };
-  mix(file.uv[0], 2, out.uv);
-  mix(file.color, 4, out.color);
   return out;
 }
 
@@ -412,42 +379,42 @@ nlohmann::json run_parts_morph_job(const MorphJob& job, gm::SubdivisionScheme sc
     end_genus = add_genus(end_genus, p["report"]["checks"]["end_genus"].get<int>());
   }
   std::vector<gm::io::MorphPart> vanishing;
-  auto vanishing_attributes = [](const gm::SurfaceAttributes& own, const gm::SurfaceAttributes& other,
-                                 const gm::TriangleTree3& other_tree, const Eigen::Vector3d& point) {
+  // A part without a partner keeps its own values per corner and takes the other file's UV and
+  // colour at its point (read in the other file's chart there).
+  auto vanish = [&](const FileParts& own, const gm::SurfaceAttributes& own_values, gm::Index p,
+                    const gm::SurfaceAttributes& other_values, const gm::SurfaceCharts* other_charts,
+                    const gm::TriangleTree3& other_tree, bool grows, int& genus, nlohmann::json& list) {
+    const Eigen::Vector3d point = other_tree.closest(gm::area_centroid(own.parts[p])).point;
+    const gm::SurfaceAttributes part = part_attributes(own_values, own.faces[p]);
     gm::io::VanishingAttributes a;
-    a.own_uv = own.uv[0];
-    a.own_color = own.color;
-    SampledAttributes sampled = sample_attributes(other, other_tree, point);
-    a.other_uv = std::move(sampled.uv);
-    a.other_color = std::move(sampled.color);
-    return a;
+    a.own_uv = part.uv[0];
+    a.own_color = part.color;
+    if (other_charts) {
+      std::vector<double> values;
+      other_charts->values(other_charts->chart_at(point), point, values);
+      auto at = values.begin();
+      if (other_values.has_uv(0)) a.other_uv.assign(at, at + 2), at += 2;
+      if (other_values.has_color()) a.other_color.assign(at, at + 4);
+    }
+    vanishing.push_back(gm::io::vanishing_part(own.parts[p], point, grows, std::size_t(job.frames), a));
+    genus = add_genus(genus, own.genus[p]);
+    list.push_back({{"part", p},
+                    {"genus", own.genus[p]},
+                    {grows ? "from" : "to", point_json(point)},
+                    {"reason", own.unmappable[p].empty() ? std::string("no partner") : own.unmappable[p]}});
   };
-  for (const gm::Index p : pairing.unpaired_source) {
-    const Eigen::Vector3d point = target_tree.closest(gm::area_centroid(source.parts[p])).point;
-    vanishing.push_back(
-        gm::io::vanishing_part(source.parts[p], point, false, std::size_t(job.frames),
-                               vanishing_attributes(part_attributes(source_file.attributes, source.faces[p]),
-                                                    target_file.attributes, target_tree, point)));
-    start_genus = add_genus(start_genus, source.genus[p]);
-    report["parts"]["unpaired_source"].push_back(
-        {{"part", p},
-         {"genus", source.genus[p]},
-         {"to", point_json(point)},
-         {"reason", source.unmappable[p].empty() ? std::string("no partner") : source.unmappable[p]}});
-  }
-  for (const gm::Index p : pairing.unpaired_target) {
-    const Eigen::Vector3d point = source_tree.closest(gm::area_centroid(target.parts[p])).point;
-    vanishing.push_back(
-        gm::io::vanishing_part(target.parts[p], point, true, std::size_t(job.frames),
-                               vanishing_attributes(part_attributes(target_file.attributes, target.faces[p]),
-                                                    source_file.attributes, source_tree, point)));
-    end_genus = add_genus(end_genus, target.genus[p]);
-    report["parts"]["unpaired_target"].push_back(
-        {{"part", p},
-         {"genus", target.genus[p]},
-         {"from", point_json(point)},
-         {"reason", target.unmappable[p].empty() ? std::string("no partner") : target.unmappable[p]}});
-  }
+  // Each file's charts, once, where a part of the other file needs them.
+  auto charts_of = [](const gm::SurfaceAttributes& a, bool needed) {
+    return needed && (a.has_uv(0) || a.has_color()) ? std::make_unique<gm::SurfaceCharts>(a) : nullptr;
+  };
+  const auto target_charts = charts_of(target_file.attributes, !pairing.unpaired_source.empty());
+  const auto source_charts = charts_of(source_file.attributes, !pairing.unpaired_target.empty());
+  for (const gm::Index p : pairing.unpaired_source)
+    vanish(source, source_file.attributes, p, target_file.attributes, target_charts.get(), target_tree, false,
+           start_genus, report["parts"]["unpaired_source"]);
+  for (const gm::Index p : pairing.unpaired_target)
+    vanish(target, target_file.attributes, p, source_file.attributes, source_charts.get(), source_tree, true,
+           end_genus, report["parts"]["unpaired_target"]);
   if (!vanishing.empty()) {
     // The times and weights every pair's animation has (all of them share the keyframes).
     gm::io::MorphAnimation shrinking;

@@ -27,32 +27,6 @@ using Points = std::vector<Eigen::Vector3d>;
 
 Eigen::Vector3d corner(const Mesh& mesh, Index f, int k) { return mesh.position(mesh.vertex(3 * f + k)); }
 
-/// Area-weighted centroid and covariance of the surface (exact triangle integrals, faces in order).
-struct SurfaceMoments {
-  double area = 0;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-};
-
-SurfaceMoments surface_moments(const Mesh& mesh) {
-  SurfaceMoments m;
-  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-  for (Index f = 0; f < mesh.num_faces(); ++f) {
-    const Eigen::Vector3d a = corner(mesh, f, 0), b = corner(mesh, f, 1), c = corner(mesh, f, 2);
-    const double area = 0.5 * (b - a).cross(c - a).norm();
-    const Eigen::Vector3d sum = a + b + c;
-    m.area += area;
-    m.centroid += area / 3 * sum;
-    // Integral of x x^T over the triangle: A / 12 (a a^T + b b^T + c c^T + s s^T), s = a + b + c.
-    second += area / 12 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
-  }
-  if (m.area > 0) {
-    m.centroid /= m.area;
-    m.covariance = second / m.area - m.centroid * m.centroid.transpose();
-  }
-  return m;
-}
-
 /// n points spread over the surface by area, with their faces' unit normals: point k lies at the
 /// fraction (k + 1/2) / n of the cumulative area (faces in order), at a barycentric position from
 /// the R2 low-discrepancy sequence. The same points whatever the schedule.

@@ -45,4 +45,25 @@ double bounding_box_diagonal(const Mesh& mesh) {
   return (hi - lo).norm();
 }
 
+SurfaceMoments surface_moments(const Mesh& mesh) {
+  SurfaceMoments m;
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  const auto tri = mesh.triangles();
+  for (Index f = 0; f < mesh.num_faces(); ++f) {
+    const Eigen::Vector3d a = mesh.position(tri[3 * f]), b = mesh.position(tri[3 * f + 1]),
+                          c = mesh.position(tri[3 * f + 2]);
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    const Eigen::Vector3d sum = a + b + c;
+    m.area += area;
+    m.centroid += area / 3 * sum;
+    // Integral of x x^T over the triangle: A / 12 (a a^T + b b^T + c c^T + s s^T), s = a + b + c.
+    second += area / 12 * (a * a.transpose() + b * b.transpose() + c * c.transpose() + sum * sum.transpose());
+  }
+  if (m.area > 0) {
+    m.centroid /= m.area;
+    m.covariance = second / m.area - m.centroid * m.centroid.transpose();
+  }
+  return m;
+}
+
 }  // namespace genusmap

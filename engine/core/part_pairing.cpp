@@ -4,32 +4,15 @@
 #include <cmath>
 #include <tuple>
 
+#include "geometry.h"
 #include "portable_math.h"
 
 namespace genusmap {
 
-namespace {
-
-double face_area(const Mesh& mesh, Index f, Eigen::Vector3d* centroid) {
-  const auto tri = mesh.triangles();
-  const Eigen::Vector3d a = mesh.position(tri[3 * f]), b = mesh.position(tri[3 * f + 1]),
-                        c = mesh.position(tri[3 * f + 2]);
-  if (centroid) *centroid = (a + b + c) / 3;
-  return 0.5 * (b - a).cross(c - a).norm();
-}
-
-}  // namespace
-
 Eigen::Vector3d area_centroid(const Mesh& mesh) {
-  Eigen::Vector3d sum(0, 0, 0), mean(0, 0, 0);
-  double area = 0;
-  for (Index f = 0; f < mesh.num_faces(); ++f) {
-    Eigen::Vector3d c;
-    const double a = face_area(mesh, f, &c);
-    sum += a * c;
-    area += a;
-  }
-  if (area > 0) return sum / area;
+  const SurfaceMoments m = surface_moments(mesh);
+  if (m.area > 0) return m.centroid;
+  Eigen::Vector3d mean(0, 0, 0);
   for (Index v = 0; v < mesh.num_vertices(); ++v) mean += mesh.position(v);
   return mesh.num_vertices() > 0 ? Eigen::Vector3d(mean / double(mesh.num_vertices())) : mean;
 }
@@ -37,22 +20,23 @@ Eigen::Vector3d area_centroid(const Mesh& mesh) {
 std::vector<PartShape> part_shapes(const std::vector<const Mesh*>& parts) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);
   std::vector<double> areas;
+  std::vector<Eigen::Vector3d> centroids;
   double total = 0;
   for (const Mesh* part : parts) {
     for (Index v = 0; v < part->num_vertices(); ++v) {
       lo = lo.cwiseMin(part->position(v));
       hi = hi.cwiseMax(part->position(v));
     }
-    double area = 0;
-    for (Index f = 0; f < part->num_faces(); ++f) area += face_area(*part, f, nullptr);
-    areas.push_back(area);
-    total += area;
+    const SurfaceMoments m = surface_moments(*part);
+    areas.push_back(m.area);
+    centroids.push_back(m.area > 0 ? m.centroid : area_centroid(*part));
+    total += m.area;
   }
   const Eigen::Vector3d center = (lo + hi) / 2;
   const double diagonal = parts.empty() ? 1 : (hi - lo).norm();
   std::vector<PartShape> shapes(parts.size());
   for (std::size_t i = 0; i < parts.size(); ++i) {
-    shapes[i].centroid = (area_centroid(*parts[i]) - center) / (diagonal > 0 ? diagonal : 1);
+    shapes[i].centroid = (centroids[i] - center) / (diagonal > 0 ? diagonal : 1);
     shapes[i].area_share = total > 0 ? areas[i] / total : 1.0 / double(parts.size());
   }
   return shapes;
